@@ -1,4 +1,4 @@
-"""``frb train`` and ``frb evaluate``: stable-baselines3 design policies (registered in frbenv.cli)."""
+"""``frb train`` and ``frb evaluate``: stable-baselines3 design policies (registered through the "frbenv.commands" entry points in pyproject.toml)."""
 from __future__ import annotations
 
 import argparse

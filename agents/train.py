@@ -193,7 +193,7 @@ def _vec_env(eid, fidelity, env_kwargs, surrogate, n_envs, seed, counter=None):
 
 
 def _context_box(env_kwargs: Mapping):
-    from frbenv.envs.problem import context_space, design_space, resolve_design
+    from frbenv.evaluation.problem import context_space, design_space, resolve_design
     space = design_space(env_kwargs.get("design_space"))
     return space, context_space(env_kwargs.get("context"), resolve_design(env_kwargs.get("design")), space)
 
@@ -216,7 +216,7 @@ def fit_default_surrogate(env_kwargs: Mapping | None = None, *, grid: int | None
     """
     from scipy.stats import qmc
     from surrogate import GPSurrogate
-    from frbenv.envs.problem import Objective, resolve_design, warm_up
+    from frbenv.evaluation.problem import Objective, resolve_design, warm_up
     kw = dict(env_kwargs or {})
     space, ctx = _context_box(kw)
     varying = [n for n, lo, hi in zip(ctx.names, ctx.low, ctx.high) if hi > lo and n != "unbalance_scale"]

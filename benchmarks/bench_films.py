@@ -6,7 +6,7 @@
   analytic Jacobians, against the same closed form vectorised in plain NumPy (kept here) and
   called per state from Python;
 * µs per floating-ring-bearing equilibrium (target ≤ 100 µs): the numba kernel, the public
-  ``frbenv.frb.ring_equilibrium`` (validation, viscosities, K/C, result dataclasses) and a
+  ``frbenv.films.ring.ring_equilibrium`` (validation, viscosities, K/C, result dataclasses) and a
   plain NumPy/SciPy implementation of the same equations (scipy.optimize.brentq, kept here).
 """
 from __future__ import annotations
@@ -29,18 +29,18 @@ from scipy.optimize import brentq  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import median_time, record  # noqa: E402
 
-from frbenv.design import load_design  # noqa: E402
-from frbenv.films import short_bearing_force, short_bearing_force_jacobian, film_torques  # noqa: E402
-from frbenv.frb import _N_OUT, _ring_kernel, ring_equilibrium  # noqa: E402
-from frbenv.oil import film_viscosities_pa_s  # noqa: E402
+from frbenv.model.design import load_design  # noqa: E402
+from frbenv.films.short import short_bearing_force, short_bearing_force_jacobian, film_torques  # noqa: E402
+from frbenv.films.ring import _N_OUT, _ring_kernel, ring_equilibrium  # noqa: E402
+from frbenv.model.oil import film_viscosities_pa_s  # noqa: E402
 from frbenv.rotor import static_deflection  # noqa: E402
-from frbenv.units import GRAVITY_M_S2, RPM_TO_RAD_S  # noqa: E402
+from frbenv.model.units import GRAVITY_M_S2, RPM_TO_RAD_S  # noqa: E402
 
 MU, R, L, C = 0.01, 4.5e-3, 4.5e-3, 15e-6
 
 
 # ---------------------------------------------------------------------------------------------
-# plain NumPy references (same equations as frbenv.films / frbenv.frb, written independently)
+# plain NumPy references (same equations as frbenv.films.short / frbenv.films.ring, written independently)
 def numpy_force(x, y, vx, vy, wj, wb, mu, radius, length, clearance):
     """Vectorised closed form of VALIDATION.md §1 (arrays in, arrays out)."""
     X, Y = x / clearance, y / clearance

@@ -22,9 +22,9 @@ import scipy.linalg  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import median_time, record  # noqa: E402
 
-from frbenv.design import load_design  # noqa: E402
+from frbenv.model.design import load_design  # noqa: E402
 from frbenv.linear import evaluate_point, logdec_map, stability  # noqa: E402
-from frbenv.linear_system import LinearModel, system_matrices  # noqa: E402
+from frbenv.linear.system import LinearModel, system_matrices  # noqa: E402
 
 
 def main() -> None:

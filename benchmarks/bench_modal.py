@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import median_time, record  # noqa: E402
 
-from frbenv.design import load_design  # noqa: E402
+from frbenv.model.design import load_design  # noqa: E402
 from frbenv.linear import campbell, modal, stability  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,7 +12,7 @@
 
     python benchmarks/bench_reynolds.py --runup-only [--runup-s 2.0] [--save DIR]
 
-* nonlinear run-up (``frbenv.runup.simulate``) of the baseline 10 → 220 krpm, fdm films vs short
+* nonlinear run-up (``frbenv.nonlinear.runup.simulate``) of the baseline 10 → 220 krpm, fdm films vs short
   films side by side (unbalance ×0.25 as ``frb runup``); the Newton matrices of the fdm ring solve
   on a 0.2 s piece of the same ramp rate (100 → 121 krpm); and the short path before/after the fdm
   films were added (bench_runup's default row, in subprocesses, the pre-fdm package extracted from
@@ -37,13 +37,13 @@ from numba import njit  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import median_time, record  # noqa: E402
 
-from frbenv import reynolds as R  # noqa: E402
-from frbenv import reynolds_kernels as rk  # noqa: E402
-from frbenv.design import load_design  # noqa: E402
-from frbenv.films import short_bearing_force  # noqa: E402
-from frbenv.frb import ring_equilibrium  # noqa: E402
+from frbenv.films import fdm as R  # noqa: E402
+from frbenv.films import fdm_kernels as rk  # noqa: E402
+from frbenv.model.design import load_design  # noqa: E402
+from frbenv.films.short import short_bearing_force  # noqa: E402
+from frbenv.films.ring import ring_equilibrium  # noqa: E402
 from frbenv.linear import stability  # noqa: E402
-from frbenv.linear_system import LinearModel, prepare  # noqa: E402
+from frbenv.linear.system import LinearModel, prepare  # noqa: E402
 
 
 @njit(cache=True)
@@ -81,7 +81,7 @@ _BEFORE_AFTER = r"""
 import sys, time
 sys.path.insert(0, sys.argv[1])
 import frbenv
-from frbenv.runup import simulate
+from frbenv.nonlinear.runup import simulate
 d = frbenv.load_design()
 simulate(d, 10_000, 10_000, 1e-3)
 t = time.perf_counter()
@@ -128,7 +128,7 @@ _FDM_BEFORE_AFTER = r"""
 import sys, time
 sys.path.insert(0, sys.argv[1])
 import frbenv
-from frbenv.runup import simulate
+from frbenv.nonlinear.runup import simulate
 d = frbenv.load_design()
 dur = float(sys.argv[2])
 stop = 10_000 + 210_000 * dur / 2.0
@@ -179,8 +179,8 @@ def _fdm_before_after(duration_s: float) -> list[str]:
 
 def runup_section(duration_s: float, save: str | None) -> list[str]:
     """fdm vs short run-up of the baseline, Newton matrices, short path before/after."""
-    from frbenv.runup import FDM_JACOBIANS, simulate
-    from frbenv.spectra import analyse
+    from frbenv.nonlinear.runup import FDM_JACOBIANS, simulate
+    from frbenv.signal.spectra import analyse
     d = load_design()
     simulate(d, 10_000, 10_000, 1e-3)
     simulate(d, 10_000, 10_000, 1e-3, film_model="fdm")          # numba load / compile

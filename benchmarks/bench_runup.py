@@ -8,13 +8,13 @@ grid (30 samples/rev at 220 krpm):
 * frbenv ``simulate`` (ARK5(4)8L[2]SA, implicit ring films + modal diagonal) at its defaults;
 * the same with ARK4(3)6L[2]SA, and with the modal diagonal explicit;
 * SciPy ``solve_ivp(method="LSODA")`` driving the same numba right-hand side
-  (:func:`frbenv.runup.solve_ivp_runup`);
+  (:func:`frbenv.nonlinear.runup.solve_ivp_runup`);
 * a tight reference (rtol 1e-10, atol 1e-14 m) for the accuracy of each: the peak-to-peak
   envelope of the compressor-nose displacement (x and y) in 10 ms blocks, error relative to the
   largest envelope (median over blocks and maximum).
 
 Also the stiffness that rules out an explicit scheme: the fastest eigenvalues of the linearised
-system (full FE rotor + rings, frbenv.linear_system) along the run-up, and the step an explicit
+system (full FE rotor + rings, frbenv.linear.system) along the run-up, and the step an explicit
 ARK5(4) ERK would be held to by stability alone. One BLAS thread, one core.
 """
 from __future__ import annotations
@@ -34,9 +34,9 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import record  # noqa: E402
 
-from frbenv.design import load_design  # noqa: E402
-from frbenv.linear_system import LinearModel, system_matrices  # noqa: E402
-from frbenv.runup import ARK548, simulate, solve_ivp_runup  # noqa: E402
+from frbenv.model.design import load_design  # noqa: E402
+from frbenv.linear.system import LinearModel, system_matrices  # noqa: E402
+from frbenv.nonlinear.runup import ARK548, simulate, solve_ivp_runup  # noqa: E402
 
 START, STOP, DURATION = 10_000.0, 220_000.0, 2.0
 

@@ -29,7 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import record  # noqa: E402
 
-from frbenv.store import EvaluationStore  # noqa: E402
+from frbenv.infra.store import EvaluationStore  # noqa: E402
 from surrogate.design_loop import _where, reference_grid  # noqa: E402
 from surrogate.problems import LinearProblem  # noqa: E402
 

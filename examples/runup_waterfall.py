@@ -10,8 +10,8 @@ import argparse
 from pathlib import Path
 
 import frbenv
-from frbenv.plots_runup import write_report
-from frbenv.runup import simulate
+from frbenv.plots.runup import write_report
+from frbenv.nonlinear.runup import simulate
 
 
 def main(out: Path, quick: bool, inner: float, outer: float) -> None:

@@ -7,9 +7,9 @@
 """
 from importlib.metadata import PackageNotFoundError, version as _version
 
-from .design import (Design, Disk, FloatingRingBearing, LinearBearing, Material, Oil, PlainJournalBearing,
+from frbenv.model.design import (Design, Disk, FloatingRingBearing, LinearBearing, Material, Oil, PlainJournalBearing,
                      ShaftElement, Unbalance, load_design)
-from .errors import ConvergenceError, DesignError
+from frbenv.model.errors import ConvergenceError, DesignError
 
 try:
     __version__ = _version("frbenv")
@@ -26,7 +26,7 @@ def _register_envs() -> None:
     about 0.1 s) but not the environment classes, which ``gym.make`` loads on first use; without
     Gymnasium installed this does nothing."""
     try:
-        from .envs.registration import register_envs
+        from frbenv.envs.registration import register_envs
         register_envs()
     except ModuleNotFoundError as exc:      # gymnasium is not installed: the physics works without it
         if not (exc.name or "").startswith("gymnasium"):

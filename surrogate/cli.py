@@ -1,4 +1,4 @@
-"""``frb optimize`` and ``frb surrogate fit|check`` (registered through frbenv.cli.COMMAND_MODULES)."""
+"""``frb optimize`` and ``frb surrogate fit|check`` (registered through the "frbenv.commands" entry points in pyproject.toml)."""
 from __future__ import annotations
 
 import argparse
@@ -24,7 +24,7 @@ def _names(text: str) -> list[str]:
 
 
 def register(sub) -> None:
-    from frbenv.cli import _add_design
+    from frbenv.cli.common import add_design_argument
 
     from .design_loop import METHODS
 
@@ -41,11 +41,11 @@ def register(sub) -> None:
             "(linear BO, then run-ups of top and contrasting candidates, AR(1) co-kriging, recommendation "
             "checked by a run-up; reports the rank correlation of linear log dec and run-up amplitude), "
             "constrained (friction power <= --power-budget), pareto (log dec vs power loss), random, grid."))
-    _add_design(p)
+    add_design_argument(p)
     p.add_argument("--method", choices=METHODS, default="bo", help="search method (default bo)")
     p.add_argument("--budget", type=int, default=30, help="linear evaluations of the campaign (default 30)")
     p.add_argument("--params", type=_names, default=["inner", "outer"],
-                   help="comma-separated design parameters (frbenv.parameters; default inner,outer)")
+                   help="comma-separated design parameters (frbenv.model.parameters; default inner,outer)")
     p.add_argument("--bounds", type=_floats, default=None,
                    help="low,high per parameter, flattened (default: the parameters' default ranges)")
     p.add_argument("--speed-rpm", type=float, default=None, help="speed of the linear screen (default: top speed)")
@@ -108,7 +108,7 @@ def register(sub) -> None:
 
 
 def cmd_optimize(args) -> int:
-    from frbenv.cli import _design
+    from frbenv.cli.common import design_from_args
 
     from .design_loop import run_design_campaign
     from .problems import LinearProblem
@@ -119,7 +119,7 @@ def cmd_optimize(args) -> int:
             raise ValueError(f"--bounds needs low,high for each of {len(args.params)} parameter(s), "
                              f"got {len(args.bounds)} numbers")
         bounds = list(zip(args.bounds[0::2], args.bounds[1::2]))
-    problem = LinearProblem.make(_design(args), args.params, bounds, args.speed_rpm)
+    problem = LinearProblem.make(design_from_args(args), args.params, bounds, args.speed_rpm)
     tol = args.tolerance
     if len(tol) not in (1, len(args.params)):
         raise ValueError(f"--tolerance needs one value or one per parameter ({len(args.params)}), got {len(tol)}")
@@ -174,7 +174,7 @@ def cmd_optimize(args) -> int:
 
 
 def _fit_from_store(path, speeds, campaign, seed, max_samples=300):
-    from frbenv.store import EvaluationStore
+    from frbenv.infra.store import EvaluationStore
 
     from .gp import GPSurrogate
 

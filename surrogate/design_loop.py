@@ -1,6 +1,6 @@
 """Stored, resumable design campaigns on frbenv problems: what ``frb optimize`` runs.
 
-Every evaluation is written to the SQLite evaluation store (`frbenv.store`) the moment it
+Every evaluation is written to the SQLite evaluation store (`frbenv.infra.store`) the moment it
 completes and listed under the campaign; a campaign started again with ``resume=True`` replays its
 stored evaluations (completion order) into the optimiser and continues, so a kill loses at most the
 evaluations in flight. The budget counts the campaign's distinct stored evaluations. Identical
@@ -71,7 +71,7 @@ def reference_grid(problem, n, store, *, workers=None, progress=False):
     X : ndarray (n^d, d)
     metrics : list of dict
     """
-    from frbenv.campaign import run_campaign
+    from frbenv.infra.campaign import run_campaign
 
     axes = [np.linspace(lo, hi, int(n)) for lo, hi in problem.bounds]
     X = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
@@ -139,7 +139,7 @@ def run_design_campaign(problem: LinearProblem, *, method="bo", budget=30, store
     """
     from sklearn.exceptions import ConvergenceWarning
 
-    from frbenv.store import EvaluationStore, evaluation_key
+    from frbenv.infra.store import EvaluationStore, evaluation_key
 
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
@@ -190,8 +190,8 @@ def run_design_campaign(problem: LinearProblem, *, method="bo", budget=30, store
             bar = tqdm(total=int(budget), initial=n, desc=f"{method} ({campaign})", unit="eval")
         closers = []
         if dask is not None:
-            from frbenv.parallel import _dask_client
-            client, closers = _dask_client(dask, workers if workers > 1 else None)
+            from frbenv.infra.parallel import dask_client
+            client, closers = dask_client(dask, workers if workers > 1 else None)
             pool = client.get_executor()
             width = int(workers) if workers > 1 else max(1, len(client.scheduler_info().get("workers", {})))
         else:
@@ -385,8 +385,8 @@ def _multifidelity(opt, problem, st, campaign, X, M, n_runups, duration_s, unbal
 
 def _runup_with_envelope(rp, x):
     """Run-up metrics plus the orbit width in 20 speed bins (for the overlay plot)."""
-    from frbenv import spectra
-    from frbenv.runup import SimulationError
+    from frbenv.signal import spectra
+    from frbenv.nonlinear.runup import SimulationError
 
     try:
         r = rp.run(x)

@@ -314,7 +314,7 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         Parameters
         ----------
         records : sequence of mapping
-            E.g. ``[{"x": [1.1, 0.9], "y": 0.12}, ...]`` as written by ``frbenv.store``.
+            E.g. ``[{"x": [1.1, 0.9], "y": 0.12}, ...]`` as written by ``frbenv.infra.store``.
         input_names : sequence of str, optional
             Input names (taken from the keys when ``x`` is a mapping).
         max_samples : int or None

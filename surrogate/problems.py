@@ -3,7 +3,7 @@ benchmarks/bench_search.py): the linear screen of named design parameters at one
 nonlinear run-up of the same point.
 
 Each evaluation returns a JSON-able metrics dict; `store_key` gives what identifies it in the
-evaluation store (`frbenv.store`), so identical points are computed once across campaigns.
+evaluation store (`frbenv.infra.store`), so identical points are computed once across campaigns.
 """
 from __future__ import annotations
 
@@ -36,9 +36,9 @@ class LinearProblem:
 
     Parameters
     ----------
-    design : frbenv.design.Design
+    design : frbenv.model.design.Design
     names : tuple of str
-        Design parameters (frbenv.parameters), e.g. ``("inner", "outer")``.
+        Design parameters (frbenv.model.parameters), e.g. ``("inner", "outer")``.
     bounds : tuple of (low, high)
         Search box of each parameter, its units.
     speed_rpm : float
@@ -51,9 +51,9 @@ class LinearProblem:
 
     @classmethod
     def make(cls, design=None, names=("inner", "outer"), bounds=None, speed_rpm=None) -> LinearProblem:
-        """With the parameters' default ranges (frbenv.parameters) and the top speed by default."""
-        from frbenv.design import load_design
-        from frbenv.parameters import PARAMETERS
+        """With the parameters' default ranges (frbenv.model.parameters) and the top speed by default."""
+        from frbenv.model.design import load_design
+        from frbenv.model.parameters import PARAMETERS
 
         if design is None or isinstance(design, str):
             design = load_design(design)
@@ -75,7 +75,7 @@ class LinearProblem:
         return {n: float(v) for n, v in zip(self.names, np.asarray(x, dtype=float).reshape(-1))}
 
     def store_key(self, x) -> tuple[dict, str, dict]:
-        """``(design, fidelity, settings)`` of the evaluation at ``x`` for `frbenv.store`."""
+        """``(design, fidelity, settings)`` of the evaluation at ``x`` for `frbenv.infra.store`."""
         return ({"design_hash": self.design.hash, **self.values(x)}, "linear",
                 {"source": PROBLEM_VERSION, "speed_rpm": self.speed_rpm})
 
@@ -98,7 +98,7 @@ class LinearProblem:
 
 @dataclass(frozen=True)
 class RunupProblem:
-    """A short nonlinear run-up (`frbenv.runup.simulate`) from ``(1 − band) × top`` to the top speed.
+    """A short nonlinear run-up (`frbenv.nonlinear.runup.simulate`) from ``(1 − band) × top`` to the top speed.
 
     Metric: ``amplitude_pp_m``, the orbit width (peak to peak, largest over 36 directions) at
     ``station`` over the last two thirds of the run-up, m: the largest of 10 equal speed bins
@@ -123,17 +123,17 @@ class RunupProblem:
                  "duration_s": self.duration_s, "unbalance_scale": self.unbalance_scale, "station": self.station})
 
     def run(self, x):
-        """The `frbenv.runup.RunUp` at ``x`` (raises frbenv.runup.SimulationError on divergence)."""
-        from frbenv.parameters import apply_parameters
-        from frbenv.runup import simulate
+        """The `frbenv.nonlinear.runup.RunUp` at ``x`` (raises frbenv.nonlinear.runup.SimulationError on divergence)."""
+        from frbenv.model.parameters import apply_parameters
+        from frbenv.nonlinear.runup import simulate
 
         point = apply_parameters(self.design, self.values(x))
         return simulate(point, (1 - self.band) * self.top_rpm, self.top_rpm, self.duration_s,
                         unbalance_scale=self.unbalance_scale)
 
     def envelope(self, r, n_bins=1):
-        """Orbit width vs speed over the last two thirds of run-up ``r`` (frbenv.spectra.Envelope)."""
-        from frbenv import spectra
+        """Orbit width vs speed over the last two thirds of run-up ``r`` (frbenv.signal.spectra.Envelope)."""
+        from frbenv.signal import spectra
 
         k = len(r.t_s) // 3
         z = r.displacement(self.station, "x")[k:] + 1j * r.displacement(self.station, "y")[k:]
@@ -145,8 +145,8 @@ class RunupProblem:
         return float(np.max(pp[1:-1] if pp.size > 2 else pp))
 
     def __call__(self, x) -> dict:
-        from frbenv import spectra
-        from frbenv.runup import SimulationError
+        from frbenv.signal import spectra
+        from frbenv.nonlinear.runup import SimulationError
 
         try:
             r = self.run(x)

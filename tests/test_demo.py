@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from frbenv.store import EvaluationStore
+from frbenv.infra.store import EvaluationStore
 
 PROMISED = ["report.md", "report.html", "summary.json", "evaluations.db", "logdec_map.npz", "logdec_map.csv",
             "fig3_logdec_map.png", "logdec_families.png", "search_convergence.png", "search_points.png",

@@ -37,7 +37,7 @@ def test_surrogate_does_not_import_agents():
 
 
 def test_importing_the_physics_loads_no_sklearn_or_torch():
-    code = ("import sys, frbenv.linear, frbenv.runup, frbenv.spectra, frbenv.frb, frbenv.films; "
+    code = ("import sys, frbenv.linear, frbenv.nonlinear.runup, frbenv.signal.spectra, frbenv.films.ring, frbenv.films.short; "
             "print(','.join(m for m in ('sklearn', 'torch', 'stable_baselines3') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == ""

@@ -34,8 +34,8 @@ import numpy as np
 
 import frbenv
 from frbenv.linear import logdec_map, stability, warm_up
-from frbenv.linear_system import LinearModel
-from frbenv.parameters import apply_parameters
+from frbenv.linear.system import LinearModel
+from frbenv.model.parameters import apply_parameters
 
 SPEED_RPM = 220_000.0
 INNER = np.linspace(0.78, 1.65, 11)

@@ -7,9 +7,9 @@ Importing this package registers both ids with Gymnasium (idempotent; the one si
 this package, which only imports ``gymnasium.envs.registration``); the environment classes load
 on first use. Worker processes can make them with ``gym.make("frbenv.envs:frbenv/ClearanceDesign-v0")``
 (Gymnasium imports the module before the id) or ``functools.partial(frbenv.envs.make_env, id, ...)``.
-The objective without Gymnasium is :class:`frbenv.envs.problem.Objective`.
+The objective without Gymnasium is :class:`frbenv.evaluation.problem.Objective`.
 """
-from .registration import ENV_IDS, make_env, register_envs
+from frbenv.envs.registration import ENV_IDS, make_env, register_envs
 
 __all__ = ["ENV_IDS", "ClearanceDesignEnv", "ClearanceTuningEnv", "make_env", "register_envs"]
 
@@ -18,9 +18,9 @@ register_envs()
 
 def __getattr__(name):
     if name == "ClearanceDesignEnv":
-        from .design_env import ClearanceDesignEnv
+        from frbenv.envs.design_env import ClearanceDesignEnv
         return ClearanceDesignEnv
     if name == "ClearanceTuningEnv":
-        from .tuning_env import ClearanceTuningEnv
+        from frbenv.envs.tuning_env import ClearanceTuningEnv
         return ClearanceTuningEnv
     raise AttributeError(f"module 'frbenv.envs' has no attribute {name!r}")

@@ -8,7 +8,7 @@ from typing import Mapping
 import gymnasium as gym
 import numpy as np
 
-from .problem import (CONTEXT_NAMES, Box, Objective, context_space, design_space, resolve_design,
+from frbenv.evaluation.problem import (CONTEXT_NAMES, Box, Objective, context_space, design_space, resolve_design,
                       warm_up as _warm_up)
 
 HISTORY_SIZE = 2000     # evaluated points kept for render()
@@ -114,8 +114,8 @@ class ClearanceEnvBase(gym.Env):
     def compute_map(self, grid: int = 21, *, values: Mapping[str, float] | None = None):
         """Linear log-dec map (frbenv.linear.logdec_map) over the first two design parameters at the
         current context (other parameters at ``values`` or at the current design); kept for render()."""
-        from ..linear import logdec_map
-        from ..parameters import apply_parameters
+        from frbenv.linear import logdec_map
+        from frbenv.model.parameters import apply_parameters
         if self.design_space.dim < 2:
             raise ValueError("compute_map needs a design space of at least two parameters")
         if isinstance(grid, bool) or not isinstance(grid, int) or grid < 2:
@@ -147,7 +147,7 @@ class ClearanceEnvBase(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; make the env with render_mode='rgb_array'")
             return None
-        from .render import design_space_frame
+        from frbenv.envs.render import design_space_frame
         current = self._current_values()
         lmap = None
         if self.render_map_grid and self._context is not None and self.design_space.dim >= 2:

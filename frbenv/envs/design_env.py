@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import gymnasium as gym
 
-from .base import ClearanceEnvBase
+from frbenv.envs.base import ClearanceEnvBase
 
 
 class ClearanceDesignEnv(ClearanceEnvBase):
@@ -16,7 +16,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     space (by default the inner and outer clearance multipliers of both bearings over the paper's
     domain); the reward is the objective of that design at that context, computed by the same
     analyses as the CLI (linear stability, a nonlinear run-up, or a surrogate: see
-    :mod:`frbenv.envs.problem`). A contextual bandit: the observation never depends on the action.
+    :mod:`frbenv.evaluation.problem`). A contextual bandit: the observation never depends on the action.
 
     ## Action Space
     ``Box(-1, 1, (d,), float32)``, one entry per design parameter, mapped linearly onto its range
@@ -79,7 +79,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     |------|------|---------|---------|
     | design | Design, path or None | None | machine; None: the embedded baseline turbocharger |
     | fidelity | str | "linear" | "linear", "nonlinear" or "surrogate" |
-    | design_space | names or {name: (lo, hi) or None} | inner, outer | design parameters (frbenv.parameters) |
+    | design_space | names or {name: (lo, hi) or None} | inner, outer | design parameters (frbenv.model.parameters) |
     | context | None, "nominal" or {name: (lo, hi) or value} | None | context ranges; a value fixes it |
     | speeds | sequence of float | (1.0,) | linear: fractions of the top speed, worst counts |
     | family | str or None | None | linear: one mode family only |
@@ -91,7 +91,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     | surrogate | object with predict(X, return_std=True) | None | for fidelity="surrogate" |
     | surrogate_inputs | sequence of names or None | None | columns of X (default: input_names_ or the design parameters) |
     | surrogate_kappa | float | 0.0 | reward = mean − kappa · std |
-    | nonlinear | dict or NonlinearSettings | None | run-up settings (frbenv.envs.problem.NonlinearSettings) |
+    | nonlinear | dict or NonlinearSettings | None | run-up settings (frbenv.evaluation.problem.NonlinearSettings) |
     | reward_scale, reward_offset | float | 1.0, 0.0 | affine normalisation of the reward |
     | cache_size | int | 4096 | in-process LRU entries per kind of evaluation |
     | store | path, EvaluationStore or None | None | shared SQLite store of evaluations |

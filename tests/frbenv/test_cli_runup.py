@@ -6,8 +6,8 @@ import pytest
 
 import frbenv
 from frbenv.cli import main
-from frbenv.cli_runup import EXIT_CONTACT
-from frbenv.runup import RunUp
+from frbenv.cli.runup import EXIT_CONTACT
+from frbenv.nonlinear.runup import RunUp
 
 FIGURES = ("waterfall_3d.png", "waterfall_map.png", "displacement_vs_speed.png", "orbits.png")
 

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 import frbenv
-from frbenv.design import DesignError, FloatingRingBearing, load_design, parse_design
+from frbenv.model.design import DesignError, FloatingRingBearing, load_design, parse_design
 
 SHARED_BASELINE = Path(__file__).resolve().parents[3] / "shared" / "baseline.toml"
 
@@ -79,7 +79,7 @@ def test_public_api_names():
 # validation: one rule per test, each checks file, table, index and field in the message
 # --------------------------------------------------------------------------------------------
 def _write(tmp_path, data, name="bad.toml") -> Path:
-    from frbenv.design import dumps_toml
+    from frbenv.model.design import dumps_toml
     p = tmp_path / name
     p.write_text(dumps_toml(data))
     return p

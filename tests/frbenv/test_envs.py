@@ -1,7 +1,7 @@
 """Gymnasium environments (issue 6): registration, both checkers, vector envs, fidelities, caching.
 
 Rewards are checked against the analysis functions they must call (one physics path:
-frbenv.linear.evaluate_point, the run-up reward formula of frbenv.envs.problem) and against the
+frbenv.linear.evaluate_point, the run-up reward formula of frbenv.evaluation.problem) and against the
 physics of the baseline (linear screen: every design unstable at 220 krpm, min log dec ≈ −2 to −3).
 """
 import functools
@@ -16,7 +16,7 @@ import pytest
 import frbenv
 import frbenv.envs
 from frbenv.envs import ENV_IDS, make_env, register_envs
-from frbenv.envs.problem import design_space
+from frbenv.evaluation.problem import design_space
 from frbenv.linear import evaluate_point
 
 DESIGN_ID, TUNING_ID = ENV_IDS
@@ -360,7 +360,7 @@ NONLINEAR_SHORT = {"duration_s": 0.1}
 def test_nonlinear_fidelity_reward_from_amplitude_and_subsynchronous_share():
     """Baseline at 220 krpm: linearly unstable, so the run-up settles into a sub-synchronous whirl
     (share > 0.8 of the vibration energy); reward = −A/(2(c_i + c_o)) − S with 2(15 + 45) µm."""
-    from frbenv.runup import simulate  # noqa: F401  (the fidelity needs the run-up module)
+    from frbenv.nonlinear.runup import simulate  # noqa: F401  (the fidelity needs the run-up module)
     env = gym.make(DESIGN_ID, fidelity="nonlinear", context="nominal", nonlinear=NONLINEAR_SHORT)
     env.reset(seed=0)
     _, reward, terminated, truncated, info = env.step(_action_for(env, {"inner": 1.0, "outer": 1.0}))
@@ -415,7 +415,7 @@ import sys, warnings
 warnings.simplefilter("error")                  # a second registration would warn "Overriding environment"
 import frbenv
 assert "frbenv.envs.registration" in sys.modules
-assert not {"frbenv.envs.design_env", "frbenv.envs.tuning_env", "frbenv.envs.problem", "frbenv.linear"} & set(sys.modules)
+assert not {"frbenv.envs.design_env", "frbenv.envs.tuning_env", "frbenv.evaluation.problem", "frbenv.linear"} & set(sys.modules)
 import gymnasium as gym
 assert {"frbenv/ClearanceDesign-v0", "frbenv/ClearanceTuning-v0"} <= set(gym.registry)
 import frbenv.envs
@@ -460,7 +460,7 @@ def test_warm_up_compiles_the_cached_kernels_once_per_process(monkeypatch):
     problem.warm_up("linear")
     kernels = _frbenv_kernels()
     compiled = {k: len(o.signatures) for k, o in kernels.items()}
-    assert compiled[("frbenv.frb", "_ring_kernel")] >= 1
+    assert compiled[("frbenv.films.ring", "_ring_kernel")] >= 1
     assert all(type(o._cache).__name__ == "FunctionCache" for o in kernels.values())    # cache=True
 
     def fail():

@@ -7,7 +7,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy import integrate
 
-from frbenv.films import (EPS_MAX, couette_torque, film_torques, short_bearing_force,
+from frbenv.films.short import (EPS_MAX, couette_torque, film_torques, short_bearing_force,
                           short_bearing_force_jacobian)
 
 MU, R, L, C = 0.01, 4.5e-3, 4.5e-3, 15e-6

@@ -8,13 +8,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from frbenv.design import FloatingRingBearing, load_design
-from frbenv.errors import ConvergenceError
-from frbenv.films import EPS_MAX, film_torques, short_bearing_force
-from frbenv.frb import (FilmState, RingEquilibrium, film_coefficients, film_eccentricity_from_load,
+from frbenv.model.design import FloatingRingBearing, load_design
+from frbenv.model.errors import ConvergenceError
+from frbenv.films.short import EPS_MAX, film_torques, short_bearing_force
+from frbenv.films.ring import (FilmState, RingEquilibrium, film_coefficients, film_eccentricity_from_load,
                         film_equilibrium, ring_equilibrium, ring_speed_ratio_centred)
 from frbenv.rotor import static_deflection
-from frbenv.units import GRAVITY_M_S2, RPM_TO_RAD_S
+from frbenv.model.units import GRAVITY_M_S2, RPM_TO_RAD_S
 
 MU, R, L, C = 0.01, 4.5e-3, 4.5e-3, 15e-6
 OMEGA = 1e4
@@ -270,7 +270,7 @@ def test_oil_from_design():
     """ring_equilibrium takes the film viscosities from the oil at inlet + rises."""
     d = load_design()
     b = d.floating_ring_bearings[0]
-    from frbenv.oil import film_viscosities_pa_s
+    from frbenv.model.oil import film_viscosities_pa_s
     eq = ring_equilibrium(b, d.oil, 150_000, (0.0, -1.0))
     assert (eq.mu_inner_pa_s, eq.mu_outer_pa_s) == film_viscosities_pa_s(d.oil)
 

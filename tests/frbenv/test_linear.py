@@ -8,12 +8,12 @@ import scipy.linalg
 import scipy.optimize
 
 import frbenv
-from frbenv.design import Design, Disk, Material, Oil, PlainJournalBearing, ShaftElement
+from frbenv.model.design import Design, Disk, Material, Oil, PlainJournalBearing, ShaftElement
 from frbenv.linear import LogDecMap, campbell, logdec_map, modal, stability
-from frbenv.linear_system import LinearModel
-from frbenv.oil import film_viscosities_pa_s
+from frbenv.linear.system import LinearModel
+from frbenv.model.oil import film_viscosities_pa_s
 from frbenv.rotor import assemble
-from frbenv.units import GRAVITY_M_S2, RAD_S_TO_RPM
+from frbenv.model.units import GRAVITY_M_S2, RAD_S_TO_RPM
 
 STEEL = Material(youngs_modulus_pa=211e9, poisson_ratio=0.3, density_kg_m3=7810.0)
 # a shaft 1000x stiffer than steel: a rigid rotor whose dynamics are the films' alone

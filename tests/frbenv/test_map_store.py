@@ -7,7 +7,7 @@ import pytest
 import frbenv
 from frbenv.cli import main
 from frbenv.linear import logdec_map
-from frbenv.store import EvaluationStore
+from frbenv.infra.store import EvaluationStore
 
 DESIGN = frbenv.load_design()
 INNER, OUTER = np.array([0.9, 1.2, 1.5]), np.array([0.9, 1.3])

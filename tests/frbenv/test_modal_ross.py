@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from frbenv.design import load_design
+from frbenv.model.design import load_design
 from frbenv.linear import modal
 from frbenv.rotor import assemble, static_deflection
 

@@ -6,8 +6,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from frbenv.design import Oil
-from frbenv.oil import (GRADES, OilTemperatureWarning, WaltherFit, film_temperatures_c,
+from frbenv.model.design import Oil
+from frbenv.model.oil import (GRADES, OilTemperatureWarning, WaltherFit, film_temperatures_c,
                         film_viscosities_pa_s, viscosity_model, viscosity_pa_s)
 
 
@@ -122,7 +122,7 @@ def test_film_viscosities_at_inlet_plus_rises():
 
 
 def test_design_oil_dataclass():
-    """Works on frbenv.design.Oil as loaded from a design."""
+    """Works on frbenv.model.design.Oil as loaded from a design."""
     o = Oil(inlet_temperature_c=90.0, inner_film_temperature_rise_k=15.0, grade="10W-40")
     mi, mo = film_viscosities_pa_s(o)
     assert mi == pytest.approx(viscosity_pa_s(o, 105.0)) and mo == pytest.approx(viscosity_pa_s(o, 90.0))

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from frbenv.parallel import TaskError, run_tasks
+from frbenv.infra.parallel import TaskError, run_tasks
 
 DATA = Path(__file__).parent / "data"
 

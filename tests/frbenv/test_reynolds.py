@@ -1,4 +1,4 @@
-"""Finite-difference Reynolds film (frbenv.reynolds): limits, convergence, symmetry, feeds, flows,
+"""Finite-difference Reynolds film (frbenv.films.fdm): limits, convergence, symmetry, feeds, flows,
 torques, input checks, and the same interface as the short bearing in the ring equilibrium and
 the linear screen."""
 from __future__ import annotations
@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from frbenv import reynolds as R
-from frbenv.design import load_design, parse_design
-from frbenv.errors import DesignError
-from frbenv.films import short_bearing_force
-from frbenv.frb import film_coefficients, ring_equilibrium
+from frbenv.films import fdm as R
+from frbenv.model.design import load_design, parse_design
+from frbenv.model.errors import DesignError
+from frbenv.films.short import short_bearing_force
+from frbenv.films.ring import film_coefficients, ring_equilibrium
 
 MU, RAD, C, W = 0.01, 0.01, 2e-5, 1000.0      # Pa s, m, m, rad/s
 
@@ -319,7 +319,7 @@ def test_design_film_model_and_feed_round_trip(tmp_path):
     b = d.bearings[0]
     assert b.film_model == "fdm" and b.feed.inner.n_holes == 4 and b.feed.supply_pa("outer") == 3e5
     d.to_toml(tmp_path / "a.toml")
-    from frbenv.design import load_design as load
+    from frbenv.model.design import load_design as load
     d2 = load(tmp_path / "a.toml")
     assert d2 == d and d2.hash == d.hash and d2.to_toml() == d.to_toml()
     bad = _FEED_TOML.replace("n_holes = 4", "n_holes = 0")
@@ -333,7 +333,7 @@ def test_design_film_model_and_feed_round_trip(tmp_path):
 
 @pytest.fixture(scope="module")
 def baseline():
-    from frbenv.linear_system import prepare
+    from frbenv.linear.system import prepare
     d = load_design()
     return d, prepare(d)
 
@@ -355,7 +355,7 @@ def test_ring_equilibrium_fdm_matches_short_at_small_ld(baseline):
 
 def test_linear_screen_fdm_close_to_short_and_feed_direction(baseline):
     from frbenv.linear import logdec_map, stability
-    from frbenv.linear_system import LinearModel
+    from frbenv.linear.system import LinearModel
     d, frozen = baseline
     short = stability(d, 220_000, frozen=frozen)
     fdm = stability(d, 220_000, model=LinearModel(film_model="fdm"))
@@ -405,7 +405,7 @@ def test_cli_map_film_model_fdm(tmp_path, capsys):
 
 def test_single_film_equilibrium_fdm():
     """Static equilibrium of one FDM film: balances the load; tends to the short bearing's."""
-    from frbenv.frb import film_equilibrium
+    from frbenv.films.ring import film_equilibrium
     load = (3.0, -40.0)
     s = film_equilibrium(load, W * 20, 0.0, MU, RAD, 0.1 * RAD, C)
     e = R.film_equilibrium_fdm(load, W * 20, 0.0, MU, RAD, 0.1 * RAD, C, grid=R.FdmGrid(192, 8))
@@ -424,7 +424,7 @@ def test_runup_film_call_matches_fdm_film_bit_for_bit(feed, cav):
     reynolds_kernels._direct_batched) returns exactly fdm_film's force and torques with the
     plain work array, over eccentric, squeezing states of both surface speeds; a NaN state is
     reported as a failed solve."""
-    from frbenv import reynolds_kernels as rk
+    from frbenv.films import fdm_kernels as rk
     fd = {None: None, "groove": R.Feed("groove", groove_width_m=1e-3),
           "holes": R.Feed("holes", n_holes=3, hole_diameter_m=1.5e-3, angle_deg=30.0)}[feed]
     g = R.make_grid(R.FdmGrid(48, 12), fd, cavitation=cav, tol=1e-10)

@@ -6,9 +6,9 @@ import pytest
 import scipy.linalg
 import scipy.optimize
 
-from frbenv.design import Design, Disk, LinearBearing, Material, ShaftElement, load_design
+from frbenv.model.design import Design, Disk, LinearBearing, Material, ShaftElement, load_design
 from frbenv.rotor import assemble, cowper_shear_factor, element_matrices, section, static_deflection
-from frbenv.units import GRAVITY_M_S2
+from frbenv.model.units import GRAVITY_M_S2
 
 STEEL = Material(youngs_modulus_pa=211e9, poisson_ratio=0.3, density_kg_m3=7810.0)
 
@@ -279,7 +279,7 @@ def test_static_reactions_balance_weight_and_moments():
 def test_static_reactions_three_supports_and_linear_bearing():
     """Indeterminate beam: uniform beam on three equally spaced pins carries 3/16, 10/16, 3/16 of
     its weight (Euler–Bernoulli; a slender beam makes shear negligible)."""
-    from frbenv.design import FloatingRingBearing, Oil
+    from frbenv.model.design import FloatingRingBearing, Oil
     frb = dict(journal_radius_m=4.5e-3, inner_clearance_m=1.5e-5, outer_clearance_m=4.5e-5,
                inner_length_m=5e-3, outer_length_m=5e-3, ring_outer_radius_m=8e-3)
     d = uniform_design(40, 2.0, 0.01, bearings=[FloatingRingBearing(name=f"b{i}", node=n, **frb)
@@ -296,6 +296,6 @@ def test_static_reactions_three_supports_and_linear_bearing():
 
 
 def test_unsupported_rotor_is_a_clear_error():
-    from frbenv.errors import DesignError
+    from frbenv.model.errors import DesignError
     with pytest.raises(DesignError, match="not held by its bearings"):
         static_deflection(uniform_design(4, 0.1, 0.01))

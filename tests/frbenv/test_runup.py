@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 import frbenv
-import frbenv.runup_kernels as rk
-from frbenv.films import film_torques
+import frbenv.nonlinear.kernels as rk
+from frbenv.films.short import film_torques
 from frbenv.rotor import assemble
-from frbenv.runup import (ARK436, ARK548, RunUp, SimulationError, _pack, _profile, _speed_angle,
+from frbenv.nonlinear.runup import (ARK436, ARK548, RunUp, SimulationError, _pack, _profile, _speed_angle,
                           modal_basis, simulate)
-from frbenv.units import RPM_TO_RAD_S
+from frbenv.model.units import RPM_TO_RAD_S
 
 DESIGN = frbenv.load_design()
 
@@ -111,7 +111,7 @@ def test_speed_profile_angle_exact():
 
 def test_ring_torque_matches_film_torques():
     """The run-up's ring torque = inner film's bearing torque + outer film's journal torque of
-    frbenv.films.film_torques (VALIDATION.md §4), at an arbitrary eccentric, moving state."""
+    frbenv.films.short.film_torques (VALIDATION.md §4), at an arbitrary eccentric, moving state."""
     bp = np.array([0.0035, 4.5e-3, 5e-3, 15e-6, 0.0042, 8.1e-3, 5.625e-3, 45e-6, 7e-3, 3e-7, 0.0])
     xj, yj, xr, yr = 9e-6, -12e-6, 4e-6, -20e-6
     vxj, vyj, vxr, vyr = 0.01, -0.02, 0.003, 0.001
@@ -182,7 +182,7 @@ def test_linear_nonlinear_consistency(speed_rpm, duration_s):
     multi-channel matrix pencil fit vs frbenv.linear.stability, |Δλ|/|λ| ≤ 1e-3 (10 krpm: stable,
     σ < 0; 100 krpm: unstable cylindrical whirl, σ > 0)."""
     from frbenv.linear import stability
-    from frbenv.linear_system import LinearModel
+    from frbenv.linear.system import LinearModel
     st = stability(DESIGN, speed_rpm, model=LinearModel(reduce=False))
     j = st.least_stable
     lam = st.eigenvalues[j]
@@ -201,7 +201,7 @@ def test_linear_nonlinear_consistency(speed_rpm, duration_s):
 def test_unbalance_response_equals_linear():
     """Tiny unbalance at 10 krpm (linearly stable): the steady 1X response at every station equals
     the linear forced response (−Ω²M + iΩC + K) Q = F of the linear FRB model, to 1 %."""
-    from frbenv.linear_system import LinearModel, system_matrices
+    from frbenv.linear.system import LinearModel, system_matrices
     speed = 10_000.0
     om = speed * RPM_TO_RAD_S
     M, C, K, E, _, eqs = system_matrices(DESIGN, speed, LinearModel(reduce=False))
@@ -244,7 +244,7 @@ def test_stable_rotor_without_unbalance_stays_at_equilibrium():
 
 def test_start_equals_frb_equilibrium():
     """The run-up's start state (rotor + rings in static equilibrium) puts journals and rings where
-    frbenv.frb.ring_equilibrium does, at the torque-balance ring speed (two bearings: statically
+    frbenv.films.ring.ring_equilibrium does, at the torque-balance ring speed (two bearings: statically
     determinate loads)."""
     from frbenv.linear import stability
     st = stability(DESIGN, 60_000)
@@ -257,7 +257,7 @@ def test_start_equals_frb_equilibrium():
 
 def test_ring_speed_converges_to_torque_balance():
     """Ring spin as a state: after a ramp 8 → 10 krpm the ring speeds relax (time constant
-    I_r/(∂T/∂Ω_r) ≈ 0.1 s) to the torque-balance ratio of frbenv.frb.ring_equilibrium."""
+    I_r/(∂T/∂Ω_r) ≈ 0.1 s) to the torque-balance ratio of frbenv.films.ring.ring_equilibrium."""
     from frbenv.linear import stability
     eqs = stability(DESIGN, 10_000).equilibria
     profile = (np.array([0.0, 0.005, 1.5]), np.array([8_000.0, 10_000.0, 10_000.0]))
@@ -418,7 +418,7 @@ def test_fdm_runup_stays_at_fdm_equilibrium():
     1e-12 m in 0.01 s) and it differs from the short-bearing one (the finite film carries less:
     larger eccentricities)."""
     from frbenv.linear import stability
-    from frbenv.linear_system import LinearModel
+    from frbenv.linear.system import LinearModel
     st = stability(DESIGN, 20_000, model=LinearModel(film_model="fdm"))
     r = simulate(DESIGN, 20_000, 20_000, 0.01, unbalance_scale=0.0, rtol=1e-9, atol=1e-14,
                  film_model="fdm")
@@ -441,7 +441,7 @@ def test_fdm_linear_nonlinear_consistency():
     (K, C by central differences of the same FDM force), |Δλ|/|λ| ≤ 2e-3 (measured 2.6e-4; looser
     than the short model's 1e-3 as K, C carry the O(step²) error of the perturbation)."""
     from frbenv.linear import stability
-    from frbenv.linear_system import LinearModel
+    from frbenv.linear.system import LinearModel
     st = stability(DESIGN, 20_000, model=LinearModel(reduce=False, film_model="fdm"))
     j = st.least_stable
     lam = st.eigenvalues[j]
@@ -532,8 +532,8 @@ def test_fdm_feed_runup_starts_at_the_fed_equilibrium(feed, where):
     and supply of the linear screen (journals to 1e-11 m, ring speed ratios to 1e-7), the feed
     moves it (vs plain films), and 2 ms at 30 krpm without unbalance stay there (1e-9 m)."""
     from frbenv.linear import stability
-    from frbenv.linear_system import LinearModel
-    from frbenv.reynolds import BearingFeed, Feed
+    from frbenv.linear.system import LinearModel
+    from frbenv.films.fdm import BearingFeed, Feed
     if feed == "groove":
         bf = BearingFeed(outer=Feed("groove", groove_width_m=1e-3), pressure_pa=4e5)
     else:

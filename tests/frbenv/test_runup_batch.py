@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import frbenv
-from frbenv.runup import RunUp
-from frbenv.runup_batch import RunUpSettings, run_runups
-from frbenv.store import EvaluationStore
+from frbenv.nonlinear.runup import RunUp
+from frbenv.evaluation.runups import RunUpSettings, run_runups
+from frbenv.infra.store import EvaluationStore
 
 SETTINGS = RunUpSettings(start_rpm=40_000, stop_rpm=42_000, duration_s=0.02, unbalance_scale=1.0)
 POINTS = [(1.0, 1.0), (1.3, 0.9)]

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from frbenv import spectra as sp
+from frbenv.signal import spectra as sp
 
 FS = 20_000.0
 A_1X, A_B, A_C, A_D = 5e-6, 8e-6, 6e-6, 4e-6
@@ -334,7 +334,7 @@ def test_bad_input_is_rejected():
 
 def test_figures(run, tmp_path):
     """Every run-up figure draws from the results and saves (3D lines per segment, maps, envelope, orbits)."""
-    from frbenv import plots_runup as pr
+    from frbenv.plots import runup as pr
     import matplotlib.pyplot as plt
     s, wf = run
     rs = sp.identify_regimes(wf, ring_speed_rpm=s["ring"], journals=(s["jc"], s["jt"]))
@@ -353,7 +353,7 @@ def test_figures(run, tmp_path):
 
 def test_write_report_measured_vs_simulated(tmp_path):
     """The `frb waterfall FILE --compare SIM` path: files written, regimes and the similarity in the JSON."""
-    from frbenv import plots_runup as pr
+    from frbenv.plots import runup as pr
     s = synthetic()
     meas = sp.write_probe(tmp_path / "measured.csv", s["t"], s["speed"], x_m=s["station"], y_m=s["jc"])
     o = synthetic(f_b=320.0, seed=3)

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from frbenv.campaign import run_campaign
-from frbenv.parallel import TaskError
-from frbenv.store import (EvaluationStore, Outcome, code_version, design_hash,
+from frbenv.infra.campaign import run_campaign
+from frbenv.infra.parallel import TaskError
+from frbenv.infra.store import (EvaluationStore, Outcome, code_version, design_hash,
                           evaluation_key)
 
 DATA = Path(__file__).parent / "data"
@@ -76,7 +76,7 @@ def test_key_same_in_other_processes():
     """Different PYTHONHASHSEEDs and insertion orders give the same key."""
     code = textwrap.dedent("""
         import numpy as np
-        from frbenv.store import evaluation_key
+        from frbenv.infra.store import evaluation_key
         d = {"v": np.array([1e-6, 2.5e5]), "none": None, "outer": 0.95, "n": 3,
              "name": "baseline turbocharger", "inner": 1.2, "flag": True}
         print(evaluation_key(d, "linear", {"speed_rpm": 220000.0}))
@@ -233,7 +233,7 @@ def test_store_object_usable_after_fork(tmp_path):
 
 WRITER = textwrap.dedent("""
     import sys, time
-    from frbenv.store import EvaluationStore
+    from frbenv.infra.store import EvaluationStore
     path, writer, n, start = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4])
     time.sleep(max(0.0, start - time.time()))           # all open the new file at once
     store = EvaluationStore(path)
@@ -366,7 +366,7 @@ def test_killed_campaign_resumes_without_losing_or_recomputing(tmp_path):
 
 
 def test_delete_removes_the_evaluation_and_its_campaign_links(tmp_path):
-    from frbenv.store import EvaluationStore, evaluation_key
+    from frbenv.infra.store import EvaluationStore, evaluation_key
     with EvaluationStore(tmp_path / "d.db") as st:
         st.put({"inner": 1.0}, "linear", {"speed_rpm": 1.0}, {"v": 1}, campaign="c")
         st.put({"inner": 2.0}, "linear", {"speed_rpm": 1.0}, {"v": 2}, campaign="c")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from frbenv.cli import main
-from frbenv.store import EvaluationStore
+from frbenv.infra.store import EvaluationStore
 from surrogate.problems import LinearProblem
 
 pytestmark = pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
@@ -222,7 +222,7 @@ def test_surrogate_fit_on_maps_at_two_speeds(tmp_path, capsys):
     predicts a 90-krpm map it never saw to an RMSE below 0.1 (measured 0.07; the two maps differ by more
     than 1 on average, so a speed-blind model is off by ~0.5); a map over (inner, inner_length) keeps
     those axes as inputs."""
-    from frbenv.design import load_design
+    from frbenv.model.design import load_design
     from frbenv.linear import logdec_map
     from surrogate import load
 

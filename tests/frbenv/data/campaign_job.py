@@ -2,12 +2,12 @@
 
 python campaign_job.py STORE LOG N_ITEMS DELAY_S WORKERS
 Evaluates value² for value in range(N_ITEMS), each task appending its value to LOG and
-sleeping DELAY_S, through frbenv.campaign.run_campaign with WORKERS processes (0: in-process).
+sleeping DELAY_S, through frbenv.infra.campaign.run_campaign with WORKERS processes (0: in-process).
 """
 import os
 import sys
 
-from frbenv.campaign import run_campaign
+from frbenv.infra.campaign import run_campaign
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from parallel_tasks import logged_square  # noqa: E402

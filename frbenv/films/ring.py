@@ -26,15 +26,15 @@ alike). The ring speed ratio λ = Ω_r/Ω is then a scalar root of T_ring(λ) on
 method (T_ring(1) < 0 always; T_ring(0⁺) > 0 unless the inner film's pressure torque beats its
 Couette torque on a slow ring, i.e. L_i z_i / (4 R_i) > 1: ε_i > 0.96 at L_i/R_i = 1.1,
 ε_i > 0.87 at L_i/R_i = 2.2, far outside short-bearing validity; then no forward ring speed
-exists and :class:`~frbenv.errors.ConvergenceError` is raised). The torques reported in each
+exists and :class:`~frbenv.model.errors.ConvergenceError` is raised). The torques reported in each
 :class:`FilmState` come from the same closed form (not clamped), so the ring torque of a converged
-equilibrium is zero to rounding; they equal :func:`frbenv.films.film_torques` for ε < EPS_MAX.
+equilibrium is zero to rounding; they equal :func:`frbenv.films.short.film_torques` for ε < EPS_MAX.
 
 Linearised films: ΔF = −K Δq − C Δq̇ in the fixed x–y frame, q = journal centre − bearing centre
 (inner film: shaft − ring; outer film: ring − housing), from the closed form of Friswell et al.
 (2010) §5.5 (VALIDATION.md §2) rotated from "load along −y" to the actual load direction, so
 upward and oblique loads work. ``film_coefficients(..., method="finite_difference")`` gives the
-same from central differences of :func:`frbenv.films.short_bearing_force`.
+same from central differences of :func:`frbenv.films.short.short_bearing_force`.
 """
 from __future__ import annotations
 
@@ -45,13 +45,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from .errors import ConvergenceError
-from .films import short_bearing_force, short_bearing_force_jacobian
-from .oil import film_viscosities_pa_s
-from .units import GRAVITY_M_S2, RAD_S_TO_RPM, RPM_TO_RAD_S
+from frbenv.model.errors import ConvergenceError
+from frbenv.films.short import short_bearing_force, short_bearing_force_jacobian
+from frbenv.model.oil import film_viscosities_pa_s
+from frbenv.model.units import GRAVITY_M_S2, RAD_S_TO_RPM, RPM_TO_RAD_S
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .design import FloatingRingBearing, Oil
+    from frbenv.model.design import FloatingRingBearing, Oil
 
 __all__ = [
     "FilmState",
@@ -258,7 +258,7 @@ def _film_fill(out, o, fx_req, fy_req, wj, wbear, mu, r, l, c, z, pt):
     cxy = (cs * cs - sn * sn) * bw_xy + cs * sn * (bw_xx - bw_yy)
     cyy = sn * sn * bw_xx + 2.0 * cs * sn * bw_xy + cs * cs * bw_yy
     # torques from the closed form (not clamped at EPS_MAX, consistent with the torque balance);
-    # equal to frbenv.films.film_torques at the same state for ε < EPS_MAX
+    # equal to frbenv.films.short.film_torques at the same state for ε < EPS_MAX
     cpl = 2.0 * _PI * mu * r ** 3 * l * (wj - wbear) * math.sqrt(1.0 + z * z) / c
     half = pt * _half_ewsinphi(math.sqrt(fx_req * fx_req + fy_req * fy_req), c, z)
     if wb < 0.0:
@@ -499,12 +499,12 @@ def film_coefficients(x_m: float, y_m: float, omega_journal: float, omega_bearin
     x_m, y_m : float
         Journal centre relative to the bearing centre, m (ε < 1).
     omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short_bearing_force`.
+        As in :func:`frbenv.films.short.short_bearing_force`.
     method : {"closed_form", "jacobian", "finite_difference"}
         "closed_form": VALIDATION.md §2 (Friswell et al. 2010 §5.5) rotated by the load
         direction (needs ω̄ > 0); "jacobian": the analytic Jacobian kernel
-        :func:`frbenv.films.short_bearing_force_jacobian`; "finite_difference": central
-        differences of :func:`frbenv.films.short_bearing_force` with steps ``rel_step``·c and
+        :func:`frbenv.films.short.short_bearing_force_jacobian`; "finite_difference": central
+        differences of :func:`frbenv.films.short.short_bearing_force` with steps ``rel_step``·c and
         ``rel_step``·c·max(|ω̄|, 1 rad/s).
 
     Returns
@@ -598,11 +598,11 @@ def ring_equilibrium(bearing: "FloatingRingBearing", oil: "Oil | None", speed_rp
 
     Parameters
     ----------
-    bearing : frbenv.design.FloatingRingBearing
+    bearing : frbenv.model.design.FloatingRingBearing
         Geometry (any object with its fields and ``ring_mass``).
-    oil : frbenv.design.Oil or None
+    oil : frbenv.model.design.Oil or None
         Film viscosities at inlet + the design's temperature rises
-        (:func:`frbenv.oil.film_viscosities_pa_s`); may be None with ``viscosities_pa_s``.
+        (:func:`frbenv.model.oil.film_viscosities_pa_s`); may be None with ``viscosities_pa_s``.
     speed_rpm : float
         Rotor speed, rpm (> 0).
     load_n : (float, float)
@@ -617,7 +617,7 @@ def ring_equilibrium(bearing: "FloatingRingBearing", oil: "Oil | None", speed_rp
         Gravity for the ring weight (0, −m_ring g) carried by the outer film.
     film_model : {"short", "fdm", None}
         Film model (default "short"; None: ``bearing.film_model``, as the linear screen does).
-        "fdm" delegates to :func:`frbenv.reynolds.ring_equilibrium_fdm` with ``fdm_options``
+        "fdm" delegates to :func:`frbenv.films.fdm.ring_equilibrium_fdm` with ``fdm_options``
         (grid, cavitation, feed, ...), which give a ``TypeError`` with the short model.
 
     Returns
@@ -634,11 +634,11 @@ def ring_equilibrium(bearing: "FloatingRingBearing", oil: "Oil | None", speed_rp
     Notes
     -----
     Nothing here clips ε: check ``max_eccentricity`` (short-bearing theory, ε < 1; the film
-    kernels clamp at ``frbenv.films.EPS_MAX``).
+    kernels clamp at ``frbenv.films.short.EPS_MAX``).
     """
     kind = getattr(bearing, "film_model", "short") if film_model is None else film_model
     if kind == "fdm":
-        from .reynolds import ring_equilibrium_fdm
+        from frbenv.films.fdm import ring_equilibrium_fdm
         return ring_equilibrium_fdm(bearing, oil, speed_rpm, load_n, ring_speed_ratio=ring_speed_ratio,
                                     pressure_torque=pressure_torque, viscosities_pa_s=viscosities_pa_s,
                                     gravity_m_s2=gravity_m_s2, **fdm_options)

@@ -2,10 +2,10 @@
 
 Writes into ``--out``:
 
-* ``runup.npz`` — the :class:`frbenv.runup.RunUp` (``RunUp.load`` / ``frb waterfall`` read it);
+* ``runup.npz`` — the :class:`frbenv.nonlinear.runup.RunUp` (``RunUp.load`` / ``frb waterfall`` read it);
 * ``waterfall_3d.png``, ``waterfall_map.png`` (2D speed–frequency map with 1X and order lines),
   ``displacement_vs_speed.png`` (peak-to-peak at the compressor nose), ``orbits.png`` and
-  ``regimes.json`` (Sub 1/2/3, jumps, CLC, thresholds) — :func:`frbenv.plots_runup.write_report`;
+  ``regimes.json`` (Sub 1/2/3, jumps, CLC, thresholds) — :func:`frbenv.plots.runup.write_report`;
 * ``runup.json`` — the run: design, clearance multipliers, solver settings and step counts, peak
   eccentricity of every film, contact (or null), wall time, the regimes and jumps, the files.
 
@@ -28,11 +28,11 @@ EXIT_CONTACT = 3
 
 def register(subparsers) -> None:
     """Add the ``runup`` subcommand."""
-    from .cli import _add_design, _add_film_model
+    from frbenv.cli.common import add_design_argument, add_film_model_arguments
     p = subparsers.add_parser(
         "runup", help="nonlinear run-up: waterfalls, orbits, Sub 1/2/3 and CLC regimes",
         description=(
-            "Nonlinear transient run-up (frbenv.runup.simulate: modal FE rotor, both nonlinear films "
+            "Nonlinear transient run-up (frbenv.nonlinear.runup.simulate: modal FE rotor, both nonlinear films "
             "of every floating ring, ring spin from its torque balance, unbalance with the run-up "
             "term, gravity; IMEX ARK5(4)8L[2]SA) over a linear speed ramp, from the static "
             "equilibrium at the start speed. Writes runup.npz, waterfall_3d.png, waterfall_map.png, "
@@ -41,7 +41,7 @@ def register(subparsers) -> None:
             "the stop speed; 3: a film reached --contact-limit (where and when is printed; what was "
             "computed is written); 2: bad input or a diverged integration."),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    _add_design(p)
+    add_design_argument(p)
     p.add_argument("--inner", type=float, default=1.0, help="inner clearance multiplier (of the design's)")
     p.add_argument("--outer", type=float, default=1.0, help="outer clearance multiplier (of the design's)")
     p.add_argument("--bearing", default="both",
@@ -64,7 +64,7 @@ def register(subparsers) -> None:
     p.add_argument("--max-frequency-hz", type=float, default=None,
                    help="top of the waterfall frequency axis (default 1.5 x the top rotation frequency)")
     p.add_argument("--log", action="store_true", help="logarithmic colour scale of the 2D waterfall (60 dB)")
-    _add_film_model(p, "; fdm takes about 30x the short model's time at the default grid, "
+    add_film_model_arguments(p, "; fdm takes about 30x the short model's time at the default grid, "
                        "14x at --fdm-grid 32 8")
     p.add_argument("--out", default="frb-out/runup", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -73,7 +73,7 @@ def register(subparsers) -> None:
 
 def _bearing_selection(design, choice: str):
     """None (all floating ring bearings) or the name of one, from compressor|turbine|both|NAME."""
-    from .design import FloatingRingBearing
+    from frbenv.model.design import FloatingRingBearing
     names = [b.name for b in design.bearings if isinstance(b, FloatingRingBearing)]
     if not names:
         raise ValueError(f"design {design.name!r} has no floating ring bearing to run up")
@@ -103,17 +103,17 @@ def cmd_runup(args) -> int:
 
     import numpy as np
 
-    from .cli import _design, _out_dir
-    from .runup import SimulationError, simulate
+    from frbenv.cli.common import design_from_args, out_dir
+    from frbenv.nonlinear.runup import SimulationError, simulate
 
     t0 = time.perf_counter()
-    base = _design(args)
+    base = design_from_args(args)
     which = _bearing_selection(base, args.bearing)
     design = base.with_clearances(args.inner, args.outer, bearing=which)
     stop = base.max_speed_rpm if args.stop_rpm is None else args.stop_rpm
-    from .reynolds import FdmGrid
+    from frbenv.films.fdm import FdmGrid
     FdmGrid(*args.fdm_grid)            # bad grid -> ValueError before any work
-    out = _out_dir(args.out)
+    out = out_dir(args.out)
     try:
         r = simulate(design, args.start_rpm, stop, args.duration_s, unbalance_scale=args.unbalance_scale,
                      rtol=args.rtol, atol=args.atol_m, contact_limit=args.contact_limit,
@@ -125,7 +125,7 @@ def cmd_runup(args) -> int:
     files = ["runup.npz"]
     report, report_error = None, None
     try:
-        from .plots_runup import write_report
+        from frbenv.plots.runup import write_report
         report = write_report(r, out, station=args.station, direction=args.direction, log=args.log,
                               max_frequency_hz=args.max_frequency_hz,
                               label=f"{design.name} (inner {args.inner:g}, outer {args.outer:g})")

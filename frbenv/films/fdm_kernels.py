@@ -1,6 +1,6 @@
-"""Numba kernels of the finite-difference Reynolds film (frbenv.reynolds builds their inputs).
+"""Numba kernels of the finite-difference Reynolds film (frbenv.films.fdm builds their inputs).
 
-Equation (both surfaces spinning, squeeze; the same conventions as :mod:`frbenv.films`):
+Equation (both surfaces spinning, squeeze; the same conventions as :mod:`frbenv.films.short`):
 
     1/R² ∂/∂θ (h³ ∂p/∂θ) + ∂/∂z (h³ ∂p/∂z) = 6 μ ω̄ ∂h/∂θ + 12 μ ∂h/∂t,
     h = c − x cosθ − y sinθ,  ω̄ = Ω_j + Ω_b,  ∂h/∂t = −ẋ cosθ − ẏ sinθ,
@@ -47,7 +47,7 @@ import math
 
 from numba import njit
 
-from .films import EPS_MAX
+from frbenv.films.short import EPS_MAX
 
 # axial layouts
 MODE_MIRROR, MODE_LAND, MODE_FULL = 0, 1, 2
@@ -601,7 +601,7 @@ def _gumbel_force_sums_rows(p, p_cav, grid, ax, ay):
 @njit(cache=True, nogil=True)
 def _film_state(x, y, vx, vy, omega_journal, omega_bearing, clearance, p_supply, feed_angle):
     """(X, Y, ε², ω̄, finite): the position over the clearance, clamped at ε = EPS_MAX as in
-    :mod:`frbenv.films`, the summed spin, and whether every input is finite."""
+    :mod:`frbenv.films.short`, the summed spin, and whether every input is finite."""
     ic = 1.0 / clearance
     X = x * ic
     Y = y * ic
@@ -625,7 +625,7 @@ def fdm_film(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, cle
     Parameters
     ----------
     x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short_bearing_force` (SI; journal relative to bearing).
+        As in :func:`frbenv.films.short.short_bearing_force` (SI; journal relative to bearing).
     p_supply : float
         Gauge supply pressure at the feed, Pa (holes or groove of ``grid``).
     feed_angle : float
@@ -634,7 +634,7 @@ def fdm_film(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, cle
         Start the (P)SOR iteration from ``p`` (previous solution) instead of the direct solve;
         ignored where no iteration is needed (Gümbel or full film without holes: direct solve).
     grid : float64 array
-        Packed grid of :func:`frbenv.reynolds.make_grid`.
+        Packed grid of :func:`frbenv.films.fdm.make_grid`.
     p : float64 array (n_θ, n_z + 1)
         Pressure field, Pa, gauge: input (warm) and output.
     work : float64 array (N_COLS + 4, n_θ); mask : float64 array (n_θ, n_z + 1)
@@ -644,7 +644,7 @@ def fdm_film(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, cle
     -------
     fx, fy, torque_journal, torque_bearing, side_leakage, feed_flow, iterations, status
         N, N m, m³/s; ``iterations`` of (P)SOR (0: direct solve only); status OK,
-        NOT_CONVERGED or BAD_INPUT. The ε clamp is that of :mod:`frbenv.films` (EPS_MAX).
+        NOT_CONVERGED or BAD_INPUT. The ε clamp is that of :mod:`frbenv.films.short` (EPS_MAX).
     """
     X, Y, rho, wbar, ok = _film_state(x, y, vx, vy, omega_journal, omega_bearing, clearance, p_supply, feed_angle)
     if not ok:

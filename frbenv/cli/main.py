@@ -8,38 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
-
-def _design(args):
-    from .design import load_design
-    return load_design(args.design)
-
-
-def _add_design(p: argparse.ArgumentParser) -> None:
-    p.add_argument("design", nargs="?", default=None,
-                   help="design TOML file (default: the embedded baseline turbocharger)")
-
-
-def _add_film_model(p: argparse.ArgumentParser, cost: str = "") -> None:
-    """``--film-model``, ``--fdm-grid``, ``--cavitation`` (maps and run-ups)."""
-    p.add_argument("--film-model", choices=("short", "fdm"), default=None,
-                   help="film model of every fluid-film bearing: short-bearing closed form or finite-difference "
-                        "Reynolds (default: each bearing's film_model in the design file, else short)" + cost)
-    p.add_argument("--fdm-grid", type=int, nargs=2, default=(48, 12), metavar=("NTHETA", "NZ"),
-                   help="finite-difference grid of fdm films (default 48 12; 24 6 is coarse and faster)")
-    p.add_argument("--cavitation", choices=("gumbel", "reynolds", "none"), default="gumbel",
-                   help="cavitation condition of the fdm films: gumbel (half-Sommerfeld, as the short model; "
-                        "default), reynolds (Swift-Stieber by projected SOR) or none")
-
-
-def _out_dir(path: str) -> Path:
-    out = Path(path)
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+from frbenv.cli.common import add_design_argument, add_film_model_arguments, design_from_args, out_dir
 
 
 def cmd_modal(args) -> int:
-    from .linear import modal
-    result = modal(_design(args), args.speed_rpm, max_frequency_hz=args.max_frequency_hz)
+    from frbenv.linear import modal
+    result = modal(design_from_args(args), args.speed_rpm, max_frequency_hz=args.max_frequency_hz)
     if args.json:
         print(json.dumps(result.to_json_dict(), indent=2))
         return 0
@@ -55,13 +29,13 @@ def cmd_modal(args) -> int:
 
 
 def cmd_campbell(args) -> int:
-    from . import plots
-    from .linear import campbell
-    design = _design(args)
+    from frbenv import plots
+    from frbenv.linear import campbell
+    design = design_from_args(args)
     top = args.max_speed_rpm or design.max_speed_rpm
     speeds = np.linspace(args.min_speed_rpm, top, args.speeds)
     result = campbell(design, speeds, n_modes=args.modes, progress=not args.quiet)
-    out = _out_dir(args.out)
+    out = out_dir(args.out)
     plots.campbell(result).savefig(out / "campbell.png", dpi=130)
     plots.logdec_vs_speed(result).savefig(out / "logdec_vs_speed.png", dpi=130)
     result.to_csv(out / "campbell.csv")
@@ -78,24 +52,24 @@ def cmd_campbell(args) -> int:
 
 
 def cmd_map(args) -> int:
-    from . import plots
-    from .linear import logdec_map
-    from .parameters import PARAMETERS
-    design = _design(args)
+    from frbenv import plots
+    from frbenv.linear import logdec_map
+    from frbenv.model.parameters import PARAMETERS
+    design = design_from_args(args)
     if args.grid < 2:
         raise ValueError(f"--grid must be >= 2 points per axis, got {args.grid}")
     x_range = args.x_range or PARAMETERS[args.x].default_range
     y_range = args.y_range or PARAMETERS[args.y].default_range
     x = np.linspace(*x_range, args.grid)
     y = np.linspace(*y_range, args.grid)
-    from .linear_system import LinearModel
-    from .reynolds import FdmGrid
+    from frbenv.linear.system import LinearModel
+    from frbenv.films.fdm import FdmGrid
     FdmGrid(*args.fdm_grid)            # bad grid -> ValueError before any work
     model = LinearModel(film_model=args.film_model, fdm_grid=tuple(args.fdm_grid), fdm_cavitation=args.cavitation)
     result = logdec_map(design, speed_rpm=args.speed_rpm, x_name=args.x, y_name=args.y, x=x, y=y,
                         workers=args.workers, dask=args.dask, progress=not args.quiet, model=model,
                         store=args.store)
-    out = _out_dir(args.out)
+    out = out_dir(args.out)
     plots.logdec_map(result).savefig(out / "logdec_map.png", dpi=130)
     plots.family_maps(result).savefig(out / "logdec_families.png", dpi=110)
     result.save(out / "logdec_map.npz")
@@ -110,8 +84,8 @@ def cmd_map(args) -> int:
 
 
 def cmd_waterfall(args) -> int:
-    from .plots_runup import write_report
-    summary = write_report(args.file, _out_dir(args.out), station=args.station, direction=args.direction,
+    from frbenv.plots.runup import write_report
+    summary = write_report(args.file, out_dir(args.out), station=args.station, direction=args.direction,
                            simulated=args.compare, log=args.log, max_frequency_hz=args.max_frequency_hz)
     print(f"wrote {', '.join(summary['files'])} in {args.out}")
     for r in summary["regimes"]:
@@ -123,21 +97,31 @@ def cmd_waterfall(args) -> int:
     return 0
 
 
-#: Modules that add subcommands with ``register(subparsers)`` (kept light at import time).
-COMMAND_MODULES = ("frbenv.cli_runup", "frbenv.demo", "agents.cli", "surrogate.cli")
+#: Entry-point group of the subcommands that layers above frbenv add (``register(subparsers)``,
+#: kept light at import time; declared in pyproject.toml, so frbenv never names those layers).
+COMMAND_GROUP = "frbenv.commands"
+
+
+def _register_commands(sub) -> None:
+    from importlib.metadata import entry_points
+
+    from frbenv.cli import runup
+    runup.register(sub)
+    for ep in sorted(entry_points(group=COMMAND_GROUP), key=lambda e: e.name):
+        ep.load()(sub)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="frb", description=(
         "Rotordynamic design of turbocharger rotors on floating ring bearings. "
         "Subcommands that analyse a design take an optional design TOML (default: the embedded baseline)."))
-    from . import __version__
+    from frbenv import __version__
     parser.add_argument("--version", action="version", version=f"frbenv {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("modal", help="damped modes at one speed",
                        description="Damped natural frequencies, log decrements, whirl and mode family at one speed.")
-    _add_design(p)
+    add_design_argument(p)
     p.add_argument("--speed-rpm", type=float, required=True, help="rotor speed, rpm")
     p.add_argument("--max-frequency-hz", type=float, default=float("inf"), help="list modes up to this frequency")
     p.add_argument("--json", action="store_true", help="print JSON (layout of DESIGN.md §4)")
@@ -145,7 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("campbell", help="Campbell diagram over a speed range (PNG + CSV + JSON)",
                        description="Campbell diagram and log dec vs speed, critical speeds and onset speeds.")
-    _add_design(p)
+    add_design_argument(p)
     p.add_argument("--min-speed-rpm", type=float, default=0.0)
     p.add_argument("--max-speed-rpm", type=float, default=None, help="default: the design's max_speed_rpm")
     p.add_argument("--speeds", type=int, default=45, help="number of speeds")
@@ -157,17 +141,17 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Minimum log decrement over a grid of two design parameters (default: inner x "
                                    "outer clearance multipliers over the paper's domain) at one speed. Writes "
                                    "logdec_map.png (3D surface + contour), logdec_families.png, .npz, .csv, .json.")
-    _add_design(p)
+    add_design_argument(p)
     p.add_argument("--speed-rpm", type=float, default=None, help="default: the design's max_speed_rpm")
     p.add_argument("--grid", type=int, default=41, help="points per axis (default 41)")
-    from .parameters import PARAMETERS
+    from frbenv.model.parameters import PARAMETERS
     p.add_argument("--x", default="inner", choices=list(PARAMETERS), help="x-axis parameter (default inner)")
     p.add_argument("--y", default="outer", choices=list(PARAMETERS), help="y-axis parameter (default outer)")
     p.add_argument("--x-range", type=float, nargs=2, default=None, metavar=("LO", "HI"))
     p.add_argument("--y-range", type=float, nargs=2, default=None, metavar=("LO", "HI"))
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: in this process)")
     p.add_argument("--dask", default=None, metavar="ADDRESS", help='"local" or a scheduler address tcp://host:8786')
-    _add_film_model(p)
+    add_film_model_arguments(p)
     p.add_argument("--store", default=None, metavar="FILE.db",
                    help="evaluation store (SQLite): rows persist as they finish; a re-run or resumed map reads them back")
     p.add_argument("--out", default="frb-out/map", help="output folder")
@@ -194,14 +178,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--log", action="store_true", help="logarithmic colour scale (60 dB)")
     p.set_defaults(func=cmd_waterfall)
 
-    import importlib
-    for module in COMMAND_MODULES:  # each adds its subcommands; heavy imports stay inside the commands
-        importlib.import_module(module).register(sub)
+    _register_commands(sub)   # run-ups, then the entry points (heavy imports stay inside the commands)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .errors import DesignError
+    from frbenv.model.errors import DesignError
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -211,5 +193,3 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
 
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,6 @@
 """Run-up figures: 3D waterfall, speed–frequency map, displacement vs speed, orbits, measured vs simulated.
 
-Each function takes results of :mod:`frbenv.spectra` (or a RunUp-like object) and an optional
+Each function takes results of :mod:`frbenv.signal.spectra` (or a RunUp-like object) and an optional
 ``ax``/``axes``, and returns the figure. matplotlib is imported here only, with the non-interactive
 Agg backend unless a session is interactive or a backend was chosen.
 """
@@ -8,15 +8,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plots import _fig_ax, _plt
-from .spectra import SYNC, Envelope, RegimeSummary, Waterfall, similarity
+from frbenv.plots.linear import _fig_ax, _plt
+from frbenv.signal.spectra import SYNC, Envelope, RegimeSummary, Waterfall, similarity
 
 _LABEL_COLOURS = {"Sub 1": "tab:orange", "Sub 2": "tab:blue", "Sub 3": "tab:green", "Sub 1/2": "tab:purple"}
 
 
 def _check_wf(wf, name="wf"):
     if not isinstance(wf, Waterfall):
-        raise TypeError(f"{name} must be a frbenv.spectra.Waterfall, got {type(wf).__name__}")
+        raise TypeError(f"{name} must be a frbenv.signal.spectra.Waterfall, got {type(wf).__name__}")
 
 
 def _freq_sel(wf: Waterfall, max_frequency_hz):
@@ -119,7 +119,7 @@ def waterfall_map(wf: Waterfall, *, ax=None, regimes: RegimeSummary | None = Non
 def displacement_vs_speed(envelopes, *, ax=None, normalise: bool = True, labels=None, title: str | None = None):
     """Peak-to-peak displacement vs speed of one or several run-ups (the paper's Fig. 4).
 
-    ``envelopes``: an :class:`~frbenv.spectra.Envelope` or a sequence of them; ``labels`` override
+    ``envelopes``: an :class:`~frbenv.signal.spectra.Envelope` or a sequence of them; ``labels`` override
     their own labels; ``normalise`` divides each by its own maximum.
     """
     env = [envelopes] if isinstance(envelopes, Envelope) else list(envelopes)
@@ -127,7 +127,7 @@ def displacement_vs_speed(envelopes, *, ax=None, normalise: bool = True, labels=
         raise ValueError("envelopes is empty")
     for e in env:
         if not isinstance(e, Envelope):
-            raise TypeError(f"envelopes must hold frbenv.spectra.Envelope, got {type(e).__name__}")
+            raise TypeError(f"envelopes must hold frbenv.signal.spectra.Envelope, got {type(e).__name__}")
     if labels is not None and len(labels) != len(env):
         raise ValueError(f"labels has {len(labels)} entries for {len(env)} envelopes")
     fig, ax = _fig_ax(ax)
@@ -147,7 +147,7 @@ def orbits(source, speeds_rpm, *, station="compressor_nose", n_revolutions: floa
     """Orbits (y vs x, µm, mean removed) over ``n_revolutions`` around each of ``speeds_rpm``.
 
     ``source``: a RunUp-like object (``t_s``, ``speed_rpm``, ``displacement(station, 'x'|'y')``) or a
-    two-channel :class:`~frbenv.spectra.Probe`.
+    two-channel :class:`~frbenv.signal.spectra.Probe`.
     """
     speeds = np.atleast_1d(np.asarray(speeds_rpm, dtype=float))
     if speeds.ndim != 1 or speeds.size == 0:
@@ -191,7 +191,7 @@ def orbits(source, speeds_rpm, *, station="compressor_nose", n_revolutions: floa
 def compare(measured: Waterfall, simulated: Waterfall, *, score: float | None = None, axes=None,
             max_frequency_hz: float | None = None, orders=(0.5, 1.0), log: bool = False, title: str | None = None):
     """Measured and simulated waterfall maps side by side, each normalised to its own maximum
-    (the paper's Figs. 5 and 6), with :func:`frbenv.spectra.similarity` in the title."""
+    (the paper's Figs. 5 and 6), with :func:`frbenv.signal.spectra.similarity` in the title."""
     _check_wf(measured, "measured")
     _check_wf(simulated, "simulated")
     if score is None:
@@ -228,7 +228,7 @@ def write_report(source, out_dir, *, station="compressor_nose", direction: str |
     Parameters
     ----------
     source : RunUp-like, Probe or path
-        What to analyse (:func:`frbenv.spectra.analyse`; paths via :func:`frbenv.spectra.load_source`).
+        What to analyse (:func:`frbenv.signal.spectra.analyse`; paths via :func:`frbenv.signal.spectra.load_source`).
     out_dir : path
         Created if missing.
     station, direction : str
@@ -239,7 +239,7 @@ def write_report(source, out_dir, *, station="compressor_nose", direction: str |
     import json
     from pathlib import Path
 
-    from .spectra import Probe, analyse, load_source
+    from frbenv.signal.spectra import Probe, analyse, load_source
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

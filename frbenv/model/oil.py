@@ -1,6 +1,6 @@
 """Lubricant viscosity against temperature: named grades, Vogel and Walther (ASTM D341) fits.
 
-An oil is any object with the fields of :class:`frbenv.design.Oil` (this module does not import
+An oil is any object with the fields of :class:`frbenv.model.design.Oil` (this module does not import
 ``design``): exactly one of ``grade`` (a key of :data:`GRADES`), ``vogel`` = {a_pa_s, b_k, c_c}
 or ``walther`` = {a, b, density_kg_m3}, plus ``inlet_temperature_c``,
 ``inner_film_temperature_rise_k`` and ``outer_film_temperature_rise_k``.
@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .units import CELSIUS_TO_KELVIN
+from frbenv.model.units import CELSIUS_TO_KELVIN
 
 __all__ = [
     "OilTemperatureWarning",
@@ -262,7 +262,7 @@ def viscosity_pa_s(oil, temperature_c):
 
     Parameters
     ----------
-    oil : frbenv.design.Oil or any object with its fields
+    oil : frbenv.model.design.Oil or any object with its fields
         Exactly one of ``grade``, ``vogel``, ``walther`` set.
     temperature_c : float or array_like
         Temperature, °C.

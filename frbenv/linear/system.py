@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Design, FloatingRingBearing
-from .rotor import DOF_PER_NODE, Rotor, assemble, linear_bearing_matrices, static_deflection
-from .units import RPM_TO_RAD_S
+from frbenv.model.design import Design, FloatingRingBearing
+from frbenv.rotor import DOF_PER_NODE, Rotor, assemble, linear_bearing_matrices, static_deflection
+from frbenv.model.units import RPM_TO_RAD_S
 
 
 @dataclass(frozen=True)
@@ -156,12 +156,12 @@ def _prepare(design: Design, model: LinearModel) -> FrozenRotor:
 
 def film_equilibria(frozen: FrozenRotor, speed_rpm: float, model: LinearModel = LinearModel()) -> tuple:
     """Static equilibrium of every fluid-film bearing at ``speed_rpm``: a
-    :class:`frbenv.frb.RingEquilibrium` per FRB (ring speed, both films' ε, K, C), a
-    :class:`frbenv.frb.FilmState` per plain journal bearing. Film model: ``model.film_model``, else
+    :class:`frbenv.films.ring.RingEquilibrium` per FRB (ring speed, both films' ε, K, C), a
+    :class:`frbenv.films.ring.FilmState` per plain journal bearing. Film model: ``model.film_model``, else
     the bearing's ``film_model``; "fdm" linearises the finite-difference films of
-    :mod:`frbenv.reynolds` by perturbation (grid ``model.fdm_grid``, feed from the bearing)."""
-    from .frb import film_equilibrium, ring_equilibrium
-    from .oil import film_viscosities_pa_s
+    :mod:`frbenv.films.fdm` by perturbation (grid ``model.fdm_grid``, feed from the bearing)."""
+    from frbenv.films.ring import film_equilibrium, ring_equilibrium
+    from frbenv.model.oil import film_viscosities_pa_s
     design = frozen.design
     out = []
     if model.film_model not in (None, "short", "fdm"):
@@ -169,7 +169,7 @@ def film_equilibria(frozen: FrozenRotor, speed_rpm: float, model: LinearModel = 
     for b, load in zip(design.fluid_film_bearings, frozen.loads_n):
         kind = model.film_model or getattr(b, "film_model", "short")
         if kind == "fdm":
-            from .reynolds import FdmGrid, film_equilibrium_fdm, ring_equilibrium_fdm
+            from frbenv.films.fdm import FdmGrid, film_equilibrium_fdm, ring_equilibrium_fdm
             grid = FdmGrid(*model.fdm_grid)
             if isinstance(b, FloatingRingBearing):
                 out.append(ring_equilibrium_fdm(b, design.oil, speed_rpm, load, ring_speed_ratio=model.ring_speed_ratio,

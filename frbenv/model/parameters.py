@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
-from .design import Design, FloatingRingBearing
+from frbenv.model.design import Design, FloatingRingBearing
 
 
 @dataclass(frozen=True)

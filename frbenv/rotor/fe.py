@@ -20,9 +20,9 @@ from typing import Mapping
 
 import numpy as np
 
-from .design import Design, Disk, FluidFilmBearing, LinearBearing, Material, ShaftElement
-from .errors import DesignError
-from .units import GRAVITY_M_S2
+from frbenv.model.design import Design, Disk, FluidFilmBearing, LinearBearing, Material, ShaftElement
+from frbenv.model.errors import DesignError
+from frbenv.model.units import GRAVITY_M_S2
 
 DOF_PER_NODE = 4
 # local element DOFs of the x–z plane (x1, θy1, x2, θy2) and the y–z plane (y1, θx1, y2, θx2)

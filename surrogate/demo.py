@@ -10,7 +10,7 @@
 
 Application layer, like the CLI: it drives the physics core (frbenv) and the search loops
 (``surrogate``, imported on use). Every evaluation goes into ``OUT/evaluations.db``
-(:class:`frbenv.store.EvaluationStore`), so a re-run — or a run resumed after a kill — reads back
+(:class:`frbenv.infra.store.EvaluationStore`), so a re-run — or a run resumed after a kill — reads back
 what was already computed instead of recomputing it.
 """
 from __future__ import annotations
@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .design import Design, load_design
-from .parameters import PARAMETERS
+from frbenv.model.design import Design, load_design
+from frbenv.model.parameters import PARAMETERS
 
 __all__ = ["DemoSettings", "QUICK", "run_demo"]
 
@@ -89,7 +89,7 @@ class _Log:
 
 def _linear_objective(design: Design, speed_rpm: float, store, campaign: str):
     """x = (inner, outer) → min log dec at ``speed_rpm``, every evaluation stored."""
-    from .linear import evaluate_point
+    from frbenv.linear import evaluate_point
 
     def objective(x) -> float:
         values = {"inner": float(x[0]), "outer": float(x[1])}
@@ -123,12 +123,13 @@ def run_demo(out_dir="frb-demo", design: Design | None = None, settings: DemoSet
     import matplotlib.pyplot as plt
     import surrogate
 
-    from . import plots, plots_runup
-    from .linear import logdec_map, warm_up
-    from .runup import RunUp
-    from .runup_batch import RunUpSettings, run_runups
-    from .spectra import displacement_envelope
-    from .store import EvaluationStore
+    from frbenv import plots
+    from frbenv.plots import runup as plots_runup
+    from frbenv.linear import logdec_map, warm_up
+    from frbenv.nonlinear.runup import RunUp
+    from frbenv.evaluation.runups import RunUpSettings, run_runups
+    from frbenv.signal.spectra import displacement_envelope
+    from frbenv.infra.store import EvaluationStore
 
     import warnings
 
@@ -156,7 +157,7 @@ def run_demo(out_dir="frb-demo", design: Design | None = None, settings: DemoSet
         inner = np.linspace(*INNER_RANGE, s.grid)
         outer = np.linspace(*OUTER_RANGE, s.grid)
         cached = out / "logdec_map.npz"
-        from .linear import LogDecMap
+        from frbenv.linear import LogDecMap
         lmap = None
         if cached.exists():
             old = LogDecMap.load(cached)

@@ -1,15 +1,15 @@
 """Resumable campaigns: a batch of evaluations persisted in the store as they finish.
 
-:func:`run_campaign` looks every item up in the :class:`~frbenv.store.EvaluationStore`
-first (by :func:`~frbenv.store.evaluation_key` of what ``key_fn`` returns), runs only the
-missing ones through :func:`~frbenv.parallel.run_tasks`, writes each result the moment it
+:func:`run_campaign` looks every item up in the :class:`~frbenv.infra.store.EvaluationStore`
+first (by :func:`~frbenv.infra.store.evaluation_key` of what ``key_fn`` returns), runs only the
+missing ones through :func:`~frbenv.infra.parallel.run_tasks`, writes each result the moment it
 arrives, and returns all results in input order. Killed at any point and started again with
 the same arguments, it recomputes nothing that was stored. ``frb map --store``,
 ``frb optimize --store --resume`` and run-up batches use it.
 
 Usage
 -----
->>> from frbenv.campaign import run_campaign
+>>> from frbenv.infra.campaign import run_campaign
 >>> def point(item):                                   # module level: workers import it
 ...     inner, outer = item
 ...     return {"min_logdec": min_logdec(design.with_clearances(inner=inner, outer=outer))}
@@ -29,8 +29,8 @@ import socket
 import time
 from typing import Any, Callable, Iterable
 
-from frbenv.parallel import TaskError, run_tasks
-from frbenv.store import EvaluationStore, Outcome, _roundtrip, evaluation_key
+from frbenv.infra.parallel import TaskError, run_tasks
+from frbenv.infra.store import EvaluationStore, Outcome, _roundtrip, evaluation_key
 
 __all__ = ["run_campaign"]
 
@@ -72,17 +72,17 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
     items : iterable
         Inputs of ``fn``.
     fn : callable
-        ``fn(item) -> metrics`` (JSON-able) or an :class:`~frbenv.store.Outcome`; runs in
+        ``fn(item) -> metrics`` (JSON-able) or an :class:`~frbenv.infra.store.Outcome`; runs in
         worker processes when ``workers > 1`` or ``dask`` is given (see
-        :func:`~frbenv.parallel.run_tasks`).
+        :func:`~frbenv.infra.parallel.run_tasks`).
     store_path : str, os.PathLike or EvaluationStore
         The store file (opened and closed here) or an open store.
     key_fn : callable
         ``key_fn(item) -> (design, fidelity, settings)``: what identifies the evaluation.
-        The key is :func:`~frbenv.store.evaluation_key` of that triple, so an item already
+        The key is :func:`~frbenv.infra.store.evaluation_key` of that triple, so an item already
         evaluated by any campaign in the file is reused.
     workers, dask, progress, initializer, chunksize, start_method
-        As for :func:`~frbenv.parallel.run_tasks` (one result is persisted per arrival;
+        As for :func:`~frbenv.infra.parallel.run_tasks` (one result is persisted per arrival;
         chunksize > 1 persists a chunk at a time).
     method : str
         How the items were chosen (``"grid"``, ``"bo"``, ...), recorded with the campaign.
@@ -100,7 +100,7 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
 
     Raises
     ------
-    frbenv.parallel.TaskError
+    frbenv.infra.parallel.TaskError
         When an evaluation raised; everything that finished before is in the store.
     """
     items = list(items)

@@ -19,7 +19,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
-from .errors import DesignError
+from frbenv.model.errors import DesignError
 
 BASELINE = "baseline"
 
@@ -82,8 +82,8 @@ class FloatingRingBearing:
     ring_mass_kg: float | None = None
     ring_polar_inertia_kgm2: float | None = None
     ring_density_kg_m3: float = 8800.0   # bronze
-    film_model: str = "short"            # "short" (closed form) | "fdm" (frbenv.reynolds)
-    feed: Any = None                     # frbenv.reynolds.BearingFeed (the optional [bearing.feed] table)
+    film_model: str = "short"            # "short" (closed form) | "fdm" (frbenv.films.fdm)
+    feed: Any = None                     # frbenv.model.feed.BearingFeed (the optional [bearing.feed] table)
     type: str = field(default="floating_ring", init=False)
 
     @property
@@ -377,7 +377,7 @@ def _bearing(ctx: _Ctx, i: int, raw: Any) -> Bearing:
         if t.get("film_model", "short") not in ("short", "fdm"):
             raise ctx.fail(where, f"field 'film_model' must be 'short' or 'fdm', got {t['film_model']!r}")
         if "feed" in t:
-            from .reynolds import bearing_feed_from_table, check_bearing_feed
+            from frbenv.model.feed import bearing_feed_from_table, check_bearing_feed
             try:
                 t["feed"] = bearing_feed_from_table(t["feed"], where="feed")
                 b = FloatingRingBearing(**t)
@@ -414,7 +414,7 @@ def _oil(ctx: _Ctx, raw: Any) -> Oil:
     if len(given) != 1:
         raise ctx.fail(where, f"give exactly one of 'grade', 'vogel', 'walther' (got {given or 'none'})")
     if "grade" in t:
-        from .oil import GRADES
+        from frbenv.model.oil import GRADES
         if t["grade"] not in GRADES:
             raise ctx.fail(where, f"field 'grade': unknown oil grade {t['grade']!r} "
                            f"(known: {', '.join(sorted(GRADES))})")

@@ -1,12 +1,12 @@
 """Batches of nonlinear run-ups over clearance points: local worker processes or Dask, persisted.
 
-:func:`run_runups` evaluates :func:`frbenv.runup.simulate` at each ``(inner, outer)`` clearance
+:func:`run_runups` evaluates :func:`frbenv.nonlinear.runup.simulate` at each ``(inner, outer)`` clearance
 multiplier pair, writes each run's NPZ into ``out_dir`` and its summary metrics into the evaluation
-store the moment it finishes (:func:`frbenv.campaign.run_campaign`), so a batch killed half-way
+store the moment it finishes (:func:`frbenv.infra.campaign.run_campaign`), so a batch killed half-way
 resumes without recomputing what finished. The same call runs in this process, on ``workers``
 local processes or on a Dask cluster (``dask="local"`` or a scheduler address)::
 
-    >>> from frbenv.runup_batch import RunUpSettings, run_runups
+    >>> from frbenv.evaluation.runups import RunUpSettings, run_runups
     >>> rows = run_runups(design, [(1.0, 1.0), (1.2, 0.9)], RunUpSettings(duration_s=2.0),
     ...                   out_dir="runs", store="runs/evaluations.db", workers=2)   # doctest: +SKIP
     >>> rows[0]["top_speed_pp_um"], rows[0]["npz"]                                # doctest: +SKIP
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .design import Design
+from frbenv.model.design import Design
 
 __all__ = ["RunUpSettings", "RunUpTask", "run_runups", "runup_metrics"]
 
@@ -59,7 +59,7 @@ def runup_metrics(run, stop_rpm: float, *, station: str = "compressor_nose", top
 
     A run that touched (contact) has ``top_speed_pp_um = inf``: it never reached top speed intact.
     """
-    from .spectra import displacement_envelope
+    from frbenv.signal.spectra import displacement_envelope
     env = displacement_envelope(run.t_s, run.speed_rpm, run.displacement(station, "x"), n_bins=60)
     top = env.speed_rpm >= top_band * stop_rpm
     amp = float(np.mean(env.peak_to_peak_um[top])) if run.contact is None and np.any(top) else math.inf
@@ -79,8 +79,8 @@ class RunUpTask:
     out_dir: str
 
     def __call__(self, item):
-        from .runup import simulate
-        from .store import Outcome
+        from frbenv.nonlinear.runup import simulate
+        from frbenv.infra.store import Outcome
         name, inner, outer = item
         s = self.settings
         stop = float(s.stop_rpm or self.design.max_speed_rpm)
@@ -95,8 +95,8 @@ class RunUpTask:
 
 def _warm_up() -> None:
     """Compile (or load from the numba cache) the run-up kernels once per worker process."""
-    from .design import load_design
-    from .runup import simulate
+    from frbenv.model.design import load_design
+    from frbenv.nonlinear.runup import simulate
     d = load_design()
     simulate(d, 50_000, 50_000, 2e-4, unbalance_scale=0.0)
 
@@ -120,7 +120,7 @@ def run_runups(design: Design, points, settings: RunUpSettings = RunUpSettings()
     names : sequence of str, optional
         File stems (default ``P1, P2, ...``).
     workers, dask, progress
-        As for :func:`frbenv.parallel.run_tasks`.
+        As for :func:`frbenv.infra.parallel.run_tasks`.
 
     Returns
     -------
@@ -128,8 +128,8 @@ def run_runups(design: Design, points, settings: RunUpSettings = RunUpSettings()
         Per point, in order: :func:`runup_metrics` plus ``npz`` (path of the run). When a stored
         run's NPZ has gone missing it is recomputed.
     """
-    from .campaign import run_campaign
-    from .store import EvaluationStore, evaluation_key
+    from frbenv.infra.campaign import run_campaign
+    from frbenv.infra.store import EvaluationStore, evaluation_key
 
     pts = [(float(a), float(b)) for a, b in points]
     for a, b in pts:

@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .design import Design, FloatingRingBearing
-from .rotor import DOF_PER_NODE
-from .units import RAD_S_TO_HZ
+from frbenv.model.design import Design, FloatingRingBearing
+from frbenv.rotor import DOF_PER_NODE
+from frbenv.model.units import RAD_S_TO_HZ
 
 SHAPES = ("cylindrical", "conical", "bending", "ring")
 BENDING_RESIDUAL = 0.35   # rigid-line fit residual (fraction of shaft amplitude) above which a mode is 'bending'
@@ -40,7 +40,7 @@ class Stability:
     vectors: np.ndarray          # complex (n_dof, n_modes)
     ring: np.ndarray = field(default_factory=lambda: np.array([], dtype=object))  # bearing name of ring modes, else ""
     band_hz: tuple[float, float] | None = None   # modes counted by min_logdec; None: (1 Hz, running speed]
-    equilibria: tuple = ()       # FRB equilibria used (frbenv.frb.RingEquilibrium), one per FRB
+    equilibria: tuple = ()       # FRB equilibria used (frbenv.films.ring.RingEquilibrium), one per FRB
 
     @property
     def speed_hz(self) -> float:
@@ -220,7 +220,7 @@ def modal(design: Design, speed_rpm: float, *, band_hz: tuple[float, float] | No
           max_frequency_hz: float = math.inf) -> Stability:
     """Damped modes of the rotor on its bearings at ``speed_rpm`` (linear bearings, and floating
     rings on their linearised films); :func:`stability` on the full (unreduced) FE model."""
-    from .linear_system import LinearModel
+    from frbenv.linear.system import LinearModel
     return stability(design, speed_rpm, band_hz=band_hz, max_frequency_hz=max_frequency_hz,
                      model=LinearModel(reduce=False))
 
@@ -242,10 +242,10 @@ def stability(design: Design, speed_rpm: float, *, band_hz: tuple[float, float] 
     """Linear stability of the rotor–bearing system at ``speed_rpm``.
 
     Floating ring bearings enter as ring masses on their linearised films at the equilibrium of
-    that speed (see :mod:`frbenv.linear_system` for the model and its switches ``model``).
-    ``frozen`` (from :func:`frbenv.linear_system.prepare`) skips the speed-independent assembly.
+    that speed (see :mod:`frbenv.linear.system` for the model and its switches ``model``).
+    ``frozen`` (from :func:`frbenv.linear.system.prepare`) skips the speed-independent assembly.
     """
-    from .linear_system import LinearModel, system_matrices
+    from frbenv.linear.system import LinearModel, system_matrices
     speed_rpm = _check_speed(speed_rpm)
     M, C, K, E, node_z_m, equilibria = system_matrices(design, speed_rpm, model or LinearModel(), frozen)
     return _solve(design, speed_rpm, M, C, K, E, node_z_m, band_hz, max_frequency_hz, equilibria)
@@ -450,11 +450,11 @@ def point_metrics(result: Stability) -> PointMetrics:
 
 def evaluate_point(design: Design, values: dict, speed_rpm: float, *, band_hz=None, model=None,
                    frozen=None) -> PointMetrics:
-    """Linear metrics of ``design`` with the named parameters ``values`` applied (frbenv.parameters)."""
+    """Linear metrics of ``design`` with the named parameters ``values`` applied (frbenv.model.parameters)."""
     import dataclasses as _dc
 
-    from .linear_system import prepare
-    from .parameters import apply_parameters
+    from frbenv.linear.system import prepare
+    from frbenv.model.parameters import apply_parameters
     point = apply_parameters(design, values)
     if frozen is None:
         frozen = prepare(point, model) if model is not None else prepare(point)
@@ -465,7 +465,7 @@ def evaluate_point(design: Design, values: dict, speed_rpm: float, *, band_hz=No
 
 def _map_row(task) -> list[PointMetrics]:
     design, x_name, y_name, xv, ys, speed_rpm, band_hz, model = task
-    from .linear_system import prepare
+    from frbenv.linear.system import prepare
     frozen = prepare(design) if model is None else prepare(design, model)   # speed/clearance independent
     return [evaluate_point(design, {x_name: xv, y_name: yv}, speed_rpm, band_hz=band_hz, model=model, frozen=frozen)
             for yv in ys]
@@ -479,7 +479,7 @@ def _map_row_records(task) -> list[dict]:
 
 def warm_up() -> None:
     """Compile (or load from cache) the numba film kernels once in this process."""
-    from .design import load_design
+    from frbenv.model.design import load_design
     d = load_design()
     stability(d, 0.5 * d.max_speed_rpm)
 
@@ -492,14 +492,14 @@ def logdec_map(design: Design, inner=None, outer=None, speed_rpm: float | None =
     multipliers) at ``speed_rpm`` (default: the design's top speed).
 
     ``workers`` > 1 runs rows in worker processes (one BLAS thread each); ``dask`` = "local" or a
-    scheduler address runs them on Dask (frbenv.parallel). ``store`` (a path or an
-    :class:`~frbenv.store.EvaluationStore`) persists every row as it finishes (fidelity
+    scheduler address runs them on Dask (frbenv.infra.parallel). ``store`` (a path or an
+    :class:`~frbenv.infra.store.EvaluationStore`) persists every row as it finishes (fidelity
     ``"linear-map-row"``) and reads back rows already there: an interrupted map resumes.
     """
     import time
 
-    from .parallel import run_tasks
-    from .parameters import PARAMETERS
+    from frbenv.infra.parallel import run_tasks
+    from frbenv.model.parameters import PARAMETERS
     x = np.asarray(inner if x is None else x, dtype=float)
     y = np.asarray(outer if y is None else y, dtype=float)
     for name, arr in ((x_name, x), (y_name, y)):
@@ -519,7 +519,7 @@ def logdec_map(design: Design, inner=None, outer=None, speed_rpm: float | None =
     else:
         import dataclasses as _dc
 
-        from .campaign import run_campaign
+        from frbenv.infra.campaign import run_campaign
         settings = {"speed_rpm": speed, "band_hz": None if band_hz is None else list(band_hz),
                     "model": None if model is None else _dc.asdict(model)}
 

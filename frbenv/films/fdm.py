@@ -1,12 +1,12 @@
 """Finite-length Reynolds film by finite differences: the second film model (``film_model="fdm"``).
 
-Same conventions and call shape as :func:`frbenv.films.short_bearing_force` (DESIGN.md §2,
+Same conventions and call shape as :func:`frbenv.films.short.short_bearing_force` (DESIGN.md §2,
 VALIDATION.md §1): the journal centre at (x, y) relative to the bearing centre, moving at
 (ẋ, ẏ); journal surface spinning at Ω_j, bearing surface at Ω_b; h(θ) = c − x cosθ − y sinθ; the
 force returned is the force of the film ON THE JOURNAL, F = −R ∫∫ p (cosθ, sinθ) dz dθ. Pressures
 are gauge (ambient = 0).
 
-Model (numerics in :mod:`frbenv.reynolds_kernels`)::
+Model (numerics in :mod:`frbenv.films.fdm_kernels`)::
 
     1/R² ∂θ(h³ ∂θ p) + ∂z(h³ ∂z p) = 6 μ (Ω_j + Ω_b) ∂θ h + 12 μ ∂t h
 
@@ -52,10 +52,13 @@ from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
-from . import reynolds_kernels as rk
+from frbenv.films import fdm_kernels as rk
+from frbenv.model.feed import (OIL_DENSITY_KG_M3, BearingFeed, Feed, _num, bearing_feed_from_table,  # noqa: F401
+                               check_bearing_feed, check_feed_geometry, feed_from_table, inner_supply_pressure_pa,
+                               supply_pressure_pa)
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .frb import FilmState
+    from frbenv.films.ring import FilmState
 
 __all__ = [
     "Feed",
@@ -83,119 +86,6 @@ __all__ = [
 FILM_MODELS = ("short", "fdm")
 
 CAVITATION_MODELS = {"none": rk.CAV_NONE, "gumbel": rk.CAV_GUMBEL, "reynolds": rk.CAV_REYNOLDS}
-
-#: Default oil density for the centrifugal head, kg/m³ (mineral oil near 100 °C).
-OIL_DENSITY_KG_M3 = 850.0
-
-
-# ---------------------------------------------------------------------------------------------
-# inputs
-@dataclass(frozen=True)
-class Feed:
-    """Oil feed of a film at its mid-plane (the ``feed`` table of a bearing).
-
-    ``type`` "holes": ``n_holes`` round holes of ``hole_diameter_m``, the first at ``angle_deg``
-    (from +x toward +y, in the bearing surface's frame), the others equally spaced. ``type``
-    "groove": a circumferential groove of axial width ``groove_width_m`` (0: a line source).
-    ``pressure_pa``: gauge supply pressure; None takes the oil's ``inlet_pressure_pa``.
-    """
-
-    type: str
-    n_holes: int = 0
-    hole_diameter_m: float = 0.0
-    angle_deg: float = 0.0
-    pressure_pa: float | None = None
-    groove_width_m: float = 0.0
-
-    def __post_init__(self):
-        _check_feed(self, "feed")
-
-
-def _num(where, key, v, *, positive=False, nonneg=False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{where}: {key} must be a number, got {type(v).__name__} {v!r}")
-    v = float(v)
-    if not math.isfinite(v):
-        raise ValueError(f"{where}: {key} must be finite, got {v!r}")
-    if positive and not v > 0.0:
-        raise ValueError(f"{where}: {key} must be > 0, got {v!r}")
-    if nonneg and not v >= 0.0:
-        raise ValueError(f"{where}: {key} must be >= 0, got {v!r}")
-    return v
-
-
-def _check_feed(feed: Feed, where: str) -> None:
-    if feed.type not in ("holes", "groove"):
-        raise ValueError(f"{where}: type must be 'holes' or 'groove', got {feed.type!r}")
-    if feed.type == "holes":
-        if isinstance(feed.n_holes, bool) or not isinstance(feed.n_holes, (int, np.integer)):
-            raise ValueError(f"{where}: n_holes must be an integer, got {feed.n_holes!r}")
-        if feed.n_holes < 1:
-            raise ValueError(f"{where}: n_holes must be >= 1 for type 'holes', got {feed.n_holes}")
-        _num(where, "hole_diameter_m", feed.hole_diameter_m, positive=True)
-    else:
-        _num(where, "groove_width_m", feed.groove_width_m, nonneg=True)
-    _num(where, "angle_deg", feed.angle_deg)
-    if feed.pressure_pa is not None:
-        _num(where, "pressure_pa", feed.pressure_pa, nonneg=True)
-
-
-_FEED_KEYS = {"type", "n_holes", "hole_diameter_m", "angle_deg", "pressure_pa", "groove_width_m"}
-
-
-def feed_from_table(table: Mapping[str, Any], where: str = "[bearing.feed]") -> Feed:
-    """A :class:`Feed` from a TOML table; unknown keys and bad values raise naming ``where``."""
-    if not isinstance(table, Mapping):
-        raise ValueError(f"{where}: must be a table, got {type(table).__name__}")
-    unknown = set(table) - _FEED_KEYS
-    if unknown:
-        raise ValueError(f"{where}: unknown field(s) {sorted(unknown)} "
-                         f"(allowed: {', '.join(sorted(_FEED_KEYS))})")
-    if "type" not in table:
-        raise ValueError(f"{where}: missing field 'type' ('holes' or 'groove')")
-    kind = table["type"]
-    if kind == "holes":
-        for key in ("n_holes", "hole_diameter_m"):
-            if key not in table:
-                raise ValueError(f"{where}: missing field {key!r} for type 'holes'")
-    kw = {k: table[k] for k in _FEED_KEYS if k in table}
-    try:
-        return Feed(**kw)
-    except (TypeError, ValueError) as exc:
-        msg = str(exc).removeprefix("feed: ")
-        raise type(exc)(f"{where}: {msg}") from None
-
-
-def supply_pressure_pa(feed: Feed | None, oil=None) -> float:
-    """Supply pressure of a feed: its ``pressure_pa``, else the oil's ``inlet_pressure_pa``, Pa."""
-    if feed is None:
-        return 0.0
-    if feed.pressure_pa is not None:
-        return float(feed.pressure_pa)
-    if oil is None:
-        return 0.0
-    return float(getattr(oil, "inlet_pressure_pa", 0.0) or 0.0)
-
-
-def inner_supply_pressure_pa(supply_pa: float, ring_speed_rad_s: float, ring_outer_radius_m: float,
-                             ring_bore_radius_m: float, density_kg_m3: float = OIL_DENSITY_KG_M3
-                             ) -> float:
-    """Supply pressure at the ring bore after the radial holes of a spinning ring, Pa.
-
-    p_i = max(0, p_supply − ½ ρ Ω_r² (R_o² − R_i²)): the oil column in the holes turns with the
-    ring, so its pressure rises outward by the centrifugal head; the inner film sees less (and is
-    starved when the head exceeds the supply: floored at ambient).
-    """
-    p = _num("inner_supply_pressure_pa", "supply_pa", supply_pa, nonneg=True)
-    w = _num("inner_supply_pressure_pa", "ring_speed_rad_s", ring_speed_rad_s)
-    ro = _num("inner_supply_pressure_pa", "ring_outer_radius_m", ring_outer_radius_m, positive=True)
-    ri = _num("inner_supply_pressure_pa", "ring_bore_radius_m", ring_bore_radius_m, positive=True)
-    rho = _num("inner_supply_pressure_pa", "density_kg_m3", density_kg_m3, positive=True)
-    if ro <= ri:
-        raise ValueError(f"inner_supply_pressure_pa: ring_outer_radius_m ({ro}) must exceed "
-                         f"ring_bore_radius_m ({ri})")
-    return max(0.0, p - 0.5 * rho * w * w * (ro * ro - ri * ri))
-
 
 @dataclass(frozen=True)
 class FdmGrid:
@@ -294,7 +184,7 @@ def make_grid(grid: FdmGrid = DEFAULT_GRID, feed: Feed | None = None, *,
               cavitation: str = "gumbel", cavitation_pressure_pa: float = 0.0,
               tol: float = 1e-6, max_iter: int = 5000, omega_sor: float | None = None
               ) -> np.ndarray:
-    """Packed float64 grid for :func:`frbenv.reynolds_kernels.fdm_film` (cached, read-only).
+    """Packed float64 grid for :func:`frbenv.films.fdm_kernels.fdm_film` (cached, read-only).
 
     ``tol``: (P)SOR stops when the largest update ≤ tol × the largest |p|. ``omega_sor``: SOR
     factor in (0, 2); None: the optimum of the constant-coefficient problem.
@@ -320,7 +210,7 @@ def make_grid(grid: FdmGrid = DEFAULT_GRID, feed: Feed | None = None, *,
 
 
 def new_buffers(packed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(p, work, mask) arrays for :func:`frbenv.reynolds_kernels.fdm_film` on ``packed``."""
+    """(p, work, mask) arrays for :func:`frbenv.films.fdm_kernels.fdm_film` on ``packed``."""
     nth = int(packed[rk.G_NTH])
     nzn = int(packed[rk.G_NZ]) + 1
     return np.zeros((nth, nzn)), np.zeros((rk.N_COLS + 4, nth)), np.zeros((nth, nzn))
@@ -375,21 +265,6 @@ def _film_args(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, c
     return vals
 
 
-def _check_geometry(feed, length, radius, grid: FdmGrid):
-    if feed is None:
-        return
-    if feed.type == "holes":
-        if feed.hole_diameter_m >= length:
-            raise ValueError(f"feed: hole_diameter_m ({feed.hole_diameter_m}) must be smaller than "
-                             f"the film length ({length})")
-        if feed.n_holes * feed.hole_diameter_m >= 2.0 * math.pi * radius:
-            raise ValueError(f"feed: {feed.n_holes} holes of {feed.hole_diameter_m} m do not fit "
-                             f"on the circumference 2πR = {2 * math.pi * radius} m")
-    elif feed.groove_width_m >= length:
-        raise ValueError(f"feed: groove_width_m ({feed.groove_width_m}) must be smaller than the "
-                         f"film length ({length})")
-
-
 def _nodes(packed, length):
     nth = int(packed[rk.G_NTH])
     n = int(packed[rk.G_NZ])
@@ -416,7 +291,7 @@ def solve_film(x: float, y: float, vx: float, vy: float, omega_journal: float,
     Parameters
     ----------
     x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short_bearing_force` (m, m/s, rad/s, Pa s, m).
+        As in :func:`frbenv.films.short.short_bearing_force` (m, m/s, rad/s, Pa s, m).
     grid : FdmGrid
         Finite-difference grid (default 48 × 12, mid-plane mirror).
     feed : Feed, optional
@@ -437,7 +312,7 @@ def solve_film(x: float, y: float, vx: float, vy: float, omega_journal: float,
     p0 : array (n_θ, n_levels), optional
         Initial iterate (warm start), e.g. ``previous.pressure_pa``; None: the direct solve.
     raise_on_fail : bool
-        Raise :class:`frbenv.errors.ConvergenceError` if (P)SOR reaches ``max_iter``.
+        Raise :class:`frbenv.model.errors.ConvergenceError` if (P)SOR reaches ``max_iter``.
 
     Returns
     -------
@@ -449,7 +324,7 @@ def solve_film(x: float, y: float, vx: float, vy: float, omega_journal: float,
     if not math.hypot(args[0], args[1]) < args[9]:
         raise ValueError(f"solve_film: eccentricity ratio must be < 1 (the film closes), got "
                          f"{math.hypot(args[0], args[1]) / args[9]!r}")
-    _check_geometry(feed, args[8], args[7], grid)
+    check_feed_geometry(feed, args[8], args[7])
     packed = make_grid(grid, feed, cavitation=cavitation,
                        cavitation_pressure_pa=cavitation_pressure_pa, tol=tol, max_iter=max_iter,
                        omega_sor=omega_sor)
@@ -470,7 +345,7 @@ def solve_film(x: float, y: float, vx: float, vy: float, omega_journal: float,
     if status == rk.BAD_INPUT:      # pragma: no cover - inputs are checked above
         raise ValueError("reynolds film: non-finite input")
     if status == rk.NOT_CONVERGED and raise_on_fail:
-        from .errors import ConvergenceError
+        from frbenv.model.errors import ConvergenceError
         raise ConvergenceError(f"reynolds film: (P)SOR did not converge in {max_iter} iterations "
                                f"(tol {tol}); raise max_iter or check the state "
                                f"(ε = {math.hypot(x, y) / clearance:.4f})", last=p.copy())
@@ -502,7 +377,7 @@ class _Film:
                  max_iter, omega_sor):
         self.wj, self.wb = float(omega_journal), float(omega_bearing)
         self.mu, self.r, self.l, self.c = mu, radius, length, clearance
-        _check_geometry(feed, length, radius, grid)
+        check_feed_geometry(feed, length, radius)
         self.packed = make_grid(grid, feed, cavitation=cavitation,
                                 cavitation_pressure_pa=cavitation_pressure_pa, tol=tol,
                                 max_iter=max_iter, omega_sor=omega_sor)
@@ -526,7 +401,7 @@ class _Film:
         self.evaluations += 1
         self.iterations += out[6]
         if out[7] != rk.OK:
-            from .errors import ConvergenceError
+            from frbenv.model.errors import ConvergenceError
             raise ConvergenceError(f"reynolds film: (P)SOR did not converge at x={x!r}, y={y!r}, "
                                    f"vx={vx!r}, vy={vy!r}", last=self.p.copy())
         return out
@@ -603,7 +478,7 @@ def film_coefficients_fdm(x_m: float, y_m: float, omega_journal: float, omega_be
                           rel_step: float = 1e-4, **options) -> tuple[np.ndarray, np.ndarray]:
     """Stiffness and damping of the FDM film about a static journal position.
 
-    The counterpart of :func:`frbenv.frb.film_coefficients`: ΔF = −K Δq − C Δq̇ at (x, y) with
+    The counterpart of :func:`frbenv.films.ring.film_coefficients`: ΔF = −K Δq − C Δq̇ at (x, y) with
     the journal at rest, K = −∂F/∂q, C = −∂F/∂q̇ by central differences (see
     :func:`fdm_force_jacobian`).
 
@@ -628,7 +503,7 @@ def film_equilibrium_fdm(load_n, omega_journal: float, omega_bearing: float, mu:
                          **options) -> "FilmState":
     """Static equilibrium of one FDM film under ``load_n`` and its K, C.
 
-    The counterpart of :func:`frbenv.frb.film_equilibrium` (same :class:`frbenv.frb.FilmState`):
+    The counterpart of :func:`frbenv.films.ring.film_equilibrium` (same :class:`frbenv.films.ring.FilmState`):
     Newton on the journal position with the finite-difference Jacobian (backtracking keeps
     ε < 0.995), from the short-bearing equilibrium (or ``start_m``), until
     |F + load| ≤ ``force_tol`` × |load| (+ 1e-12 N).
@@ -638,7 +513,7 @@ def film_equilibrium_fdm(load_n, omega_journal: float, omega_bearing: float, mu:
     load_n : (float, float)
         Static load on the journal, N; the film force balances it.
     omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short_bearing_force`; ω̄ = Ω_j + Ω_b must be > 0.
+        As in :func:`frbenv.films.short.short_bearing_force`; ω̄ = Ω_j + Ω_b must be > 0.
     pressure_torque : bool
         Include −½(r × F)_z in the torques.
     rel_step : float
@@ -653,7 +528,7 @@ def film_equilibrium_fdm(load_n, omega_journal: float, omega_bearing: float, mu:
     ConvergenceError
         Newton did not reach the tolerance in ``max_newton`` steps.
     """
-    from .frb import film_equilibrium
+    from frbenv.films.ring import film_equilibrium
 
     a = np.asarray(load_n, dtype=float)
     if a.shape != (2,) or not np.all(np.isfinite(a)):
@@ -694,119 +569,10 @@ def _vec(v, name):
     return float(a[0]), float(a[1])
 
 
-# ---------------------------------------------------------------------------------------------
-# floating ring bearings: the [bearing.feed] table and the ring equilibrium
-@dataclass(frozen=True)
-class BearingFeed:
-    """Oil feed of a floating ring bearing (the optional ``feed`` table of ``[[bearing]]``).
-
-    ``outer``: feed of the outer film from the housing (holes fixed in the housing, or a groove);
-    ``inner``: feed of the inner film through the ring (holes fixed in the ring, or a groove in
-    its bore). ``pressure_pa``: gauge supply pressure of both (a film's own ``pressure_pa``
-    overrides it); None takes the oil's ``inlet_pressure_pa``. ``ring_centrifugal``: the inner
-    supply is lowered by the centrifugal head of the spinning ring's radial holes
-    (:func:`inner_supply_pressure_pa`, density ``oil_density_kg_m3``).
-    """
-
-    inner: Feed | None = None
-    outer: Feed | None = None
-    pressure_pa: float | None = None
-    ring_centrifugal: bool = True
-    oil_density_kg_m3: float = OIL_DENSITY_KG_M3
-
-    def __post_init__(self):
-        for key in ("inner", "outer"):
-            v = getattr(self, key)
-            if v is not None and not isinstance(v, Feed):
-                raise TypeError(f"feed: {key} must be a Feed or None, got {type(v).__name__}")
-        if self.pressure_pa is not None:
-            _num("feed", "pressure_pa", self.pressure_pa, nonneg=True)
-        if not isinstance(self.ring_centrifugal, bool):
-            raise ValueError(f"feed: ring_centrifugal must be true or false, got {self.ring_centrifugal!r}")
-        _num("feed", "oil_density_kg_m3", self.oil_density_kg_m3, positive=True)
-
-    def supply_pa(self, film: str, oil=None) -> float:
-        """Supply pressure at the feed of ``film`` ("inner"/"outer") before any centrifugal head, Pa."""
-        f = getattr(self, film)
-        if f is not None and f.pressure_pa is not None:
-            return float(f.pressure_pa)
-        if self.pressure_pa is not None:
-            return float(self.pressure_pa)
-        return float(getattr(oil, "inlet_pressure_pa", 0.0) or 0.0) if oil is not None else 0.0
-
-    def to_dict(self) -> dict:
-        """Plain data in the layout of the TOML table (defaults and None left out)."""
-        out: dict[str, Any] = {}
-        if self.pressure_pa is not None:
-            out["pressure_pa"] = float(self.pressure_pa)
-        if not self.ring_centrifugal:
-            out["ring_centrifugal"] = False
-        if self.oil_density_kg_m3 != OIL_DENSITY_KG_M3:
-            out["oil_density_kg_m3"] = float(self.oil_density_kg_m3)
-        for key in ("inner", "outer"):
-            f = getattr(self, key)
-            if f is None:
-                continue
-            d: dict[str, Any] = {"type": f.type}
-            if f.type == "holes":
-                d["n_holes"] = int(f.n_holes)
-                d["hole_diameter_m"] = float(f.hole_diameter_m)
-            elif f.groove_width_m:
-                d["groove_width_m"] = float(f.groove_width_m)
-            if f.angle_deg:
-                d["angle_deg"] = float(f.angle_deg)
-            if f.pressure_pa is not None:
-                d["pressure_pa"] = float(f.pressure_pa)
-            out[key] = d
-        return out
-
-
-_BEARING_FEED_KEYS = {"inner", "outer", "pressure_pa", "ring_centrifugal", "oil_density_kg_m3"}
-
-
-def bearing_feed_from_table(table: Mapping[str, Any], where: str = "[bearing.feed]") -> BearingFeed:
-    """A :class:`BearingFeed` from the ``feed`` table of a floating ring bearing.
-
-    Raises ValueError/TypeError naming ``where`` and the field for unknown keys or bad values.
-    """
-    if not isinstance(table, Mapping):
-        raise ValueError(f"{where}: must be a table, got {type(table).__name__}")
-    unknown = set(table) - _BEARING_FEED_KEYS
-    if unknown:
-        raise ValueError(f"{where}: unknown field(s) {sorted(unknown)} "
-                         f"(allowed: {', '.join(sorted(_BEARING_FEED_KEYS))})")
-    kw: dict[str, Any] = {}
-    for key in ("inner", "outer"):
-        if key in table:
-            kw[key] = feed_from_table(table[key], f"{where}.{key}")
-    for key in ("pressure_pa", "ring_centrifugal", "oil_density_kg_m3"):
-        if key in table:
-            kw[key] = table[key]
-    try:
-        return BearingFeed(**kw)
-    except (TypeError, ValueError) as exc:
-        msg = str(exc).removeprefix("feed: ")
-        raise type(exc)(f"{where}: {msg}") from None
-
-
-def check_bearing_feed(bearing, where: str = "feed") -> None:
-    """Raise ValueError if a feed does not fit its film (hole or groove wider than the film)."""
-    feed = getattr(bearing, "feed", None)
-    if feed is None:
-        return
-    for key, length, radius in (("inner", bearing.inner_length_m, bearing.journal_radius_m),
-                                ("outer", bearing.outer_length_m, bearing.ring_outer_radius_m)):
-        f = getattr(feed, key)
-        try:
-            _check_geometry(f, length, radius, DEFAULT_GRID)
-        except ValueError as exc:
-            raise ValueError(f"{where}.{key}: {str(exc).removeprefix('feed: ')}") from None
-
-
 def _static(f: _Film, a: np.ndarray, q: np.ndarray, rel_step: float, force_tol: float,
             max_newton: int, where: str):
     """Newton on the journal position of film ``f`` until F(q) = −a; returns (q, kernel output)."""
-    from .errors import ConvergenceError
+    from frbenv.model.errors import ConvergenceError
     c = f.c
     tol_f = force_tol * float(np.hypot(*a)) + 1e-12
     out = f.set_base(*q)
@@ -841,7 +607,7 @@ def _static(f: _Film, a: np.ndarray, q: np.ndarray, rel_step: float, force_tol: 
 
 
 def _film_state_fdm(f: _Film, q, out, a, pressure_torque: bool, rel_step: float) -> "FilmState":
-    from .frb import FilmState
+    from frbenv.films.ring import FilmState
     dq, dv = f.jacobian(q[0], q[1], 0.0, 0.0, rel_step)
     fx, fy, tj, tb = out[0], out[1], out[2], out[3]
     if not pressure_torque:
@@ -872,8 +638,8 @@ def ring_equilibrium_fdm(bearing, oil, speed_rpm: float, load_n, *,
                          tol: float = _LIN_TOL, max_iter: int = 20000):
     """Static equilibrium of a floating ring bearing with both films by finite differences.
 
-    The counterpart of :func:`frbenv.frb.ring_equilibrium` (same arguments and the same
-    :class:`frbenv.frb.RingEquilibrium`): for a ring speed ratio λ each film is brought to its
+    The counterpart of :func:`frbenv.films.ring.ring_equilibrium` (same arguments and the same
+    :class:`frbenv.films.ring.RingEquilibrium`): for a ring speed ratio λ each film is brought to its
     static equilibrium by Newton (:func:`film_equilibrium_fdm`), and λ is the root of the net
     torque on the ring (Brent, bracketed around the short-bearing ratio, to ``lam_tol``). K and
     C of both films come from central differences of the FDM force about the equilibrium (the
@@ -882,7 +648,7 @@ def ring_equilibrium_fdm(bearing, oil, speed_rpm: float, load_n, *,
     Parameters
     ----------
     bearing, oil, speed_rpm, load_n, ring_speed_ratio, pressure_torque, viscosities_pa_s
-        As in :func:`frbenv.frb.ring_equilibrium`.
+        As in :func:`frbenv.films.ring.ring_equilibrium`.
     gravity_m_s2 : float, optional
         Gravity for the ring weight (default standard gravity).
     grid, cavitation
@@ -895,14 +661,14 @@ def ring_equilibrium_fdm(bearing, oil, speed_rpm: float, load_n, *,
 
     Returns
     -------
-    frbenv.frb.RingEquilibrium
+    frbenv.films.ring.RingEquilibrium
         ``evaluations`` counts film solves.
     """
     from scipy.optimize import brentq
 
-    from .errors import ConvergenceError
-    from .frb import RingEquilibrium, _ring_inputs, ring_equilibrium
-    from .units import GRAVITY_M_S2
+    from frbenv.model.errors import ConvergenceError
+    from frbenv.films.ring import RingEquilibrium, _ring_inputs, ring_equilibrium
+    from frbenv.model.units import GRAVITY_M_S2
 
     g = GRAVITY_M_S2 if gravity_m_s2 is None else gravity_m_s2
     (ri, ci, li, ro, co, lo, omega, wx, wy, mui, muo, wr_y) = _ring_inputs(

@@ -12,7 +12,7 @@ arrays, dataclasses, paths).
 
 Usage
 -----
->>> from frbenv.store import EvaluationStore
+>>> from frbenv.infra.store import EvaluationStore
 >>> with EvaluationStore("evals.sqlite") as store:                    # doctest: +SKIP
 ...     metrics = store.evaluate({"inner": 1.2, "outer": 1.1}, "linear",
 ...                              {"speed_rpm": 220_000},
@@ -26,7 +26,7 @@ The file is opened in WAL mode with a busy timeout, every write is one short
 with jittered back-off until ``timeout_s``. Many processes on one host may open and write
 the same file at once. WAL needs shared memory, so do not share one file between hosts
 over NFS: on a cluster let the client process (the one running
-:func:`frbenv.campaign.run_campaign`) be the only writer. Commits use
+:func:`frbenv.infra.campaign.run_campaign`) be the only writer. Commits use
 ``synchronous=NORMAL``: a killed process (SIGKILL) loses nothing committed; a power cut
 may lose the last transactions.
 

@@ -3,11 +3,11 @@
 :func:`run_tasks` is generic over what is evaluated (linear stability points at ~3 ms,
 nonlinear run-ups at seconds). Results come back in input order, and ``on_result`` is called
 in the calling process as each one arrives, so a campaign can persist every result at once
-(:func:`frbenv.campaign.run_campaign` does this with the evaluation store).
+(:func:`frbenv.infra.campaign.run_campaign` does this with the evaluation store).
 
 Usage
 -----
->>> from frbenv.parallel import run_tasks
+>>> from frbenv.infra.parallel import run_tasks
 >>> def square(x):                       # a module-level function, so workers can import it
 ...     return x * x
 >>> run_tasks(square, range(5), progress=False)                       # in-process
@@ -70,7 +70,7 @@ import traceback
 import uuid
 from typing import Any, Callable, Iterable
 
-__all__ = ["TaskError", "limit_threads", "run_tasks"]
+__all__ = ["TaskError", "dask_client", "limit_threads", "run_tasks"]
 
 THREAD_ENV_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                    "NUMEXPR_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMBA_NUM_THREADS")
@@ -463,7 +463,9 @@ def _run_pool(fn, items, workers, method, chunksize, initializer, deliver, progr
         executor.shutdown(wait=not interrupted, cancel_futures=True)
 
 
-def _dask_client(dask, workers):
+def dask_client(dask, workers: int | None = None) -> tuple[Any, list]:
+    """A Dask client for ``dask`` ("local": a LocalCluster on 127.0.0.1 with ``workers`` processes; a
+    scheduler address; or a ``distributed.Client``) and the objects the caller must close."""
     try:
         import distributed
     except ImportError as exc:
@@ -486,7 +488,7 @@ def _dask_client(dask, workers):
 
 def _run_dask(fn, items, dask, workers, chunksize, initializer, deliver, progress,
               desc) -> None:
-    client, owned = _dask_client(dask, workers)
+    client, owned = dask_client(dask, workers)
     import distributed
     n = len(items)
     run = uuid.uuid4().hex[:8]

@@ -12,8 +12,8 @@ Equations (VALIDATION.md §6, frbenv.rotor):
 
 Additive split f = f_E + f_I (Kennedy & Carpenter 2003): f_I holds the ring translations (both
 films, 4 unknowns per ring: solved by Newton on the 2 ring positions with the analytic film
-Jacobians of :func:`frbenv.films.short_bearing_force_jacobian`; rings with fdm films: the FDM
-force of :func:`frbenv.reynolds_kernels.fdm_film_force` (fdm_film's force and torques, computed
+Jacobians of :func:`frbenv.films.short.short_bearing_force_jacobian`; rings with fdm films: the FDM
+force of :func:`frbenv.films.fdm_kernels.fdm_film_force` (fdm_film's force and torques, computed
 without the flows) and its Jacobian by forward differences,
 :func:`ring_newton_fdm`) and, optionally, the diagonal modal
 part (η̇ and −Λη − c η̇: a closed-form 2×2 per mode); everything else is explicit. Stage values of
@@ -29,8 +29,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .films import EPS_MAX, short_bearing_force, short_bearing_force_jacobian
-from .reynolds_kernels import fdm_film_force
+from frbenv.films.short import EPS_MAX, short_bearing_force, short_bearing_force_jacobian
+from frbenv.films.fdm_kernels import fdm_film_force
 
 # status codes of advance()
 OK, CONTACT, DIVERGED, NEWTON_FAILED, MAX_STEPS = 0, 1, 2, 3, 4
@@ -46,7 +46,7 @@ NB = 11
 NST = 8
 # info on stop: [t, bearing, film, eccentricity, speed]
 NINFO = 6
-# finite-difference films (film_model "fdm", frbenv.reynolds_kernels.fdm_film), per ring k:
+# finite-difference films (film_model "fdm", frbenv.films.fdm_kernels.fdm_film), per ring k:
 # frpar[k]: [is_fdm, p_supply inner (before the centrifugal head), p_supply outer, centrifugal flag,
 #            oil density, R_o² − R_i², feed angle inner, feed angle outer, field valid flag,
 #            Newton matrix mode (JAC_*), film solves so far, Newton tolerance factor]
@@ -175,7 +175,7 @@ def fdm_jacobian(k, film, x, y, vx, vy, f0x, f0y, om, omr, bp, fgrid, frpar, fp,
 def ring_torque(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp):
     """Film torque on the ring, N m: inner film's bearing torque + outer film's journal torque.
 
-    The same formula as :func:`frbenv.films.film_torques` (Couette of the full film and the
+    The same formula as :func:`frbenv.films.short.film_torques` (Couette of the full film and the
     pressure term −½ (r × F)_z, ε clamped at EPS_MAX), evaluated with forces already known.
     """
     # inner film: journal = shaft, bearing = ring: T_b = +T_c − ½ (r × F)_z

@@ -1,0 +1,796 @@
+"""Design space, operating context and objective of the frbenv environments (no Gymnasium here).
+
+The environments in :mod:`frbenv.envs` are thin Gymnasium shells around :class:`Objective`, which
+maps a point of the design space and an operating context to a reward through the same analysis
+functions as the CLI (:func:`frbenv.linear.evaluate_point`, :func:`frbenv.nonlinear.runup.simulate`,
+:mod:`frbenv.signal.spectra`). Search loops that do not want Gymnasium can use it directly::
+
+    >>> from frbenv.evaluation.problem import Objective, design_space
+    >>> obj = Objective(load_design(), design_space(None))              # doctest: +SKIP
+    >>> obj.evaluate({"inner": 1.2, "outer": 1.1},
+    ...              {"inlet_temperature_c": 105.0, "speed_rpm": 220_000.0, "unbalance_scale": 1.0})
+
+Objective (``raw``; the reward is ``reward_scale · raw + reward_offset``, default the identity)
+---------------------------------------------------------------------------------------------------
+``value`` of one design at one context, by fidelity:
+
+* ``linear``: the minimum log decrement (modes in the band, default 1 Hz to running speed) at the
+  context's top speed; with ``speeds`` = fractions of the top speed, the worst over those speeds;
+  with ``family`` ("cylindrical", "conical", "bending", "ring"), that family's minimum only (a
+  family with no mode in the band counts as :data:`LOGDEC_CAP`). Capped at :data:`LOGDEC_CAP`.
+  Negative = linearly unstable; on the baseline at 220 krpm every design is (about −2 to −3).
+* ``nonlinear``: a short run-up (:class:`NonlinearSettings`, default 0.3 s from 0.9 × to 1 × the
+  top speed, at the context's unbalance scale); after discarding the first third, with A the orbit
+  width (largest peak-to-peak over 36 directions, :func:`frbenv.signal.spectra.displacement_envelope`) at
+  the station and S the sub-synchronous share of the whirl energy (:func:`frbenv.signal.spectra.waterfall`
+  of x + iy, both whirl directions; S = energy with floor·f_rot < |f| ≤ 0.9 f_rot over energy with
+  |f| > floor·f_rot, floor = 0.05)::
+
+      value = −A / amplitude_ref_m − subsync_weight · S
+
+  amplitude_ref_m defaults to 2 (c_i + c_o) of the design's first floating ring bearing at nominal
+  clearances (120 µm on the baseline). A film contact (eccentricity ≥ the run-up's contact limit,
+  0.98) or a diverged integration gives ``raw = contact_penalty`` (default −10) and ends the episode
+  (``terminated``).
+* ``surrogate``: ``mean − surrogate_kappa · std`` of ``surrogate.predict(X, return_std=True)``, X one
+  row of the ``surrogate_inputs`` (design parameters and/or context names, in their units; default
+  the surrogate's ``input_names_`` when they are all known names, else the design parameters).
+
+Friction power P (all films, from the linear equilibrium at the top speed), against the nominal
+design's P_ref at the same context (its design parameters at their nominal values: multipliers 1,
+the design's ring radius ratio; the context's oil temperature)::
+
+    raw = value − power_weight · (P / P_ref − 1) − power_budget_penalty · max(0, P / B − 1)
+
+with B = ``power_budget`` (W, or "nominal" = P_ref; None: no constraint term). With ``tolerance``
+(half-widths of a box around the design, in each parameter's units), raw is the worst over the
+box's corners and centre; contact at any of them ends the episode.
+"""
+from __future__ import annotations
+
+import collections
+import contextlib
+import copy
+import dataclasses
+import itertools
+import math
+import os
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from frbenv.model.design import Design, FloatingRingBearing, load_design
+from frbenv.linear import SHAPES
+from frbenv.model.parameters import PARAMETERS, apply_parameters
+
+__all__ = ["CONTEXT_NAMES", "FIDELITIES", "FAMILIES", "LOGDEC_CAP", "Box", "NonlinearSettings",
+           "Objective", "context_space", "design_space", "nominal_values", "resolve_design", "warm_up"]
+
+CONTEXT_NAMES = ("inlet_temperature_c", "speed_rpm", "unbalance_scale")
+CONTEXT_UNITS = {"inlet_temperature_c": "degC", "speed_rpm": "rpm", "unbalance_scale": "-"}
+FIDELITIES = ("linear", "nonlinear", "surrogate")
+FAMILIES = tuple(SHAPES)
+LOGDEC_CAP = 10.0          # a log dec above this (or +inf: no mode in the band) counts as this
+DEFAULT_DESIGN_SPACE = ("inner", "outer")
+DEFAULT_TEMPERATURE_RANGE_C = (90.0, 120.0)
+DEFAULT_SPEED_FRACTION = (0.8, 1.0)        # of the design's max_speed_rpm
+DEFAULT_UNBALANCE_RANGE = (0.25, 1.0)      # the paper screens with 1/4 of the limits
+ENV_METRICS_VERSION = "frbenv.envs/1"      # goes into store settings: layout of the stored metrics
+
+
+# --------------------------------------------------------------------------------------------
+# spaces
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Box:
+    """Named axis-aligned box; ``to_unit`` maps it onto [−1, 1] per axis (0 where low == high)."""
+
+    names: tuple[str, ...]
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    units: tuple[str, ...] = ()
+
+    @property
+    def dim(self) -> int:
+        return len(self.names)
+
+    @property
+    def fixed(self) -> tuple[bool, ...]:
+        return tuple(lo == hi for lo, hi in zip(self.low, self.high))
+
+    def to_unit(self, values: Mapping[str, float]) -> np.ndarray:
+        """[−1, 1] coordinates of ``values`` (clipped into the box)."""
+        out = np.zeros(self.dim)
+        for i, (name, lo, hi) in enumerate(zip(self.names, self.low, self.high)):
+            if hi > lo:
+                out[i] = 2.0 * (float(values[name]) - lo) / (hi - lo) - 1.0
+        return np.clip(out, -1.0, 1.0)
+
+    def from_unit(self, u) -> dict[str, float]:
+        """Values at [−1, 1] coordinates ``u`` (clipped into [−1, 1] first)."""
+        u = np.clip(np.asarray(u, dtype=float), -1.0, 1.0)
+        return {name: float(lo + 0.5 * (ui + 1.0) * (hi - lo))
+                for name, lo, hi, ui in zip(self.names, self.low, self.high, u)}
+
+    def contains(self, name: str, value: float) -> bool:
+        i = self.names.index(name)
+        return self.low[i] <= value <= self.high[i]
+
+    def as_dict(self) -> dict:
+        return {n: [lo, hi] for n, lo, hi in zip(self.names, self.low, self.high)}
+
+
+def _finite(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value
+
+
+def _range(name: str, spec) -> tuple[float, float]:
+    try:
+        lo, hi = spec
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a (low, high) pair, got {spec!r}") from None
+    lo, hi = _finite(f"{name} low", lo), _finite(f"{name} high", hi)
+    if not lo <= hi:
+        raise ValueError(f"{name}: low must be <= high, got ({lo!r}, {hi!r})")
+    return lo, hi
+
+
+def resolve_design(design) -> Design:
+    """A Design from None (the embedded baseline), a path, or a Design; it needs an FRB."""
+    if design is None:
+        design = load_design()
+    elif isinstance(design, (str, os.PathLike)):
+        design = load_design(design)
+    elif not isinstance(design, Design):
+        raise TypeError(f"design must be None, a path or a frbenv Design, got {type(design).__name__}")
+    if not design.floating_ring_bearings:
+        raise ValueError(f"design {design.name!r} has no floating ring bearing to design")
+    if design.oil is None:
+        raise ValueError(f"design {design.name!r} has no [oil] table")
+    return design
+
+
+def design_space(spec=None) -> Box:
+    """The design space from ``None`` (inner and outer clearance multipliers over the paper's
+    domain), a sequence of parameter names (their default ranges, frbenv.model.parameters) or a mapping
+    {name: (low, high) or None (default range)}."""
+    if spec is None:
+        spec = DEFAULT_DESIGN_SPACE
+    if isinstance(spec, str):
+        raise TypeError(f"design_space must be a sequence of parameter names or a mapping, got {spec!r}")
+    if not isinstance(spec, Mapping):
+        spec = {name: None for name in spec}
+    if not spec:
+        raise ValueError("design_space must name at least one design parameter")
+    names, low, high, units = [], [], [], []
+    for name, rng in spec.items():
+        if name not in PARAMETERS:
+            raise ValueError(f"design_space: unknown design parameter {name!r} (known: {', '.join(PARAMETERS)})")
+        lo, hi = PARAMETERS[name].default_range if rng is None else _range(f"design_space[{name!r}]", rng)
+        if not lo < hi:
+            raise ValueError(f"design_space[{name!r}]: low must be < high, got ({lo!r}, {hi!r})")
+        if PARAMETERS[name].unit == "-" and lo <= 0:
+            raise ValueError(f"design_space[{name!r}]: {name} is a positive ratio, low must be > 0, got {lo!r}")
+        names.append(name)
+        low.append(float(lo))
+        high.append(float(hi))
+        units.append(PARAMETERS[name].unit)
+    return Box(tuple(names), tuple(low), tuple(high), tuple(units))
+
+
+def nominal_context(design: Design) -> dict[str, float]:
+    """The design's own operating point: its oil inlet temperature, its top speed, unbalance 1."""
+    return {"inlet_temperature_c": float(design.oil.inlet_temperature_c),
+            "speed_rpm": float(design.max_speed_rpm), "unbalance_scale": 1.0}
+
+
+def context_space(spec, design: Design, space: Box) -> Box:
+    """The context box from ``None`` (defaults of the module), "nominal" (all fixed at
+    :func:`nominal_context`) or a mapping {name: (low, high) | value (fixed) | None (default)}.
+    The oil inlet temperature leaves the context when it is a design parameter."""
+    nominal = nominal_context(design)
+    default = {"inlet_temperature_c": DEFAULT_TEMPERATURE_RANGE_C,
+               "speed_rpm": tuple(f * design.max_speed_rpm for f in DEFAULT_SPEED_FRACTION),
+               "unbalance_scale": DEFAULT_UNBALANCE_RANGE}
+    if spec is None:
+        spec = {}
+    elif isinstance(spec, str):
+        if spec != "nominal":
+            raise ValueError(f"context must be None, 'nominal' or a mapping, got {spec!r}")
+        spec = {name: nominal[name] for name in CONTEXT_NAMES if name not in space.names}
+    elif not isinstance(spec, Mapping):
+        raise TypeError(f"context must be None, 'nominal' or a mapping, got {type(spec).__name__}")
+    for name in spec:
+        if name not in CONTEXT_NAMES:
+            raise ValueError(f"context: unknown name {name!r} (known: {', '.join(CONTEXT_NAMES)})")
+        if name in space.names:
+            raise ValueError(f"context: {name!r} is a design parameter of this environment; "
+                             f"remove it from the context or from the design space")
+    names, low, high, units = [], [], [], []
+    for name in CONTEXT_NAMES:
+        if name in space.names:
+            continue
+        rng = spec.get(name)
+        if rng is None:
+            lo, hi = default[name]
+        elif isinstance(rng, (int, float, np.integer, np.floating)) and not isinstance(rng, bool):
+            lo = hi = _finite(f"context[{name!r}]", rng)
+        else:
+            lo, hi = _range(f"context[{name!r}]", rng)
+        if name == "speed_rpm" and not lo > 0:
+            raise ValueError(f"context['speed_rpm'] must be > 0 rpm, got low {lo!r}")
+        if name == "unbalance_scale" and not lo >= 0:
+            raise ValueError(f"context['unbalance_scale'] must be >= 0, got low {lo!r}")
+        names.append(name)
+        low.append(float(lo))
+        high.append(float(hi))
+        units.append(CONTEXT_UNITS[name])
+    return Box(tuple(names), tuple(low), tuple(high), tuple(units))
+
+
+def nominal_values(design: Design, space: Box) -> dict[str, float]:
+    """The design's own values of the design parameters (multipliers 1, its ring radius ratio and
+    oil inlet temperature)."""
+    out = {}
+    for name in space.names:
+        if name == "ring_radius_ratio":
+            b = design.floating_ring_bearings[0]
+            out[name] = b.ring_outer_radius_m / b.journal_radius_m
+        elif name == "inlet_temperature_c":
+            out[name] = float(design.oil.inlet_temperature_c)
+        else:
+            out[name] = 1.0
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# settings of the nonlinear fidelity
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class NonlinearSettings:
+    """The run-up behind the ``nonlinear`` fidelity and its reward (module docstring).
+
+    A 0.3 s run-up over the top 10 % of the speed costs about 0.3–1 s of wall time on the
+    baseline (benchmarks/bench_env.py); ``runup`` passes further keyword arguments to
+    :func:`frbenv.nonlinear.runup.simulate` (e.g. ``{"rtol": 1e-5}``, ``{"contact_limit": 0.95}``).
+    """
+
+    duration_s: float = 0.3
+    band_fraction: float = 0.1        # run-up from (1 − band_fraction) × top speed to the top speed
+    settle_fraction: float = 1.0 / 3.0   # first part of the record left out of the reward
+    station: str = "compressor_nose"
+    amplitude_ref_m: float | None = None  # None: 2 (c_i + c_o) of the first FRB, nominal design
+    subsync_weight: float = 1.0
+    subsync_max_ratio: float = 0.9     # sub-synchronous: |f| ≤ this × rotation frequency
+    floor_ratio: float = 0.05          # |f| ≤ this × rotation frequency is drift, left out
+    contact_penalty: float = -10.0
+    runup: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        _finite("nonlinear duration_s", self.duration_s)
+        if not self.duration_s > 0:
+            raise ValueError(f"nonlinear duration_s must be > 0, got {self.duration_s!r}")
+        for name, lo, hi in (("band_fraction", 0.0, 1.0), ("settle_fraction", 0.0, 1.0),
+                             ("subsync_max_ratio", 0.0, 1.0), ("floor_ratio", 0.0, 1.0)):
+            v = _finite(f"nonlinear {name}", getattr(self, name))
+            if not (lo <= v < hi):
+                raise ValueError(f"nonlinear {name} must be in [{lo:g}, {hi:g}), got {v!r}")
+        if not self.floor_ratio < self.subsync_max_ratio:
+            raise ValueError("nonlinear floor_ratio must be < subsync_max_ratio")
+        if self.amplitude_ref_m is not None and not _finite("nonlinear amplitude_ref_m", self.amplitude_ref_m) > 0:
+            raise ValueError(f"nonlinear amplitude_ref_m must be > 0, got {self.amplitude_ref_m!r}")
+        _finite("nonlinear subsync_weight", self.subsync_weight)
+        _finite("nonlinear contact_penalty", self.contact_penalty)
+        if not isinstance(self.station, (str, int)) or isinstance(self.station, bool):
+            raise TypeError(f"nonlinear station must be a station name or node, got {self.station!r}")
+        if not isinstance(self.runup, Mapping):
+            raise TypeError(f"nonlinear runup must be a mapping of simulate() keyword arguments, got {self.runup!r}")
+        reserved = {"start_rpm", "stop_rpm", "duration_s", "unbalance_scale", "design", "progress"} & set(self.runup)
+        if reserved:
+            raise ValueError(f"nonlinear runup must not set {sorted(reserved)} (the environment sets them)")
+
+    @classmethod
+    def from_any(cls, spec) -> "NonlinearSettings":
+        if spec is None:
+            return cls()
+        if isinstance(spec, cls):
+            return spec
+        if isinstance(spec, Mapping):
+            unknown = set(spec) - {f.name for f in dataclasses.fields(cls)}
+            if unknown:
+                raise ValueError(f"nonlinear: unknown setting(s) {sorted(unknown)} "
+                                 f"(known: {', '.join(f.name for f in dataclasses.fields(cls))})")
+            return cls(**spec)
+        raise TypeError(f"nonlinear must be None, a mapping or NonlinearSettings, got {type(spec).__name__}")
+
+    def as_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["runup"] = dict(self.runup)
+        return d
+
+
+# --------------------------------------------------------------------------------------------
+# process-level helpers: warm-up, BLAS threads
+# --------------------------------------------------------------------------------------------
+_WARM: set = set()
+_CONTROLLER = None
+
+
+def warm_up(fidelity: str = "linear") -> None:
+    """Compile or load (numba ``cache=True``) the kernels a fidelity needs, once per process."""
+    if fidelity not in FIDELITIES:
+        raise ValueError(f"fidelity must be one of {FIDELITIES}, got {fidelity!r}")
+    if "linear" not in _WARM:
+        from frbenv.linear import warm_up as linear_warm_up
+        linear_warm_up()
+        _WARM.add("linear")
+    if fidelity == "nonlinear" and "nonlinear" not in _WARM:
+        from frbenv.signal import spectra
+        from frbenv.nonlinear.runup import simulate
+        d = load_design()
+        simulate(d, d.max_speed_rpm, d.max_speed_rpm, 2e-3)
+        t = np.arange(512) / 1e4                  # the spectra's first call imports scipy.signal (~1-2 s)
+        spectra.waterfall(t, np.full(512, 6e4), np.exp(2j * np.pi * 1e3 * t))
+        _WARM.add("nonlinear")
+
+
+@contextlib.contextmanager
+def _blas_threads(n: int | None):
+    """At most ``n`` BLAS threads inside the block (None: leave them alone).
+
+    The linear systems are ~60×60: on a shared machine a second OpenBLAS thread makes one
+    evaluation several times slower, not faster (measured 2 ms vs 23 ms on 2 busy cores).
+    """
+    global _CONTROLLER
+    if n is None:
+        yield
+        return
+    if _CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+        _CONTROLLER = ThreadpoolController()
+    with _CONTROLLER.limit(limits=n, user_api="blas"):
+        yield
+
+
+class _LRU:
+    def __init__(self, size: int):
+        self.size = size
+        self.data: "collections.OrderedDict" = collections.OrderedDict()
+
+    def get(self, key):
+        hit = self.data.get(key)
+        if hit is not None:
+            self.data.move_to_end(key)
+        return hit
+
+    def put(self, key, value):
+        if self.size <= 0:
+            return
+        self.data[key] = value
+        if len(self.data) > self.size:
+            self.data.popitem(last=False)
+
+
+def _point_dict(p) -> dict:
+    """PointMetrics as plain data (lists, not tuples)."""
+    return {"min_logdec": float(p.min_logdec),
+            "family_min_logdec": {k: float(v) for k, v in p.family_min_logdec.items()},
+            "limiting_family": str(p.limiting_family),
+            "limiting_frequency_hz": float(p.limiting_frequency_hz),
+            "power_loss_w": float(p.power_loss_w),
+            "least_stable": [[float(r), float(d), str(f)] for r, d, f in p.least_stable]}
+
+
+def _cap(v: float) -> float:
+    return min(float(v), LOGDEC_CAP)
+
+
+# --------------------------------------------------------------------------------------------
+# the objective
+# --------------------------------------------------------------------------------------------
+class Objective:
+    """Reward of one design at one operating context, at one fidelity (module docstring).
+
+    Identical evaluations are computed once: linear points, run-ups and surrogate predictions
+    are kept in an in-process LRU cache of ``cache_size`` entries each and, with ``store`` (a path
+    or :class:`frbenv.infra.store.EvaluationStore`), in the shared SQLite store (linear points and
+    run-ups). A result's ``cost_s`` is the wall time it took when it was computed, also when it
+    comes from a cache; :attr:`stats` counts what this process actually computed and spent.
+    """
+
+    def __init__(self, design, space: Box, *, fidelity: str = "linear", speeds: Sequence[float] = (1.0,),
+                 family: str | None = None, band_hz: tuple[float, float] | None = None,
+                 power_weight: float = 0.0, power_budget: float | str | None = None,
+                 power_budget_penalty: float = 10.0, tolerance=None, surrogate=None,
+                 surrogate_inputs: Sequence[str] | None = None, surrogate_kappa: float = 0.0,
+                 nonlinear=None, reward_scale: float = 1.0, reward_offset: float = 0.0,
+                 cache_size: int = 4096, store=None, blas_threads: int | None = 1):
+        self.design = resolve_design(design)
+        if not isinstance(space, Box):
+            raise TypeError(f"space must be a Box (frbenv.evaluation.problem.design_space), got {type(space).__name__}")
+        self.space = space
+        if fidelity not in FIDELITIES:
+            raise ValueError(f"fidelity must be one of {FIDELITIES}, got {fidelity!r}")
+        self.fidelity = fidelity
+        if not isinstance(speeds, (list, tuple, np.ndarray)):
+            raise TypeError(f"speeds must be a sequence of fractions of the top speed, got {speeds!r}")
+        speeds = tuple(_finite("speeds", s) for s in speeds)
+        if not speeds or not all(0 < s <= 1.0 for s in speeds):
+            raise ValueError(f"speeds must be fractions of the top speed in (0, 1], got {speeds!r}")
+        self.speeds = tuple(sorted(set(speeds)))
+        if family is not None and family not in FAMILIES:
+            raise ValueError(f"family must be None or one of {FAMILIES}, got {family!r}")
+        self.family = family
+        if band_hz is not None:
+            lo, hi = _range("band_hz", band_hz)
+            if not 0 <= lo < hi:
+                raise ValueError(f"band_hz must satisfy 0 <= low < high, got {band_hz!r}")
+            band_hz = (lo, hi)
+        self.band_hz = band_hz
+        self.power_weight = _finite("power_weight", power_weight)
+        if isinstance(power_budget, str):
+            if power_budget != "nominal":
+                raise ValueError(f"power_budget must be None, 'nominal' or a power in W, got {power_budget!r}")
+        elif power_budget is not None and not _finite("power_budget", power_budget) > 0:
+            raise ValueError(f"power_budget must be > 0 W, got {power_budget!r}")
+        self.power_budget = power_budget
+        self.power_budget_penalty = _finite("power_budget_penalty", power_budget_penalty)
+        self.tolerance = self._tolerance(tolerance)
+        self.nonlinear = NonlinearSettings.from_any(nonlinear)
+        if self.nonlinear.amplitude_ref_m is None:
+            b = self.design.floating_ring_bearings[0]
+            self.amplitude_ref_m = 2.0 * (b.inner_clearance_m + b.outer_clearance_m)
+        else:
+            self.amplitude_ref_m = float(self.nonlinear.amplitude_ref_m)
+        if fidelity == "nonlinear":
+            self.design.station_node(self.nonlinear.station)       # unknown station: ValueError now
+        self.surrogate = surrogate
+        self.surrogate_kappa = _finite("surrogate_kappa", surrogate_kappa)
+        self.surrogate_inputs = self._surrogate_inputs(surrogate, surrogate_inputs) if fidelity == "surrogate" else ()
+        self.reward_scale = _finite("reward_scale", reward_scale)
+        self.reward_offset = _finite("reward_offset", reward_offset)
+        if self.reward_scale == 0:
+            raise ValueError("reward_scale must not be 0")
+        if isinstance(cache_size, bool) or not isinstance(cache_size, (int, np.integer)) or cache_size < 0:
+            raise ValueError(f"cache_size must be an integer >= 0, got {cache_size!r}")
+        if blas_threads is not None and (isinstance(blas_threads, bool) or not isinstance(blas_threads, int)
+                                         or blas_threads < 1):
+            raise ValueError(f"blas_threads must be None or an integer >= 1, got {blas_threads!r}")
+        self.blas_threads = blas_threads
+        self._linear_cache = _LRU(int(cache_size))
+        self._runup_cache = _LRU(int(cache_size))
+        self._predict_cache = _LRU(int(cache_size))
+        self._frozen = None
+        self._store, self._own_store = self._open_store(store)
+        self.stats = {"computed": 0, "cache_hits": 0, "store_hits": 0, "wall_s": 0.0}
+
+    # ------------------------------------------------------------------ configuration checks
+    def _tolerance(self, tolerance) -> tuple[float, ...]:
+        if tolerance is None:
+            return ()
+        if isinstance(tolerance, Mapping):
+            unknown = set(tolerance) - set(self.space.names)
+            if unknown:
+                raise ValueError(f"tolerance: {sorted(unknown)} are not design parameters of this "
+                                 f"environment ({', '.join(self.space.names)})")
+            tol = tuple(_finite(f"tolerance[{n!r}]", tolerance.get(n, 0.0)) for n in self.space.names)
+        else:
+            tol = (_finite("tolerance", tolerance),) * self.space.dim
+        if any(t < 0 for t in tol):
+            raise ValueError(f"tolerance half-widths must be >= 0, got {tol!r}")
+        return tol if any(t > 0 for t in tol) else ()
+
+    def _surrogate_inputs(self, surrogate, inputs) -> tuple[str, ...]:
+        if surrogate is None:
+            raise ValueError("fidelity='surrogate' needs surrogate=<an object with predict(X, return_std=True)>")
+        if not callable(getattr(surrogate, "predict", None)):
+            raise TypeError(f"surrogate must have a predict(X, return_std=True) method, "
+                            f"got {type(surrogate).__name__}")
+        known = set(self.space.names) | set(CONTEXT_NAMES)
+        if inputs is None:
+            names = getattr(surrogate, "input_names_", None)
+            inputs = tuple(names) if names is not None and set(names) <= known else self.space.names
+        inputs = tuple(inputs)
+        bad = [n for n in inputs if n not in known]
+        if bad or not inputs:
+            raise ValueError(f"surrogate_inputs must name design parameters or context variables "
+                             f"({', '.join(sorted(known))}), got {inputs!r}")
+        n_in = getattr(surrogate, "n_features_in_", None)
+        if n_in is not None and int(n_in) != len(inputs):
+            raise ValueError(f"the surrogate takes {n_in} inputs but surrogate_inputs has {len(inputs)}: {inputs!r}")
+        return inputs
+
+    @staticmethod
+    def _open_store(store):
+        if store is None:
+            return None, False
+        from frbenv.infra.store import EvaluationStore
+        if isinstance(store, EvaluationStore):
+            return store, False
+        if isinstance(store, (str, os.PathLike)):
+            return EvaluationStore(store), True
+        raise TypeError(f"store must be None, a path or an EvaluationStore, got {type(store).__name__}")
+
+    def close(self) -> None:
+        if self._store is not None and self._own_store:
+            self._store.close()
+        self._store = None
+
+    @property
+    def settings(self) -> dict:
+        """What defines the reward (JSON-able)."""
+        return {"fidelity": self.fidelity, "design": self.design.name, "design_hash": self.design.hash,
+                "design_space": self.space.as_dict(), "speeds": list(self.speeds), "family": self.family,
+                "band_hz": None if self.band_hz is None else list(self.band_hz),
+                "power_weight": self.power_weight, "power_budget": self.power_budget,
+                "power_budget_penalty": self.power_budget_penalty,
+                "tolerance": list(self.tolerance) or None,
+                "nonlinear": self.nonlinear.as_dict() if self.fidelity == "nonlinear" else None,
+                "amplitude_ref_m": self.amplitude_ref_m if self.fidelity == "nonlinear" else None,
+                "surrogate_inputs": list(self.surrogate_inputs) or None,
+                "surrogate_kappa": self.surrogate_kappa if self.fidelity == "surrogate" else None,
+                "reward_scale": self.reward_scale, "reward_offset": self.reward_offset}
+
+    # ------------------------------------------------------------------ unit evaluations
+    def _full_values(self, values: Mapping[str, float], context: Mapping[str, float]) -> dict[str, float]:
+        full = {n: float(values[n]) for n in self.space.names}
+        if "inlet_temperature_c" not in full:
+            full["inlet_temperature_c"] = float(context["inlet_temperature_c"])
+        return full
+
+    def _cached(self, cache: _LRU, key, compute: Callable[[], dict], store_args=None) -> dict:
+        hit = cache.get(key)
+        if hit is not None:
+            self.stats["cache_hits"] += 1
+            return hit
+        computed = []
+
+        def timed():
+            t0 = time.perf_counter()
+            with _blas_threads(self.blas_threads):
+                out = compute()
+            out["cost_s"] = time.perf_counter() - t0
+            computed.append(out["cost_s"])
+            return out
+
+        t0 = time.perf_counter()
+        if self._store is not None and store_args is not None:
+            out = self._store.evaluate(*store_args, timed)
+        else:
+            out = timed()
+        if computed:
+            self.stats["computed"] += 1
+        else:
+            self.stats["store_hits"] += 1
+        self.stats["wall_s"] += time.perf_counter() - t0
+        cache.put(key, out)
+        return out
+
+    def _frozen_rotor(self):
+        """The speed- and film-independent part of the linear model (frbenv.linear.system.prepare),
+        assembled once: no design parameter (frbenv.model.parameters: film clearances and lengths, ring
+        radius, oil temperature) enters it, as logdec_map's rows also use."""
+        if self._frozen is None:
+            from frbenv.linear.system import prepare
+            self._frozen = prepare(self.design)
+        return self._frozen
+
+    def linear_point(self, full: Mapping[str, float], speed_rpm: float) -> dict:
+        """Linear metrics (frbenv.linear.evaluate_point) of the design with ``full`` parameter
+        values at ``speed_rpm``, as a dict with ``cost_s``."""
+        from frbenv.linear import evaluate_point
+        full = dict(full)
+        key = (tuple(sorted(full.items())), float(speed_rpm), self.band_hz)
+
+        def compute():
+            return _point_dict(evaluate_point(self.design, full, float(speed_rpm), band_hz=self.band_hz,
+                                              frozen=self._frozen_rotor()))
+        store_args = None
+        if self._store is not None:
+            store_args = (apply_parameters(self.design, full).to_dict(), "linear",
+                          {"source": ENV_METRICS_VERSION, "kind": "point_metrics", "speed_rpm": float(speed_rpm),
+                           "band_hz": None if self.band_hz is None else list(self.band_hz)})
+        return self._cached(self._linear_cache, key, compute, store_args)
+
+    def runup(self, full: Mapping[str, float], top_rpm: float, unbalance_scale: float) -> dict:
+        """Run-up metrics (module docstring) of the design with ``full`` parameter values."""
+        full = dict(full)
+        s = self.nonlinear
+        start_rpm = (1.0 - s.band_fraction) * top_rpm
+        key = (tuple(sorted(full.items())), float(top_rpm), float(unbalance_scale))
+
+        def compute():
+            return self._compute_runup(apply_parameters(self.design, full), start_rpm, float(top_rpm),
+                                       float(unbalance_scale))
+        store_args = None
+        if self._store is not None:
+            store_args = (apply_parameters(self.design, full).to_dict(), "nonlinear",
+                          {"source": ENV_METRICS_VERSION, "kind": "runup_reward", "start_rpm": start_rpm,
+                           "stop_rpm": float(top_rpm), "unbalance_scale": float(unbalance_scale),
+                           "amplitude_ref_m": self.amplitude_ref_m, **s.as_dict()})
+        return self._cached(self._runup_cache, key, compute, store_args)
+
+    def _compute_runup(self, point: Design, start_rpm: float, stop_rpm: float, unbalance_scale: float) -> dict:
+        from frbenv.signal import spectra
+        from frbenv.nonlinear.runup import SimulationError, simulate
+        s = self.nonlinear
+        out: dict[str, Any] = {"start_rpm": start_rpm, "stop_rpm": stop_rpm, "duration_s": s.duration_s,
+                               "unbalance_scale": unbalance_scale, "contact": None, "diverged": None}
+        try:
+            r = simulate(point, start_rpm, stop_rpm, s.duration_s, unbalance_scale=unbalance_scale,
+                         **dict(s.runup))
+        except SimulationError as exc:
+            out.update(value=None, diverged=str(exc), contact={
+                "t_s": exc.t_s, "speed_rpm": exc.speed_rpm, "bearing": exc.bearing, "film": exc.film,
+                "eccentricity": exc.eccentricity})
+            return out
+        out["max_eccentricity"] = r.max_eccentricity
+        out["runup_wall_s"] = float(r.wall_s)
+        if r.contact is not None:
+            out.update(value=None, contact=dataclasses.asdict(r.contact))
+            return out
+        k = int(len(r.t_s) * s.settle_fraction)
+        t, speed = r.t_s[k:], r.speed_rpm[k:]
+        z = r.displacement(s.station, "x")[k:] + 1j * r.displacement(s.station, "y")[k:]
+        envelope = spectra.displacement_envelope(t, speed, z, n_bins=1, detrend=True)
+        amplitude_m = float(envelope.peak_to_peak_um[0]) * spectra.UM_TO_M
+        wf = spectra.waterfall(t, speed, z)
+        e_sub = e_all = 0.0
+        peak_f, peak_a = 0.0, -1.0
+        for j in range(wf.n_segments):
+            f_rot = float(wf.speed_hz[j])
+            lo, sub, top = s.floor_ratio * f_rot, s.subsync_max_ratio * f_rot, wf.max_frequency_hz
+            e_sub += wf.band_amplitude_um(j, lo, sub) ** 2 + wf.band_amplitude_um(j, -sub, -lo) ** 2
+            e_all += wf.band_amplitude_um(j, lo, top) ** 2 + wf.band_amplitude_um(j, -top, -lo) ** 2
+            sel = (np.abs(wf.frequency_hz) > lo) & (np.abs(wf.frequency_hz) <= sub)
+            if sel.any():
+                i = int(np.argmax(np.where(sel, wf.amplitude_um[j], -1.0)))
+                if wf.amplitude_um[j, i] > peak_a:
+                    peak_f, peak_a = float(wf.frequency_hz[i]), float(wf.amplitude_um[j, i])
+        share = e_sub / e_all if e_all > 0 else 0.0
+        out.update(amplitude_pp_m=amplitude_m, subsync_share=float(share),
+                   subsync_peak_frequency_hz=peak_f, subsync_peak_amplitude_m=max(peak_a, 0.0) * spectra.UM_TO_M,
+                   value=-amplitude_m / self.amplitude_ref_m - s.subsync_weight * float(share))
+        return out
+
+    def predict(self, x: Sequence[float]) -> dict:
+        """Surrogate mean and std at one input row ``x`` (in ``surrogate_inputs`` order)."""
+        key = tuple(float(v) for v in x)
+
+        def compute():
+            out = self.surrogate.predict(np.asarray([key], dtype=float), return_std=True)
+            try:
+                mean, std = out
+            except (TypeError, ValueError):
+                raise TypeError("surrogate.predict(X, return_std=True) must return (mean, std)") from None
+            mean, std = float(np.ravel(mean)[0]), float(np.ravel(std)[0])
+            if not (math.isfinite(mean) and math.isfinite(std)):
+                raise ValueError(f"the surrogate returned a non-finite prediction at "
+                                 f"{dict(zip(self.surrogate_inputs, key))}: mean {mean!r}, std {std!r}")
+            return {"mean": mean, "std": std}
+        return self._cached(self._predict_cache, key, compute)
+
+    # ------------------------------------------------------------------ objective
+    def power_reference_w(self, context: Mapping[str, float]) -> tuple[float, float]:
+        """(P_ref, cost_s): friction power of the nominal design at the context's top speed."""
+        nominal = nominal_values(self.design, self.space)
+        p = self.linear_point(self._full_values(nominal, context), float(context["speed_rpm"]))
+        return p["power_loss_w"], p["cost_s"]
+
+    def uses_power(self) -> bool:
+        return self.power_weight != 0.0 or self.power_budget is not None
+
+    def _single(self, values: Mapping[str, float], context: Mapping[str, float], need_linear: bool) -> dict:
+        full = self._full_values(values, context)
+        top = float(context["speed_rpm"])
+        cost = 0.0
+        metrics: dict[str, Any] = {}
+        linear_top = None
+        contact = False
+        if self.fidelity == "linear":
+            by_speed = []
+            for f in self.speeds:
+                p = self.linear_point(full, f * top)
+                cost += p["cost_s"]
+                v = p["min_logdec"] if self.family is None else p["family_min_logdec"].get(self.family, math.inf)
+                by_speed.append([f * top, _cap(v)])
+                if f == 1.0:
+                    linear_top = p
+            value = min(v for _, v in by_speed)
+            if len(by_speed) > 1:
+                metrics["objective_by_speed_rpm"] = by_speed
+        elif self.fidelity == "nonlinear":
+            r = self.runup(full, top, float(context["unbalance_scale"]))
+            cost += r["cost_s"]
+            metrics["nonlinear"] = r
+            contact = r["value"] is None
+            value = self.nonlinear.contact_penalty if contact else float(r["value"])
+        else:
+            row = [full[n] if n in full else float(context[n]) for n in self.surrogate_inputs]
+            pr = self.predict(row)
+            cost += pr["cost_s"]
+            metrics["surrogate"] = {"mean": pr["mean"], "std": pr["std"], "inputs": list(self.surrogate_inputs)}
+            value = pr["mean"] - self.surrogate_kappa * pr["std"]
+        if linear_top is None and (need_linear or self.uses_power()):
+            linear_top = self.linear_point(full, top)
+            cost += linear_top["cost_s"]
+        raw = value
+        if linear_top is not None:
+            metrics["linear"] = {k: v for k, v in linear_top.items() if k != "cost_s"}
+        if self.uses_power():
+            p_ref, c_ref = self.power_reference_w(context)
+            cost += c_ref
+            p = linear_top["power_loss_w"]
+            budget = p_ref if self.power_budget == "nominal" else self.power_budget
+            weight_term = self.power_weight * (p / p_ref - 1.0)
+            violation = max(0.0, p / budget - 1.0) if budget is not None else 0.0
+            metrics["power"] = {"power_loss_w": p, "power_ref_w": p_ref, "power_ratio": p / p_ref,
+                                "budget_w": budget, "budget_violation": violation,
+                                "penalty": weight_term + self.power_budget_penalty * violation}
+            if not contact:
+                raw = value - weight_term - self.power_budget_penalty * violation
+        return {"raw": float(raw), "objective": float(value), "contact": contact, "metrics": metrics,
+                "cost_s": cost}
+
+    def evaluate(self, values: Mapping[str, float], context: Mapping[str, float], *,
+                 need_linear: bool = False) -> dict:
+        """Reward of the design ``values`` ({parameter: value}) at ``context``.
+
+        Returns
+        -------
+        dict
+            ``reward`` (float), ``raw`` (before the affine ``reward_scale``/``reward_offset``),
+            ``objective`` (the fidelity's value before the power terms), ``terminated`` (contact),
+            ``metrics`` (nested dicts, fresh objects), ``cost_s`` (wall time of the evaluations
+            behind it when they were computed, s). ``need_linear`` adds the linear metrics at the
+            top speed (the observation features of the tuning environment).
+        """
+        missing = [n for n in self.space.names if n not in values]
+        if missing:
+            raise ValueError(f"values lack design parameter(s) {missing}")
+        missing = [n for n in CONTEXT_NAMES if n not in self.space.names and n not in context]
+        if missing:
+            raise ValueError(f"context lacks {missing}")
+        centre = self._single(values, context, need_linear)
+        metrics = centre["metrics"]
+        raw, terminated, cost = centre["raw"], centre["contact"], centre["cost_s"]
+        if self.tolerance:
+            dims = [i for i, t in enumerate(self.tolerance) if t > 0]
+            points, raws = [dict(values)], [centre["raw"]]
+            for signs in itertools.product((-1.0, 1.0), repeat=len(dims)):
+                p = {n: float(values[n]) for n in self.space.names}
+                for i, sgn in zip(dims, signs):
+                    p[self.space.names[i]] += sgn * self.tolerance[i]
+                res = self._single(p, context, False)
+                cost += res["cost_s"]
+                terminated = terminated or res["contact"]
+                points.append(p)
+                raws.append(res["raw"])
+            worst = int(np.argmin(raws))
+            raw = raws[worst]
+            metrics["tolerance"] = {"points": points, "raw": raws, "worst": worst,
+                                    "half_widths": dict(zip(self.space.names, self.tolerance))}
+        return {"reward": float(self.reward_scale * raw + self.reward_offset), "raw": float(raw),
+                "objective": centre["objective"], "terminated": bool(terminated),
+                "metrics": copy.deepcopy(metrics), "cost_s": float(cost)}
+
+    def physical_design(self, values: Mapping[str, float], context: Mapping[str, float]) -> dict:
+        """The design's bearing geometry (SI) and oil inlet temperature at these values."""
+        point = apply_parameters(self.design, self._full_values(values, context))
+        out: dict[str, Any] = {"name": point.name, "oil_inlet_temperature_c": float(point.oil.inlet_temperature_c),
+                               "bearings": {}}
+        for b in point.bearings:
+            if isinstance(b, FloatingRingBearing):
+                out["bearings"][b.name] = {
+                    "journal_radius_m": b.journal_radius_m, "inner_clearance_m": b.inner_clearance_m,
+                    "outer_clearance_m": b.outer_clearance_m, "inner_length_m": b.inner_length_m,
+                    "outer_length_m": b.outer_length_m, "ring_outer_radius_m": b.ring_outer_radius_m,
+                    "ring_mass_kg": float(b.ring_mass)}
+        return out

@@ -1,0 +1,11 @@
+"""Linear screening: damped modes, Campbell diagrams and minimum-log-dec maps.
+
+>>> from frbenv.linear import stability, logdec_map, campbell
+"""
+from frbenv.linear.modes import (BENDING_RESIDUAL, RING_ENERGY_SHARE, SHAPES, Campbell, LogDecMap, PointMetrics,
+                                 Stability, campbell, damped_modes, evaluate_point, label_modes, logdec,
+                                 logdec_map, modal, point_metrics, stability, warm_up, whirl_direction)
+
+__all__ = ["BENDING_RESIDUAL", "RING_ENERGY_SHARE", "SHAPES", "Campbell", "LogDecMap", "PointMetrics", "Stability",
+           "campbell", "damped_modes", "evaluate_point", "label_modes", "logdec", "logdec_map", "modal",
+           "point_metrics", "stability", "warm_up", "whirl_direction"]

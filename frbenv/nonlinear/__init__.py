@@ -1,0 +1,1 @@
+"""Nonlinear analyses: run-ups by IMEX Runge-Kutta with nonlinear films and dynamic rings."""

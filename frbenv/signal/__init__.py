@@ -1,0 +1,1 @@
+"""Signal analysis of run-ups and probe records: waterfalls, envelopes, sub-synchronous regimes."""
