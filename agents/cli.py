@@ -28,7 +28,30 @@ def _env_kwargs(text: str | None) -> dict:
     return kw
 
 
+#: Modules of the optional ``[rl]`` extra that training and evaluation need.
+RL_MODULES = ("torch", "stable_baselines3", "yaml")
+
+
+def require_rl(command: str) -> None:
+    """Raise a clear error naming ``frbenv[rl]`` when the RL extra is not installed."""
+    import importlib.util
+
+    from frbenv.model.errors import FrbError
+    missing = []
+    for name in RL_MODULES:
+        try:
+            found = importlib.util.find_spec(name) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            missing.append(name)
+    if missing:
+        raise FrbError(f"{command} needs the optional RL extra ({', '.join(missing)} not installed): "
+                       "pip install 'frbenv[rl]'")
+
+
 def cmd_train(args) -> int:
+    require_rl("frb train")
     from .train import train
     if args.surrogate is not None and args.fidelity != "surrogate":
         raise ValueError("--surrogate is only used with --fidelity surrogate")
@@ -56,6 +79,7 @@ def cmd_train(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
+    require_rl("frb evaluate")
     from .evaluate import evaluate
     if args.per_context and not args.json:
         raise ValueError("--per-context adds one row per context to the JSON output: use it with --json")

@@ -183,12 +183,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from frbenv.model.errors import DesignError
+    """Run ``frb`` with ``argv``; user-data and domain errors (:class:`~frbenv.model.errors.FrbError`,
+    ``OSError`` and, until every check raises an FrbError, ``ValueError``) print
+    ``frb CMD: error: ...`` and return 2; anything else is a bug and keeps its traceback."""
+    from frbenv.model.errors import FrbError
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (DesignError, FileNotFoundError, ValueError) as exc:
+    except (FrbError, OSError, ValueError) as exc:
         print(f"frb {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

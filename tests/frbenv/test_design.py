@@ -8,25 +8,35 @@ import pytest
 import frbenv
 from frbenv.model.design import DesignError, FloatingRingBearing, load_design, parse_design
 
-SHARED_BASELINE = Path(__file__).resolve().parents[3] / "shared" / "baseline.toml"
-
-
 def baseline_data() -> dict:
     return tomllib.loads(load_design().to_toml())
 
 
-def test_embedded_baseline_equals_shared_file_in_numbers():
-    """frbenv/data/baseline.toml is ../shared/baseline.toml unchanged in numbers."""
+def test_embedded_baseline_has_the_defining_numbers_of_the_reference_rotor():
+    """frbenv/data/baseline.toml against the numbers of the baseline turbocharger as it was
+    specified for this project (the reconstructed rotor of Tian et al.): 16 elements over 117 mm,
+    nine disks of 731 g, two identical rings at nodes 6 and 11 (R = 4.5 mm, c_i = 15 µm,
+    c_o = 45 µm, L_i = 5 mm, L_o = 5.625 mm, R_o = 8.1 mm), SAE 20 at 105 °C and 2 bar with
+    rises of 20/10 K, four unbalances and four stations. Any edit of the embedded file fails here."""
     embedded = load_design()
-    if SHARED_BASELINE.is_file():
-        assert load_design(SHARED_BASELINE) == embedded
     assert embedded.name == "baseline turbocharger"
     assert embedded.max_speed_rpm == 220000
     assert len(embedded.shaft) == 16 and len(embedded.disks) == 9
-    frb = embedded.bearings[0]
-    assert isinstance(frb, FloatingRingBearing)
-    assert (frb.node, frb.inner_clearance_m, frb.outer_clearance_m) == (6, 1.5e-05, 4.5e-05)
-    assert frb.ring_mass == 7.053881e-03
+    assert sum(e.length_m for e in embedded.shaft) == pytest.approx(0.117, abs=1e-12)
+    assert sum(k.mass_kg for k in embedded.disks) == pytest.approx(0.731, abs=1e-12)
+    for frb, node in zip(embedded.bearings, (6, 11)):
+        assert isinstance(frb, FloatingRingBearing)
+        assert (frb.node, frb.journal_radius_m, frb.inner_clearance_m, frb.outer_clearance_m, frb.inner_length_m,
+                frb.outer_length_m, frb.ring_outer_radius_m) == (node, 0.0045, 1.5e-05, 4.5e-05, 0.005, 0.005625,
+                                                                 0.0081)
+        assert frb.ring_mass == 7.053881e-03
+    oil = embedded.oil
+    assert (oil.grade, oil.inlet_temperature_c, oil.inlet_pressure_pa, oil.inner_film_temperature_rise_k,
+            oil.outer_film_temperature_rise_k) == ("SAE20", 105.0, 200000.0, 20.0, 10.0)
+    assert [(u.node, u.magnitude_kgm, u.phase_deg) for u in embedded.unbalance] == [
+        (0, 5e-08, 0.0), (3, 5e-08, 90.0), (13, 1e-07, 180.0), (16, 1e-07, 270.0)]
+    assert embedded.stations == {"compressor_nose": 0, "compressor_bearing": 6, "turbine_bearing": 11,
+                                 "turbine_nose": 16}
 
 
 def test_ring_mass_from_geometry_matches_baseline_values():
