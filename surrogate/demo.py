@@ -112,177 +112,208 @@ def _pick_contrasting(result, n: int) -> list[tuple[float, float, float]]:
     return out
 
 
+@dataclass
+class _Demo:
+    """What every stage of the demo shares: the design, settings, output folder, store and report."""
+
+    design: Design
+    settings: DemoSettings
+    out: Path
+    store: object
+    log: _Log
+    speed_rpm: float
+    stop_rpm: float
+    campaign_tag: str                                   # design hash: campaigns never mix designs
+    figures: list = dataclasses.field(default_factory=list)
+    timings: dict = dataclasses.field(default_factory=dict)
+
+    def save(self, fig, name: str, caption: str, dpi: int = 110) -> None:
+        import matplotlib.pyplot as plt
+        fig.savefig(self.out / name, dpi=dpi)
+        plt.close(fig)
+        self.figures.append((name, caption))
+
+    def runup_settings(self):
+        from frbenv.evaluation.runups import RunUpSettings
+        s = self.settings
+        return RunUpSettings(start_rpm=s.start_rpm, stop_rpm=self.stop_rpm, duration_s=s.duration_s,
+                             unbalance_scale=s.unbalance_scale, rtol=s.rtol)
+
+
 def run_demo(out_dir="frb-demo", design: Design | None = None, settings: DemoSettings = DemoSettings(), *,
              verbose: bool = True) -> dict:
     """Run the whole method and write figures, tables, ``summary.json``, ``report.md`` and ``report.html``.
 
     Returns the summary dictionary (also written as ``summary.json``).
     """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import surrogate
-
-    from frbenv import plots
-    from frbenv.plots import runup as plots_runup
-    from frbenv.linear import logdec_map, warm_up
-    from frbenv.nonlinear.runup import RunUp
-    from frbenv.evaluation.runups import RunUpSettings, run_runups
-    from frbenv.signal.spectra import displacement_envelope
-    from frbenv.infra.store import EvaluationStore
-
     import warnings
 
+    import matplotlib
+    matplotlib.use("Agg")
     from sklearn.exceptions import ConvergenceWarning
+
+    from frbenv.infra.store import EvaluationStore
+    from frbenv.linear import warm_up
 
     design = load_design() if design is None else design
     s = settings
     speed = float(s.speed_rpm or design.max_speed_rpm)
-    stop_rpm = float(s.stop_rpm or speed)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / "runups").mkdir(exist_ok=True)
-    log = _Log(verbose)
-    timings: dict[str, float] = {}
-    figures: list[tuple[str, str]] = []
     t_all = time.perf_counter()
     warm_up()
-
     with EvaluationStore(out / "evaluations.db") as store, warnings.catch_warnings():
         # GP hyperparameters at their bounds on the first few points: expected, not news
         warnings.simplefilter("ignore", ConvergenceWarning)
-        # 1. linear map -------------------------------------------------------------------------
-        t0 = time.perf_counter()
-        log(f"1/4 linear log-dec map {s.grid}x{s.grid} at {speed / 1000:g} krpm")
-        inner = np.linspace(*INNER_RANGE, s.grid)
-        outer = np.linspace(*OUTER_RANGE, s.grid)
-        cached = out / "logdec_map.npz"
-        from frbenv.linear import LogDecMap
-        lmap = None
-        if cached.exists():
-            old = LogDecMap.load(cached)
-            if (old.design_hash == design.hash and old.speed_rpm == speed and np.array_equal(old.x, inner)
-                    and np.array_equal(old.y, outer)):
-                lmap = old
-        if lmap is None:
-            lmap = logdec_map(design, inner=inner, outer=outer, speed_rpm=speed, workers=s.workers,
-                              dask=s.dask, progress=verbose)
-            lmap.save(cached)
-        lmap.to_csv(out / "logdec_map.csv")
-        fig = plots.logdec_map(lmap)
-        fig.savefig(out / "fig3_logdec_map.png", dpi=110)
-        plt.close(fig)
-        fig = plots.family_maps(lmap)
-        fig.savefig(out / "logdec_families.png", dpi=100)
-        plt.close(fig)
-        figures += [("fig3_logdec_map.png", "Minimum log decrement at top speed (paper Fig. 3)"),
-                    ("logdec_families.png", "Minimum log decrement per mode family")]
-        map_summary = lmap.summary()
-        timings["map_s"] = time.perf_counter() - t0
-
-        # 2. Bayesian search ---------------------------------------------------------------------
-        t0 = time.perf_counter()
-        log(f"2/4 Bayesian search of the stable region ({s.search_budget} linear evaluations)")
-        bounds = np.array([INNER_RANGE, OUTER_RANGE])
-        objective = _linear_objective(design, speed, store, "demo-bo")
-        bo = surrogate.optimize(objective, bounds, method="bo", budget=s.search_budget, seed=s.seed,
-                                names=("inner", "outer"))
-        ys = np.array([e.y for e in bo.history], dtype=float)
-        xs = np.array([e.x for e in bo.history], dtype=float)
-        best_so_far = np.maximum.accumulate(ys)
-        fig, ax = plt.subplots(figsize=(6.5, 4.2), layout="constrained")
-        ax.plot(np.arange(1, len(ys) + 1), best_so_far, "o-", label="Bayesian search, best so far")
-        ax.axhline(map_summary["best"]["value"], color="k", ls="--", label=f"{s.grid}x{s.grid} grid optimum")
-        ax.set_xlabel("linear evaluations")
-        ax.set_ylabel("min log dec at top speed")
-        ax.legend()
-        fig.savefig(out / "search_convergence.png", dpi=110)
-        plt.close(fig)
-        fig = plots.logdec_map(lmap, points=xs, title="Evaluated points of the Bayesian search")
-        fig.savefig(out / "search_points.png", dpi=100)
-        plt.close(fig)
-        figures += [("search_convergence.png", "Bayesian search: best value so far vs linear evaluations"),
-                    ("search_points.png", "Points evaluated by the search on the map")]
-        search = {"best": bo.best, "evaluations": bo.n_evaluations, "grid_best": map_summary["best"],
-                  "grid_evaluations": int(lmap.min_logdec.size),
-                  "gap_to_grid_best": float(map_summary["best"]["value"] - bo.y)}
-        timings["search_s"] = time.perf_counter() - t0
-
-        # 3. contrasting points → run-ups --------------------------------------------------------
-        t0 = time.perf_counter()
-        points = _pick_contrasting(lmap, s.n_points)
-        log(f"3/4 {len(points)} run-ups {s.start_rpm / 1000:g}→{stop_rpm / 1000:g} krpm in {s.duration_s:g} s "
-            "at points of contrasting log dec")
-        rows, envelopes = [], []
-        rsettings = RunUpSettings(start_rpm=s.start_rpm, stop_rpm=stop_rpm, duration_s=s.duration_s,
-                                  unbalance_scale=s.unbalance_scale, rtol=s.rtol)
-        names = [f"P{k + 1}" for k in range(len(points))]
-        results = run_runups(design, [(a, b) for a, b, _ in points], rsettings, out_dir=out / "runups",
-                             store=store, names=names, campaign="demo-points", workers=s.workers, dask=s.dask,
-                             progress=verbose)
-        for name, (a, b, dl), m in zip(names, points, results):
-            r = RunUp.load(m["npz"])
-            env = displacement_envelope(r.t_s, r.speed_rpm, r.displacement("compressor_nose", "x"), n_bins=60,
-                                        label=f"{name} ({a:.2f}, {b:.2f}) δ={dl:.2f}")
-            envelopes.append(env)
-            rows.append({"point": name, "inner": a, "outer": b, "min_logdec": dl, **m})
-        fig = plots_runup.displacement_vs_speed(envelopes, normalise=False,
-                                                title="Compressor-nose displacement vs speed (paper Fig. 4)")
-        fig.savefig(out / "fig4_displacement_overlay.png", dpi=110)
-        plt.close(fig)
-        figures.append(("fig4_displacement_overlay.png",
-                        "Run-ups at points of contrasting linear log dec (paper Fig. 4)"))
-        amps = np.array([row["top_speed_pp_um"] for row in rows])
-        dls = np.array([row["min_logdec"] for row in rows])
-        onsets = np.array([row["half_max_speed_rpm"] for row in rows])
-        rho = _spearman(dls, amps)
-        rho_onset = _spearman(dls, onsets)
-        timings["runups_s"] = time.perf_counter() - t0
-
-        # 4. robust design and its tolerance box ---------------------------------------------------
-        t0 = time.perf_counter()
-        tol = s.tolerance
-        log(f"4/4 robust design over a ±{tol:g} clearance box ({s.robust_budget} linear evaluations + corners)")
-        rob_bounds = bounds + np.array([[tol, -tol], [tol, -tol]])
-        robust_obj = _linear_objective(design, speed, store, "demo-robust")
-        rob = surrogate.optimize(robust_obj, rob_bounds, method="robust", budget=s.robust_budget, seed=s.seed,
-                                 names=("inner", "outer"), tolerance=[tol, tol])
-        centre = (float(rob.x[0]), float(rob.x[1]))
-        corners = []
-        # corners MM, MX, XM, XX: first letter inner, second outer; M = minimum, X = maximum clearance
-        box = {c: (float(v[0]), float(v[1])) for c, v in surrogate.tolerance_corners(centre, tol).items()
-               if c != "centre"}
-        results = run_runups(design, list(box.values()), rsettings, out_dir=out / "runups", store=store,
-                             names=[f"corner_{c}" for c in box], campaign="demo-corners", workers=s.workers,
-                             dask=s.dask, progress=verbose)
-        for (cname, (a, b)), m in zip(box.items(), results):
-            summary = plots_runup.write_report(RunUp.load(m["npz"]), out / "corners" / cname, label=cname, dpi=90)
-            corners.append({"corner": cname, "inner": a, "outer": b, "min_logdec": robust_obj((a, b)), **m,
-                            "regimes": [g["text"] for g in summary["regimes"]],
-                            "jumps": [f"{t['from']} → {t['to']} at {t['speed_rpm'] / 1000:.0f} krpm"
-                                      for t in summary["transitions"] if t["kind"] == "jump" and t["speed_rpm"]]})
-            for fname, what in (("waterfall_map.png", "waterfall (speed vs frequency)"),
-                                ("waterfall_3d.png", "3D waterfall")):
-                figures.append((f"corners/{cname}/{fname}", f"Corner {cname} ({a:.2f}, {b:.2f}): {what}"))
-        robust = {"centre": {"inner": centre[0], "outer": centre[1]}, "tolerance": tol,
-                  "worst_corner_min_logdec": float(min(c["min_logdec"] for c in corners)),
-                  "evaluations": rob.n_evaluations}
-        timings["robust_s"] = time.perf_counter() - t0
-
+        demo = _Demo(design, s, out, store, _Log(verbose), speed, float(s.stop_rpm or speed), design.hash[:12])
+        lmap, map_summary = _stage_map(demo)
+        search = _stage_search(demo, lmap, map_summary)
+        rows, rank_correlation = _stage_runups(demo, lmap)
+        robust, corners = _stage_robust(demo)
+    timings = demo.timings
     timings["total_s"] = time.perf_counter() - t_all
     summary = {"design": design.name, "design_hash": design.hash, "speed_rpm": speed,
                "settings": dataclasses.asdict(s), "map": map_summary, "search": search,
-               "runups": rows, "rank_correlation": {"spearman_logdec_vs_top_speed_amplitude": rho,
-                                                    "spearman_logdec_vs_half_max_speed": rho_onset,
-                                                    "points": len(rows)},
+               "runups": rows, "rank_correlation": rank_correlation,
                "robust": robust, "corners": corners, "timings_s": timings,
-               "figures": [f for f, _ in figures]}
+               "figures": [f for f, _ in demo.figures]}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-    md = _report_markdown(summary, figures)
+    md = _report_markdown(summary, demo.figures)
     (out / "report.md").write_text(md)
-    (out / "report.html").write_text(_report_html(summary, figures, out))
-    log(f"done in {timings['total_s']:.0f} s -> {out}/report.html")
+    (out / "report.html").write_text(_report_html(summary, demo.figures, out))
+    demo.log(f"done in {timings['total_s']:.0f} s -> {out}/report.html")
     return summary
+
+
+def _stage_map(demo: _Demo):
+    """1. The linear log-dec map at the screening speed (read back from ``logdec_map.npz`` when it
+    is of the same design, speed and grid)."""
+    from frbenv import plots
+    from frbenv.linear import LogDecMap, logdec_map
+    s, t0 = demo.settings, time.perf_counter()
+    demo.log(f"1/4 linear log-dec map {s.grid}x{s.grid} at {demo.speed_rpm / 1000:g} krpm")
+    inner = np.linspace(*INNER_RANGE, s.grid)
+    outer = np.linspace(*OUTER_RANGE, s.grid)
+    cached = demo.out / "logdec_map.npz"
+    lmap = None
+    if cached.exists():
+        old = LogDecMap.load(cached)
+        if (old.design_hash == demo.design.hash and old.speed_rpm == demo.speed_rpm and np.array_equal(old.x, inner)
+                and np.array_equal(old.y, outer)):
+            lmap = old
+    if lmap is None:
+        lmap = logdec_map(demo.design, inner=inner, outer=outer, speed_rpm=demo.speed_rpm, workers=s.workers,
+                          dask=s.dask, progress=demo.log.verbose)
+        lmap.save(cached)
+    lmap.to_csv(demo.out / "logdec_map.csv")
+    demo.save(plots.logdec_map(lmap), "fig3_logdec_map.png", "Minimum log decrement at top speed (paper Fig. 3)")
+    demo.save(plots.family_maps(lmap), "logdec_families.png", "Minimum log decrement per mode family", dpi=100)
+    demo.timings["map_s"] = time.perf_counter() - t0
+    return lmap, lmap.summary()
+
+
+def _stage_search(demo: _Demo, lmap, map_summary: dict) -> dict:
+    """2. A GP Bayesian search of the stable region on the linear screen, against the grid optimum."""
+    import matplotlib.pyplot as plt
+
+    import surrogate
+    from frbenv import plots
+    s, t0 = demo.settings, time.perf_counter()
+    demo.log(f"2/4 Bayesian search of the stable region ({s.search_budget} linear evaluations)")
+    bounds = np.array([INNER_RANGE, OUTER_RANGE])
+    objective = _linear_objective(demo.design, demo.speed_rpm, demo.store, f"demo-bo-{demo.campaign_tag}")
+    bo = surrogate.optimize(objective, bounds, method="bo", budget=s.search_budget, seed=s.seed,
+                            names=("inner", "outer"))
+    ys = np.array([e.y for e in bo.history], dtype=float)
+    xs = np.array([e.x for e in bo.history], dtype=float)
+    best_so_far = np.maximum.accumulate(ys)
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), layout="constrained")
+    ax.plot(np.arange(1, len(ys) + 1), best_so_far, "o-", label="Bayesian search, best so far")
+    ax.axhline(map_summary["best"]["value"], color="k", ls="--", label=f"{s.grid}x{s.grid} grid optimum")
+    ax.set_xlabel("linear evaluations")
+    ax.set_ylabel("min log dec at top speed")
+    ax.legend()
+    demo.save(fig, "search_convergence.png", "Bayesian search: best value so far vs linear evaluations")
+    demo.save(plots.logdec_map(lmap, points=xs, title="Evaluated points of the Bayesian search"),
+              "search_points.png", "Points evaluated by the search on the map", dpi=100)
+    demo.timings["search_s"] = time.perf_counter() - t0
+    return {"best": bo.best, "evaluations": bo.n_evaluations, "grid_best": map_summary["best"],
+            "grid_evaluations": int(lmap.min_logdec.size),
+            "gap_to_grid_best": float(map_summary["best"]["value"] - bo.y)}
+
+
+def _stage_runups(demo: _Demo, lmap):
+    """3. Run-ups at points of contrasting log dec, their displacement overlay (Fig. 4) and the rank
+    correlations of linear min log dec with top-speed amplitude and with onset speed."""
+    from frbenv.evaluation.runups import run_runups
+    from frbenv.nonlinear.runup import RunUp
+    from frbenv.plots import runup as plots_runup
+    from frbenv.signal.spectra import displacement_envelope
+    s, t0 = demo.settings, time.perf_counter()
+    points = _pick_contrasting(lmap, s.n_points)
+    demo.log(f"3/4 {len(points)} run-ups {s.start_rpm / 1000:g}→{demo.stop_rpm / 1000:g} krpm in {s.duration_s:g} s "
+             "at points of contrasting log dec")
+    rows, envelopes = [], []
+    names = [f"P{k + 1}" for k in range(len(points))]
+    results = run_runups(demo.design, [(a, b) for a, b, _ in points], demo.runup_settings(),
+                         out_dir=demo.out / "runups", store=demo.store, names=names,
+                         campaign=f"demo-points-{demo.campaign_tag}", workers=s.workers, dask=s.dask,
+                         progress=demo.log.verbose)
+    for name, (a, b, dl), m in zip(names, points, results):
+        r = RunUp.load(m["npz"])
+        env = displacement_envelope(r.t_s, r.speed_rpm, r.displacement("compressor_nose", "x"), n_bins=60,
+                                    label=f"{name} ({a:.2f}, {b:.2f}) δ={dl:.2f}")
+        envelopes.append(env)
+        rows.append({"point": name, "inner": a, "outer": b, "min_logdec": dl, **m})
+    demo.save(plots_runup.displacement_vs_speed(envelopes, normalise=False,
+                                                title="Compressor-nose displacement vs speed (paper Fig. 4)"),
+              "fig4_displacement_overlay.png", "Run-ups at points of contrasting linear log dec (paper Fig. 4)")
+    amps = np.array([row["top_speed_pp_um"] for row in rows])
+    dls = np.array([row["min_logdec"] for row in rows])
+    onsets = np.array([row["half_max_speed_rpm"] for row in rows])
+    demo.timings["runups_s"] = time.perf_counter() - t0
+    return rows, {"spearman_logdec_vs_top_speed_amplitude": _spearman(dls, amps),
+                  "spearman_logdec_vs_half_max_speed": _spearman(dls, onsets), "points": len(rows)}
+
+
+def _stage_robust(demo: _Demo):
+    """4. A robust design over a ± tolerance clearance box, with run-ups, waterfalls and regimes at
+    its corners MM, MX, XM, XX (first letter inner, second outer; M = minimum, X = maximum)."""
+    import surrogate
+    from frbenv.evaluation.runups import run_runups
+    from frbenv.nonlinear.runup import RunUp
+    from frbenv.plots import runup as plots_runup
+    s, t0 = demo.settings, time.perf_counter()
+    tol = s.tolerance
+    demo.log(f"4/4 robust design over a ±{tol:g} clearance box ({s.robust_budget} linear evaluations + corners)")
+    bounds = np.array([INNER_RANGE, OUTER_RANGE])
+    rob_bounds = bounds + np.array([[tol, -tol], [tol, -tol]])
+    robust_obj = _linear_objective(demo.design, demo.speed_rpm, demo.store, f"demo-robust-{demo.campaign_tag}")
+    rob = surrogate.optimize(robust_obj, rob_bounds, method="robust", budget=s.robust_budget, seed=s.seed,
+                             names=("inner", "outer"), tolerance=[tol, tol])
+    centre = (float(rob.x[0]), float(rob.x[1]))
+    box = {c: (float(v[0]), float(v[1])) for c, v in surrogate.tolerance_corners(centre, tol).items()
+           if c != "centre"}
+    results = run_runups(demo.design, list(box.values()), demo.runup_settings(), out_dir=demo.out / "runups",
+                         store=demo.store, names=[f"corner_{c}" for c in box],
+                         campaign=f"demo-corners-{demo.campaign_tag}", workers=s.workers, dask=s.dask,
+                         progress=demo.log.verbose)
+    corners = []
+    for (cname, (a, b)), m in zip(box.items(), results):
+        report = plots_runup.write_report(RunUp.load(m["npz"]), demo.out / "corners" / cname, label=cname, dpi=90)
+        corners.append({"corner": cname, "inner": a, "outer": b, "min_logdec": robust_obj((a, b)), **m,
+                        "regimes": [g["text"] for g in report["regimes"]],
+                        "jumps": [f"{t['from']} → {t['to']} at {t['speed_rpm'] / 1000:.0f} krpm"
+                                  for t in report["transitions"] if t["kind"] == "jump" and t["speed_rpm"]]})
+        for fname, what in (("waterfall_map.png", "waterfall (speed vs frequency)"),
+                            ("waterfall_3d.png", "3D waterfall")):
+            demo.figures.append((f"corners/{cname}/{fname}", f"Corner {cname} ({a:.2f}, {b:.2f}): {what}"))
+    demo.timings["robust_s"] = time.perf_counter() - t0
+    robust = {"centre": {"inner": centre[0], "outer": centre[1]}, "tolerance": tol,
+              "worst_corner_min_logdec": float(min(c["min_logdec"] for c in corners)),
+              "evaluations": rob.n_evaluations}
+    return robust, corners
 
 
 def _spearman(a, b) -> float:
