@@ -6,7 +6,8 @@ from pathlib import Path
 
 from frbenv.model.design import Design, load_design
 
-__all__ = ["add_design_argument", "add_film_model_arguments", "design_from_args", "out_dir"]
+__all__ = ["add_design_argument", "add_film_model_arguments", "add_force_argument", "check_grid", "check_speed",
+           "design_from_args", "out_dir"]
 
 
 def design_from_args(args) -> Design:
@@ -32,7 +33,58 @@ def add_film_model_arguments(p: argparse.ArgumentParser, cost: str = "") -> None
 
 
 def out_dir(path: str) -> Path:
-    """``path`` as a folder, created if missing."""
+    """``path`` as a folder, created if missing; a clear error if it is a file or cannot be made."""
+    from frbenv.model.errors import InputError
     out = Path(path)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {path}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out {path}: cannot create the folder ({exc.strerror or exc})") from None
     return out
+
+
+#: Largest map grid (points per axis) and speed the CLI runs without ``--force``.
+MAX_GRID = 401
+MAX_SPEED_RPM = 500_000.0
+#: Measured cost of one linear map point on one core (benchmarks/RESULTS.md, bench_linear), s, and the
+#: memory its result rows hold until the map is written, bytes (both rounded up).
+LINEAR_POINT_S = 2.5e-3
+LINEAR_POINT_BYTES = 1_500
+
+
+def add_force_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--force", action="store_true",
+                   help=f"run grids above {MAX_GRID} points per axis and speeds above min(3 x the design's "
+                        f"max_speed_rpm, {MAX_SPEED_RPM:.0f} rpm)")
+
+
+def check_grid(n: int, *, force: bool, option: str = "--grid", workers: int | None = None) -> int:
+    """Refuse a map grid that cannot be useful before any work, with its estimated cost."""
+    from frbenv.model.errors import InputError
+    if n < 2:
+        raise InputError(f"{option} must be >= 2 points per axis, got {n}")
+    if n > MAX_GRID and not force:
+        points = n * n
+        hours = points * LINEAR_POINT_S / max(1, workers or 1) / 3600
+        raise InputError(f"{option} {n} is {points:.3g} points: about {hours:.3g} h of computing and "
+                         f"{points * LINEAR_POINT_BYTES / 1e9:.3g} GB of results; the limit is {MAX_GRID} "
+                         "points per axis (pass --force to run it anyway)")
+    return n
+
+
+def check_speed(speed_rpm: float | None, design: Design, *, force: bool, option: str = "--speed-rpm",
+                allow_zero: bool = False) -> float | None:
+    """A finite speed > 0 (>= 0 with ``allow_zero``), and below min(3 x max_speed_rpm, 500 krpm)
+    unless ``force``; None passes through (the design's top speed)."""
+    from frbenv.model.checks import real
+    from frbenv.model.errors import InputError
+    if speed_rpm is None:
+        return None
+    v = real(speed_rpm, option, low=0.0, low_open=not allow_zero)
+    limit = min(3.0 * design.max_speed_rpm, MAX_SPEED_RPM)
+    if v > limit and not force:
+        raise InputError(f"{option} {v:g} is above {limit:g} rpm (3 x the design's max_speed_rpm "
+                         f"{design.max_speed_rpm:g}, at most {MAX_SPEED_RPM:g}); pass --force to run it anyway")
+    return v

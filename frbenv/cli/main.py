@@ -8,12 +8,17 @@ from pathlib import Path
 
 import numpy as np
 
-from frbenv.cli.common import add_design_argument, add_film_model_arguments, design_from_args, out_dir
+from frbenv.cli.common import (add_design_argument, add_film_model_arguments, add_force_argument, check_grid,
+                               check_speed, design_from_args, out_dir)
 
 
 def cmd_modal(args) -> int:
     from frbenv.linear import modal
-    result = modal(design_from_args(args), args.speed_rpm, max_frequency_hz=args.max_frequency_hz)
+    from frbenv.model.checks import real
+    design = design_from_args(args)
+    speed_rpm = check_speed(args.speed_rpm, design, force=args.force, allow_zero=True)
+    max_frequency_hz = real(args.max_frequency_hz, "--max-frequency-hz", low=0.0, low_open=True, finite=False)
+    result = modal(design, speed_rpm, max_frequency_hz=max_frequency_hz)
     if args.json:
         print(json.dumps(result.to_json_dict(), indent=2))
         return 0
@@ -31,11 +36,18 @@ def cmd_modal(args) -> int:
 def cmd_campbell(args) -> int:
     from frbenv import plots
     from frbenv.linear import campbell
+    from frbenv.model.checks import integer
+    from frbenv.model.errors import InputError
     design = design_from_args(args)
-    top = args.max_speed_rpm or design.max_speed_rpm
-    speeds = np.linspace(args.min_speed_rpm, top, args.speeds)
-    result = campbell(design, speeds, n_modes=args.modes, progress=not args.quiet)
+    top = check_speed(args.max_speed_rpm, design, force=args.force, option="--max-speed-rpm") or design.max_speed_rpm
+    low = check_speed(args.min_speed_rpm, design, force=args.force, option="--min-speed-rpm", allow_zero=True)
+    if low >= top:
+        raise InputError(f"--min-speed-rpm {low:g} must be below the top speed {top:g}")
+    integer(args.speeds, "--speeds", low=2)
+    integer(args.modes, "--modes", low=1)
+    speeds = np.linspace(low, top, args.speeds)
     out = out_dir(args.out)
+    result = campbell(design, speeds, n_modes=args.modes, progress=not args.quiet)
     plots.campbell(result).savefig(out / "campbell.png", dpi=130)
     plots.logdec_vs_speed(result).savefig(out / "logdec_vs_speed.png", dpi=130)
     result.to_csv(out / "campbell.csv")
@@ -54,10 +66,14 @@ def cmd_campbell(args) -> int:
 def cmd_map(args) -> int:
     from frbenv import plots
     from frbenv.linear import logdec_map
+    from frbenv.model.checks import integer
     from frbenv.model.parameters import PARAMETERS
     design = design_from_args(args)
-    if args.grid < 2:
-        raise ValueError(f"--grid must be >= 2 points per axis, got {args.grid}")
+    if args.workers is not None:
+        integer(args.workers, "--workers", low=1)
+    check_grid(args.grid, force=args.force, workers=args.workers)
+    speed_rpm = check_speed(args.speed_rpm, design, force=args.force)
+    out = out_dir(args.out)                       # a bad --out fails before the work, not after
     x_range = args.x_range or PARAMETERS[args.x].default_range
     y_range = args.y_range or PARAMETERS[args.y].default_range
     x = np.linspace(*x_range, args.grid)
@@ -66,10 +82,9 @@ def cmd_map(args) -> int:
     from frbenv.films.fdm import FdmGrid
     FdmGrid(*args.fdm_grid)            # bad grid -> ValueError before any work
     model = LinearModel(film_model=args.film_model, fdm_grid=tuple(args.fdm_grid), fdm_cavitation=args.cavitation)
-    result = logdec_map(design, speed_rpm=args.speed_rpm, x_name=args.x, y_name=args.y, x=x, y=y,
+    result = logdec_map(design, speed_rpm=speed_rpm, x_name=args.x, y_name=args.y, x=x, y=y,
                         workers=args.workers, dask=args.dask, progress=not args.quiet, model=model,
                         store=args.store)
-    out = out_dir(args.out)
     plots.logdec_map(result).savefig(out / "logdec_map.png", dpi=130)
     plots.family_maps(result).savefig(out / "logdec_families.png", dpi=110)
     result.save(out / "logdec_map.npz")
@@ -124,7 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_design_argument(p)
     p.add_argument("--speed-rpm", type=float, required=True, help="rotor speed, rpm")
     p.add_argument("--max-frequency-hz", type=float, default=float("inf"), help="list modes up to this frequency")
-    p.add_argument("--json", action="store_true", help="print JSON (layout of DESIGN.md §4)")
+    p.add_argument("--json", action="store_true", help="print JSON (layout in docs/architecture.md)")
+    add_force_argument(p)
     p.set_defaults(func=cmd_modal)
 
     p = sub.add_parser("campbell", help="Campbell diagram over a speed range (PNG + CSV + JSON)",
@@ -136,6 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--modes", type=int, default=12, help="modes per speed (lowest frequencies)")
     p.add_argument("--out", default="frb-out/campbell", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_force_argument(p)
     p.set_defaults(func=cmd_campbell)
     p = sub.add_parser("map", help="minimum log-dec map over two design parameters (paper Fig. 3)",
                        description="Minimum log decrement over a grid of two design parameters (default: inner x "
@@ -156,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="evaluation store (SQLite): rows persist as they finish; a re-run or resumed map reads them back")
     p.add_argument("--out", default="frb-out/map", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_force_argument(p)
     p.set_defaults(func=cmd_map)
 
     p = sub.add_parser("waterfall", help="waterfall and sub-synchronous regimes of a measured or simulated run-up",

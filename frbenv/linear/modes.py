@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from frbenv.model.checks import real
 from frbenv.model.design import Design, FloatingRingBearing
 from frbenv.rotor import DOF_PER_NODE
 from frbenv.model.units import RAD_S_TO_HZ
@@ -210,9 +211,7 @@ def _normalise(vectors: np.ndarray, n_shaft: int) -> np.ndarray:
 
 
 def _check_speed(speed_rpm: float) -> float:
-    if not (isinstance(speed_rpm, (int, float, np.floating)) and math.isfinite(speed_rpm) and speed_rpm >= 0):
-        raise ValueError(f"speed_rpm must be a finite number >= 0, got {speed_rpm!r}")
-    return float(speed_rpm)
+    return real(speed_rpm, "speed_rpm", low=0.0)
 
 
 @_single_blas_thread
@@ -467,7 +466,8 @@ def _map_row(task) -> list[PointMetrics]:
     design, x_name, y_name, xv, ys, speed_rpm, band_hz, model = task
     from frbenv.linear.system import prepare
     frozen = prepare(design) if model is None else prepare(design, model)   # speed/clearance independent
-    return [evaluate_point(design, {x_name: xv, y_name: yv}, speed_rpm, band_hz=band_hz, model=model, frozen=frozen)
+    return [evaluate_point(design, {x_name: xv, y_name: float(yv)}, speed_rpm, band_hz=band_hz, model=model,
+                           frozen=frozen)
             for yv in ys]
 
 
@@ -509,9 +509,12 @@ def logdec_map(design: Design, inner=None, outer=None, speed_rpm: float | None =
             raise ValueError(f"map axis {name!r} must be a non-empty 1-D array of finite values")
     if x_name == y_name:
         raise ValueError("the two map axes must differ")
-    speed = float(design.max_speed_rpm if speed_rpm is None else speed_rpm)
+    speed = design.max_speed_rpm if speed_rpm is None else real(speed_rpm, "speed_rpm", low=0.0, low_open=True)
+    speed = float(speed)
     t0 = time.perf_counter()
-    tasks = [(design, x_name, y_name, float(xv), [float(v) for v in y], speed, band_hz, model) for xv in x]
+    ys = y.copy()
+    ys.setflags(write=False)           # one y axis shared by every row's task: no per-task copies
+    tasks = [(design, x_name, y_name, float(xv), ys, speed, band_hz, model) for xv in x]
     desc = f"log-dec map {len(x)}x{len(y)}"
     init = warm_up if (workers or dask) else None
     if store is None:
@@ -524,7 +527,8 @@ def logdec_map(design: Design, inner=None, outer=None, speed_rpm: float | None =
                     "model": None if model is None else _dc.asdict(model)}
 
         def key(task):
-            return ({"design": design.hash, x_name: task[3], y_name: task[4]}, "linear-map-row", settings)
+            return ({"design": design.hash, x_name: task[3], y_name: [float(v) for v in task[4]]}, "linear-map-row",
+                    settings)
         stored = run_campaign(campaign or f"map-{design.hash[:12]}-{speed:g}rpm", tasks, _map_row_records, store,
                               key_fn=key, workers=workers, dask=dask, method="grid", progress=progress,
                               desc=desc, initializer=init)

@@ -200,8 +200,26 @@ def test_band_and_min_logdec_semantics():
 def test_speed_zero_rejected_for_fluid_film_designs():
     with pytest.raises(ValueError, match="speed_rpm must be > 0 for a design with fluid-film bearings"):
         stability(frbenv.load_design(), 0.0)
-    with pytest.raises(ValueError, match="speed_rpm must be a finite number >= 0"):
+    with pytest.raises(ValueError, match="speed_rpm must be finite"):
         stability(frbenv.load_design(), float("nan"))
+    with pytest.raises(ValueError, match="speed_rpm must be >= 0"):
+        stability(frbenv.load_design(), -5.0)
+    with pytest.raises(TypeError, match="speed_rpm must be a number, got bool"):
+        stability(frbenv.load_design(), True)
+
+
+def test_numpy_integer_and_float_speeds_are_numbers():
+    """Issue 16: ``stability(d, np.int64(100000))`` was refused; NumPy scalars are numbers."""
+    d = frbenv.load_design()
+    assert stability(d, np.int64(100_000)).min_logdec == stability(d, 100_000.0).min_logdec
+    assert stability(d, np.float32(100_000.0)).min_logdec == stability(d, 100_000.0).min_logdec
+
+
+def test_map_speed_must_be_positive():
+    from frbenv.linear import logdec_map
+    for bad in (0.0, -5.0, float("nan")):
+        with pytest.raises(ValueError, match="speed_rpm must be"):
+            logdec_map(frbenv.load_design(), inner=[1.0], outer=[1.0], speed_rpm=bad)
 
 
 def test_campbell_critical_speed_of_linear_rotor():
