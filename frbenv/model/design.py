@@ -19,6 +19,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
+from frbenv.model.checks import real
 from frbenv.model.errors import DesignError
 
 BASELINE = "baseline"
@@ -218,9 +219,8 @@ class Design:
         Multipliers refer to this design's clearances: ``with_clearances(1.2, 1.1)`` of the nominal
         design gives inner clearances 1.2× and outer 1.1× nominal.
         """
-        for label, value in (("inner", inner), ("outer", outer)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"clearance multiplier {label} must be a finite number > 0, got {value!r}")
+        inner = real(inner, "clearance multiplier inner", low=0.0, low_open=True)
+        outer = real(outer, "clearance multiplier outer", low=0.0, low_open=True)
         if bearing is not None and not any(
                 (b.name == bearing if isinstance(bearing, str) else i == bearing)
                 for i, b in enumerate(self.bearings)):
@@ -230,6 +230,12 @@ class Design:
             selected = bearing is None or (b.name == bearing if isinstance(bearing, str) else i == bearing)
             if selected and isinstance(b, FloatingRingBearing):
                 b = b.with_clearances(inner, outer)
+                for film, c in (("inner", b.inner_clearance_m), ("outer", b.outer_clearance_m)):
+                    if c >= 0.1 * b.journal_radius_m:      # the design file's rule for a film clearance
+                        raise DesignError(
+                            f"with_clearances({inner:g}, {outer:g}): bearing {b.name!r} {film} clearance "
+                            f"{c:.4g} m is not a film clearance (must be < 10 % of the journal radius "
+                            f"{b.journal_radius_m:g} m)")
             new.append(b)
         return dataclasses.replace(self, bearings=tuple(new))
 
@@ -525,9 +531,15 @@ def load_design(path: str | Path | None = None) -> Design:
         source = "frbenv/data/baseline.toml"
     else:
         p = Path(path)
+        if p.is_dir():
+            raise DesignError(f"{p}: is a folder, not a design file")
         if not p.is_file():
             raise FileNotFoundError(f"design file not found: {p}")
-        text, source = p.read_text(encoding="utf-8"), str(p)
+        try:
+            text, source = p.read_text(encoding="utf-8"), str(p)
+        except UnicodeDecodeError as exc:
+            raise DesignError(f"{p}: not a UTF-8 text file ({exc.reason} at byte {exc.start}); a design file "
+                              "is TOML text") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -76,7 +76,7 @@ def test_with_clearances_per_bearing():
     assert d.with_clearances(outer=2.0, bearing=0).bearings[0].outer_clearance_m == pytest.approx(9e-05)
     with pytest.raises(ValueError, match="no bearing 'nope'"):
         d.with_clearances(inner=1.1, bearing="nope")
-    with pytest.raises(ValueError, match="inner must be a finite number > 0"):
+    with pytest.raises(ValueError, match="inner must be > 0"):
         d.with_clearances(inner=-1.0)
 
 
@@ -276,3 +276,37 @@ def test_parse_design_source_in_message():
     data["shaft"] = []
     with pytest.raises(DesignError, match="mine.toml: \\[\\[shaft\\]\\]: at least one shaft element"):
         parse_design(data, source="mine.toml")
+
+
+def test_with_clearances_refuses_multipliers_that_leave_the_film_regime():
+    """Issue 16: ``with_clearances(inner=1000)`` was accepted (a 15 mm "film" in a 4.5 mm journal)."""
+    d = load_design()
+    with pytest.raises(DesignError, match=r"compressor_side' inner clearance .* not a film clearance"):
+        d.with_clearances(inner=1000)
+    with pytest.raises(DesignError, match=r"outer clearance .* not a film clearance"):
+        d.with_clearances(outer=11.0)
+    for bad, kind in ((True, TypeError), (float("nan"), ValueError), (0.0, ValueError), (-1.0, ValueError),
+                      ("1.2", TypeError)):
+        with pytest.raises(kind, match="clearance multiplier inner"):
+            d.with_clearances(inner=bad)
+
+
+def test_with_clearances_takes_numpy_scalars():
+    """Issue 16: ``np.float32(1.1)`` was refused; NumPy floats and integers are numbers."""
+    import numpy as np
+    d = load_design()
+    assert d.with_clearances(np.float64(1.1), np.int64(1)) == d.with_clearances(1.1, 1.0)
+    b = d.with_clearances(np.float32(1.1)).bearings[0]
+    assert b.inner_clearance_m == pytest.approx(1.1 * 15e-6, rel=1e-7)
+
+
+def test_non_utf8_design_file_is_named_in_the_error(tmp_path):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes('name = "Kühler"\n'.encode("latin-1"))
+    with pytest.raises(DesignError, match=r"latin1.toml: not a UTF-8 text file"):
+        load_design(path)
+
+
+def test_a_folder_is_not_a_design_file(tmp_path):
+    with pytest.raises(DesignError, match="is a folder, not a design file"):
+        load_design(tmp_path)
