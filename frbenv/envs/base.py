@@ -8,8 +8,9 @@ from typing import Mapping
 import gymnasium as gym
 import numpy as np
 
-from frbenv.evaluation.problem import (CONTEXT_NAMES, Box, Objective, context_space, design_space, resolve_design,
-                      warm_up as _warm_up)
+from frbenv.evaluation.objective import Objective
+from frbenv.evaluation.runtime import warm_up as _warm_up
+from frbenv.evaluation.spaces import CONTEXT_NAMES, Box, context_space, design_space, resolve_design
 
 HISTORY_SIZE = 2000     # evaluated points kept for render()
 
@@ -90,7 +91,20 @@ class ClearanceEnvBase(gym.Env):
         return self.context_space.to_unit(self._context)
 
     # ------------------------------------------------------------------ actions
+    def _check_options(self, options: Mapping | None, allowed: tuple[str, ...]) -> None:
+        """Refuse unknown ``reset(options=...)`` keys instead of ignoring them."""
+        if options is None:
+            return
+        if not isinstance(options, Mapping):
+            raise TypeError(f"options must be a mapping or None, got {type(options).__name__}")
+        unknown = sorted(set(options) - set(allowed))
+        if unknown:
+            raise ValueError(f"reset(options=...): unknown key(s) {unknown}; this environment takes "
+                             f"{', '.join(repr(k) for k in allowed)}")
+
     def _check_action(self, action) -> tuple[np.ndarray, bool]:
+        if np.iscomplexobj(action):
+            raise TypeError(f"action must be real numbers, got a complex array {np.asarray(action).tolist()}")
         try:
             a = np.asarray(action, dtype=float)
         except (TypeError, ValueError):

@@ -16,7 +16,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     space (by default the inner and outer clearance multipliers of both bearings over the paper's
     domain); the reward is the objective of that design at that context, computed by the same
     analyses as the CLI (linear stability, a nonlinear run-up, or a surrogate: see
-    :mod:`frbenv.evaluation.problem`). A contextual bandit: the observation never depends on the action.
+    :mod:`frbenv.evaluation.objective`). A contextual bandit: the observation never depends on the action.
 
     ## Action Space
     ``Box(-1, 1, (d,), float32)``, one entry per design parameter, mapped linearly onto its range
@@ -91,7 +91,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     | surrogate | object with predict(X, return_std=True) | None | for fidelity="surrogate" |
     | surrogate_inputs | sequence of names or None | None | columns of X (default: input_names_ or the design parameters) |
     | surrogate_kappa | float | 0.0 | reward = mean − kappa · std |
-    | nonlinear | dict or NonlinearSettings | None | run-up settings (frbenv.evaluation.problem.NonlinearSettings) |
+    | nonlinear | dict or NonlinearSettings | None | run-up settings (frbenv.evaluation.objective.NonlinearSettings) |
     | reward_scale, reward_offset | float | 1.0, 0.0 | affine normalisation of the reward |
     | cache_size | int | 4096 | in-process LRU entries per kind of evaluation |
     | store | path, EvaluationStore or None | None | shared SQLite store of evaluations |
@@ -115,6 +115,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self._check_options(options, ("context",))
         self._context = self._sample_context(options)
         self._done = False
         self._last = None

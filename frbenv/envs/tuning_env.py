@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from frbenv.envs.base import ClearanceEnvBase
-from frbenv.evaluation.problem import FAMILIES, nominal_values
+from frbenv.evaluation.spaces import FAMILIES, nominal_values
 
 LOGDEC_OBS_SCALE = 2.0    # observation of a log dec δ: tanh(δ / 2)
 N_MODES = 3               # least stable modes in the observation
@@ -48,7 +48,7 @@ class ClearanceTuningEnv(ClearanceEnvBase):
     default the inner and outer clearance multipliers of both bearings over the paper's domain),
     seeing the current design, the linear modal features of the last evaluation and the operating
     context. The reward of each step is the objective at the new design (same analyses as the
-    CLI; fidelities and terms as in :class:`ClearanceDesignEnv` and :mod:`frbenv.evaluation.problem`).
+    CLI; fidelities and terms as in :class:`ClearanceDesignEnv` and :mod:`frbenv.evaluation.objective`).
 
     ## Action Space
     ``Box(-1, 1, (d,), float32)``: a bounded move. The design's [−1, 1] coordinates u (its range
@@ -155,6 +155,7 @@ class ClearanceTuningEnv(ClearanceEnvBase):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         start = self.start
+        self._check_options(options, ("context", "design"))
         if options and options.get("design") is not None:
             start = options["design"]
             self._check_start(start, "options['design']")
