@@ -31,7 +31,8 @@ from _common import median_time, record  # noqa: E402
 
 from frbenv.model.design import load_design  # noqa: E402
 from frbenv.films.short import short_bearing_force, short_bearing_force_jacobian, film_torques  # noqa: E402
-from frbenv.films.ring import _N_OUT, _ring_kernel, ring_equilibrium  # noqa: E402
+from frbenv.films.ring import ring_equilibrium  # noqa: E402
+from frbenv.films.short_ring import _N_OUT, _ring_kernel  # noqa: E402
 from frbenv.model.oil import film_viscosities_pa_s  # noqa: E402
 from frbenv.rotor import static_deflection  # noqa: E402
 from frbenv.model.units import GRAVITY_M_S2, RPM_TO_RAD_S  # noqa: E402

@@ -1,8 +1,9 @@
-"""Finite-length Reynolds film by finite differences: the second film model (``film_model="fdm"``).
+"""Finite-length Reynolds film by finite differences: the solver of the second film model
+(``film_model="fdm"``; its equilibria are in :mod:`frbenv.films.fdm_ring`).
 
-Same conventions and call shape as :func:`frbenv.films.short.short_bearing_force` (DESIGN.md §2,
-VALIDATION.md §1): the journal centre at (x, y) relative to the bearing centre, moving at
-(ẋ, ẏ); journal surface spinning at Ω_j, bearing surface at Ω_b; h(θ) = c − x cosθ − y sinθ; the
+Same conventions and call shape as :func:`frbenv.films.short.short_bearing_force`
+(docs/architecture.md, docs/validation.md §1): the journal centre at (x, y) relative to the
+bearing centre, moving at (ẋ, ẏ); journal surface spinning at Ω_j, bearing surface at Ω_b; h(θ) = c − x cosθ − y sinθ; the
 force returned is the force of the film ON THE JOURNAL, F = −R ∫∫ p (cosθ, sinθ) dz dθ. Pressures
 are gauge (ambient = 0).
 
@@ -48,17 +49,16 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 
 from frbenv.films import fdm_kernels as rk
-from frbenv.model.feed import (OIL_DENSITY_KG_M3, BearingFeed, Feed, _num, bearing_feed_from_table,  # noqa: F401
+from frbenv.films.state import frozen as _frozen
+from frbenv.model.checks import integer, real
+from frbenv.model.errors import ConvergenceError, InputError, InputTypeError
+from frbenv.model.feed import (OIL_DENSITY_KG_M3, BearingFeed, Feed, bearing_feed_from_table,  # noqa: F401
                                check_bearing_feed, check_feed_geometry, feed_from_table, inner_supply_pressure_pa,
                                supply_pressure_pa)
-
-if TYPE_CHECKING:  # pragma: no cover
-    from frbenv.films.ring import FilmState
 
 __all__ = [
     "Feed",
@@ -73,19 +73,14 @@ __all__ = [
     "reynolds_force",
     "fdm_force_jacobian",
     "film_coefficients_fdm",
-    "film_equilibrium_fdm",
     "make_grid",
     "new_buffers",
-    "FILM_MODELS",
     "BearingFeed",
     "bearing_feed_from_table",
-    "ring_equilibrium_fdm",
 ]
 
-#: Film models behind the same interface: the short-bearing closed form and this solver.
-FILM_MODELS = ("short", "fdm")
-
 CAVITATION_MODELS = {"none": rk.CAV_NONE, "gumbel": rk.CAV_GUMBEL, "reynolds": rk.CAV_REYNOLDS}
+
 
 @dataclass(frozen=True)
 class FdmGrid:
@@ -102,14 +97,9 @@ class FdmGrid:
     symmetric: bool = True
 
     def __post_init__(self):
-        for key in ("n_theta", "n_z"):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-                raise ValueError(f"FdmGrid: {key} must be an integer, got {v!r}")
-        if self.n_theta < 8:
-            raise ValueError(f"FdmGrid: n_theta must be >= 8, got {self.n_theta}")
-        if self.n_z < 4 or self.n_z % 2:
-            raise ValueError(f"FdmGrid: n_z must be even and >= 4, got {self.n_z}")
+        integer(self.n_theta, "FdmGrid: n_theta", low=8)
+        if integer(self.n_z, "FdmGrid: n_z") < 4 or self.n_z % 2:
+            raise InputError(f"FdmGrid: n_z must be even and >= 4, got {self.n_z}")
 
 
 #: Default grid: 48 × 12 (solved on 48 × 7 nodes with the mid-plane mirror).
@@ -117,7 +107,7 @@ DEFAULT_GRID = FdmGrid()
 
 
 def _axial_operator(mode: int, n: int) -> np.ndarray:
-    """T_z on unit spacing over the unknown axial levels (see reynolds_kernels.direct_solve)."""
+    """T_z on unit spacing over the unknown axial levels (see fdm_kernels.direct_solve)."""
     m = n if mode == rk.MODE_MIRROR else n - 1
     t = np.zeros((m, m))
     for j in range(m):
@@ -136,7 +126,7 @@ def _packed(n_theta, n_z, symmetric, feed, cav, p_cav, tol, max_iter, omega) -> 
     if feed is not None and feed.type == "groove":
         mode = rk.MODE_LAND if symmetric else rk.MODE_FULL
         if not symmetric and feed.groove_width_m > 0.0:
-            raise ValueError("FdmGrid(symmetric=False) models a groove as a line source: "
+            raise InputError("FdmGrid(symmetric=False) models a groove as a line source: "
                              f"groove_width_m must be 0, got {feed.groove_width_m}")
     else:
         mode = rk.MODE_MIRROR if symmetric else rk.MODE_FULL
@@ -190,21 +180,18 @@ def make_grid(grid: FdmGrid = DEFAULT_GRID, feed: Feed | None = None, *,
     factor in (0, 2); None: the optimum of the constant-coefficient problem.
     """
     if not isinstance(grid, FdmGrid):
-        raise TypeError(f"grid must be an FdmGrid, got {type(grid).__name__}")
+        raise InputTypeError(f"grid must be an FdmGrid, got {type(grid).__name__}")
     if feed is not None and not isinstance(feed, Feed):
-        raise TypeError(f"feed must be a Feed or None, got {type(feed).__name__}")
+        raise InputTypeError(f"feed must be a Feed or None, got {type(feed).__name__}")
     if cavitation not in CAVITATION_MODELS:
-        raise ValueError(f"cavitation must be one of {sorted(CAVITATION_MODELS)}, got {cavitation!r}")
-    p_cav = _num("make_grid", "cavitation_pressure_pa", cavitation_pressure_pa)
-    tol = _num("make_grid", "tol", tol, positive=True)
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise ValueError(f"make_grid: max_iter must be an integer >= 1, got {max_iter!r}")
+        raise InputError(f"cavitation must be one of {sorted(CAVITATION_MODELS)}, got {cavitation!r}")
+    p_cav = real(cavitation_pressure_pa, "make_grid: cavitation_pressure_pa")
+    tol = real(tol, "make_grid: tol", low=0.0, low_open=True)
+    integer(max_iter, "make_grid: max_iter", low=1)
     if omega_sor is None:
         omega = 0.0
     else:
-        omega = _num("make_grid", "omega_sor", omega_sor)
-        if not 0.0 < omega < 2.0:
-            raise ValueError(f"make_grid: omega_sor must lie in (0, 2), got {omega}")
+        omega = real(omega_sor, "make_grid: omega_sor", low=0.0, high=2.0, low_open=True, high_open=True)
     return _packed(int(grid.n_theta), int(grid.n_z), bool(grid.symmetric), feed,
                    CAVITATION_MODELS[cavitation], p_cav, tol, int(max_iter), omega)
 
@@ -248,20 +235,13 @@ class FilmSolution:
         return float(self.pressure_pa.max())
 
 
-def _frozen(a) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
-
-
 def _film_args(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance):
     where = "reynolds film"
-    vals = [_num(where, k, v) for k, v in (("x", x), ("y", y), ("vx", vx), ("vy", vy),
-                                           ("omega_journal", omega_journal),
-                                           ("omega_bearing", omega_bearing))]
-    vals += [_num(where, k, v, positive=True) for k, v in (("mu", mu), ("radius", radius),
-                                                           ("length", length),
-                                                           ("clearance", clearance))]
+    vals = [real(v, f"{where}: {k}") for k, v in (("x", x), ("y", y), ("vx", vx), ("vy", vy),
+                                                  ("omega_journal", omega_journal),
+                                                  ("omega_bearing", omega_bearing))]
+    vals += [real(v, f"{where}: {k}", low=0.0, low_open=True)
+             for k, v in (("mu", mu), ("radius", radius), ("length", length), ("clearance", clearance))]
     return vals
 
 
@@ -322,7 +302,7 @@ def solve_film(x: float, y: float, vx: float, vy: float, omega_journal: float,
     """
     args = _film_args(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance)
     if not math.hypot(args[0], args[1]) < args[9]:
-        raise ValueError(f"solve_film: eccentricity ratio must be < 1 (the film closes), got "
+        raise InputError(f"solve_film: eccentricity ratio must be < 1 (the film closes), got "
                          f"{math.hypot(args[0], args[1]) / args[9]!r}")
     check_feed_geometry(feed, args[8], args[7])
     packed = make_grid(grid, feed, cavitation=cavitation,
@@ -330,22 +310,21 @@ def solve_film(x: float, y: float, vx: float, vy: float, omega_journal: float,
                        omega_sor=omega_sor)
     ps = float(feed.pressure_pa or 0.0) if feed is not None else 0.0
     if supply_pressure_pa is not None:
-        ps = _num("solve_film", "supply_pressure_pa", supply_pressure_pa, nonneg=True)
-    fa = _num("solve_film", "feed_angle_rad", feed_angle_rad)
+        ps = real(supply_pressure_pa, "solve_film: supply_pressure_pa", low=0.0)
+    fa = real(feed_angle_rad, "solve_film: feed_angle_rad")
     p, work, mask = new_buffers(packed)
     warm = p0 is not None
     if warm:
         a = np.asarray(p0, dtype=float)
         if a.shape != p.shape:
-            raise ValueError(f"p0 must have the grid's shape {p.shape}, got {a.shape}")
+            raise InputError(f"p0 must have the grid's shape {p.shape}, got {a.shape}")
         if not np.all(np.isfinite(a)):
-            raise ValueError("p0 must be finite")
+            raise InputError("p0 must be finite")
         p[...] = a
     fx, fy, tj, tb, qs, qf, it, status = rk.fdm_film(*args, ps, fa, warm, packed, p, work, mask)
     if status == rk.BAD_INPUT:      # pragma: no cover - inputs are checked above
-        raise ValueError("reynolds film: non-finite input")
+        raise InputError("reynolds film: non-finite input")
     if status == rk.NOT_CONVERGED and raise_on_fail:
-        from frbenv.model.errors import ConvergenceError
         raise ConvergenceError(f"reynolds film: (P)SOR did not converge in {max_iter} iterations "
                                f"(tol {tol}); raise max_iter or check the state "
                                f"(ε = {math.hypot(x, y) / clearance:.4f})", last=p.copy())
@@ -383,9 +362,9 @@ class _Film:
                                 max_iter=max_iter, omega_sor=omega_sor)
         ps = float(feed.pressure_pa or 0.0) if feed is not None else 0.0
         if supply_pressure_pa is not None:
-            ps = _num("reynolds", "supply_pressure_pa", supply_pressure_pa, nonneg=True)
+            ps = real(supply_pressure_pa, "reynolds: supply_pressure_pa", low=0.0)
         self.ps = ps
-        self.fa = _num("reynolds", "feed_angle_rad", feed_angle_rad)
+        self.fa = real(feed_angle_rad, "reynolds: feed_angle_rad")
         self.p, self.work, self.mask = new_buffers(self.packed)
         self.base = self.p.copy()
         self.have_base = False
@@ -401,7 +380,6 @@ class _Film:
         self.evaluations += 1
         self.iterations += out[6]
         if out[7] != rk.OK:
-            from frbenv.model.errors import ConvergenceError
             raise ConvergenceError(f"reynolds film: (P)SOR did not converge at x={x!r}, y={y!r}, "
                                    f"vx={vx!r}, vy={vy!r}", last=self.p.copy())
         return out
@@ -441,12 +419,12 @@ def _film(omega_journal, omega_bearing, mu, radius, length, clearance, options) 
                 omega_sor=None)
     unknown = set(options) - set(opts)
     if unknown:
-        raise TypeError(f"unknown film option(s) {sorted(unknown)}; allowed: {sorted(opts)}")
+        raise InputTypeError(f"unknown film option(s) {sorted(unknown)}; allowed: {sorted(opts)}")
     opts.update(options)
     where = "reynolds film"
-    wj = _num(where, "omega_journal", omega_journal)
-    wb = _num(where, "omega_bearing", omega_bearing)
-    mu, radius, length, clearance = (_num(where, k, v, positive=True) for k, v in
+    wj = real(omega_journal, f"{where}: omega_journal")
+    wb = real(omega_bearing, f"{where}: omega_bearing")
+    mu, radius, length, clearance = (real(v, f"{where}: {k}", low=0.0, low_open=True) for k, v in
                                      (("mu", mu), ("radius", radius), ("length", length),
                                       ("clearance", clearance)))
     return _Film(wj, wb, mu, radius, length, clearance, opts["grid"], opts["feed"],
@@ -464,9 +442,9 @@ def fdm_force_jacobian(x: float, y: float, vx: float, vy: float, omega_journal: 
     perturbed solve is warm-started from the base field and solved to ``tol`` = 1e-10 (override
     through ``options``, which are those of :func:`solve_film` except ``p0``).
     """
-    x, y, vx, vy = (_num("fdm_force_jacobian", k, v) for k, v in
+    x, y, vx, vy = (real(v, f"fdm_force_jacobian: {k}") for k, v in
                     (("x", x), ("y", y), ("vx", vx), ("vy", vy)))
-    rel_step = _num("fdm_force_jacobian", "rel_step", rel_step, positive=True)
+    rel_step = real(rel_step, "fdm_force_jacobian: rel_step", low=0.0, low_open=True)
     f = _film(omega_journal, omega_bearing, mu, radius, length, clearance, options)
     out = f.set_base(x, y, vx, vy)
     dq, dv = f.jacobian(x, y, vx, vy, rel_step)
@@ -478,7 +456,7 @@ def film_coefficients_fdm(x_m: float, y_m: float, omega_journal: float, omega_be
                           rel_step: float = 1e-4, **options) -> tuple[np.ndarray, np.ndarray]:
     """Stiffness and damping of the FDM film about a static journal position.
 
-    The counterpart of :func:`frbenv.films.ring.film_coefficients`: ΔF = −K Δq − C Δq̇ at (x, y) with
+    The counterpart of :func:`frbenv.films.short_ring.film_coefficients`: ΔF = −K Δq − C Δq̇ at (x, y) with
     the journal at rest, K = −∂F/∂q, C = −∂F/∂q̇ by central differences (see
     :func:`fdm_force_jacobian`).
 
@@ -487,285 +465,10 @@ def film_coefficients_fdm(x_m: float, y_m: float, omega_journal: float, omega_be
     stiffness_n_m, damping_ns_m : numpy.ndarray
         (2, 2) each, [[·xx, ·xy], [·yx, ·yy]].
     """
-    x, y = _num("film_coefficients_fdm", "x_m", x_m), _num("film_coefficients_fdm", "y_m", y_m)
-    eps = math.hypot(x, y) / _num("film_coefficients_fdm", "clearance", clearance, positive=True)
+    x, y = real(x_m, "film_coefficients_fdm: x_m"), real(y_m, "film_coefficients_fdm: y_m")
+    eps = math.hypot(x, y) / real(clearance, "film_coefficients_fdm: clearance", low=0.0, low_open=True)
     if not eps < 1.0:
-        raise ValueError(f"eccentricity must be < 1 for film coefficients, got {eps!r}")
+        raise InputError(f"eccentricity must be < 1 for film coefficients, got {eps!r}")
     _, dq, dv = fdm_force_jacobian(x, y, 0.0, 0.0, omega_journal, omega_bearing, mu, radius,
                                    length, clearance, rel_step=rel_step, **options)
     return -dq, -dv
-
-
-def film_equilibrium_fdm(load_n, omega_journal: float, omega_bearing: float, mu: float,
-                         radius: float, length: float, clearance: float, *,
-                         pressure_torque: bool = True, rel_step: float = 1e-4,
-                         force_tol: float = 1e-7, max_newton: int = 50, start_m=None,
-                         **options) -> "FilmState":
-    """Static equilibrium of one FDM film under ``load_n`` and its K, C.
-
-    The counterpart of :func:`frbenv.films.ring.film_equilibrium` (same :class:`frbenv.films.ring.FilmState`):
-    Newton on the journal position with the finite-difference Jacobian (backtracking keeps
-    ε < 0.995), from the short-bearing equilibrium (or ``start_m``), until
-    |F + load| ≤ ``force_tol`` × |load| (+ 1e-12 N).
-
-    Parameters
-    ----------
-    load_n : (float, float)
-        Static load on the journal, N; the film force balances it.
-    omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short.short_bearing_force`; ω̄ = Ω_j + Ω_b must be > 0.
-    pressure_torque : bool
-        Include −½(r × F)_z in the torques.
-    rel_step : float
-        Relative step of the central differences (K, C and the Newton Jacobian).
-    start_m : (float, float), optional
-        Initial journal position, m.
-    **options
-        Film options of :func:`solve_film` (grid, feed, supply_pressure_pa, cavitation, ...).
-
-    Raises
-    ------
-    ConvergenceError
-        Newton did not reach the tolerance in ``max_newton`` steps.
-    """
-    from frbenv.films.ring import film_equilibrium
-
-    a = np.asarray(load_n, dtype=float)
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"load_n must be a finite pair (x, y) in N, got {load_n!r}")
-    wj = _num("film_equilibrium_fdm", "omega_journal", omega_journal)
-    wb = _num("film_equilibrium_fdm", "omega_bearing", omega_bearing)
-    if not wj + wb > 0.0:
-        raise ValueError("omega_journal + omega_bearing must be > 0 for a static film equilibrium, "
-                         f"got {wj!r} + {wb!r}")
-    f = _film(wj, wb, mu, radius, length, clearance, options)
-    c = f.c
-    if start_m is None:
-        s = film_equilibrium(a, wj, wb, f.mu, f.r, f.l, c, pressure_torque=False)
-        q = np.array([s.x_m, s.y_m])
-        e = math.hypot(*q) / c
-        if e > 0.9:
-            q *= 0.9 / e
-    else:
-        q = np.array(_vec(start_m, "start_m"))
-    q, out = _static(f, a, q, rel_step, force_tol, max_newton, "film_equilibrium_fdm")
-    return _film_state_fdm(f, q, out, a, pressure_torque, rel_step)
-
-
-def _position_jacobian(f: _Film, q, rel_step):
-    h = rel_step * f.c
-    jq = np.empty((2, 2))
-    for j, (a, b) in enumerate(((1.0, 0.0), (0.0, 1.0))):
-        fp = f.force(q[0] + a * h, q[1] + b * h)
-        fm = f.force(q[0] - a * h, q[1] - b * h)
-        jq[:, j] = (fp - fm) / (2.0 * h)
-    return jq
-
-
-def _vec(v, name):
-    a = np.asarray(v, dtype=float)
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be a finite pair (x, y), got {v!r}")
-    return float(a[0]), float(a[1])
-
-
-def _static(f: _Film, a: np.ndarray, q: np.ndarray, rel_step: float, force_tol: float,
-            max_newton: int, where: str):
-    """Newton on the journal position of film ``f`` until F(q) = −a; returns (q, kernel output)."""
-    from frbenv.model.errors import ConvergenceError
-    c = f.c
-    tol_f = force_tol * float(np.hypot(*a)) + 1e-12
-    out = f.set_base(*q)
-    r = np.array([out[0], out[1]]) + a
-    for _ in range(max_newton):
-        rn = float(np.hypot(*r))
-        if rn <= tol_f:
-            return q, out
-        jq = _position_jacobian(f, q, rel_step)
-        try:
-            step = -np.linalg.solve(jq, r)
-        except np.linalg.LinAlgError:
-            raise ConvergenceError(f"{where}: singular film Jacobian", last=q.copy()) from None
-        lam = 1.0
-        while True:
-            qn = q + lam * step
-            if math.hypot(*qn) / c < 0.995:
-                outn = f.full(*qn)
-                if np.hypot(outn[0] + a[0], outn[1] + a[1]) < rn or lam < 1e-3:
-                    break
-            lam *= 0.5
-            if lam < 1e-6:
-                raise ConvergenceError(f"{where}: line search failed (load beyond the film's "
-                                       f"capacity? ε = {math.hypot(*q) / c:.4f})", last=q.copy())
-        q = qn
-        out = f.set_base(*q)
-        r = np.array([out[0], out[1]]) + a
-    if np.hypot(*r) > tol_f:
-        raise ConvergenceError(f"{where}: |F + W| = {np.hypot(*r):.3e} N after {max_newton} "
-                               "Newton steps", last=q.copy())
-    return q, out
-
-
-def _film_state_fdm(f: _Film, q, out, a, pressure_torque: bool, rel_step: float) -> "FilmState":
-    from frbenv.films.ring import FilmState
-    dq, dv = f.jacobian(q[0], q[1], 0.0, 0.0, rel_step)
-    fx, fy, tj, tb = out[0], out[1], out[2], out[3]
-    if not pressure_torque:
-        half = 0.5 * (q[0] * fy - q[1] * fx)
-        tj += half
-        tb += half
-    eps = math.hypot(*q) / f.c
-    w = float(np.hypot(*a))
-    if w > 0.0 and eps > 0.0:
-        beta = math.atan2(q[1], q[0])
-        gam = math.atan2(-a[1], -a[0])
-        phi = abs((beta - (gam - math.pi) + math.pi) % (2.0 * math.pi) - math.pi)
-    else:
-        phi = 0.5 * math.pi
-    return FilmState(eccentricity=eps, attitude_angle_rad=float(phi), x_m=float(q[0]),
-                     y_m=float(q[1]), force_n=_frozen((fx, fy)), stiffness_n_m=_frozen(-dq),
-                     damping_ns_m=_frozen(-dv), omega_journal_rad_s=f.wj, omega_bearing_rad_s=f.wb,
-                     viscosity_pa_s=float(f.mu), torque_journal_nm=float(tj),
-                     torque_bearing_nm=float(tb), power_loss_w=float(-(tj * f.wj + tb * f.wb)))
-
-
-def ring_equilibrium_fdm(bearing, oil, speed_rpm: float, load_n, *,
-                         ring_speed_ratio: float | None = None, pressure_torque: bool = True,
-                         viscosities_pa_s: tuple[float, float] | None = None,
-                         gravity_m_s2: float | None = None, grid: FdmGrid = DEFAULT_GRID,
-                         cavitation: str = "gumbel", feed: "BearingFeed | None | str" = "bearing",
-                         rel_step: float = 1e-4, force_tol: float = 1e-8, lam_tol: float = 1e-9,
-                         tol: float = _LIN_TOL, max_iter: int = 20000):
-    """Static equilibrium of a floating ring bearing with both films by finite differences.
-
-    The counterpart of :func:`frbenv.films.ring.ring_equilibrium` (same arguments and the same
-    :class:`frbenv.films.ring.RingEquilibrium`): for a ring speed ratio λ each film is brought to its
-    static equilibrium by Newton (:func:`film_equilibrium_fdm`), and λ is the root of the net
-    torque on the ring (Brent, bracketed around the short-bearing ratio, to ``lam_tol``). K and
-    C of both films come from central differences of the FDM force about the equilibrium (the
-    linearisation by perturbation).
-
-    Parameters
-    ----------
-    bearing, oil, speed_rpm, load_n, ring_speed_ratio, pressure_torque, viscosities_pa_s
-        As in :func:`frbenv.films.ring.ring_equilibrium`.
-    gravity_m_s2 : float, optional
-        Gravity for the ring weight (default standard gravity).
-    grid, cavitation
-        FDM grid and cavitation model of both films (:func:`solve_film`).
-    feed : BearingFeed, None or "bearing"
-        Oil feed; "bearing" (default) takes ``bearing.feed`` (None: plain films, ambient lands).
-        Supply pressures default to ``oil.inlet_pressure_pa``; with ``ring_centrifugal`` the
-        inner supply is :func:`inner_supply_pressure_pa` at the ring speed. Ring holes are taken
-        at ring angle 0 (the static problem freezes the ring's rotation).
-
-    Returns
-    -------
-    frbenv.films.ring.RingEquilibrium
-        ``evaluations`` counts film solves.
-    """
-    from scipy.optimize import brentq
-
-    from frbenv.model.errors import ConvergenceError
-    from frbenv.films.ring import RingEquilibrium, _ring_inputs, ring_equilibrium
-    from frbenv.model.units import GRAVITY_M_S2
-
-    g = GRAVITY_M_S2 if gravity_m_s2 is None else gravity_m_s2
-    (ri, ci, li, ro, co, lo, omega, wx, wy, mui, muo, wr_y) = _ring_inputs(
-        "ring_equilibrium_fdm", bearing, speed_rpm, load_n, oil, viscosities_pa_s, g)
-    if isinstance(feed, str):
-        if feed != "bearing":
-            raise ValueError(f"feed must be a BearingFeed, None or 'bearing', got {feed!r}")
-        feed = getattr(bearing, "feed", None)
-    if feed is not None and not isinstance(feed, BearingFeed):
-        raise TypeError(f"feed must be a BearingFeed or None, got {type(feed).__name__}")
-    if ring_speed_ratio is not None:
-        lam_fixed = float(ring_speed_ratio)
-        if not (0.0 < lam_fixed <= 1.0):
-            raise ValueError(f"ring_speed_ratio must be in (0, 1], got {ring_speed_ratio!r}")
-    name = getattr(bearing, "name", "")
-    a_in = np.array([wx, wy])
-    a_out = np.array([wx, wy + wr_y])
-    p_out = feed.supply_pa("outer", oil) if feed is not None else 0.0
-    p_in0 = feed.supply_pa("inner", oil) if feed is not None else 0.0
-    common = dict(grid=grid, cavitation=cavitation, tol=tol, max_iter=max_iter)
-    opt_in = dict(common, feed=feed.inner if feed is not None else None)
-    opt_out = dict(common, feed=feed.outer if feed is not None else None, supply_pressure_pa=p_out)
-
-    # short-bearing equilibrium: Newton starts and the bracket of λ
-    try:
-        short = ring_equilibrium(bearing, oil, speed_rpm, (wx, wy), ring_speed_ratio=ring_speed_ratio,
-                                 pressure_torque=pressure_torque, viscosities_pa_s=(mui, muo),
-                                 gravity_m_s2=g, film_model="short")
-        lam0 = short.ring_speed_ratio
-        starts = [np.array([short.inner.x_m, short.inner.y_m]),
-                  np.array([short.outer.x_m, short.outer.y_m])]
-    except ConvergenceError:
-        lam0 = 0.3 if ring_speed_ratio is None else lam_fixed
-        starts = [np.zeros(2), np.zeros(2)]
-    for k, (s, c) in enumerate(zip(starts, (ci, co))):
-        e = math.hypot(*s) / c
-        if e > 0.9 or e == 0.0:
-            starts[k] = s * (0.9 / e) if e > 0.0 else np.array([0.0, -0.3 * c])
-    count = [0]
-    cache: dict[float, tuple] = {}
-
-    def films(lam: float):
-        if lam in cache:
-            return cache[lam]
-        wr = lam * omega
-        p_in = p_in0
-        if feed is not None and feed.inner is not None and feed.ring_centrifugal:
-            p_in = inner_supply_pressure_pa(p_in0, wr, ro, ri, feed.oil_density_kg_m3)
-        fi = _film(omega, wr, mui, ri, li, ci, dict(opt_in, supply_pressure_pa=p_in))
-        fo = _film(wr, 0.0, muo, ro, lo, co, opt_out)
-        qi, oi = _static(fi, a_in, starts[0].copy(), rel_step, force_tol, 60,
-                         f"bearing {name!r} inner film at λ = {lam:.6f}")
-        qo, oo = _static(fo, a_out, starts[1].copy(), rel_step, force_tol, 60,
-                         f"bearing {name!r} outer film at λ = {lam:.6f}")
-        count[0] += fi.evaluations + fo.evaluations
-        starts[0], starts[1] = qi, qo
-        tj_i, tb_i = oi[2], oi[3]
-        tj_o = oo[2]
-        if not pressure_torque:
-            tb_i += 0.5 * (qi[0] * oi[1] - qi[1] * oi[0])
-            tj_o += 0.5 * (qo[0] * oo[1] - qo[1] * oo[0])
-        res = (tb_i + tj_o, fi, qi, oi, fo, qo, oo)
-        cache[lam] = res
-        return res
-
-    if ring_speed_ratio is not None:
-        lam = lam_fixed
-    else:
-        torque = lambda lam: films(lam)[0]          # noqa: E731
-        lo_, hi_ = max(1e-4, 0.9 * lam0), min(1.0, 1.1 * lam0)
-        t_lo, t_hi = torque(lo_), torque(hi_)
-        for _ in range(12):
-            if t_lo > 0.0 > t_hi:
-                break
-            if t_lo <= 0.0:
-                if lo_ <= 1e-4:
-                    raise ConvergenceError(
-                        f"bearing {name!r} at {speed_rpm:g} rpm: no forward ring speed balances "
-                        "the FDM film torques", last=np.array([lo_, t_lo]))
-                lo_, t_lo = max(1e-4, 0.7 * lo_), torque(max(1e-4, 0.7 * lo_))
-            if t_hi >= 0.0:
-                if hi_ >= 1.0:
-                    raise ConvergenceError(f"bearing {name!r} at {speed_rpm:g} rpm: ring torque > 0 "
-                                           "at λ = 1", last=np.array([hi_, t_hi]))
-                hi_, t_hi = min(1.0, 1.3 * hi_), torque(min(1.0, 1.3 * hi_))
-        else:
-            raise ConvergenceError(f"bearing {name!r} at {speed_rpm:g} rpm: no bracket of the ring "
-                                   "speed ratio", last=np.array([lo_, hi_, t_lo, t_hi]))
-        lam = float(brentq(torque, lo_, hi_, xtol=lam_tol, rtol=1e-12))
-    _, fi, qi, oi, fo, qo, oo = films(lam)
-    inner = _film_state_fdm(fi, qi, oi, a_in, pressure_torque, rel_step)
-    outer = _film_state_fdm(fo, qo, oo, a_out, pressure_torque, rel_step)
-    count[0] += 16
-    ring = np.array([outer.x_m, outer.y_m])
-    return RingEquilibrium(
-        bearing=name, speed_rpm=float(speed_rpm), ring_speed_ratio=lam, ring_speed_rad_s=lam * omega,
-        mu_inner_pa_s=mui, mu_outer_pa_s=muo, load_n=_frozen((wx, wy)),
-        ring_weight_n=_frozen((0.0, wr_y)), inner=inner, outer=outer,
-        journal_position_m=_frozen(ring + (inner.x_m, inner.y_m)), ring_position_m=_frozen(ring),
-        pressure_torque=bool(pressure_torque), evaluations=int(count[0]))

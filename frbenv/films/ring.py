@@ -1,54 +1,27 @@
-"""Floating ring bearing (FRB): static ring equilibrium and linearised films.
+"""Floating ring bearing (FRB) equilibria and linearised films, for either film model.
 
-A floating ring bearing has two short-bearing films (VALIDATION.md §1):
+:func:`ring_equilibrium` (ring speed, both films' position, torques, K and C) and
+:func:`film_equilibrium` (one film) dispatch on ``film_model`` through the film-model registry
+(:mod:`frbenv.films.registry`): "short" is the closed-form short bearing
+(:mod:`frbenv.films.short_ring`, docs/validation.md §2, §4), "fdm" the finite-difference Reynolds
+film (:mod:`frbenv.films.fdm_ring`), whose iterations start from the short-bearing equilibrium.
+Both return the shared result types of :mod:`frbenv.films.state`.
 
-* inner film: journal = shaft (spin Ω), bearing = ring bore (spin Ω_r); radius
-  ``journal_radius_m``, clearance ``inner_clearance_m``, length ``inner_length_m``;
-* outer film: journal = ring (spin Ω_r), bearing = housing (at rest); radius
-  ``ring_outer_radius_m``, clearance ``outer_clearance_m``, length ``outer_length_m``.
-
-Static problem at a rotor speed Ω with the static load ``load_n`` = W that the rotor puts on the
-journal (its gravity share is (0, −m g)): the inner film force on the journal is −W; the outer film
-force on the ring is −(W + W_ring), W_ring = (0, −m_ring g); the ring spins at the speed where the
-film torques on it cancel (VALIDATION.md §4):
-
-    T_ring = [C_i − ½ e_i W_i sin φ_i] + [−C_o − ½ e_o W_o sin φ_o] = 0,
-    C = 2π μ R³ L (Ω_j − Ω_b) / (c √(1 − ε²)),
-
-(the ½ e W sin φ = ½ (r × F)_z terms with ``pressure_torque``). For a static journal the short
-bearing has the closed-form equilibrium of VALIDATION.md §2; with z = ε/√(1 − ε²) the load
-equation becomes
-
-    z (1 + z²) √(16 z² + π²) = 4 W c² / (μ ω̄ R L³),    tan φ = π / (4 z),
-
-a monotone equation solved by Newton in log z (no bracket, nearly centred and nearly touching films
-alike). The ring speed ratio λ = Ω_r/Ω is then a scalar root of T_ring(λ) on (0, 1), found by Brent's
-method (T_ring(1) < 0 always; T_ring(0⁺) > 0 unless the inner film's pressure torque beats its
-Couette torque on a slow ring, i.e. L_i z_i / (4 R_i) > 1: ε_i > 0.96 at L_i/R_i = 1.1,
-ε_i > 0.87 at L_i/R_i = 2.2, far outside short-bearing validity; then no forward ring speed
-exists and :class:`~frbenv.model.errors.ConvergenceError` is raised). The torques reported in each
-:class:`FilmState` come from the same closed form (not clamped), so the ring torque of a converged
-equilibrium is zero to rounding; they equal :func:`frbenv.films.short.film_torques` for ε < EPS_MAX.
-
-Linearised films: ΔF = −K Δq − C Δq̇ in the fixed x–y frame, q = journal centre − bearing centre
-(inner film: shaft − ring; outer film: ring − housing), from the closed form of Friswell et al.
-(2010) §5.5 (VALIDATION.md §2) rotated from "load along −y" to the actual load direction, so
-upward and oblique loads work. ``film_coefficients(..., method="finite_difference")`` gives the
-same from central differences of :func:`frbenv.films.short.short_bearing_force`.
+The short-bearing-only helpers (:func:`film_coefficients`, :func:`film_eccentricity_from_load`,
+:func:`ring_speed_ratio_centred`) are re-exported here from :mod:`frbenv.films.short_ring`.
+Conventions (docs/architecture.md): ΔF = −K Δq − C Δq̇ in the fixed x–y frame, q = journal
+centre − bearing centre (inner film: shaft − ring; outer film: ring − housing).
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numpy as np
-from numba import njit
-
-from frbenv.model.errors import ConvergenceError
-from frbenv.films.short import short_bearing_force, short_bearing_force_jacobian
-from frbenv.model.oil import film_viscosities_pa_s
-from frbenv.model.units import GRAVITY_M_S2, RAD_S_TO_RPM, RPM_TO_RAD_S
+from frbenv.films import registry
+from frbenv.films.short_ring import (NO_FORWARD_ROOT, NOT_CONVERGED, OK, film_coefficients,
+                                     film_eccentricity_from_load, ring_speed_ratio_centred)
+from frbenv.films.state import FilmState, RingEquilibrium
+from frbenv.model.errors import InputTypeError
+from frbenv.model.units import GRAVITY_M_S2
 
 if TYPE_CHECKING:  # pragma: no cover
     from frbenv.model.design import FloatingRingBearing, Oil
@@ -66,534 +39,24 @@ __all__ = [
     "NOT_CONVERGED",
 ]
 
-_PI = math.pi
-_PI2 = math.pi * math.pi
 
-#: Kernel status codes of :func:`_ring_kernel`.
-OK, NO_FORWARD_ROOT, NOT_CONVERGED = 0, 1, 2
-
-_LAM_LO = 1e-9        # lower end of the ring-speed-ratio bracket
-_LAM_XTOL = 1e-14     # absolute tolerance on the ring speed ratio
-_MAXITER = 200
-
-# layout of the kernel's output vector
-_N_FILM = 15          # eps, phi, x, y, kxx, kxy, kyx, kyy, cxx, cxy, cyx, cyy, tj, tb, power
-_N_OUT = 3 + 2 * _N_FILM
-
-
-# ---------------------------------------------------------------------------------------------
-# numba kernels
-@njit(cache=True, nogil=True)
-def _film_z(wbar):
-    """Solve z (1 + z²) √(16z² + π²) = 4 w̄ for z ≥ 0 (w̄ = W c²/(μ ω̄ R L³)); ε = z/√(1 + z²).
-
-    Newton on ln g(e^u) = ln 4w̄, u = ln z. ln g is increasing and convex in u (slope 1…4), and
-    min(4w̄/π, w̄^¼) is an upper bound of the root (g ≥ πz, g ≥ 4z⁴): Newton from there decreases
-    monotonically to the root. Returns −1.0 if not converged (never seen).
-    """
-    if wbar <= 0.0:
-        return 0.0
-    target = math.log(4.0 * wbar)
-    u = min(math.log(4.0 * wbar / _PI), 0.25 * math.log(wbar))
-    for _ in range(100):
-        z2 = math.exp(2.0 * u)
-        g = u + math.log1p(z2) + 0.5 * math.log(16.0 * z2 + _PI2)
-        slope = 1.0 + 2.0 * z2 / (1.0 + z2) + 16.0 * z2 / (16.0 * z2 + _PI2)
-        du = (g - target) / slope
-        u -= du
-        if abs(du) <= 1e-15 * max(1.0, abs(u)):
-            return math.exp(u)
-    return -1.0
-
-
-@njit(cache=True, nogil=True)
-def _half_ewsinphi(load, clearance, z):
-    """½ e W sin φ = ½ (r × F)_z of a static short-bearing film, N m (VALIDATION.md §2, §4)."""
-    return 0.5 * load * clearance * _PI * z / (math.sqrt(1.0 + z * z) * math.sqrt(16.0 * z * z + _PI2))
-
-
-@njit(cache=True, nogil=True)
-def _ring_torque(lam, omega, ri, ci, li, mui, ro, co, lo, muo, wi, wo, pt):
-    """Torque of both films on the ring at ring speed ratio ``lam``, N m (+ spins it up).
-
-    Returns torque, z_inner, z_outer. ``pt`` = 1.0 with the pressure torque, 0.0 without.
-    """
-    wbi = omega * (1.0 + lam)
-    zi = _film_z(wi * ci * ci / (mui * wbi * ri * li * li * li))
-    wbo = omega * lam
-    zo = _film_z(wo * co * co / (muo * wbo * ro * lo * lo * lo))
-    cpl_i = 2.0 * _PI * mui * ri ** 3 * li * omega * (1.0 - lam) * math.sqrt(1.0 + zi * zi) / ci
-    cpl_o = 2.0 * _PI * muo * ro ** 3 * lo * wbo * math.sqrt(1.0 + zo * zo) / co
-    t = cpl_i - cpl_o
-    if pt != 0.0:
-        t -= pt * (_half_ewsinphi(wi, ci, zi) + _half_ewsinphi(wo, co, zo))
-    return t, zi, zo
-
-
-@njit(cache=True, nogil=True)
-def _ring_speed_ratio(omega, ri, ci, li, mui, ro, co, lo, muo, wi, wo, pt):
-    """Ring speed ratio from the torque balance (Brent's method on (_LAM_LO, 1]).
-
-    Returns (lam, status, n_evaluations).
-    """
-    a = _LAM_LO
-    b = 1.0
-    fa = _ring_torque(a, omega, ri, ci, li, mui, ro, co, lo, muo, wi, wo, pt)[0]
-    fb = _ring_torque(b, omega, ri, ci, li, mui, ro, co, lo, muo, wi, wo, pt)[0]
-    n = 2
-    if fa <= 0.0:
-        return a, NO_FORWARD_ROOT, n
-    if fb >= 0.0:       # cannot happen for ω > 0 (Couette of the outer film > 0 at λ = 1)
-        return b, NOT_CONVERGED, n
-    c = a
-    fc = fa
-    d = b - a
-    e = d
-    for _ in range(_MAXITER):
-        if (fb > 0.0) == (fc > 0.0):
-            c = a
-            fc = fa
-            d = b - a
-            e = d
-        if abs(fc) < abs(fb):
-            a = b
-            b = c
-            c = a
-            fa = fb
-            fb = fc
-            fc = fa
-        tol = 4.0 * 2.2e-16 * abs(b) + 0.5 * _LAM_XTOL
-        m = 0.5 * (c - b)
-        if abs(m) <= tol or fb == 0.0:
-            return b, OK, n
-        if abs(e) < tol or abs(fa) <= abs(fb):
-            d = m
-            e = m
-        else:
-            s = fb / fa
-            if a == c:
-                p = 2.0 * m * s
-                q = 1.0 - s
-            else:
-                q = fa / fc
-                r = fb / fc
-                p = s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0))
-                q = (q - 1.0) * (r - 1.0) * (s - 1.0)
-            if p > 0.0:
-                q = -q
-            else:
-                p = -p
-            if 2.0 * p < min(3.0 * m * q - abs(tol * q), abs(e * q)):
-                e = d
-                d = p / q
-            else:
-                d = m
-                e = m
-        a = b
-        fa = fb
-        if abs(d) > tol:
-            b += d
-        else:
-            b += tol if m > 0.0 else -tol
-        fb = _ring_torque(b, omega, ri, ci, li, mui, ro, co, lo, muo, wi, wo, pt)[0]
-        n += 1
-    return b, NOT_CONVERGED, n
-
-
-@njit(cache=True, nogil=True)
-def _friswell(z):
-    """w̄·a and w̄·b of VALIDATION.md §2 (load along −y) as functions of z = ε/√(1−ε²).
-
-    K = (μ ω̄ R L³ / c³) · w̄a,  C = (μ R L³ / c³) · w̄b, w̄ = W c²/(μ ω̄ R L³). Finite at z → 0.
-    Returns (aw_xx, aw_xy, aw_yx, aw_yy, bw_xx, bw_xy, bw_yy).
-    """
-    z = max(z, 1e-150)
-    s2 = 1.0 / (1.0 + z * z)          # 1 − ε²
-    s = math.sqrt(s2)
-    e = z * s                         # ε
-    e2 = e * e
-    wbar = 0.25 * z * (1.0 + z * z) * math.sqrt(16.0 * z * z + _PI2)
-    h0 = 1.0 / (_PI2 * s2 + 16.0 * e2) ** 1.5
-    hw = h0 * wbar
-    # Friswell et al. (2010) eq. 5.61 (short bearing), a and b multiplied by w̄; the 1/ε terms
-    # are written with w̄/ε = (1 + z²)^{3/2} √(16z² + π²)/4 so that z → 0 stays finite
-    we = 0.25 * (1.0 + z * z) ** 1.5 * math.sqrt(16.0 * z * z + _PI2) * h0
-    a_xx = hw * 4.0 * (_PI2 * (2.0 - e2) + 16.0 * e2)
-    a_xy = we * _PI * (_PI2 * s2 * s2 - 16.0 * e2 * e2) / s
-    a_yx = -we * _PI * (_PI2 * s2 * (1.0 + 2.0 * e2) + 32.0 * e2 * (1.0 + e2)) / s
-    a_yy = hw * 4.0 * (_PI2 * (1.0 + 2.0 * e2) + 32.0 * e2 * (1.0 + e2) / s2)
-    b_xx = we * 2.0 * _PI * s * (_PI2 * (1.0 + 2.0 * e2) - 16.0 * e2)
-    b_xy = -hw * 8.0 * (_PI2 * (1.0 + 2.0 * e2) - 16.0 * e2)
-    b_yy = we * 2.0 * _PI * (_PI2 * s2 * s2 + 48.0 * e2) / s
-    return a_xx, a_xy, a_yx, a_yy, b_xx, b_xy, b_yy
-
-
-@njit(cache=True, nogil=True)
-def _film_fill(out, o, fx_req, fy_req, wj, wbear, mu, r, l, c, z, pt):
-    """Write a static film's state at z into out[o:o+_N_FILM] (see _N_FILM for the layout).
-
-    (fx_req, fy_req) is the film force on the journal at equilibrium (= −load).
-    """
-    wb = wj + wbear
-    s = 1.0 / math.sqrt(1.0 + z * z)
-    eps = z * s
-    phi = math.atan2(_PI, 4.0 * z)                 # attitude angle, tan φ = π/(4z)
-    gam = math.atan2(fy_req, fx_req)               # direction of the film force on the journal
-    beta = gam - _PI + phi                         # direction of the journal centre
-    x = c * eps * math.cos(beta)
-    y = c * eps * math.sin(beta)
-    aw_xx, aw_xy, aw_yx, aw_yy, bw_xx, bw_xy, bw_yy = _friswell(z)
-    kk = mu * wb * r * l * l * l / (c * c * c)
-    kc = mu * r * l * l * l / (c * c * c)
-    # rotate the "load along −y" frame onto the actual load: R(θ) with θ = γ − π/2
-    th = gam - 0.5 * _PI
-    cs = math.cos(th)
-    sn = math.sin(th)
-    # K = R A Rᵀ for a general 2x2 A
-    kxx = cs * cs * aw_xx - cs * sn * (aw_xy + aw_yx) + sn * sn * aw_yy
-    kxy = cs * cs * aw_xy + cs * sn * (aw_xx - aw_yy) - sn * sn * aw_yx
-    kyx = cs * cs * aw_yx + cs * sn * (aw_xx - aw_yy) - sn * sn * aw_xy
-    kyy = sn * sn * aw_xx + cs * sn * (aw_xy + aw_yx) + cs * cs * aw_yy
-    cxx = cs * cs * bw_xx - 2.0 * cs * sn * bw_xy + sn * sn * bw_yy
-    cxy = (cs * cs - sn * sn) * bw_xy + cs * sn * (bw_xx - bw_yy)
-    cyy = sn * sn * bw_xx + 2.0 * cs * sn * bw_xy + cs * cs * bw_yy
-    # torques from the closed form (not clamped at EPS_MAX, consistent with the torque balance);
-    # equal to frbenv.films.short.film_torques at the same state for ε < EPS_MAX
-    cpl = 2.0 * _PI * mu * r ** 3 * l * (wj - wbear) * math.sqrt(1.0 + z * z) / c
-    half = pt * _half_ewsinphi(math.sqrt(fx_req * fx_req + fy_req * fy_req), c, z)
-    if wb < 0.0:
-        half = -half
-    tj = -cpl - half
-    tb = cpl - half
-    pw = -(tj * wj + tb * wbear)
-    out[o + 0] = eps
-    out[o + 1] = phi
-    out[o + 2] = x
-    out[o + 3] = y
-    out[o + 4] = kk * kxx
-    out[o + 5] = kk * kxy
-    out[o + 6] = kk * kyx
-    out[o + 7] = kk * kyy
-    out[o + 8] = kc * cxx
-    out[o + 9] = kc * cxy
-    out[o + 10] = kc * cxy
-    out[o + 11] = kc * cyy
-    out[o + 12] = tj
-    out[o + 13] = tb
-    out[o + 14] = pw
-
-
-@njit(cache=True, nogil=True)
-def _ring_kernel(omega, ri, ci, li, mui, ro, co, lo, muo, wix, wiy, wox, woy, pt, lam_fixed, out):
-    """Ring equilibrium into ``out`` (length _N_OUT): [λ, status, n_eval, inner film, outer film].
-
-    (wix, wiy) is the load on the journal, (wox, woy) the load the outer film carries (journal
-    load + ring weight). ``lam_fixed`` > 0 fixes the ring speed ratio, else the torque balance.
-    """
-    wi = math.sqrt(wix * wix + wiy * wiy)
-    wo = math.sqrt(wox * wox + woy * woy)
-    if lam_fixed > 0.0:
-        lam = lam_fixed
-        status = OK
-        n = 0
-    else:
-        lam, status, n = _ring_speed_ratio(omega, ri, ci, li, mui, ro, co, lo, muo, wi, wo, pt)
-    t, zi, zo = _ring_torque(lam, omega, ri, ci, li, mui, ro, co, lo, muo, wi, wo, pt)
-    if zi < 0.0 or zo < 0.0:
-        status = NOT_CONVERGED
-        zi = max(zi, 0.0)
-        zo = max(zo, 0.0)
-    out[0] = lam
-    out[1] = status
-    out[2] = n
-    wr = lam * omega
-    _film_fill(out, 3, -wix, -wiy, omega, wr, mui, ri, li, ci, zi, pt)
-    _film_fill(out, 3 + _N_FILM, -wox, -woy, wr, 0.0, muo, ro, lo, co, zo, pt)
-    return status
-
-
-# ---------------------------------------------------------------------------------------------
-# results
-def _frozen(a) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
-
-
-@dataclass(frozen=True)
-class FilmState:
-    """Static equilibrium of one short-bearing film and its linearisation (fixed x–y frame).
-
-    ``x_m, y_m`` is the journal centre relative to the bearing centre (inner film: shaft − ring;
-    outer film: ring − housing). Linearisation: ΔF = −K Δq − C Δq̇ for the film force on the
-    journal, q = (x, y) of the journal relative to the bearing.
-    """
-
-    eccentricity: float
-    attitude_angle_rad: float      # angle from the load line to the line of centres, tan φ = π√(1−ε²)/(4ε)
-    x_m: float
-    y_m: float
-    force_n: np.ndarray            # (2,) film force on the journal at equilibrium (= −load)
-    stiffness_n_m: np.ndarray      # (2, 2) [[kxx, kxy], [kyx, kyy]]
-    damping_ns_m: np.ndarray       # (2, 2), symmetric
-    omega_journal_rad_s: float
-    omega_bearing_rad_s: float
-    viscosity_pa_s: float
-    torque_journal_nm: float       # film torque on the journal surface (N m, + from +x to +y)
-    torque_bearing_nm: float       # film torque on the bearing surface
-    power_loss_w: float
-
-    @property
-    def position_m(self) -> np.ndarray:
-        """(x, y) of the journal relative to the bearing, m."""
-        return np.array([self.x_m, self.y_m])
-
-    @property
-    def load_n(self) -> float:
-        """Magnitude of the load the film carries, N."""
-        return float(np.hypot(*self.force_n))
-
-
-@dataclass(frozen=True)
-class RingEquilibrium:
-    """Static equilibrium of a floating ring bearing at one rotor speed.
-
-    ``journal_position_m`` and ``ring_position_m`` are absolute (housing frame); ``inner`` and
-    ``outer`` hold the films (inner: q = shaft − ring, outer: q = ring − housing).
-    """
-
-    bearing: str
-    speed_rpm: float
-    ring_speed_ratio: float
-    ring_speed_rad_s: float
-    mu_inner_pa_s: float
-    mu_outer_pa_s: float
-    load_n: np.ndarray             # (2,) static load on the journal
-    ring_weight_n: np.ndarray      # (2,) (0, −m_ring g)
-    inner: FilmState
-    outer: FilmState
-    journal_position_m: np.ndarray
-    ring_position_m: np.ndarray
-    pressure_torque: bool
-    evaluations: int               # torque evaluations of the ring-speed solve (0: ratio fixed)
-
-    @property
-    def ring_speed_rpm(self) -> float:
-        return self.ring_speed_rad_s * RAD_S_TO_RPM
-
-    @property
-    def ring_torque_nm(self) -> float:
-        """Net film torque on the ring (inner film's bearing torque + outer film's journal torque)."""
-        return self.inner.torque_bearing_nm + self.outer.torque_journal_nm
-
-    @property
-    def power_loss_w(self) -> float:
-        return self.inner.power_loss_w + self.outer.power_loss_w
-
-    @property
-    def max_eccentricity(self) -> float:
-        return max(self.inner.eccentricity, self.outer.eccentricity)
-
-
-def _film_state(out, o, force, wj, wb, mu) -> FilmState:
-    f = out[o:o + _N_FILM]
-    return FilmState(eccentricity=float(f[0]), attitude_angle_rad=float(f[1]),
-                     x_m=float(f[2]), y_m=float(f[3]), force_n=_frozen(force),
-                     stiffness_n_m=_frozen(f[4:8].reshape(2, 2)),
-                     damping_ns_m=_frozen(f[8:12].reshape(2, 2)),
-                     omega_journal_rad_s=float(wj), omega_bearing_rad_s=float(wb),
-                     viscosity_pa_s=float(mu), torque_journal_nm=float(f[12]),
-                     torque_bearing_nm=float(f[13]), power_loss_w=float(f[14]))
-
-
-# ---------------------------------------------------------------------------------------------
-# validation helpers
-def _pos(name, v) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a number, got {type(v).__name__}")
-    v = float(v)
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} must be finite and > 0, got {v!r}")
-    return v
-
-
-def _vec2(name, v) -> tuple[float, float]:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (2,):
-        raise ValueError(f"{name} must be a pair (x, y) in N, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {v!r}")
-    return float(a[0]), float(a[1])
-
-
-def _film_args(mu, radius, length, clearance):
-    return (_pos("mu", mu), _pos("radius", radius), _pos("length", length),
-            _pos("clearance", clearance))
-
-
-# ---------------------------------------------------------------------------------------------
-# public API
-def film_eccentricity_from_load(load_n: float, omega_sum: float, mu: float, radius: float,
-                                length: float, clearance: float) -> tuple[float, float]:
-    """Eccentricity ratio and attitude angle (rad) of a static short-bearing film.
-
-    Solves S (L/D)² = (1 − ε²)² / (π ε √(16ε² + π²(1 − ε²))) with S = μ N L D (R/c)²/W,
-    N = ω̄/2π, and tan φ = π√(1 − ε²)/(4ε) (VALIDATION.md §2). ``load_n`` ≥ 0 is the load
-    magnitude, N; ``omega_sum`` = ω̄ = Ω_j + Ω_b > 0, rad/s.
-    """
-    mu, radius, length, clearance = _film_args(mu, radius, length, clearance)
-    omega_sum = _pos("omega_sum", omega_sum)
-    w = float(load_n)
-    if not (math.isfinite(w) and w >= 0.0):
-        raise ValueError(f"load_n must be finite and >= 0, got {load_n!r}")
-    z = _film_z(w * clearance**2 / (mu * omega_sum * radius * length**3))
-    return z / math.sqrt(1.0 + z * z), math.atan2(math.pi, 4.0 * z)
-
-
-def film_equilibrium(load_n, omega_journal: float, omega_bearing: float, mu: float,
-                     radius: float, length: float, clearance: float, *,
-                     pressure_torque: bool = True) -> FilmState:
-    """Static equilibrium of a single short-bearing film under ``load_n`` and its K, C.
-
-    Parameters
-    ----------
-    load_n : (float, float)
-        External static load on the journal, N; the film force balances it (F = −load_n).
-    omega_journal, omega_bearing : float
-        Surface spins, rad/s; ω̄ = Ω_j + Ω_b must be > 0.
-    mu, radius, length, clearance : float
-        Viscosity Pa s; film radius, length, radial clearance, m.
-    pressure_torque : bool
-        Include ½(r × F)_z in the torques.
-
-    Returns
-    -------
-    FilmState
-        Closed-form equilibrium and coefficients (VALIDATION.md §2, rotated by the load).
-    """
-    mu, radius, length, clearance = _film_args(mu, radius, length, clearance)
-    wx, wy = _vec2("load_n", load_n)
-    wj, wb = float(omega_journal), float(omega_bearing)
-    if not (math.isfinite(wj) and math.isfinite(wb) and wj + wb > 0.0):
-        raise ValueError("omega_journal + omega_bearing must be finite and > 0 for a static "
-                         f"film equilibrium, got {wj!r} + {wb!r}")
-    w = math.hypot(wx, wy)
-    z = _film_z(w * clearance**2 / (mu * (wj + wb) * radius * length**3))
-    out = np.empty(_N_FILM)
-    _film_fill(out, 0, -wx, -wy, wj, wb, mu, radius, length, clearance, z,
-               1.0 if pressure_torque else 0.0)
-    return _film_state(out, 0, (-wx, -wy), wj, wb, mu)
-
-
-def film_coefficients(x_m: float, y_m: float, omega_journal: float, omega_bearing: float,
-                      mu: float, radius: float, length: float, clearance: float, *,
-                      method: str = "closed_form", rel_step: float = 1e-6
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Stiffness and damping of a short-bearing film about a static journal position.
-
-    Every static position (x, y) is the equilibrium under the load −F(x, y); the coefficients
-    linearise the film force on the journal there: ΔF = −K Δq − C Δq̇.
-
-    Parameters
-    ----------
-    x_m, y_m : float
-        Journal centre relative to the bearing centre, m (ε < 1).
-    omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short.short_bearing_force`.
-    method : {"closed_form", "jacobian", "finite_difference"}
-        "closed_form": VALIDATION.md §2 (Friswell et al. 2010 §5.5) rotated by the load
-        direction (needs ω̄ > 0); "jacobian": the analytic Jacobian kernel
-        :func:`frbenv.films.short.short_bearing_force_jacobian`; "finite_difference": central
-        differences of :func:`frbenv.films.short.short_bearing_force` with steps ``rel_step``·c and
-        ``rel_step``·c·max(|ω̄|, 1 rad/s).
-
-    Returns
-    -------
-    stiffness_n_m, damping_ns_m : numpy.ndarray
-        (2, 2) each, [[·xx, ·xy], [·yx, ·yy]].
-    """
-    mu, radius, length, clearance = _film_args(mu, radius, length, clearance)
-    x, y = _vec2("(x_m, y_m)", (x_m, y_m))
-    wj, wb = float(omega_journal), float(omega_bearing)
-    eps = math.hypot(x, y) / clearance
-    if not eps < 1.0:
-        raise ValueError(f"eccentricity must be < 1 for film coefficients, got {eps!r}")
-    args = (wj, wb, mu, radius, length, clearance)
-    if method == "closed_form":
-        if not wj + wb > 0.0:
-            raise ValueError("closed_form coefficients need omega_journal + omega_bearing > 0, "
-                             f"got {wj + wb!r}; use method='jacobian'")
-        z = eps / math.sqrt(1.0 - eps * eps)
-        phi = math.atan2(math.pi, 4.0 * z)
-        gam = math.atan2(y, x) + math.pi - phi      # direction of the film force on the journal
-        out = np.empty(_N_FILM)
-        _film_fill(out, 0, math.cos(gam), math.sin(gam), wj, wb, mu, radius, length, clearance,
-                   z, 0.0)
-        return out[4:8].reshape(2, 2).copy(), out[8:12].reshape(2, 2).copy()
-    if method == "jacobian":
-        r = short_bearing_force_jacobian(x, y, 0.0, 0.0, *args)
-        return (-np.array([[r[2], r[3]], [r[4], r[5]]]),
-                -np.array([[r[6], r[7]], [r[8], r[9]]]))
-    if method == "finite_difference":
-        h = rel_step * clearance
-        hv = rel_step * clearance * max(abs(wj + wb), 1.0)
-        k = np.empty((2, 2))
-        cm = np.empty((2, 2))
-        for j, (dx, dy) in enumerate(((h, 0.0), (0.0, h))):
-            fp = short_bearing_force(x + dx, y + dy, 0.0, 0.0, *args)
-            fm = short_bearing_force(x - dx, y - dy, 0.0, 0.0, *args)
-            k[:, j] = -(np.array(fp) - np.array(fm)) / (2.0 * h)
-        for j, (dvx, dvy) in enumerate(((hv, 0.0), (0.0, hv))):
-            fp = short_bearing_force(x, y, dvx, dvy, *args)
-            fm = short_bearing_force(x, y, -dvx, -dvy, *args)
-            cm[:, j] = -(np.array(fp) - np.array(fm)) / (2.0 * hv)
-        return k, cm
-    raise ValueError(f"method must be 'closed_form', 'jacobian' or 'finite_difference', "
-                     f"got {method!r}")
-
-
-def ring_speed_ratio_centred(mu_inner: float, mu_outer: float, inner_radius: float,
-                             outer_radius: float, inner_length: float, outer_length: float,
-                             inner_clearance: float, outer_clearance: float) -> float:
-    """Ring speed ratio of centred films, Couette torques only (VALIDATION.md §4).
-
-    RSR = 1 / (1 + (μ_o/μ_i)(R_o/R_i)³(L_o/L_i)(c_i/c_o)).
-    """
-    return 1.0 / (1.0 + (mu_outer / mu_inner) * (outer_radius / inner_radius) ** 3
-                  * (outer_length / inner_length) * (inner_clearance / outer_clearance))
-
-
-def _ring_inputs(who, bearing, speed_rpm, load_n, oil, viscosities_pa_s, gravity_m_s2):
-    """Validated inputs of a ring equilibrium: radii, clearances, lengths (m), ω (rad/s), the load
-    (N), both film viscosities (Pa·s) and the ring weight along y (N); ValueError naming the field."""
-    ri = _pos("bearing.journal_radius_m", bearing.journal_radius_m)
-    ci = _pos("bearing.inner_clearance_m", bearing.inner_clearance_m)
-    li = _pos("bearing.inner_length_m", bearing.inner_length_m)
-    ro = _pos("bearing.ring_outer_radius_m", bearing.ring_outer_radius_m)
-    co = _pos("bearing.outer_clearance_m", bearing.outer_clearance_m)
-    lo = _pos("bearing.outer_length_m", bearing.outer_length_m)
-    omega = _pos("speed_rpm", speed_rpm) * RPM_TO_RAD_S
-    wx, wy = _vec2("load_n", load_n)
-    if viscosities_pa_s is not None:
-        mui, muo = (_pos("viscosities_pa_s[0]", viscosities_pa_s[0]),
-                    _pos("viscosities_pa_s[1]", viscosities_pa_s[1]))
-    elif oil is None:
-        raise ValueError(f"{who}: give an oil or viscosities_pa_s")
-    else:
-        mui, muo = film_viscosities_pa_s(oil)
-    g = float(gravity_m_s2)
-    if not (math.isfinite(g) and g >= 0.0):
-        raise ValueError(f"gravity_m_s2 must be finite and >= 0, got {gravity_m_s2!r}")
-    wr_y = -_pos("bearing.ring_mass", bearing.ring_mass) * g
-    return ri, ci, li, ro, co, lo, omega, wx, wy, mui, muo, wr_y
+def _with_estimate(who: str, model: registry.FilmModel, options: dict, which: str) -> dict:
+    """``options`` checked against ``model``, plus the ``estimate`` the model starts from."""
+    if options and not model.takes_options:
+        takers = " or ".join(f"film_model={n!r}" for n in registry.names()
+                             if registry.film_model(n).takes_options)
+        raise InputTypeError(f"{who}: options {sorted(options)} need {takers}")
+    if model.estimate is not None and "estimate" not in options:
+        options = dict(options, estimate=getattr(registry.film_model(model.estimate), which))
+    return options
 
 
 def ring_equilibrium(bearing: "FloatingRingBearing", oil: "Oil | None", speed_rpm: float,
                      load_n, *, ring_speed_ratio: float | None = None,
                      pressure_torque: bool = True,
                      viscosities_pa_s: tuple[float, float] | None = None,
-                     gravity_m_s2: float = GRAVITY_M_S2, film_model: str = "short",
-                     **fdm_options) -> RingEquilibrium:
+                     gravity_m_s2: float = GRAVITY_M_S2, film_model: str | None = "short",
+                     **options) -> RingEquilibrium:
     """Static equilibrium of a floating ring bearing at ``speed_rpm`` under ``load_n``.
 
     Parameters
@@ -617,8 +80,9 @@ def ring_equilibrium(bearing: "FloatingRingBearing", oil: "Oil | None", speed_rp
         Gravity for the ring weight (0, −m_ring g) carried by the outer film.
     film_model : {"short", "fdm", None}
         Film model (default "short"; None: ``bearing.film_model``, as the linear screen does).
-        "fdm" delegates to :func:`frbenv.films.fdm.ring_equilibrium_fdm` with ``fdm_options``
-        (grid, cavitation, feed, ...), which give a ``TypeError`` with the short model.
+        "fdm": :func:`frbenv.films.fdm_ring.ring_equilibrium_fdm` with ``options`` (grid,
+        cavitation, feed, ...), started from the short-bearing equilibrium; options with the
+        short model raise ``TypeError``.
 
     Returns
     -------
@@ -627,9 +91,9 @@ def ring_equilibrium(bearing: "FloatingRingBearing", oil: "Oil | None", speed_rp
     Raises
     ------
     ConvergenceError
-        No forward-spinning ring speed balances the torques (inner-film pressure torque larger
-        than its Couette torque; short-bearing theory far outside its validity), or the solve
-        did not converge; ``last`` holds the kernel output.
+        No forward-spinning ring speed balances the torques (short bearing: inner-film pressure
+        torque larger than its Couette torque, far outside the theory's validity), or the solve
+        did not converge; ``last`` holds the last iterate or kernel output.
 
     Notes
     -----
@@ -637,44 +101,38 @@ def ring_equilibrium(bearing: "FloatingRingBearing", oil: "Oil | None", speed_rp
     kernels clamp at ``frbenv.films.short.EPS_MAX``).
     """
     kind = getattr(bearing, "film_model", "short") if film_model is None else film_model
-    if kind == "fdm":
-        from frbenv.films.fdm import ring_equilibrium_fdm
-        return ring_equilibrium_fdm(bearing, oil, speed_rpm, load_n, ring_speed_ratio=ring_speed_ratio,
-                                    pressure_torque=pressure_torque, viscosities_pa_s=viscosities_pa_s,
-                                    gravity_m_s2=gravity_m_s2, **fdm_options)
-    if kind != "short":
-        raise ValueError(f"film_model must be 'short' or 'fdm', got {kind!r}")
-    if fdm_options:
-        raise TypeError(f"ring_equilibrium: options {sorted(fdm_options)} need film_model='fdm'")
-    (ri, ci, li, ro, co, lo, omega, wx, wy, mui, muo, wr_y) = _ring_inputs(
-        "ring_equilibrium", bearing, speed_rpm, load_n, oil, viscosities_pa_s, gravity_m_s2)
-    if ring_speed_ratio is None:
-        lam_fixed = 0.0
-    else:
-        lam_fixed = float(ring_speed_ratio)
-        if not (0.0 < lam_fixed <= 1.0):
-            raise ValueError(f"ring_speed_ratio must be in (0, 1], got {ring_speed_ratio!r}")
-    out = np.empty(_N_OUT)
-    status = _ring_kernel(omega, ri, ci, li, mui, ro, co, lo, muo, wx, wy, wx, wy + wr_y,
-                          1.0 if pressure_torque else 0.0, lam_fixed, out)
-    name = getattr(bearing, "name", "")
-    if status == NO_FORWARD_ROOT:
-        raise ConvergenceError(
-            f"bearing {name!r} at {speed_rpm:g} rpm, load {wx:g}, {wy:g} N: no forward ring speed "
-            f"balances the film torques (the inner film's pressure torque exceeds its Couette "
-            f"torque at ε_i = {out[3]:.4f}); short-bearing theory is outside its validity here; "
-            f"use pressure_torque=False or a fixed ring_speed_ratio", last=out.copy())
-    if status != OK:
-        raise ConvergenceError(f"bearing {name!r} at {speed_rpm:g} rpm: ring equilibrium did not "
-                               f"converge", last=out.copy())
-    lam = float(out[0])
-    wr = lam * omega
-    inner = _film_state(out, 3, (-wx, -wy), omega, wr, mui)
-    outer = _film_state(out, 3 + _N_FILM, (-wx, -(wy + wr_y)), wr, 0.0, muo)
-    ring = np.array([outer.x_m, outer.y_m])
-    return RingEquilibrium(
-        bearing=name, speed_rpm=float(speed_rpm), ring_speed_ratio=lam, ring_speed_rad_s=wr,
-        mu_inner_pa_s=mui, mu_outer_pa_s=muo, load_n=_frozen((wx, wy)),
-        ring_weight_n=_frozen((0.0, wr_y)), inner=inner, outer=outer,
-        journal_position_m=_frozen(ring + (inner.x_m, inner.y_m)), ring_position_m=_frozen(ring),
-        pressure_torque=bool(pressure_torque), evaluations=int(out[2]))
+    model = registry.film_model(kind)
+    options = _with_estimate("ring_equilibrium", model, options, "ring_equilibrium")
+    return model.ring_equilibrium(bearing, oil, speed_rpm, load_n, ring_speed_ratio=ring_speed_ratio,
+                                  pressure_torque=pressure_torque, viscosities_pa_s=viscosities_pa_s,
+                                  gravity_m_s2=gravity_m_s2, **options)
+
+
+def film_equilibrium(load_n, omega_journal: float, omega_bearing: float, mu: float,
+                     radius: float, length: float, clearance: float, *,
+                     pressure_torque: bool = True, film_model: str = "short", **options) -> FilmState:
+    """Static equilibrium of a single film under ``load_n`` and its K, C.
+
+    Parameters
+    ----------
+    load_n : (float, float)
+        External static load on the journal, N; the film force balances it (F = −load_n).
+    omega_journal, omega_bearing : float
+        Surface spins, rad/s; ω̄ = Ω_j + Ω_b must be > 0.
+    mu, radius, length, clearance : float
+        Viscosity Pa s; film radius, length, radial clearance, m.
+    pressure_torque : bool
+        Include ½(r × F)_z in the torques.
+    film_model : {"short", "fdm"}
+        "short": the closed form (docs/validation.md §2, rotated by the load); "fdm":
+        :func:`frbenv.films.fdm_ring.film_equilibrium_fdm` with ``options``, Newton from the
+        short-bearing equilibrium.
+
+    Returns
+    -------
+    FilmState
+    """
+    model = registry.film_model(film_model)
+    options = _with_estimate("film_equilibrium", model, options, "film_equilibrium")
+    return model.film_equilibrium(load_n, omega_journal, omega_bearing, mu, radius, length, clearance,
+                                  pressure_torque=pressure_torque, **options)

@@ -3,7 +3,7 @@
 All kernels are ``numba.njit(cache=True, nogil=True)``, take and return plain floats, allocate
 nothing, and are callable from Python and from other numba code.
 
-Conventions (DESIGN.md §2, VALIDATION.md §1): the journal centre is at (x, y) relative to the
+Conventions (docs/architecture.md, docs/validation.md §1): the journal centre is at (x, y) relative to the
 bearing centre, moving at (vx, vy); the journal surface spins at ``omega_journal``, the bearing
 surface at ``omega_bearing`` (rad/s, positive from +x toward +y); ω̄ = Ω_j + Ω_b. The film is
 h(θ) = c − x cosθ − y sinθ and the pressure
@@ -16,7 +16,7 @@ Closed form
 -----------
 With X = x/c, Y = y/c, Ẋ = ẋ/c, Ẏ = ẏ/c, the squeeze-plus-wedge term is a·n(θ) with
 a = (ω̄Y + 2Ẋ, 2Ẏ − ω̄X) and n = (cosθ, sinθ). It is positive on exactly half the circle,
-θ ∈ [α, α + π], α = atan2(a₂, a₁) + π in the notation of VALIDATION.md §1
+θ ∈ [α, α + π], α = atan2(a₂, a₁) + π in the notation of docs/validation.md §1
 (a₁ = ω̄X − 2Ẏ, a₂ = ω̄Y + 2Ẋ); the middle of that arc is the unit vector t = a/|a|,
 so no trigonometric function of α is ever evaluated (and a₂ = 0 needs no special case).
 After the z-integration (L³/6),
@@ -55,7 +55,7 @@ differentiable there in general.
 References
 ----------
 Adiletta, Guido & Rossi (1996), Nonlinear Dynamics 10 (Cartesian closed form);
-van de Vrande (2001), TU Eindhoven (polar I-integrals); VALIDATION.md §1, §2, §4.
+van de Vrande (2001), TU Eindhoven (polar I-integrals); docs/validation.md §1, §2, §4.
 """
 from __future__ import annotations
 
@@ -71,7 +71,7 @@ __all__ = [
     "couette_torque",
 ]
 
-#: Largest eccentricity ratio used inside the kernels (VALIDATION.md §1 is valid for ε < 1).
+#: Largest eccentricity ratio used inside the kernels (docs/validation.md §1 is valid for ε < 1).
 EPS_MAX = 0.999
 
 _HALF_PI = 0.5 * math.pi
@@ -113,7 +113,7 @@ def short_bearing_force(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, 
 
     References
     ----------
-    Adiletta, Guido & Rossi (1996), Nonlinear Dynamics 10; VALIDATION.md §1.
+    Adiletta, Guido & Rossi (1996), Nonlinear Dynamics 10; docs/validation.md §1.
     """
     ic = 1.0 / clearance
     X, Y, rho, _ = _clamped(x * ic, y * ic)
@@ -240,7 +240,7 @@ def couette_torque(eccentricity, omega_journal, omega_bearing, mu, radius, lengt
     """Couette shear torque of the full 2π film, T = 2π μ R³ L (Ω_j − Ω_b) / (c √(1 − ε²)).
 
     The torque ON THE JOURNAL is −T and on the bearing +T (N m); ε is clamped to ``EPS_MAX``.
-    VALIDATION.md §4.
+    docs/validation.md §4.
     """
     e = min(abs(eccentricity), EPS_MAX)
     return (2.0 * math.pi * mu * radius ** 3 * length * (omega_journal - omega_bearing)
@@ -276,7 +276,7 @@ def film_torques(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length,
     -----
     Derivation: shear stress at the journal surface μ(U_b − U_j)/h − (h/2R) ∂p/∂θ; integrating
     h ∂p/∂θ by parts over the π-film (p = 0 at its ends) gives ∫∫ p ∂h/∂θ = −(r × F)_z / R.
-    ε is clamped to ``EPS_MAX`` in both terms. VALIDATION.md §4.
+    ε is clamped to ``EPS_MAX`` in both terms. docs/validation.md §4.
     """
     c = clearance
     X, Y, rho, _ = _clamped(x / c, y / c)

@@ -169,17 +169,17 @@ def film_equilibria(frozen: FrozenRotor, speed_rpm: float, model: LinearModel = 
     for b, load in zip(design.fluid_film_bearings, frozen.loads_n):
         kind = model.film_model or getattr(b, "film_model", "short")
         if kind == "fdm":
-            from frbenv.films.fdm import FdmGrid, film_equilibrium_fdm, ring_equilibrium_fdm
+            from frbenv.films.fdm import FdmGrid
             grid = FdmGrid(*model.fdm_grid)
             if isinstance(b, FloatingRingBearing):
-                out.append(ring_equilibrium_fdm(b, design.oil, speed_rpm, load, ring_speed_ratio=model.ring_speed_ratio,
-                                                pressure_torque=model.pressure_torque, grid=grid,
-                                                cavitation=model.fdm_cavitation))
+                out.append(ring_equilibrium(b, design.oil, speed_rpm, load, ring_speed_ratio=model.ring_speed_ratio,
+                                            pressure_torque=model.pressure_torque, film_model="fdm", grid=grid,
+                                            cavitation=model.fdm_cavitation))
             else:
                 mu = film_viscosities_pa_s(design.oil)[0]
-                out.append(film_equilibrium_fdm(load, speed_rpm * RPM_TO_RAD_S, 0.0, mu, b.journal_radius_m,
-                                                b.length_m, b.clearance_m, pressure_torque=model.pressure_torque,
-                                                grid=grid, cavitation=model.fdm_cavitation))
+                out.append(film_equilibrium(load, speed_rpm * RPM_TO_RAD_S, 0.0, mu, b.journal_radius_m,
+                                            b.length_m, b.clearance_m, pressure_torque=model.pressure_torque,
+                                            film_model="fdm", grid=grid, cavitation=model.fdm_cavitation))
             continue
         if isinstance(b, FloatingRingBearing):
             out.append(ring_equilibrium(b, design.oil, speed_rpm, load, ring_speed_ratio=model.ring_speed_ratio,

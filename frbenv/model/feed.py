@@ -7,7 +7,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-import numpy as np
+from frbenv.model.checks import integer, real
+from frbenv.model.errors import InputError, InputTypeError
 
 __all__ = ["OIL_DENSITY_KG_M3", "Feed", "BearingFeed", "feed_from_table", "bearing_feed_from_table",
            "check_bearing_feed", "check_feed_geometry", "supply_pressure_pa", "inner_supply_pressure_pa"]
@@ -39,33 +40,17 @@ class Feed:
         _check_feed(self, "feed")
 
 
-def _num(where, key, v, *, positive=False, nonneg=False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{where}: {key} must be a number, got {type(v).__name__} {v!r}")
-    v = float(v)
-    if not math.isfinite(v):
-        raise ValueError(f"{where}: {key} must be finite, got {v!r}")
-    if positive and not v > 0.0:
-        raise ValueError(f"{where}: {key} must be > 0, got {v!r}")
-    if nonneg and not v >= 0.0:
-        raise ValueError(f"{where}: {key} must be >= 0, got {v!r}")
-    return v
-
-
 def _check_feed(feed: Feed, where: str) -> None:
     if feed.type not in ("holes", "groove"):
-        raise ValueError(f"{where}: type must be 'holes' or 'groove', got {feed.type!r}")
+        raise InputError(f"{where}: type must be 'holes' or 'groove', got {feed.type!r}")
     if feed.type == "holes":
-        if isinstance(feed.n_holes, bool) or not isinstance(feed.n_holes, (int, np.integer)):
-            raise ValueError(f"{where}: n_holes must be an integer, got {feed.n_holes!r}")
-        if feed.n_holes < 1:
-            raise ValueError(f"{where}: n_holes must be >= 1 for type 'holes', got {feed.n_holes}")
-        _num(where, "hole_diameter_m", feed.hole_diameter_m, positive=True)
+        integer(feed.n_holes, f"{where}: n_holes", low=1)
+        real(feed.hole_diameter_m, f"{where}: hole_diameter_m", low=0.0, low_open=True)
     else:
-        _num(where, "groove_width_m", feed.groove_width_m, nonneg=True)
-    _num(where, "angle_deg", feed.angle_deg)
+        real(feed.groove_width_m, f"{where}: groove_width_m", low=0.0)
+    real(feed.angle_deg, f"{where}: angle_deg")
     if feed.pressure_pa is not None:
-        _num(where, "pressure_pa", feed.pressure_pa, nonneg=True)
+        real(feed.pressure_pa, f"{where}: pressure_pa", low=0.0)
 
 
 _FEED_KEYS = {"type", "n_holes", "hole_diameter_m", "angle_deg", "pressure_pa", "groove_width_m"}
@@ -74,18 +59,18 @@ _FEED_KEYS = {"type", "n_holes", "hole_diameter_m", "angle_deg", "pressure_pa", 
 def feed_from_table(table: Mapping[str, Any], where: str = "[bearing.feed]") -> Feed:
     """A :class:`Feed` from a TOML table; unknown keys and bad values raise naming ``where``."""
     if not isinstance(table, Mapping):
-        raise ValueError(f"{where}: must be a table, got {type(table).__name__}")
+        raise InputError(f"{where}: must be a table, got {type(table).__name__}")
     unknown = set(table) - _FEED_KEYS
     if unknown:
-        raise ValueError(f"{where}: unknown field(s) {sorted(unknown)} "
+        raise InputError(f"{where}: unknown field(s) {sorted(unknown)} "
                          f"(allowed: {', '.join(sorted(_FEED_KEYS))})")
     if "type" not in table:
-        raise ValueError(f"{where}: missing field 'type' ('holes' or 'groove')")
+        raise InputError(f"{where}: missing field 'type' ('holes' or 'groove')")
     kind = table["type"]
     if kind == "holes":
         for key in ("n_holes", "hole_diameter_m"):
             if key not in table:
-                raise ValueError(f"{where}: missing field {key!r} for type 'holes'")
+                raise InputError(f"{where}: missing field {key!r} for type 'holes'")
     kw = {k: table[k] for k in _FEED_KEYS if k in table}
     try:
         return Feed(**kw)
@@ -114,13 +99,14 @@ def inner_supply_pressure_pa(supply_pa: float, ring_speed_rad_s: float, ring_out
     ring, so its pressure rises outward by the centrifugal head; the inner film sees less (and is
     starved when the head exceeds the supply: floored at ambient).
     """
-    p = _num("inner_supply_pressure_pa", "supply_pa", supply_pa, nonneg=True)
-    w = _num("inner_supply_pressure_pa", "ring_speed_rad_s", ring_speed_rad_s)
-    ro = _num("inner_supply_pressure_pa", "ring_outer_radius_m", ring_outer_radius_m, positive=True)
-    ri = _num("inner_supply_pressure_pa", "ring_bore_radius_m", ring_bore_radius_m, positive=True)
-    rho = _num("inner_supply_pressure_pa", "density_kg_m3", density_kg_m3, positive=True)
+    where = "inner_supply_pressure_pa"
+    p = real(supply_pa, f"{where}: supply_pa", low=0.0)
+    w = real(ring_speed_rad_s, f"{where}: ring_speed_rad_s")
+    ro = real(ring_outer_radius_m, f"{where}: ring_outer_radius_m", low=0.0, low_open=True)
+    ri = real(ring_bore_radius_m, f"{where}: ring_bore_radius_m", low=0.0, low_open=True)
+    rho = real(density_kg_m3, f"{where}: density_kg_m3", low=0.0, low_open=True)
     if ro <= ri:
-        raise ValueError(f"inner_supply_pressure_pa: ring_outer_radius_m ({ro}) must exceed "
+        raise InputError(f"inner_supply_pressure_pa: ring_outer_radius_m ({ro}) must exceed "
                          f"ring_bore_radius_m ({ri})")
     return max(0.0, p - 0.5 * rho * w * w * (ro * ro - ri * ri))
 
@@ -131,13 +117,13 @@ def check_feed_geometry(feed, length, radius) -> None:
         return
     if feed.type == "holes":
         if feed.hole_diameter_m >= length:
-            raise ValueError(f"feed: hole_diameter_m ({feed.hole_diameter_m}) must be smaller than "
+            raise InputError(f"feed: hole_diameter_m ({feed.hole_diameter_m}) must be smaller than "
                              f"the film length ({length})")
         if feed.n_holes * feed.hole_diameter_m >= 2.0 * math.pi * radius:
-            raise ValueError(f"feed: {feed.n_holes} holes of {feed.hole_diameter_m} m do not fit "
+            raise InputError(f"feed: {feed.n_holes} holes of {feed.hole_diameter_m} m do not fit "
                              f"on the circumference 2πR = {2 * math.pi * radius} m")
     elif feed.groove_width_m >= length:
-        raise ValueError(f"feed: groove_width_m ({feed.groove_width_m}) must be smaller than the "
+        raise InputError(f"feed: groove_width_m ({feed.groove_width_m}) must be smaller than the "
                          f"film length ({length})")
 
 
@@ -165,12 +151,12 @@ class BearingFeed:
         for key in ("inner", "outer"):
             v = getattr(self, key)
             if v is not None and not isinstance(v, Feed):
-                raise TypeError(f"feed: {key} must be a Feed or None, got {type(v).__name__}")
+                raise InputTypeError(f"feed: {key} must be a Feed or None, got {type(v).__name__}")
         if self.pressure_pa is not None:
-            _num("feed", "pressure_pa", self.pressure_pa, nonneg=True)
+            real(self.pressure_pa, "feed: pressure_pa", low=0.0)
         if not isinstance(self.ring_centrifugal, bool):
-            raise ValueError(f"feed: ring_centrifugal must be true or false, got {self.ring_centrifugal!r}")
-        _num("feed", "oil_density_kg_m3", self.oil_density_kg_m3, positive=True)
+            raise InputError(f"feed: ring_centrifugal must be true or false, got {self.ring_centrifugal!r}")
+        real(self.oil_density_kg_m3, "feed: oil_density_kg_m3", low=0.0, low_open=True)
 
     def supply_pa(self, film: str, oil=None) -> float:
         """Supply pressure at the feed of ``film`` ("inner"/"outer") before any centrifugal head, Pa."""
@@ -217,10 +203,10 @@ def bearing_feed_from_table(table: Mapping[str, Any], where: str = "[bearing.fee
     Raises ValueError/TypeError naming ``where`` and the field for unknown keys or bad values.
     """
     if not isinstance(table, Mapping):
-        raise ValueError(f"{where}: must be a table, got {type(table).__name__}")
+        raise InputError(f"{where}: must be a table, got {type(table).__name__}")
     unknown = set(table) - _BEARING_FEED_KEYS
     if unknown:
-        raise ValueError(f"{where}: unknown field(s) {sorted(unknown)} "
+        raise InputError(f"{where}: unknown field(s) {sorted(unknown)} "
                          f"(allowed: {', '.join(sorted(_BEARING_FEED_KEYS))})")
     kw: dict[str, Any] = {}
     for key in ("inner", "outer"):
@@ -247,4 +233,4 @@ def check_bearing_feed(bearing, where: str = "feed") -> None:
         try:
             check_feed_geometry(f, length, radius)
         except ValueError as exc:
-            raise ValueError(f"{where}.{key}: {str(exc).removeprefix('feed: ')}") from None
+            raise InputError(f"{where}.{key}: {str(exc).removeprefix('feed: ')}") from None

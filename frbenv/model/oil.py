@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from frbenv.model.checks import real
 from frbenv.model.units import CELSIUS_TO_KELVIN
 
 __all__ = [
@@ -84,9 +85,7 @@ class VogelFit:
     def viscosity_pa_s(self, temperature_c, *, what: str = "Vogel fit"):
         """Dynamic viscosity at ``temperature_c`` (°C, scalar or array), Pa s."""
         if _is_scalar(temperature_c):          # fast path: plain floats (equilibria call this a lot)
-            t = float(temperature_c)
-            if not math.isfinite(t):
-                raise ValueError(f"temperature_c must be finite, got {temperature_c!r}")
+            t = real(temperature_c, "temperature_c")
             if t + self.c_c <= 0.0:
                 raise ValueError(f"{what}: temperature_c must be above the Vogel pole −c_c = "
                                  f"{-self.c_c:g} °C, got {t:g}")
@@ -131,9 +130,7 @@ class WaltherFit:
     def kinematic_viscosity_cst(self, temperature_c, *, what: str = "Walther fit"):
         """Kinematic viscosity at ``temperature_c`` (°C), cSt = mm²/s."""
         if _is_scalar(temperature_c):
-            t = float(temperature_c)
-            if not math.isfinite(t):
-                raise ValueError(f"temperature_c must be finite, got {temperature_c!r}")
+            t = real(temperature_c, "temperature_c")
             tk = t + CELSIUS_TO_KELVIN
             if tk <= 0.0:
                 raise ValueError(f"{what}: temperature_c must be above absolute zero, got {t:g}")
@@ -176,7 +173,7 @@ def _seireg_dandage(mu0_microreyn: float, b_f: float, grade: str) -> VogelFit:
 
 
 # Valid range used for the named fits: 20–150 °C. Over it the Vogel fit of SAE 20 and the Walther
-# line through the same 40 °C / 100 °C points (VALIDATION.md §5) stay within 8 % of each other; at
+# line through the same 40 °C / 100 °C points (docs/validation.md §5) stay within 8 % of each other; at
 # 0 °C they differ by 50 %. Turbocharger films run at 80–150 °C.
 _MONOGRADE_RANGE_C = (20.0, 150.0)
 _MULTIGRADE_RANGE_C = (20.0, 150.0)
@@ -185,13 +182,13 @@ _MULTIGRADE_RANGE_C = (20.0, 150.0)
 _EXPANSION_1_K = 6.5e-4
 
 #: Named grades. SAE monogrades: Seireg–Dandage fits (Shigley Table 12-1; SAE 20 exactly as in
-#: VALIDATION.md §5). Multigrades: Walther lines through representative kinematic viscosities at
+#: docs/validation.md §5). Multigrades: Walther lines through representative kinematic viscosities at
 #: 40 °C and 100 °C and density at 15 °C of commercial oils of the grade (typical product-data-sheet
 #: values, not one product); KV100 lies inside the SAE J300 band and the 150 °C low-shear viscosity
 #: above the J300 HTHS minimum of the grade (checked in tests/frbenv/test_oil.py).
 GRADES: dict[str, VogelFit | WaltherFit] = {
     "SAE10": _seireg_dandage(0.0158, 1157.5, "SAE 10"),
-    # VALIDATION.md §5: 9.377e-5 · exp(706.44 / (T + 70.56)) Pa s
+    # docs/validation.md §5: 9.377e-5 · exp(706.44 / (T + 70.56)) Pa s
     "SAE20": _seireg_dandage(0.0136, 1271.6, "SAE 20"),
     "SAE30": _seireg_dandage(0.0141, 1360.0, "SAE 30"),
     "SAE40": _seireg_dandage(0.0121, 1474.4, "SAE 40"),
@@ -217,11 +214,7 @@ def _finite(table: str, d: Any, key: str) -> float:
         v = d[key]
     except (KeyError, TypeError):
         raise ValueError(f"oil.{table}: missing field {key!r}") from None
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
-        raise TypeError(f"oil.{table}.{key} must be a number, got {type(v).__name__}")
-    if not math.isfinite(v):
-        raise ValueError(f"oil.{table}.{key} must be finite, got {v!r}")
-    return float(v)
+    return real(v, f"oil.{table}.{key}")
 
 
 def viscosity_model(oil) -> VogelFit | WaltherFit:
@@ -279,7 +272,7 @@ def viscosity_pa_s(oil, temperature_c):
 
     References
     ----------
-    Shigley, Mechanical Engineering Design, Table 12-1; ASTM D341; VALIDATION.md §5.
+    Shigley, Mechanical Engineering Design, Table 12-1; ASTM D341; docs/validation.md §5.
     """
     return viscosity_model(oil).viscosity_pa_s(temperature_c, what=_name(oil))
 
@@ -296,11 +289,7 @@ def _finite_attr(oil, name, default=None):
     v = getattr(oil, name, default)
     if v is None:
         raise ValueError(f"oil: missing field {name!r}")
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
-        raise TypeError(f"oil.{name} must be a number, got {type(v).__name__}")
-    if not math.isfinite(v):
-        raise ValueError(f"oil.{name} must be finite, got {v!r}")
-    return float(v)
+    return real(v, f"oil.{name}")
 
 
 def film_viscosities_pa_s(oil) -> tuple[float, float]:

@@ -9,7 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from frbenv.plots.linear import _fig_ax, _plt
-from frbenv.signal.spectra import SYNC, Envelope, RegimeSummary, Waterfall, similarity
+from frbenv.signal.envelope import Envelope
+from frbenv.signal.regimes import SYNC, RegimeSummary
+from frbenv.signal.similarity import similarity
+from frbenv.signal.waterfall import Waterfall
 
 _LABEL_COLOURS = {"Sub 1": "tab:orange", "Sub 2": "tab:blue", "Sub 3": "tab:green", "Sub 1/2": "tab:purple"}
 
@@ -239,7 +242,8 @@ def write_report(source, out_dir, *, station="compressor_nose", direction: str |
     import json
     from pathlib import Path
 
-    from frbenv.signal.spectra import Probe, analyse, load_source
+    from frbenv.signal.analysis import analyse
+    from frbenv.signal.probe import Probe, load_source
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

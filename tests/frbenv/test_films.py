@@ -1,4 +1,4 @@
-"""Short-bearing π-film kernels against closed forms and direct quadrature (VALIDATION.md §1, §4)."""
+"""Short-bearing π-film kernels against closed forms and direct quadrature (docs/validation.md §1, §4)."""
 import math
 
 import numpy as np
@@ -15,7 +15,7 @@ OMEGA = 1e4
 
 
 # ---------------------------------------------------------------------------------------------
-# reference: direct quadrature of the pressure of VALIDATION.md §1, kept here on purpose
+# reference: direct quadrature of the pressure of docs/validation.md §1, kept here on purpose
 def _wedge(theta, x, y, vx, vy, wbar):
     return wbar * (y * np.cos(theta) - x * np.sin(theta)) + 2.0 * (vx * np.cos(theta) + vy * np.sin(theta))
 
@@ -89,7 +89,7 @@ def _random_state(rng, eps_max=0.95):
 @pytest.mark.parametrize("eps, fx, fy", [(0.1, -1.859504, 14.531305), (0.5, -81.000000, 110.188311),
                                          (0.8, -900.000000, 530.143760)])
 def test_steady_force_table(eps, fx, fy):
-    """VALIDATION.md §1 table: μ = 0.01 Pa s, R = L = 4.5 mm, c = 15 µm, Ω_j = 1e4 rad/s, journal at
+    """docs/validation.md §1 table: μ = 0.01 Pa s, R = L = 4.5 mm, c = 15 µm, Ω_j = 1e4 rad/s, journal at
     (εc, 0): forces to 1e-6 relative."""
     got = short_bearing_force(eps * C, 0.0, 0.0, 0.0, OMEGA, 0.0, MU, R, L, C)
     assert got == pytest.approx((fx, fy), rel=1e-6)
@@ -97,7 +97,7 @@ def test_steady_force_table(eps, fx, fy):
 
 @pytest.mark.parametrize("eps", [1e-6, 0.05, 0.3, 0.7, 0.9, 0.98])
 def test_steady_force_polar_closed_form(eps):
-    """VALIDATION.md §1: F_r = μΩR L³ε²/(c²(1−ε²)²) toward the centre, F_t = πμΩRL³ε/(4c²(1−ε²)^{3/2})
+    """docs/validation.md §1: F_r = μΩR L³ε²/(c²(1−ε²)²) toward the centre, F_t = πμΩRL³ε/(4c²(1−ε²)^{3/2})
     ahead of the line of centres, with ω̄ = Ω_j + Ω_b (bearing spinning too), any position angle."""
     wj, wb, th = 7e3, 3e3, 2.1
     x, y = eps * C * math.cos(th), eps * C * math.sin(th)
@@ -111,7 +111,7 @@ def test_steady_force_polar_closed_form(eps):
 
 
 def test_closed_form_matches_quadrature_random_states():
-    """VALIDATION.md §1: the closed form agrees with direct quadrature of the pressure to ≤ 1e-6
+    """docs/validation.md §1: the closed form agrees with direct quadrature of the pressure to ≤ 1e-6
     relative over random states with ε < 0.95 (random velocities, spins of either sign, ω̄ = 0)."""
     rng = np.random.default_rng(20240601)
     worst = 0.0
@@ -139,7 +139,7 @@ def test_closed_form_matches_quadrature_random_states():
     (0.5 * C, 0.0, 0.0, 0.5 * 0.5 * C * OMEGA, OMEGA, 0.0),  # half-speed whirl: a = 0
 ])
 def test_closed_form_matches_quadrature_special_states(state):
-    """VALIDATION.md §1: robust start angle α = atan2(a₂, a₁) + π, including a₂ = 0 with a₁ < 0,
+    """docs/validation.md §1: robust start angle α = atan2(a₂, a₁) + π, including a₂ = 0 with a₁ < 0,
     reversed spins, ω̄ = 0 and the half-frequency whirl orbit where the wedge vanishes."""
     ref = quadrature_force(*state, MU, R, L, C)
     got = np.array(short_bearing_force(*state, MU, R, L, C))
@@ -184,7 +184,7 @@ def test_jacobians_match_central_differences():
 
 def test_damping_symmetric_and_positive_definite():
     """Short-bearing damping C = −∂F/∂q̇ = (μRL³/c³) ∫ n nᵀ/H³ over the π-arc: symmetric, positive
-    definite (VALIDATION.md §2 b tables are symmetric)."""
+    definite (docs/validation.md §2 b tables are symmetric)."""
     rng = np.random.default_rng(3)
     for _ in range(50):
         s = _random_state(rng)
@@ -196,7 +196,7 @@ def test_damping_symmetric_and_positive_definite():
 
 def test_centre_coefficients_closed_form():
     """At the centre, static: K = (μω̄RL³/c³)·[[0, π/4], [−π/4, 0]], C = (μRL³/c³)(π/2) I
-    (limit ε → 0 of VALIDATION.md §2: w̄·a, w̄·b with w̄ = πε/4)."""
+    (limit ε → 0 of docs/validation.md §2: w̄·a, w̄·b with w̄ = πε/4)."""
     r = short_bearing_force_jacobian(0.0, 0.0, 0.0, 0.0, OMEGA, 0.0, MU, R, L, C)
     kk = MU * OMEGA * R * L**3 / C**3
     kc = MU * R * L**3 / C**3
@@ -285,7 +285,7 @@ def test_pure_squeeze_does_negative_work(eps, th, u, v, spin):
 @settings(max_examples=200, deadline=None)
 @given(eps_s, ang_s, vel_s, vel_s, spin_s, spin_s)
 def test_torque_identities(eps, th, u, v, wj, wb):
-    """VALIDATION.md §4: the pressure torque on each surface is −½(r × F)_z, the torques on journal
+    """docs/validation.md §4: the pressure torque on each surface is −½(r × F)_z, the torques on journal
     and bearing sum to −(r × F)_z (moment balance of the film), the Couette parts are ∓T, and
     the power loss is ≥ 0."""
     x, y = eps * C * math.cos(th), eps * C * math.sin(th)
@@ -307,7 +307,7 @@ def test_torque_identities(eps, th, u, v, wj, wb):
 
 def test_pressure_torque_matches_shear_quadrature():
     """The pressure part of the shear torque, −(R/2)∫ h ∂P/∂θ dθ by quadrature (no integration by
-    parts), equals the kernel's −½(r × F)_z, ≤ 1e-6 relative (VALIDATION.md §4 pressure term)."""
+    parts), equals the kernel's −½(r × F)_z, ≤ 1e-6 relative (docs/validation.md §4 pressure term)."""
     rng = np.random.default_rng(11)
     for _ in range(25):
         s = _random_state(rng, 0.9)
@@ -319,7 +319,7 @@ def test_pressure_torque_matches_shear_quadrature():
 
 @pytest.mark.parametrize("eps", [0.0, 0.4, 0.9])
 def test_couette_torque_closed_form(eps):
-    """VALIDATION.md §4: T = 2πμR³L(Ω_j − Ω_b)/(c√(1 − ε²)), against μR²L(ΔΩR)∫dθ/h by quadrature."""
+    """docs/validation.md §4: T = 2πμR³L(Ω_j − Ω_b)/(c√(1 − ε²)), against μR²L(ΔΩR)∫dθ/h by quadrature."""
     wj, wb = 2e4, 5e3
     integral, _ = integrate.quad(lambda t: 1.0 / (C * (1 - eps * math.cos(t))), 0, 2 * math.pi,
                                  epsabs=0, epsrel=1e-13)

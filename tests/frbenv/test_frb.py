@@ -1,4 +1,4 @@
-"""Floating ring bearing equilibrium and linearised films (VALIDATION.md §2, §4)."""
+"""Floating ring bearing equilibrium and linearised films (docs/validation.md §2, §4)."""
 import dataclasses
 import itertools
 import math
@@ -26,7 +26,7 @@ MU_I, MU_O = 3.5e-3, 4.2e-3
 
 
 def load_for_eps(eps, mu=MU, omega=OMEGA, radius=R, length=L, clearance=C):
-    """W from S(L/D)² = (1−ε²)²/(πε√(16ε² + π²(1−ε²))), S = μNLD(R/c)²/W (VALIDATION.md §2)."""
+    """W from S(L/D)² = (1−ε²)²/(πε√(16ε² + π²(1−ε²))), S = μNLD(R/c)²/W (docs/validation.md §2)."""
     s_ld2 = (1 - eps**2) ** 2 / (math.pi * eps * math.sqrt(16 * eps**2 + math.pi**2 * (1 - eps**2)))
     s = s_ld2 / (length / (2 * radius)) ** 2
     return mu * omega / (2 * math.pi) * length * 2 * radius * (radius / clearance) ** 2 / s
@@ -44,7 +44,7 @@ TABLE_2 = [
 
 @pytest.mark.parametrize("eps, pos, a, b", TABLE_2)
 def test_validation_s2_equilibrium_and_coefficients(eps, pos, a, b):
-    """VALIDATION.md §2 (Friswell et al. 2010 §5.5): equilibrium (x/c, y/c) to 6 decimals and
+    """docs/validation.md §2 (Friswell et al. 2010 §5.5): equilibrium (x/c, y/c) to 6 decimals and
     a = K c/W, b = C c ω̄/W to 4 decimals, load along −y, from the closed form (film_equilibrium)
     and from the analytic Jacobian and central differences of the nonlinear force."""
     w = load_for_eps(eps)
@@ -91,7 +91,7 @@ def test_any_load_direction(log10_w, angle, share):
 
 
 def test_sommerfeld_relation_over_many_decades():
-    """VALIDATION.md §2: ε solves S(L/D)² = (1−ε²)²/(πε√(16ε²+π²(1−ε²))) and tan φ = π√(1−ε²)/(4ε)
+    """docs/validation.md §2: ε solves S(L/D)² = (1−ε²)²/(πε√(16ε²+π²(1−ε²))) and tan φ = π√(1−ε²)/(4ε)
     from nearly centred (W → 0, solved in log space) to nearly touching films."""
     for w in np.logspace(-9, 5, 57):
         eps, phi = film_eccentricity_from_load(w, OMEGA, MU, R, L, C)
@@ -107,7 +107,7 @@ def test_sommerfeld_relation_over_many_decades():
 # ring speed
 @pytest.mark.parametrize("ci_over_co, rsr", [(0.5, 0.234), (1.0, 0.132), (1.96, 0.072)])
 def test_rsr_centred_limit(ci_over_co, rsr):
-    """VALIDATION.md §4: R_o/R_i = 1.8, L_o/L_i = 1.125, equal viscosities: RSR = 0.234, 0.132, 0.072;
+    """docs/validation.md §4: R_o/R_i = 1.8, L_o/L_i = 1.125, equal viscosities: RSR = 0.234, 0.132, 0.072;
     the torque balance of nearly centred films (tiny load, no ring weight) gives the same ratio,
     with and without the pressure torque."""
     assert ring_speed_ratio_centred(1.0, 1.0, 1.0, 1.8, 1.0, 1.125, ci_over_co, 1.0) == pytest.approx(rsr, abs=5e-4)
@@ -125,7 +125,7 @@ def test_rsr_centred_limit(ci_over_co, rsr):
 
 
 def test_eccentric_films_and_hot_inner_film_lower_rsr():
-    """VALIDATION.md §4: eccentric films and a hotter (thinner) inner film lower the ring speed ratio."""
+    """docs/validation.md §4: eccentric films and a hotter (thinner) inner film lower the ring speed ratio."""
     centred = ring_equilibrium(BASE, None, 50_000, (0.0, -1e-6), viscosities_pa_s=(MU_I, MU_O),
                                gravity_m_s2=0.0).ring_speed_ratio
     loaded = [ring_equilibrium(BASE, None, 50_000, (0.0, -w), viscosities_pa_s=(MU_I, MU_O)).ring_speed_ratio
@@ -165,7 +165,7 @@ def _check_equilibrium(eq: RingEquilibrium, b, load, mu_i, mu_o, g=GRAVITY_M_S2)
 
 def test_ring_equilibrium_baseline():
     """Baseline at 100–220 krpm under its static reactions: forces and ring torques balance, and the
-    ring speed ratio lies in the measured turbocharger range 0.2–0.35 (VALIDATION.md §4, Deng)."""
+    ring speed ratio lies in the measured turbocharger range 0.2–0.35 (docs/validation.md §4, Deng)."""
     d = load_design()
     static = static_deflection(d)
     for b in d.floating_ring_bearings:
@@ -302,3 +302,30 @@ def test_bad_film_coefficient_input():
         film_coefficients(0.3 * C, 0.0, OMEGA, 0.0, MU, R, L, C, method="spline")
     with pytest.raises(ValueError, match="omega"):
         film_equilibrium((0.0, -1.0), 0.0, 0.0, MU, R, L, C)
+
+
+def test_scalar_inputs_take_numpy_numbers_and_refuse_bools():
+    """One validator (frbenv.model.checks.real): NumPy scalars pass bit for bit, bool and str are
+    refused with a TypeError naming the field."""
+    a = ring_equilibrium(BASE, None, 1e5, (0.0, -1.0), viscosities_pa_s=(MU_I, MU_O))
+    b = ring_equilibrium(BASE, None, np.int64(100_000), (0.0, -1.0),
+                         viscosities_pa_s=(np.float64(MU_I), np.float64(MU_O)))
+    assert a.ring_speed_ratio == b.ring_speed_ratio and np.array_equal(a.journal_position_m, b.journal_position_m)
+    with pytest.raises(TypeError, match="speed_rpm must be a number"):
+        ring_equilibrium(BASE, None, True, (0.0, -1.0), viscosities_pa_s=(MU_I, MU_O))
+    with pytest.raises(TypeError, match=r"viscosities_pa_s\[1\] must be a number"):
+        ring_equilibrium(BASE, None, 1e5, (0.0, -1.0), viscosities_pa_s=(MU_I, "4e-3"))
+    with pytest.raises(ValueError, match="gravity_m_s2 must be >= 0"):
+        ring_equilibrium(BASE, None, 1e5, (0.0, -1.0), viscosities_pa_s=(MU_I, MU_O), gravity_m_s2=-1.0)
+
+
+@pytest.mark.parametrize("module, forbidden", [("frbenv.films.short_ring", "frbenv.films.fdm"),
+                                               ("frbenv.films.fdm_ring", "frbenv.films.short_ring"),
+                                               ("frbenv.films.ring", "frbenv.films.fdm")])
+def test_film_models_load_nothing_of_each_other(module, forbidden):
+    """Neither film model imports the other; the dispatcher loads the fdm model on first use only."""
+    import subprocess
+    import sys
+    code = f"import sys, {module}; print(sorted(m for m in sys.modules if m.startswith({forbidden!r})))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "[]"

@@ -1,4 +1,4 @@
-"""Oil viscosity: VALIDATION.md §5 values, grade fits against SAE J300, warnings and bad input."""
+"""Oil viscosity: docs/validation.md §5 values, grade fits against SAE J300, warnings and bad input."""
 import math
 import warnings
 from types import SimpleNamespace
@@ -21,7 +21,7 @@ def oil(**kw):
 @pytest.mark.parametrize("t_c, mpa_s, tol", [(40, 55.9, 0.05), (100, 5.90, 0.005), (105, 5.24, 0.005),
                                              (120, 3.82, 0.005)])
 def test_sae20_vogel_values(t_c, mpa_s, tol):
-    """VALIDATION.md §5: SAE 20 (Seireg–Dandage, Shigley Table 12-1) μ = 55.9, 5.90, 5.24, 3.82 mPa s
+    """docs/validation.md §5: SAE 20 (Seireg–Dandage, Shigley Table 12-1) μ = 55.9, 5.90, 5.24, 3.82 mPa s
     at 40, 100, 105, 120 °C, to the printed digits."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -29,7 +29,7 @@ def test_sae20_vogel_values(t_c, mpa_s, tol):
 
 
 def test_sae20_is_the_validation_fit():
-    """VALIDATION.md §5 coefficients exactly: 9.377e-5 · exp(706.44/(T + 70.56)) Pa s."""
+    """docs/validation.md §5 coefficients exactly: 9.377e-5 · exp(706.44/(T + 70.56)) Pa s."""
     m = GRADES["SAE20"]
     assert (m.a_pa_s, m.b_k, m.c_c) == (9.377e-5, 706.44, 70.56)
 
@@ -41,7 +41,7 @@ def test_explicit_vogel_equals_formula():
 
 
 def test_walther_line_of_validation_through_the_same_points():
-    """VALIDATION.md §5: log10 log10(ν + 0.7) = 10.5729 − 4.1319 log10(T/K) passes through the Vogel
+    """docs/validation.md §5: log10 log10(ν + 0.7) = 10.5729 − 4.1319 log10(T/K) passes through the Vogel
     fit at 40 °C and 100 °C; with ρ = 850 kg/m³ (implied, not printed) μ = 55.9 and 5.90 mPa s."""
     w = oil(walther={"a": 10.5729, "b": 4.1319, "density_kg_m3": 850.0})
     assert viscosity_pa_s(w, 40.0) * 1e3 == pytest.approx(55.9, abs=0.05)
@@ -67,7 +67,7 @@ def test_required_grade_names():
 @pytest.mark.parametrize("grade, lo, hi", [("SAE20", 5.6, 9.3), ("SAE30", 9.3, 12.5), ("SAE50", 16.3, 21.9),
                                            ("SAE60", 21.9, 26.1)])
 def test_monograde_kv100_in_j300_band(grade, lo, hi):
-    """SAE J300 kinematic viscosity bands at 100 °C (SAE 20 band as quoted in VALIDATION.md §5; the
+    """SAE J300 kinematic viscosity bands at 100 °C (SAE 20 band as quoted in docs/validation.md §5; the
     2013+ edition starts it at 6.9) for the Seireg–Dandage fits, with a 100 °C density of 830–860
     kg/m³. (The SAE 40 fit gives 11.8–12.2 cSt, just under its 12.5 cSt band: a known property of
     the 1982 fit, not tested.)"""
@@ -167,3 +167,13 @@ def test_bad_temperatures():
         viscosity_pa_s(oil(walther={"a": 10.0, "b": 4.0, "density_kg_m3": 850.0}), -300.0)
     with pytest.raises(ValueError, match="inlet_temperature_c"):
         film_viscosities_pa_s(oil(grade="SAE20", inlet_temperature_c=None))
+
+
+def test_numbers_go_through_the_one_validator():
+    """NumPy scalars are numbers (same value), bools are not: TypeError naming the field."""
+    assert viscosity_pa_s(oil(grade="SAE20"), np.float64(100.0)) == viscosity_pa_s(oil(grade="SAE20"), 100.0)
+    assert film_temperatures_c(oil(inlet_temperature_c=np.int64(105))) == film_temperatures_c(oil())
+    with pytest.raises(TypeError, match="oil.inlet_temperature_c must be a number"):
+        film_temperatures_c(oil(inlet_temperature_c=True))
+    with pytest.raises(TypeError, match="oil.vogel.b_k must be a number"):
+        viscosity_model(oil(vogel={"a_pa_s": 1e-4, "b_k": False, "c_c": 70.0}))

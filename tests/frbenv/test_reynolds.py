@@ -1,6 +1,6 @@
-"""Finite-difference Reynolds film (frbenv.films.fdm): limits, convergence, symmetry, feeds, flows,
-torques, input checks, and the same interface as the short bearing in the ring equilibrium and
-the linear screen."""
+"""Finite-difference Reynolds film (frbenv.films.fdm, equilibria frbenv.films.fdm_ring): limits,
+convergence, symmetry, feeds, flows, torques, input checks, and the same interface as the short
+bearing in the ring equilibrium (the film-model registry) and the linear screen."""
 from __future__ import annotations
 
 import dataclasses
@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from frbenv.films import fdm as R
+from frbenv.films import registry
+from frbenv.films.fdm_ring import film_equilibrium_fdm, ring_equilibrium_fdm
 from frbenv.model.design import load_design, parse_design
 from frbenv.model.errors import DesignError
 from frbenv.films.short import short_bearing_force
@@ -264,9 +266,9 @@ def test_bad_input_raises():
         R.solve_film(0, 0, 0, 0, W, 0, MU, RAD, RAD, -C)
     with pytest.raises(ValueError, match="eccentricity ratio must be < 1"):
         _solve(0.8, 0.7)
-    with pytest.raises(ValueError, match="x must be a number"):
+    with pytest.raises(TypeError, match="x must be a number"):
         R.solve_film("0.1", 0, 0, 0, W, 0, MU, RAD, RAD, C)
-    with pytest.raises(ValueError, match="n_theta must be an integer"):
+    with pytest.raises(TypeError, match="n_theta must be an integer"):
         R.FdmGrid(48.0, 12)
     with pytest.raises(ValueError, match="cavitation"):
         _solve(0.1, 0.1, cavitation="elrod")
@@ -283,7 +285,7 @@ def test_bad_input_raises():
     with pytest.raises(ValueError, match="unknown field"):
         R.bearing_feed_from_table({"outer": {"type": "groove"}, "presure_pa": 1.0})
     with pytest.raises(ValueError, match="load_n"):
-        R.film_equilibrium_fdm((math.inf, 0.0), W, 0, MU, RAD, RAD, C)
+        film_equilibrium_fdm((math.inf, 0.0), W, 0, MU, RAD, RAD, C)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -351,6 +353,10 @@ def test_ring_equilibrium_fdm_matches_short_at_small_ld(baseline):
     assert e.outer.eccentricity == pytest.approx(s.outer.eccentricity, rel=0.08)    # 0.396 vs 0.374
     with pytest.raises(TypeError, match="film_model='fdm'"):
         ring_equilibrium(b, d.oil, 220_000, load, grid=R.FdmGrid())
+    # the fdm model alone (no short-bearing estimate) reaches the same equilibrium
+    alone = ring_equilibrium_fdm(b, d.oil, 220_000, load)
+    assert alone.ring_speed_ratio == pytest.approx(e.ring_speed_ratio, abs=1e-8)
+    np.testing.assert_allclose(alone.ring_position_m, e.ring_position_m, rtol=1e-5)
 
 
 def test_linear_screen_fdm_close_to_short_and_feed_direction(baseline):
@@ -408,11 +414,32 @@ def test_single_film_equilibrium_fdm():
     from frbenv.films.ring import film_equilibrium
     load = (3.0, -40.0)
     s = film_equilibrium(load, W * 20, 0.0, MU, RAD, 0.1 * RAD, C)
-    e = R.film_equilibrium_fdm(load, W * 20, 0.0, MU, RAD, 0.1 * RAD, C, grid=R.FdmGrid(192, 8))
+    e = film_equilibrium(load, W * 20, 0.0, MU, RAD, 0.1 * RAD, C, film_model="fdm", grid=R.FdmGrid(192, 8))
     np.testing.assert_allclose(e.force_n, -np.asarray(load), atol=1e-6)
     assert e.eccentricity == pytest.approx(s.eccentricity, rel=0.01)
     assert e.attitude_angle_rad == pytest.approx(s.attitude_angle_rad, rel=0.01)
     assert e.torque_journal_nm == pytest.approx(s.torque_journal_nm, rel=0.01)
+    # the fdm model alone (no short-bearing estimate: Newton from ε = 0.3 along the load)
+    alone = film_equilibrium_fdm(load, W * 20, 0.0, MU, RAD, 0.1 * RAD, C, grid=R.FdmGrid(192, 8))
+    np.testing.assert_allclose(alone.position_m, e.position_m, rtol=1e-6, atol=1e-6 * C)
+
+
+def test_film_model_registry_dispatch():
+    """Both equilibria dispatch by name through frbenv.films.registry; unknown names and options
+    the short model does not take are refused naming the field."""
+    from frbenv.films.ring import film_equilibrium
+    from frbenv.films.short_ring import film_equilibrium_short, ring_equilibrium_short
+    assert registry.names() == ("short", "fdm")
+    short, fdm = registry.film_model("short"), registry.film_model("fdm")
+    assert (short.ring_equilibrium, short.film_equilibrium) == (ring_equilibrium_short, film_equilibrium_short)
+    assert (fdm.ring_equilibrium, fdm.film_equilibrium, fdm.estimate) == (ring_equilibrium_fdm, film_equilibrium_fdm,
+                                                                          "short")
+    with pytest.raises(ValueError, match="film_model must be 'short' or 'fdm', got 'long'"):
+        film_equilibrium((0.0, -1.0), W, 0.0, MU, RAD, RAD, C, film_model="long")
+    with pytest.raises(TypeError, match=r"film_equilibrium: options \['grid'\] need film_model='fdm'"):
+        film_equilibrium((0.0, -1.0), W, 0.0, MU, RAD, RAD, C, grid=R.FdmGrid())
+    with pytest.raises(ValueError, match="already registered"):
+        registry.register("fdm", lambda: fdm)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -421,7 +448,7 @@ def test_single_film_equilibrium_fdm():
                                       ("groove", "gumbel"), ("holes", "gumbel")])
 def test_runup_film_call_matches_fdm_film_bit_for_bit(feed, cav):
     """fdm_film_force with the run-up's larger work array (the m cyclic solves interleaved,
-    reynolds_kernels._direct_batched) returns exactly fdm_film's force and torques with the
+    fdm_solve_kernels._direct_batched) returns exactly fdm_film's force and torques with the
     plain work array, over eccentric, squeezing states of both surface speeds; a NaN state is
     reported as a failed solve."""
     from frbenv.films import fdm_kernels as rk

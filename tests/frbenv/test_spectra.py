@@ -11,7 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from frbenv.signal import spectra as sp
+from frbenv import spectra as sp
+from frbenv.signal import regimes, series
 
 FS = 20_000.0
 A_1X, A_B, A_C, A_D = 5e-6, 8e-6, 6e-6, 4e-6
@@ -63,11 +64,11 @@ def test_segments_follow_the_rules(run):
     revs = wf.segment_s * wf.speed_hz
     revs_at_start = wf.segment_s * s["speed"][wf.start] / 60.0
     by_rules = (wf.speed_change <= 0.02 + 1e-9) & (wf.sweep_hz * wf.segment_s <= 1.5 + 1e-9)
-    assert np.all(by_rules | (revs_at_start <= sp.DEFAULT_MIN_REVOLUTIONS * 1.05))
-    assert np.all(revs >= sp.DEFAULT_MIN_REVOLUTIONS * 0.98)
+    assert np.all(by_rules | (revs_at_start <= series.DEFAULT_MIN_REVOLUTIONS * 1.05))
+    assert np.all(revs >= series.DEFAULT_MIN_REVOLUTIONS * 0.98)
     assert by_rules.mean() > 0.7
     assert np.all(np.diff(wf.t_s) > 0) and wf.stop[-1] == len(s["t"])
-    assert wf.nfft >= sp.ZERO_PAD * int((wf.stop - wf.start).max())
+    assert wf.nfft >= series.ZERO_PAD * int((wf.stop - wf.start).max())
 
 
 def test_waterfall_recovers_frequencies_and_amplitudes(run):
@@ -216,7 +217,7 @@ def test_clc_flag_needs_locked_films_and_large_eccentricity():
     films = (sp.FilmSignals("compressor_side", inner, outer_locked, e_in, e_out),
              sp.FilmSignals("turbine_side", inner, outer_free, e_in, e_out))
     rs = sp.identify_regimes(wf, ring_speed_rpm=s["ring"], films=films)
-    (lo, hi), = sp._ranges(rs.speed_rpm, rs.clc)
+    (lo, hi), = regimes._ranges(rs.speed_rpm, rs.clc)
     j = int(np.argmin(np.abs(wf.speed_rpm - 130e3)))
     seg = s["speed"][wf.stop[j] - 1] - s["speed"][wf.start[j]]
     assert abs(lo - 130e3) <= seg and abs(hi - 170e3) <= 2 * seg
@@ -227,7 +228,7 @@ def test_clc_flag_needs_locked_films_and_large_eccentricity():
 
 
 class _RunUpLike:
-    """A stand-in with the attributes of the agreed RunUp interface (RUNUP_API.md), from synthetic arrays."""
+    """A stand-in with the attributes of the agreed RunUp interface (docs/runup.md), from synthetic arrays."""
 
     def __init__(self, s):
         n = len(s["t"])

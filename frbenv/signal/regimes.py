@@ -1,0 +1,369 @@
+"""Sub-synchronous regimes of a run-up waterfall: Sub 1 / Sub 2 / Sub 3 / synchronous per segment,
+contiguous regimes, jumps and critical limit cycles (CLC).
+
+Regimes follow the usual reading of FRB turbocharger waterfalls (Schweizer 2009, Nonlinear Dyn. 57;
+Schweizer 2010, JSV 329; Tian et al., Cummins Turbo Technologies): Sub 1 = inner-film whirl of the
+conical mode, Sub 2 = inner-film whirl of the cylindrical mode (often after a jump from Sub 1),
+Sub 3 = outer-film whirl at a low frequency near ½Ω_r at high speed, CLC (critical limit cycle) =
+inner- and outer-film whirls locked at one frequency with large amplitude. Every threshold used is a
+field of :class:`~frbenv.signal.peaks.RegimeThresholds` and is written into the JSON summary.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from frbenv.signal.peaks import Peaks, RegimeThresholds, _global_max, _sub_candidates, track_peaks
+from frbenv.signal.series import M_TO_UM, _as_1d
+from frbenv.signal.waterfall import Waterfall, _segment_spectra
+
+__all__ = ["SYNC", "LABELS", "FilmSignals", "Regime", "Transition", "RegimeSummary", "identify_regimes"]
+
+
+SYNC = "sync"
+LABELS = ("Sub 1", "Sub 2", "Sub 3", "Sub 1/2")
+
+
+@dataclass(frozen=True)
+class FilmSignals:
+    """Whirl of both films of one floating ring bearing, for the CLC check (per-sample arrays).
+
+    ``inner_m`` = journal − ring displacement, ``outer_m`` = ring displacement (docs/runup.md), m,
+    both real or both complex x + iy; eccentricity ratios of the inner and outer film.
+    """
+
+    name: str
+    inner_m: np.ndarray
+    outer_m: np.ndarray
+    inner_eccentricity: np.ndarray
+    outer_eccentricity: np.ndarray
+
+
+@dataclass(frozen=True)
+class Regime:
+    """A contiguous run of segments with one dominant label ("sync" = synchronous only)."""
+
+    label: str
+    start_rpm: float
+    stop_rpm: float
+    n_segments: int
+    frequency_hz: tuple[float, float]   # range of the dominant sub-synchronous frequency (NaN for sync)
+    ratio: tuple[float, float]          # range of |f|/Ω
+    ring_ratio: tuple[float, float]     # range of |f|/Ω_r
+    shape: str                          # most frequent mode shape of the dominant peak ("" unknown)
+    max_amplitude_um: float             # of the dominant sub peak (1X for sync)
+    clc: bool
+
+    @property
+    def text(self) -> str:
+        what = "synchronous only" if self.label == SYNC else self.label
+        extra = " (CLC)" if self.clc else ""
+        return f"{what} from {self.start_rpm / 1000:.0f} to {self.stop_rpm / 1000:.0f} krpm{extra}"
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A boundary between consecutive regimes: 'jump' (sub → other sub), 'onset' (sync → sub), 'end'."""
+
+    speed_rpm: float
+    from_label: str
+    to_label: str
+    kind: str
+    frequency_before_hz: float
+    frequency_after_hz: float
+
+
+@dataclass(frozen=True)
+class RegimeSummary:
+    """Per-segment labels, contiguous regimes, transitions, components present, CLC flags, thresholds."""
+
+    speed_rpm: np.ndarray          # (n_seg,)
+    labels: np.ndarray             # (n_seg,) dominant label per segment (after merging short runs)
+    present: tuple                 # (n_seg,) tuple of labels present per segment
+    peak_labels: np.ndarray        # (n_seg, n_sub) label of each tracked sub peak ("" absent)
+    track: np.ndarray              # (n_seg, n_sub) track id of each peak (-1 absent)
+    film: np.ndarray               # (n_seg, n_sub) "inner" | "outer" | "harmonic" | ""
+    clc: np.ndarray                # (n_seg,) bool
+    clc_bearings: tuple            # (n_seg,) tuple of bearing names flagged
+    peaks: Peaks
+    regimes: tuple[Regime, ...]
+    transitions: tuple[Transition, ...]
+    components: dict               # label -> list of (start_rpm, stop_rpm) where present
+    thresholds: RegimeThresholds
+    ring_speed_source: str         # "given" | "assumed"
+    shape_source: str              # "journals" | "not available"
+    clc_evaluated: bool
+
+    @property
+    def jumps(self) -> tuple[Transition, ...]:
+        return tuple(tr for tr in self.transitions if tr.kind == "jump")
+
+    def describe(self) -> list[str]:
+        """One sentence per regime, e.g. 'Sub 1 from 40 to 75 krpm'."""
+        return [r.text for r in self.regimes]
+
+    def to_json_dict(self) -> dict:
+        def num(v):
+            v = float(v)
+            return v if math.isfinite(v) else None
+
+        def rng(pair):
+            return [num(pair[0]), num(pair[1])]
+
+        th = self.thresholds.to_dict()
+        th["ring_speed"] = ("given" if self.ring_speed_source == "given"
+                            else f"assumed Omega_r/Omega = {self.thresholds.assumed_ring_speed_ratio:g}")
+        th["mode_shape"] = self.shape_source
+        th["clc"] = "evaluated" if self.clc_evaluated else "not evaluated (no film signals)"
+        dom = self._dominant()
+        return {
+            "regimes": [{"label": r.label, "start_rpm": num(r.start_rpm), "stop_rpm": num(r.stop_rpm),
+                         "n_segments": r.n_segments, "frequency_hz": rng(r.frequency_hz), "ratio": rng(r.ratio),
+                         "ring_ratio": rng(r.ring_ratio), "shape": r.shape,
+                         "max_amplitude_um": num(r.max_amplitude_um), "clc": r.clc, "text": r.text}
+                        for r in self.regimes],
+            "transitions": [{"speed_rpm": num(t.speed_rpm), "from": t.from_label, "to": t.to_label, "kind": t.kind,
+                             "frequency_before_hz": num(t.frequency_before_hz),
+                             "frequency_after_hz": num(t.frequency_after_hz)} for t in self.transitions],
+            "components": {k: [[num(a), num(b)] for a, b in v] for k, v in self.components.items()},
+            "clc": [{"start_rpm": num(a), "stop_rpm": num(b)} for a, b in _ranges(self.speed_rpm, self.clc)],
+            "thresholds": th,
+            "segments": {"speed_rpm": [num(v) for v in self.speed_rpm], "label": [str(v) for v in self.labels],
+                         "sync_amplitude_um": [num(v) for v in self.peaks.sync_amplitude_um],
+                         "sub_frequency_hz": [num(v) for v in dom[0]], "sub_amplitude_um": [num(v) for v in dom[1]],
+                         "clc": [bool(v) for v in self.clc]},
+        }
+
+    def _dominant(self):
+        """Frequency and amplitude of the largest sub peak of each segment (NaN if none)."""
+        return self.peaks.frequency_hz[:, 0], self.peaks.amplitude_um[:, 0]
+
+
+def _boundaries(speed: np.ndarray) -> np.ndarray:
+    """Speed at the edges between consecutive segments (midpoints), with the ends at the end segments."""
+    mid = 0.5 * (speed[1:] + speed[:-1])
+    return np.concatenate(([speed[0]], mid, [speed[-1]]))
+
+
+def _ranges(speed: np.ndarray, mask) -> list[tuple[float, float]]:
+    """Speed ranges of the runs of True in ``mask`` (in time order)."""
+    mask = np.asarray(mask, dtype=bool)
+    edges = _boundaries(speed)
+    out, j = [], 0
+    while j < len(mask):
+        if mask[j]:
+            k = j
+            while k + 1 < len(mask) and mask[k + 1]:
+                k += 1
+            out.append((float(edges[j]), float(edges[k + 1])))
+            j = k + 1
+        else:
+            j += 1
+    return out
+
+
+def _runs(labels) -> list[tuple[str, int, int]]:
+    out, j = [], 0
+    while j < len(labels):
+        k = j
+        while k + 1 < len(labels) and labels[k + 1] == labels[j]:
+            k += 1
+        out.append((labels[j], j, k + 1))
+        j = k + 1
+    return out
+
+
+def _tracks(peaks: Peaks, th: RegimeThresholds) -> np.ndarray:
+    """Link peaks of consecutive segments into tracks (greedy, largest peak first)."""
+    n, m = peaks.frequency_hz.shape
+    track = np.full((n, m), -1, dtype=int)
+    last: dict[int, tuple[int, float]] = {}                # track id -> (segment, frequency)
+    next_id = 0
+    for j in range(n):
+        used: set[int] = set()
+        for k in range(m):
+            fk = peaks.frequency_hz[j, k]
+            if not np.isfinite(fk):
+                continue
+            tol = max(th.track_tolerance * abs(fk), 3.0 * peaks.resolution_hz[j])
+            best, best_d = -1, math.inf
+            for tid, (jl, fl) in last.items():
+                if tid in used or j - jl > th.track_max_gap + 1 or np.sign(fl) != np.sign(fk):
+                    continue
+                d = abs(fk - fl)
+                if d <= tol and d < best_d:
+                    best, best_d = tid, d
+            if best < 0:
+                best, next_id = next_id, next_id + 1
+            track[j, k] = best
+            used.add(best)
+            last[best] = (j, fk)
+    return track
+
+
+def _clc_flags(wf: Waterfall, films, th: RegimeThresholds):
+    n = wf.n_segments
+    flags = np.zeros(n, dtype=bool)
+    names: list[list[str]] = [[] for _ in range(n)]
+    for film in films:
+        if not isinstance(film, FilmSignals):
+            raise TypeError(f"films must hold FilmSignals, got {type(film).__name__}")
+        sub = []
+        for part in ("inner_m", "outer_m"):
+            x = _as_1d(f"films[{film.name!r}].{part}", getattr(film, part), complex_ok=True)
+            if len(x) != wf.n_samples:
+                raise ValueError(f"films[{film.name!r}].{part} has {len(x)} samples, the waterfall's signal "
+                                 f"{wf.n_samples}")
+            freq, amp, ph, enbw = _segment_spectra(x, wf.sample_rate_hz, wf.start, wf.stop, wf.nfft, wf.window,
+                                                   wf.max_frequency_hz)
+            w = Waterfall(t_s=wf.t_s, speed_rpm=wf.speed_rpm, frequency_hz=freq, amplitude_um=amp * M_TO_UM,
+                          phase_rad=ph, segment_s=wf.segment_s, speed_change=wf.speed_change, sweep_hz=wf.sweep_hz,
+                          enbw_hz=enbw, start=wf.start, stop=wf.stop, sample_rate_hz=wf.sample_rate_hz,
+                          n_samples=wf.n_samples, nfft=wf.nfft, two_sided=bool(np.iscomplexobj(x)),
+                          window=wf.window, max_frequency_hz=wf.max_frequency_hz)
+            g = _global_max(w)
+            dominant = []
+            for j in range(n):
+                c = _sub_candidates(w, j, th, g, 1)
+                dominant.append(float(w.frequency_hz[c[0]]) if c else math.nan)
+            sub.append(dominant)
+        e_in = wf.segment_max(_as_1d("inner_eccentricity", film.inner_eccentricity))
+        e_out = wf.segment_max(_as_1d("outer_eccentricity", film.outer_eccentricity))
+        for j in range(n):
+            fi, fo = sub[0][j], sub[1][j]
+            if not (np.isfinite(fi) and np.isfinite(fo)) or np.sign(fi) != np.sign(fo):
+                continue
+            locked = abs(fi - fo) <= max(th.clc_lock_tolerance * abs(fo), wf.resolution_hz[j])
+            if locked and e_in[j] >= th.clc_min_eccentricity and e_out[j] >= th.clc_min_eccentricity:
+                flags[j] = True
+                names[j].append(film.name)
+    return flags, tuple(tuple(v) for v in names)
+
+
+def identify_regimes(wf: Waterfall, *, ring_speed_rpm=None, journals=None, films=(),
+                     thresholds: RegimeThresholds | None = None) -> RegimeSummary:
+    """Label Sub 1 / Sub 2 / Sub 3 / synchronous per segment, contiguous regimes, jumps and CLC.
+
+    Rules (thresholds from :class:`RegimeThresholds`, all in the JSON):
+
+    1. Peaks: :func:`track_peaks`; a weaker peak at 2f, 3f, Ω − f or Ω − 2f of the segment's largest
+       sub-synchronous peak f (within 3 % or 2 resolution bins) is a harmonic or combination tone of
+       that limit cycle and gets no label; the others, from segment to segment within 8 % (or 3
+       resolution bins), form tracks (gaps of up to 2 segments allowed).
+    2. Film of a track, voted over its first 3 segments: outer-film whirl if f/Ω_r ≤ 0.65 at
+       onset, else inner-film whirl. At onset an outer-film whirl runs near ½Ω_r and an inner-film
+       whirl near ½(Ω + Ω_r) (docs/validation.md §4); once locked to a rotor natural frequency a whirl
+       keeps its film for the rest of its track even if its ratio drifts. Without ring speed
+       Ω_r = 0.25 Ω is assumed.
+    3. Label of a peak: outer → "Sub 3"; inner and conical (|Δφ| ≥ 120° between the journals) →
+       "Sub 1"; inner and cylindrical (|Δφ| ≤ 60°) → "Sub 2"; inner with mixed or unknown shape
+       (no journal signals, e.g. one measured probe) → "Sub 1/2".
+    4. Segment label: the label of its largest sub-synchronous peak, "sync" if none passed; runs
+       shorter than 2 segments merge into the previous run. Regime edges and transition speeds are
+       midpoints between the centre speeds of the segments either side.
+    5. CLC (needs ``films``): in a segment, the dominant sub-synchronous whirl of the inner film
+       (journal − ring) and of the outer film (ring) are locked, |f_i − f_o| ≤ max(3 % of f, one
+       resolution bin), and the peak eccentricity of both films in the segment is ≥ 0.6.
+
+    Parameters
+    ----------
+    wf : Waterfall
+        Waterfall of the station signal (e.g. the compressor nose).
+    ring_speed_rpm : array, optional
+        Mean ring speed per sample or per segment, rpm.
+    journals : (signal, signal), optional
+        Compressor- and turbine-side journal displacement, per sample (see :func:`track_peaks`).
+    films : sequence of FilmSignals
+        Per floating ring bearing, for the CLC check.
+    thresholds : RegimeThresholds, optional
+    """
+    th = thresholds or RegimeThresholds()
+    peaks = track_peaks(wf, ring_speed_rpm=ring_speed_rpm, journals=journals, thresholds=th)
+    n, m = peaks.frequency_hz.shape
+    harmonic = np.zeros((n, m), dtype=bool)                # nonlinear orbits: harmonics, combination tones
+    for j in range(n):
+        f0, fr = abs(peaks.frequency_hz[j, 0]), wf.speed_hz[j]
+        for k in range(1, m):
+            fk = abs(peaks.frequency_hz[j, k])
+            if np.isfinite(f0) and np.isfinite(fk):
+                tol = max(th.harmonic_tolerance * fk, 2.0 * wf.resolution_hz[j])
+                harmonic[j, k] = min(abs(fk - c) for c in (2 * f0, 3 * f0, fr - f0, fr - 2 * f0)) <= tol
+    masked = np.where(harmonic, np.nan, peaks.frequency_hz)
+    track = _tracks(dataclasses.replace(peaks, frequency_hz=masked), th)
+    ring_hz = (peaks.ring_speed_rpm / 60.0 if peaks.ring_speed_rpm is not None
+               else th.assumed_ring_speed_ratio * wf.speed_hz)
+    votes: dict[int, list[bool]] = {}
+    for j in range(n):
+        for k in range(m):
+            tid = track[j, k]
+            if tid >= 0 and len(votes.setdefault(tid, [])) < th.onset_segments and ring_hz[j] > 0:
+                votes[tid].append(abs(peaks.frequency_hz[j, k]) / ring_hz[j] <= th.outer_max_ring_ratio)
+    outer = {tid: sum(v) * 2 > len(v) for tid, v in votes.items()}
+    film = np.full((n, m), "", dtype=object)
+    plabel = np.full((n, m), "", dtype=object)
+    for j in range(n):
+        for k in range(m):
+            tid = track[j, k]
+            if harmonic[j, k]:
+                film[j, k] = "harmonic"
+            if tid < 0:
+                continue
+            film[j, k] = "outer" if outer.get(tid, False) else "inner"
+            if film[j, k] == "outer":
+                plabel[j, k] = "Sub 3"
+            else:
+                plabel[j, k] = {"conical": "Sub 1", "cylindrical": "Sub 2"}.get(peaks.shape[j, k], "Sub 1/2")
+    raw = [plabel[j, 0] if plabel[j, 0] else SYNC for j in range(n)]    # column 0 is the largest peak
+    labels = list(raw)
+    changed = True
+    while changed and len(_runs(labels)) > 1:              # merge short runs into the previous (or next) one
+        changed = False
+        runs = _runs(labels)
+        for r, (lab, a, b) in enumerate(runs):
+            if b - a < th.min_regime_segments:
+                new = runs[r - 1][0] if r > 0 else runs[r + 1][0]
+                labels[a:b] = [new] * (b - a)
+                changed = True
+                break
+    present = tuple(tuple(sorted({str(v) for v in plabel[j] if v})) for j in range(n))
+    clc, clc_names = (_clc_flags(wf, films, th) if films else (np.zeros(n, dtype=bool), tuple(() for _ in range(n))))
+    edges = _boundaries(wf.speed_rpm)
+    regimes = []
+    for lab, a, b in _runs(labels):
+        sel = [j for j in range(a, b) if plabel[j, 0] == lab] if lab != SYNC else []
+        if sel:
+            fr = np.abs(peaks.frequency_hz[sel, 0])
+            rr, rg = peaks.ratio[sel, 0], peaks.ring_ratio[sel, 0]
+            shapes = [s for s in peaks.shape[sel, 0] if s]
+            shp = max(set(shapes), key=shapes.count) if shapes else ""
+            amax = float(np.max(peaks.amplitude_um[sel, 0]))
+            fpair = (float(fr.min()), float(fr.max()))
+            rpair = (float(rr.min()), float(rr.max()))
+            gpair = (float(np.min(rg)), float(np.max(rg))) if np.all(np.isfinite(rg)) else (math.nan, math.nan)
+        else:
+            fpair = rpair = gpair = (math.nan, math.nan)
+            shp, amax = "", float(peaks.sync_amplitude_um[a:b].max())
+        regimes.append(Regime(label=lab, start_rpm=float(edges[a]), stop_rpm=float(edges[b]), n_segments=b - a,
+                              frequency_hz=fpair, ratio=rpair, ring_ratio=gpair, shape=shp, max_amplitude_um=amax,
+                              clc=bool(clc[a:b].any())))
+    transitions = []
+    runs = _runs(labels)
+    for (la, a0, a1), (lb, b0, b1) in zip(runs[:-1], runs[1:]):
+        kind = "jump" if la != SYNC and lb != SYNC else ("onset" if la == SYNC else "end")
+        transitions.append(Transition(speed_rpm=float(edges[a1]), from_label=la, to_label=lb, kind=kind,
+                                      frequency_before_hz=float(abs(peaks.frequency_hz[a1 - 1, 0])),
+                                      frequency_after_hz=float(abs(peaks.frequency_hz[b0, 0]))))
+    components = {}
+    for lab in LABELS:
+        mask = [lab in p for p in present]
+        if any(mask):
+            components[lab] = _ranges(wf.speed_rpm, mask)
+    return RegimeSummary(speed_rpm=wf.speed_rpm.copy(), labels=np.asarray(labels, dtype=object), present=present,
+                         peak_labels=plabel, track=track, film=film, clc=clc, clc_bearings=clc_names, peaks=peaks,
+                         regimes=tuple(regimes), transitions=tuple(transitions), components=components,
+                         thresholds=th, ring_speed_source="given" if ring_speed_rpm is not None else "assumed",
+                         shape_source="journals" if journals is not None else "not available",
+                         clc_evaluated=bool(films))
