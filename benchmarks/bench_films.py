@@ -43,7 +43,7 @@ MU, R, L, C = 0.01, 4.5e-3, 4.5e-3, 15e-6
 # ---------------------------------------------------------------------------------------------
 # plain NumPy references (same equations as frbenv.films.short / frbenv.films.ring, written independently)
 def numpy_force(x, y, vx, vy, wj, wb, mu, radius, length, clearance):
-    """Vectorised closed form of VALIDATION.md §1 (arrays in, arrays out)."""
+    """Vectorised closed form of docs/validation.md §1 (arrays in, arrays out)."""
     X, Y = x / clearance, y / clearance
     rho = X * X + Y * Y
     wbar = wj + wb

@@ -1,4 +1,4 @@
-"""Generate ROSS reference eigenvalues for the frbenv Timoshenko FE rotor (VALIDATION.md §7).
+"""Generate ROSS reference eigenvalues for the frbenv Timoshenko FE rotor (docs/validation.md §7).
 
 ROSS (``ross-rotordynamics`` on PyPI, https://github.com/petrobras/ross) is NOT a dependency of
 frbenv: it lives in its own virtual environment, and this script freezes its answers into
@@ -11,7 +11,7 @@ How to run (from the repository root)::
     /work/rossvenv/bin/python benchmarks/ross_reference.py \
         [tests/frbenv/data/ross_linear_rotor.toml] [--out tests/frbenv/data/ross_reference.json]
 
-The rotor is rebuilt in ROSS from the frbenv design file (DESIGN.md §3) with ``tomllib``:
+The rotor is rebuilt in ROSS from the frbenv design file (docs/design-file.md) with ``tomllib``:
 one ``ShaftElement`` per ``[[shaft]]`` (Timoshenko: shear with the Cowper factor, rotary inertia,
 gyroscopics), one ``DiskElement`` per ``[[disk]]``, one constant-coefficient ``BearingElement`` per
 ``[[bearing]]`` of ``type = "linear"`` (fluid-film bearings are rejected: ROSS cannot model them
@@ -91,7 +91,7 @@ def build_rotor(design: dict, rs=None, bearings: bool = True):
     Parameters
     ----------
     design : dict
-        Parsed design file (DESIGN.md §3).
+        Parsed design file (docs/design-file.md).
     rs : module, optional
         The imported ``ross`` module (imported quietly when omitted).
     bearings : bool, optional
@@ -342,7 +342,7 @@ def main(argv=None) -> int:
     out = {
         "description": (
             "ROSS reference modal results for tests/frbenv/data/ross_linear_rotor.toml "
-            "(VALIDATION.md §7): damped lateral modes with positive damped frequency, up to "
+            "(docs/validation.md §7): damped lateral modes with positive damped frequency, up to "
             f"{F_MAX_HZ:.0f} Hz (at least {MIN_MODES}), sorted by damped frequency"
         ),
         "metadata": {
@@ -384,7 +384,7 @@ def main(argv=None) -> int:
                 "rotation": "speed > 0 spins from +x toward +y (the disk G has G[alpha,beta] = +Ip)",
                 "log_dec": (
                     "ROSS: zeta = -Re(lam)/|lam|, log_dec = 2 pi zeta / sqrt(1 - zeta^2) = "
-                    "-2 pi Re(lam)/Im(lam), identical to DESIGN.md"
+                    "-2 pi Re(lam)/Im(lam), identical to docs/architecture.md"
                 ),
                 "wn_wd": "wn = |lam|, wd = Im(lam) (Hz here: divided by 2 pi)",
                 "whirl": (

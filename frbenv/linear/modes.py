@@ -1,7 +1,7 @@
 """Linear modal and stability analysis: damped modes, log decrement, whirl, mode labels, Campbell.
 
 The eigenproblem (λ²M + λ(C + ΩG) + K)u = 0 is solved in first-order form. Log decrement of a mode
-λ = σ + iω (ω > 0): δ = −2πσ/ω, negative = unstable (DESIGN.md §2). Whirl is read from the orbit
+λ = σ + iω (ω > 0): δ = −2πσ/ω, negative = unstable (docs/architecture.md (conventions)). Whirl is read from the orbit
 sense of the eigenvector (forward = the sense of rotation, +x toward +y).
 """
 from __future__ import annotations
@@ -29,7 +29,7 @@ class Stability:
     """Damped modes (ω > 0) of one design at one speed, sorted by frequency.
 
     ``vectors[:, j]`` is the displacement part of mode j over all DOFs (shaft DOFs in the order of
-    DESIGN.md §2, then each ring's [x, y]), normalised to unit largest shaft translation.
+    docs/architecture.md (conventions), then each ring's [x, y]), normalised to unit largest shaft translation.
     """
 
     speed_rpm: float
@@ -78,7 +78,7 @@ class Stability:
         return out
 
     def to_json_dict(self) -> dict:
-        """The layout of ``frb modal --json`` (DESIGN.md §4)."""
+        """The layout of ``frb modal --json`` (docs/architecture.md (public API))."""
         modes = []
         for j in range(len(self.eigenvalues)):
             mode = {"frequency_hz": float(self.frequency_hz[j]), "logdec": float(self.logdec[j]),
@@ -529,7 +529,10 @@ def logdec_map(design: Design, inner=None, outer=None, speed_rpm: float | None =
         def key(task):
             return ({"design": design.hash, x_name: task[3], y_name: [float(v) for v in task[4]]}, "linear-map-row",
                     settings)
-        stored = run_campaign(campaign or f"map-{design.hash[:12]}-{speed:g}rpm", tasks, _map_row_records, store,
+        from frbenv.infra.keys import design_hash as _settings_hash
+        grid = {"settings": settings, x_name: [float(v) for v in x], y_name: [float(v) for v in y]}
+        default = f"map-{design.hash[:12]}-{speed:g}rpm-{_settings_hash(grid)[:8]}"   # one campaign per design+grid
+        stored = run_campaign(campaign or default, tasks, _map_row_records, store,
                               key_fn=key, workers=workers, dask=dask, method="grid", progress=progress,
                               desc=desc, initializer=init)
         rows = [[PointMetrics(**{**p, "least_stable": tuple(tuple(m) for m in p["least_stable"])}) for p in row]

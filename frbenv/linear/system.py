@@ -68,7 +68,7 @@ class FrozenRotor:
         return self.n_shaft + 2 * len(self.design.floating_ring_bearings)
 
     def expansion(self) -> np.ndarray:
-        """Map from system coordinates to full DOFs (shaft DOFs of DESIGN.md §2, then rings)."""
+        """Map from system coordinates to full DOFs (shaft DOFs of docs/architecture.md (conventions), then rings)."""
         n_r = 2 * len(self.design.floating_ring_bearings)
         E = np.zeros((self.rotor.n_dof + n_r, self.n_dof))
         E[:self.rotor.n_dof, :self.n_shaft] = self.T

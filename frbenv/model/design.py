@@ -1,4 +1,4 @@
-"""Design files: the TOML schema of DESIGN.md §3 as frozen dataclasses.
+"""Design files: the TOML schema of docs/design-file.md as frozen dataclasses.
 
 A :class:`Design` describes one machine: shaft elements, rigid disks, bearings (floating ring or
 linear), oil, unbalance planes and named output stations. All values are SI; names carry units.
@@ -124,7 +124,7 @@ class LinearBearing:
 class PlainJournalBearing:
     """Plain (fixed-bush) short journal bearing: one oil film, the bush at rest.
 
-    Used for verification against the classical rigid-rotor stability thresholds (VALIDATION.md §3)
+    Used for verification against the classical rigid-rotor stability thresholds (docs/validation.md §3)
     and for machines with plain bearings; film viscosity at inlet + the inner-film rise.
     """
 
@@ -176,7 +176,7 @@ class Unbalance:
 
 @dataclass(frozen=True)
 class Design:
-    """A whole machine (DESIGN.md §3)."""
+    """A whole machine (docs/design-file.md)."""
 
     name: str
     max_speed_rpm: float

@@ -1,12 +1,12 @@
 """Finite-element rotor: Timoshenko beam elements, rigid disks, linear bearings.
 
-DOF order (DESIGN.md §2): 4 per shaft node ``[x, y, θx, θy]``, global index ``4*node + k``, with
+DOF order (docs/architecture.md (conventions)): 4 per shaft node ``[x, y, θx, θy]``, global index ``4*node + k``, with
 θx = −dy/dz and θy = dx/dz. The equations of motion of the free rotor are
 
     M q̈ + (C + Ω G) q̇ + K q = f,
 
 with G skew-symmetric (gyroscopic, per rad/s of spin). The same G multiplies q for the Ω̇ term of a
-run-up (VALIDATION.md §6).
+run-up (docs/validation.md §6).
 
 References
 ----------
@@ -128,7 +128,7 @@ def disk_matrices(disk: Disk) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class Rotor:
-    """Assembled free–free rotor (shaft + disks), no bearings. SI, DOF order of DESIGN.md §2."""
+    """Assembled free–free rotor (shaft + disks), no bearings. SI, DOF order of docs/architecture.md (conventions)"""
 
     node_z_m: np.ndarray     # (n_nodes,) axial position of each node from the compressor nose
     M: np.ndarray            # mass, kg / kg m²

@@ -22,13 +22,13 @@ SAE20_40C = Oil(inlet_temperature_c=40.0, grade="SAE20")
 
 
 # --------------------------------------------------------------------------------------------
-# VALIDATION.md §3: rigid symmetric rotor on two plain short bearings
+# docs/validation.md §3: rigid symmetric rotor on two plain short bearings
 # --------------------------------------------------------------------------------------------
 R, L, C = 0.02, 0.01, 2e-5
 
 
 def _sommerfeld_ld2(eps):
-    """S (L/D)² of the short bearing (VALIDATION.md §2)."""
+    """S (L/D)² of the short bearing (docs/validation.md §2)."""
     return (1 - eps**2) ** 2 / (math.pi * eps * math.sqrt(16 * eps**2 + math.pi**2 * (1 - eps**2)))
 
 
@@ -56,7 +56,7 @@ def _cylindrical_logdec(design, omega):
                                                       (0.5, 6.460, 0.515), (0.6, 7.295, 0.474),
                                                       (0.7, 13.16, 0.345)])
 def test_rigid_rotor_threshold_table(eps0, kappa, whirl_ratio):
-    """VALIDATION.md §3 (Lund): choose the mass so that the tabulated threshold m ω_s² c / W falls
+    """docs/validation.md §3 (Lund): choose the mass so that the tabulated threshold m ω_s² c / W falls
     at ε₀; the onset found on the FE model agrees to 1 % in m ω_s² c / W, in ε₀ and whirl ratio."""
     # ω(ε₀) = a m and κ = ω² c / g  ⇒  m = √(κ g / c) / a
     a = _speed_for(eps0, 1.0)
@@ -75,7 +75,7 @@ def test_rigid_rotor_threshold_table(eps0, kappa, whirl_ratio):
 
 
 def test_rigid_rotor_stable_above_eps_0756():
-    """VALIDATION.md §3: stable at every speed for ε₀ > 0.756 (heavily loaded films), even where
+    """docs/validation.md §3: stable at every speed for ε₀ > 0.756 (heavily loaded films), even where
     m ω² c / W is 20–1800 (far above every tabulated threshold); just below 0.756 the same heavy
     rotors whirl (κ ≈ 51 > the threshold at ε₀ = 0.72)."""
     for eps0 in (0.78, 0.85):
@@ -85,7 +85,7 @@ def test_rigid_rotor_stable_above_eps_0756():
 
 
 def test_jeffcott_rotor_whips_at_its_natural_frequency_from_twice_that_speed():
-    """VALIDATION.md §3: flexible shaft, central disk, stiff plain bearings: oil whip sets in near
+    """docs/validation.md §3: flexible shaft, central disk, stiff plain bearings: oil whip sets in near
     2 ω_n (rigid-support first natural frequency) and whirls near ω_n."""
     shaft = tuple(ShaftElement(0.03, 0.012) for _ in range(10))
     d = Design(name="jeffcott", max_speed_rpm=3e4, material=STEEL, shaft=shaft, disks=(Disk(5, 8.0, 0.0, 0.0),),
@@ -102,7 +102,7 @@ def test_jeffcott_rotor_whips_at_its_natural_frequency_from_twice_that_speed():
 
 
 # --------------------------------------------------------------------------------------------
-# floating rings (VALIDATION.md §4)
+# floating rings (docs/validation.md §4)
 # --------------------------------------------------------------------------------------------
 def rigid_frb_rotor() -> Design:
     base = frbenv.load_design()

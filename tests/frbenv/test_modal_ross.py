@@ -1,4 +1,4 @@
-"""Agreement with ROSS (VALIDATION.md §7) on a rotor with cross-coupled linear bearings.
+"""Agreement with ROSS (docs/validation.md §7) on a rotor with cross-coupled linear bearings.
 
 Reference values in tests/frbenv/data/ross_reference.json were produced with ROSS 2.3.0
 (ross-rotordynamics, in its own venv, not a dependency) by benchmarks/ross_reference.py from
@@ -65,7 +65,7 @@ def test_static_deflection_on_linear_bearings_matches_ross():
 
 
 def test_frb_modal_json_layout():
-    """`frb modal --json` prints the layout of DESIGN.md §4, modes sorted by frequency."""
+    """`frb modal --json` prints the layout of docs/architecture.md (public API), modes sorted by frequency."""
     out = subprocess.run([sys.executable, "-m", "frbenv.cli", "modal", str(DATA / "ross_linear_rotor.toml"),
                           "--speed-rpm", "60000", "--json"], capture_output=True, text=True, check=True)
     data = json.loads(out.stdout)
