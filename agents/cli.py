@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 
 def _positive_int(text: str) -> int:
@@ -26,6 +25,12 @@ def _env_kwargs(text: str | None) -> dict:
     if not isinstance(kw, dict):
         raise ValueError(f"--env-kwargs must be a JSON object, got {text!r}")
     return kw
+
+
+#: Help of --trust-file (frb train, frb evaluate).
+TRUST_HELP = ("{what} is your own file: let stable-baselines3 unpickle the archive entries frbenv cannot rebuild "
+              "from the run's config.json (runs code from the file; without this flag they are refused). "
+              "Pickle files (.pkl, .joblib) are never read")
 
 
 #: Modules of the optional ``[rl]`` extra that training and evaluation need.
@@ -63,7 +68,7 @@ def cmd_train(args) -> int:
     result = train(args.algo, args.env, args.fidelity, timesteps=args.timesteps, seed=args.seed, out=args.out,
                    surrogate=args.surrogate, env_kwargs=kw, hyperparams_path=args.hyperparams,
                    eval_freq=args.eval_freq, n_eval_episodes=args.eval_episodes, init_model=args.init_model,
-                   surrogate_grid=args.surrogate_grid, progress=not args.quiet)
+                   surrogate_grid=args.surrogate_grid, progress=not args.quiet, trust_file=args.trust_file)
     summary = {k: result.config[k] for k in ("algo", "env_id", "fidelity", "seed", "timesteps", "wall_s",
                                              "linear_evaluations", "best_mean_reward")}
     summary.update(model=result.model_path, best_model=result.best_model_path,
@@ -84,7 +89,7 @@ def cmd_evaluate(args) -> int:
     if args.per_context and not args.json:
         raise ValueError("--per-context adds one row per context to the JSON output: use it with --json")
     rep = evaluate(args.model, args.contexts, fidelity=args.fidelity, context_seed=args.context_seed,
-                   grid=args.grid, polish=not args.no_polish, progress=not args.quiet)
+                   grid=args.grid, polish=not args.no_polish, progress=not args.quiet, trust_file=args.trust_file)
     if args.json:
         d = rep.as_dict()
         if not args.per_context:
@@ -114,8 +119,8 @@ def register(subparsers) -> None:
         description=("Train SAC (default) or PPO on frbenv/ClearanceDesign-v0 (one-shot, contextual) or "
                      "frbenv/ClearanceTuning-v0 (iterative) at the linear or surrogate fidelity, with the "
                      "hyperparameters of agents/hyperparams/<algo>.yml. Writes model.zip, best_model.zip "
-                     "(EvalCallback), vecnormalize.pkl (when normalised), evaluations.npz and config.json to "
-                     "--out. Without --surrogate, the surrogate fidelity fits a GP on a coarse map of the "
+                     "(EvalCallback), vecnormalize.npz (when normalised), surrogate.npz (surrogate fidelity), "
+                     "evaluations.npz and config.json to --out; none of them is a pickle. Without --surrogate, the surrogate fidelity fits a GP on a coarse map of the "
                      "linear reward first (324 linear evaluations on the default 2-D space)."))
     p.add_argument("--algo", choices=("sac", "ppo"), default="sac", help="algorithm (default sac)")
     p.add_argument("--env", choices=("design", "tuning"), default="design",
@@ -136,7 +141,9 @@ def register(subparsers) -> None:
     p.add_argument("--eval-freq", type=_positive_int, default=None, help="EvalCallback period, steps (default: YAML)")
     p.add_argument("--eval-episodes", type=_positive_int, default=None, help="EvalCallback episodes (default: YAML)")
     p.add_argument("--init-model", default=None, metavar="MODEL.zip",
-                   help="fine-tune this model (e.g. surrogate-trained) instead of starting fresh")
+                   help="fine-tune this model (e.g. surrogate-trained) instead of starting fresh: the model.zip "
+                        "of a `frb train` run directory (read without unpickling; see --trust-file)")
+    p.add_argument("--trust-file", action="store_true", help=TRUST_HELP.format(what="--init-model"))
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
@@ -155,5 +162,6 @@ def register(subparsers) -> None:
     p.add_argument("--context-seed", type=int, default=123_456, help="seed base of the held-out contexts")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--per-context", action="store_true", help="with --json: one row per context")
+    p.add_argument("--trust-file", action="store_true", help=TRUST_HELP.format(what="MODEL.zip"))
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_evaluate)

@@ -91,8 +91,10 @@ def _stats(x) -> dict:
 def evaluate(model, n_contexts: int = 20, *, fidelity: str = "linear", context_seed: int = CONTEXT_SEED,
              grid: int = 21, polish: bool = True, optimum_results: Sequence | None = None,
              ctxs: Sequence[Mapping] | None = None, deterministic: bool = True,
-             progress: bool = False) -> EvaluationReport:
+             progress: bool = False, trust_file: bool = False) -> EvaluationReport:
     """Evaluate a saved policy (path, run directory or :class:`agents.train.Agent`).
+
+    A path is read with :func:`agents.train.load_agent` (nothing unpickled; ``trust_file`` as there).
 
     ``optimum_results``/``ctxs`` reuse precomputed optima and contexts (a benchmark compares
     several methods on the same ones); otherwise ``n_contexts`` contexts are drawn from
@@ -100,7 +102,7 @@ def evaluate(model, n_contexts: int = 20, *, fidelity: str = "linear", context_s
     """
     from .train import Agent, load_agent
     import frbenv.envs as fe
-    agent = model if isinstance(model, Agent) else load_agent(model)
+    agent = model if isinstance(model, Agent) else load_agent(model, trust_file=trust_file)
     if fidelity not in ("linear", "surrogate"):
         raise ValueError(f"fidelity must be 'linear' or 'surrogate', got {fidelity!r}")
     base_kw = dict(agent.config.get("env_kwargs") or {})

@@ -11,9 +11,11 @@ for it (statistics saved next to the model) and seeds everything from one ``seed
     >>> agent.act(obs)                                                                    # doctest: +SKIP
 
 A run directory holds ``model.zip`` (final), ``best_model.zip`` (best EvalCallback mean reward),
-``vecnormalize.pkl`` / ``best_vecnormalize.pkl`` (when normalised), ``surrogate.joblib`` (surrogate
+``vecnormalize.npz`` / ``best_vecnormalize.npz`` (when normalised), ``surrogate.npz`` (surrogate
 fidelity), ``evaluations.npz`` (EvalCallback log) and ``config.json`` (everything needed to rebuild
-the environment: algorithm, env id, fidelity, env_kwargs, seed, timesteps, counts and wall time).
+the environment: algorithm, env id, fidelity, env_kwargs, seed, timesteps, counts and wall time; and
+in its ``sb3`` section what a pickle-free load of the model needs). No file of a run is unpickled
+when it is read: see :mod:`agents.files`.
 
 Surrogate fidelity without a given model: :func:`fit_default_surrogate` evaluates the *linear*
 reward of the same environment on a coarse map and fits a :class:`surrogate.GPSurrogate` on it
@@ -31,6 +33,10 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+
+from frbenv.model.errors import InputError
+
+from .files import RUN_FORMAT, RUN_FORMAT_VERSION, sb3_config
 
 __all__ = ["ALGOS", "ENVS", "FIDELITIES", "HYPERPARAMS_DIR", "Agent", "TrainResult", "env_id",
            "fit_default_surrogate", "hyperparams", "load_agent", "make_env_fn", "train"]
@@ -193,7 +199,7 @@ def _vec_env(eid, fidelity, env_kwargs, surrogate, n_envs, seed, counter=None):
 
 
 def _context_box(env_kwargs: Mapping):
-    from frbenv.evaluation.problem import context_space, design_space, resolve_design
+    from frbenv.evaluation.spaces import context_space, design_space, resolve_design
     space = design_space(env_kwargs.get("design_space"))
     return space, context_space(env_kwargs.get("context"), resolve_design(env_kwargs.get("design")), space)
 
@@ -216,7 +222,7 @@ def fit_default_surrogate(env_kwargs: Mapping | None = None, *, grid: int | None
     """
     from scipy.stats import qmc
     from surrogate import GPSurrogate
-    from frbenv.evaluation.problem import Objective, resolve_design, warm_up
+    from frbenv.evaluation.objective import Objective, resolve_design, warm_up
     kw = dict(env_kwargs or {})
     space, ctx = _context_box(kw)
     varying = [n for n, lo, hi in zip(ctx.names, ctx.low, ctx.high) if hi > lo and n != "unbalance_scale"]
@@ -300,9 +306,11 @@ class _BestNormalizeSaver:
         class Saver(BaseCallback):
             def _on_step(self) -> bool:
                 from stable_baselines3.common.vec_env import VecNormalize
+
+                from .files import save_vecnormalize
                 env = self.model.get_env()
                 if isinstance(env, VecNormalize):
-                    env.save(str(path))
+                    save_vecnormalize(env, path)
                 return True
         return Saver()
 
@@ -343,7 +351,7 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
           overrides: Mapping | None = None, hyperparams_path: str | Path | None = None,
           eval_freq: int | None = None, n_eval_episodes: int | None = None, init_model: str | Path | None = None,
           surrogate_grid: int | None = None, progress: bool = False, callback=None,
-          verbose: int = 0) -> TrainResult:
+          verbose: int = 0, trust_file: bool = False) -> TrainResult:
     """Train ``algo`` ("sac" or "ppo") on ``env`` ("design" or "tuning") at ``fidelity``.
 
     Parameters
@@ -354,16 +362,21 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
         Seeds the algorithm (torch, numpy, Python), the training env (``seed``, ``seed + 1``, ...
         per sub-env) and the evaluation env (``seed + 10_000``).
     surrogate : object with predict(X, return_std=True), str path, or None
-        For ``fidelity="surrogate"``; a path is read with :func:`surrogate.load`. None: fit
-        :func:`fit_default_surrogate` (its linear evaluations are counted).
+        For ``fidelity="surrogate"``; a path is read with :func:`surrogate.load` (data only). None:
+        fit :func:`fit_default_surrogate` (its linear evaluations are counted). A GPSurrogate is
+        saved to the run directory (``surrogate.npz``); other objects are not saved.
     env_kwargs : mapping, optional
         Environment arguments on top of the YAML's ``env_kwargs`` (JSON-able: they go into config.json).
     overrides : mapping, optional
         Hyperparameters on top of the YAML entry (same keys).
     init_model : path, optional
         Continue training this saved model (fine-tuning; e.g. a surrogate-trained policy on the
-        linear fidelity); its algorithm must be ``algo``. Off-policy models start with an empty
-        replay buffer and collect ``learning_starts`` new steps before updating.
+        linear fidelity), the ``model.zip``/``best_model.zip`` of a run directory (read with
+        :func:`agents.files.load_model`: nothing unpickled); its algorithm must be ``algo``.
+        Off-policy models start with an empty replay buffer and collect ``learning_starts`` new
+        steps before updating.
+    trust_file : bool
+        For ``init_model``: see :func:`agents.files.load_model` (runs code from the file).
     callback : SB3 callback, optional
         Extra callback (after the EvalCallback).
     """
@@ -406,12 +419,11 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
         elif isinstance(surrogate, (str, Path)):
             from surrogate import load as load_surrogate
             surrogate = load_surrogate(surrogate)
-        surrogate_path = out / "surrogate.joblib"
-        if hasattr(surrogate, "save"):
-            surrogate.save(surrogate_path)
-        else:
-            import joblib
-            joblib.dump(surrogate, surrogate_path)
+        from surrogate import GPSurrogate
+        if isinstance(surrogate, GPSurrogate):
+            surrogate_path = surrogate.save(out / "surrogate.npz")
+        else:       # no data-only file format for an arbitrary object: not saved
+            surrogate_note = surrogate_note or f"a {type(surrogate).__name__} (not saved with the run)"
     elif surrogate is not None:
         raise ValueError("surrogate is only used with fidelity='surrogate'")
 
@@ -436,19 +448,28 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
         ctor["target_entropy"] = float(hp["target_entropy_per_action"]) * int(np.prod(venv.action_space.shape))
     if init_model is not None:
         # a fresh replay buffer and step counter: updates wait for ``learning_starts`` new steps
-        model = cls.load(str(init_model), env=venv, device="cpu")
+        from .files import load_model, read_run_config
+        if not Path(init_model).is_file():
+            raise FileNotFoundError(f"{init_model}: no such model file")
+        init_cfg = read_run_config(Path(init_model))
+        if init_cfg.get("algo") != algo:
+            raise InputError(f"init_model {init_model} is a {str(init_cfg.get('algo')).upper()} model, not "
+                             f"{algo.upper()}")
+        model = load_model(init_model, init_cfg, env=venv, trust_file=trust_file)
         if model.__class__ is not cls:
-            raise ValueError(f"init_model {init_model} is not a {algo.upper()} model")
+            raise InputError(f"init_model {init_model} is not a {algo.upper()} model")
         model.set_random_seed(seed)
+        policy_name = (init_cfg.get("sb3") or {}).get("policy", hp["policy"])
         reset_steps = True
     else:
         model = cls(hp["policy"], venv, seed=seed, device="cpu", verbose=verbose,
                     policy_kwargs=_policy_kwargs(hp.get("policy_kwargs")), **ctor)
+        policy_name = hp["policy"]
         reset_steps = True
 
     freq = int(eval_freq if eval_freq is not None else hp.get("eval_freq", max(1, n_timesteps // 5)))
     n_eval = int(n_eval_episodes if n_eval_episodes is not None else hp.get("n_eval_episodes", 5))
-    best_norm = out / "best_vecnormalize.pkl" if norm_kw is not None else None
+    best_norm = out / "best_vecnormalize.npz" if norm_kw is not None else None
     eval_cb = EvalCallback(eval_env, n_eval_episodes=n_eval, eval_freq=max(1, freq // n_envs),
                            best_model_save_path=str(out), log_path=str(out), deterministic=True,
                            verbose=0, warn=False,
@@ -466,12 +487,12 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
     model.save(str(model_path))
     norm_path = None
     if norm_kw is not None:
-        norm_path = out / "vecnormalize.pkl"
-        venv.save(str(norm_path))
+        from .files import save_vecnormalize
+        norm_path = save_vecnormalize(venv, out / "vecnormalize.npz")
     best_path = out / "best_model.zip"
     best_mean = float(eval_cb.best_mean_reward)
     config = {
-        "format": "frbenv.agents.run", "format_version": 1, "algo": algo, "env_id": eid,
+        "format": RUN_FORMAT, "format_version": RUN_FORMAT_VERSION, "algo": algo, "env_id": eid,
         "env": next(k for k, v in ENVS.items() if v == eid), "fidelity": fidelity, "env_kwargs": json_kw,
         "seed": seed, "timesteps": n_timesteps, "hyperparams": {k: (v if _jsonable(v) else repr(v)) for k, v in hp.items()},
         "normalize": norm_kw, "surrogate_path": surrogate_path.name if surrogate_path else None,
@@ -479,6 +500,8 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
         "wall_s": wall, "surrogate_fit_s": fit_s, "linear_evaluations": counter.count,
         "eval_linear_evaluations": eval_counter.count,
         "best_mean_reward": best_mean if math.isfinite(best_mean) else None,
+        "vecnormalize_path": norm_path.name if norm_path else None,
+        "sb3": sb3_config(model, policy_name),
     }
     (out / "config.json").write_text(json.dumps(config, indent=2), encoding="utf-8")
     venv.close()
@@ -532,43 +555,53 @@ class Agent:
 
     def env_kwargs(self, fidelity: str | None = None) -> dict:
         """The training environment's arguments; ``fidelity`` overrides the fidelity (the
-        surrogate is loaded from the run directory for "surrogate")."""
+        surrogate is loaded from the run directory for "surrogate": data only, nothing unpickled)."""
         fid = fidelity or self.config["fidelity"]
         kw = dict(self.config.get("env_kwargs") or {}, fidelity=fid)
         if fid == "surrogate":
             name = self.config.get("surrogate_path")
             if not name:
-                raise ValueError(f"{self.path}: the run has no surrogate (trained at {self.config['fidelity']!r})")
+                why = (f"trained at {self.config['fidelity']!r}" if self.config["fidelity"] != "surrogate"
+                       else "its surrogate was not saved")
+                raise InputError(f"{self.path}: the run has no surrogate file ({why})")
             from surrogate import load as load_surrogate
             kw["surrogate"] = load_surrogate(Path(self.path).parent / name)
         return kw
 
 
-def load_agent(path: str | Path) -> Agent:
+def load_agent(path: str | Path, *, trust_file: bool = False) -> Agent:
     """Load ``model.zip`` or ``best_model.zip`` of a run directory (or the directory: its
-    best model when there is one, else the final one) with its config and VecNormalize statistics."""
+    best model when there is one, else the final one) with its config and VecNormalize statistics.
+
+    Nothing from the run's files is unpickled (:func:`agents.files.load_model`; the statistics are
+    ``vecnormalize.npz``); ``trust_file`` lets SB3 unpickle what frbenv cannot rebuild from
+    config.json (runs code from the file: only for files you made yourself). Refusals raise
+    :class:`frbenv.model.errors.InputError`.
+    """
+    from .files import load_model, read_run_config, read_vecnormalize
     path = Path(path)
     if path.is_dir():
         path = path / "best_model.zip" if (path / "best_model.zip").is_file() else path / "model.zip"
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such model file")
-    cfg_path = path.parent / "config.json"
-    if not cfg_path.is_file():
-        raise ValueError(f"{path}: no config.json next to the model (not a `frb train` run directory)")
-    config = json.loads(cfg_path.read_text(encoding="utf-8"))
-    if config.get("format") != "frbenv.agents.run":
-        raise ValueError(f"{cfg_path}: not a frbenv agents run config")
+    config = read_run_config(path)
     _set_threads()
-    model = _algo_class(config["algo"]).load(str(path), device="cpu")
+    model = load_model(path, config, trust_file=trust_file)
     obs_rms, clip, eps = None, 10.0, 1e-8
-    if config.get("normalize") is not None:
-        stats = path.parent / ("best_vecnormalize.pkl" if path.name.startswith("best") else "vecnormalize.pkl")
-        if not stats.is_file():
-            stats = path.parent / "vecnormalize.pkl"
-        if stats.is_file():
-            import pickle
-            with stats.open("rb") as f:
-                vn = pickle.load(f)
+    norm = config.get("normalize")
+    if norm is not None:
+        run = path.parent
+        names = (["best_vecnormalize.npz"] if path.name.startswith("best") else []) + ["vecnormalize.npz"]
+        stats = next((run / n for n in names if (run / n).is_file()), None)
+        if stats is None:
+            old = [n for n in ("best_vecnormalize.pkl", "vecnormalize.pkl") if (run / n).is_file()]
+            if old:
+                read_vecnormalize(run / old[0])         # refuses the pickle with the reason
+            if dict(norm).get("norm_obs", True):
+                raise InputError(f"{path}: the run normalised its observations but {run / 'vecnormalize.npz'} is "
+                                 "missing")
+        else:
+            vn = read_vecnormalize(stats)
             if vn.norm_obs:
-                obs_rms, clip, eps = vn.obs_rms, float(vn.clip_obs), float(vn.epsilon)
+                obs_rms, clip, eps = vn.obs_rms, vn.clip_obs, vn.epsilon
     return Agent(model=model, config=config, obs_rms=obs_rms, clip_obs=clip, epsilon=eps, path=str(path))

@@ -102,7 +102,6 @@ def library_versions() -> dict[str, str]:
 
 def _library_versions() -> dict[str, str]:
     """Versions of the libraries a fitted surrogate depends on."""
-    import joblib
     import scipy
     import sklearn
 
@@ -117,7 +116,6 @@ def _library_versions() -> dict[str, str]:
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "scikit-learn": sklearn.__version__,
-        "joblib": joblib.__version__,
         "frbenv": frb,
     }
 

@@ -3,7 +3,7 @@
 `GPSurrogate` wraps scikit-learn's `GaussianProcessRegressor` with what the design loops need:
 inputs scaled to the unit cube by given or learned bounds, an anisotropic Matérn kernel plus a small
 white-noise term, target standardisation, fits from log-dec maps and evaluation-store records, a
-k-fold error report and joblib persistence with training metadata.
+k-fold error report and data-only persistence (NPZ + JSON, no pickle) with training metadata.
 """
 from __future__ import annotations
 
@@ -68,7 +68,8 @@ def _subsample(X, y, max_samples, meta):
     return X[idx], y[idx]
 
 FORMAT = "frbenv.surrogate.GPSurrogate"
-FORMAT_VERSION = 1
+#: 1: a joblib pickle (refused since: unpickling runs code); 2: NPZ of plain arrays + JSON metadata
+FORMAT_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -463,38 +464,38 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
 
     # -------------------------------------------------------------- persistence
     def save(self, path) -> Path:
-        """Write the fitted model and its metadata to ``path`` with joblib; returns the path."""
-        import joblib
+        """Write the fitted model to ``path`` (data only, no pickle); returns the path.
+
+        The file is an NPZ archive (``numpy.savez_compressed``, written to ``path`` as given; ``.npz``
+        is the usual suffix) of plain float arrays (training inputs and targets, scaling bounds,
+        kernel hyperparameters) and one JSON text entry ``meta`` (format, constructor parameters,
+        input names, target standardisation, kernel parameters as plain numbers, metadata).
+        :func:`load` rebuilds the kernel from those numbers and refits the GP with them fixed
+        (``optimizer=None``): the predictions equal the saved model's.
+        """
+        from ._gpfile import write
 
         check_is_fitted(self)
-        path = Path(path)
-        meta = dict(self.metadata_, saved_at=utc_now(), saved_versions=library_versions())
-        joblib.dump({"format": FORMAT, "format_version": FORMAT_VERSION, "metadata": meta, "model": self},
-                    path, compress=3)
-        return path
+        return write(self, path)
 
     @classmethod
     def load(cls, path) -> GPSurrogate:
-        """Read a model written by `save`. Joblib files are pickles: load only files you trust."""
+        """Read a model written by `save` (data only: nothing in the file is executed)."""
         return load(path)
 
 
 def load(path) -> GPSurrogate:
-    """Read a `GPSurrogate` written by `GPSurrogate.save` (a trusted file: joblib unpickles)."""
-    import joblib
+    """Read a `GPSurrogate` written by `GPSurrogate.save`.
 
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such surrogate file")
-    payload = joblib.load(path)
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise ValueError(f"{path}: not a GPSurrogate file (format {payload.get('format') if isinstance(payload, dict) else type(payload).__name__!r})")
-    if payload.get("format_version") != FORMAT_VERSION:
-        raise ValueError(f"{path}: format_version {payload.get('format_version')} is not supported "
-                         f"(this version reads {FORMAT_VERSION})")
-    model = payload["model"]
-    model.metadata_ = dict(payload["metadata"])
-    return model
+    The file is data only (NPZ read with ``allow_pickle=False``, JSON metadata); the GP is rebuilt
+    with the saved hyperparameters held fixed and refitted to the saved training data, so nothing
+    from the file is executed. Files of older frbenv versions (joblib, i.e. pickles) and anything
+    else are refused with :class:`frbenv.model.errors.InputError` (unpickling would run code from
+    the file); a missing file raises FileNotFoundError.
+    """
+    from ._gpfile import read
+
+    return read(path)
 
 
 def _matern_of_r(r, c, nu):

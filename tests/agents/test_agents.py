@@ -71,7 +71,8 @@ def test_save_load_reproduces_deterministic_actions(sac_run, tmp_path):
     np.testing.assert_array_equal(agent.model.predict(obs, deterministic=True)[0], expected)
     np.testing.assert_allclose(np.array([agent.act(o) for o in obs]), expected, rtol=0, atol=1e-6)
     agent.model.save(tmp_path / "again.zip")
-    again = type(agent.model).load(tmp_path / "again.zip", device="cpu")
+    from agents.files import load_model
+    again = load_model(tmp_path / "again.zip", agent.config)       # pickle-free, with the run's config
     np.testing.assert_array_equal(again.predict(obs, deterministic=True)[0], expected)
     # the best model of the EvalCallback is a different file that loads too
     assert res.best_model_path is not None
@@ -83,13 +84,16 @@ def test_vecnormalize_statistics_are_saved_and_applied(tmp_path):
     res = train("ppo", "design", "linear", timesteps=64, seed=1, out=tmp_path, overrides={
         "normalize": True, "n_steps": 32, "batch_size": 16, "n_epochs": 2}, eval_freq=32, n_eval_episodes=2,
         callback=_Capture(box))
-    assert res.vecnormalize_path is not None
+    assert res.vecnormalize_path is not None and res.vecnormalize_path.endswith("vecnormalize.npz")
+    assert not list(tmp_path.glob("*.pkl"))
     obs = np.random.default_rng(4).uniform(-1, 1, size=(16, 3)).astype(np.float32)
     venv = box["env"]
     assert np.any(venv.obs_rms.var != 1.0)           # statistics were learnt
     expected, _ = box["model"].predict(venv.normalize_obs(obs), deterministic=True)
     agent = load_agent(res.model_path)
     np.testing.assert_allclose(agent.obs_rms.mean, venv.obs_rms.mean)
+    np.testing.assert_allclose(agent.obs_rms.var, venv.obs_rms.var)
+    assert agent.clip_obs == venv.clip_obs and agent.epsilon == venv.epsilon
     np.testing.assert_allclose(np.array([agent.act(o) for o in obs]), expected, rtol=0, atol=1e-6)
 
 
@@ -159,7 +163,7 @@ def test_default_surrogate_matches_linear_reward(gp):
 
 def test_cli_surrogate_fidelity(gp, tmp_path, capsys):
     from frbenv.cli import main
-    path = gp[0].save(tmp_path / "gp.joblib")
+    path = gp[0].save(tmp_path / "gp.npz")
     out = tmp_path / "given"
     assert main(["train", "--fidelity", "surrogate", "--surrogate", str(path), "--timesteps", "20", "--out", str(out),
                  "--eval-freq", "20", "--eval-episodes", "1", "--quiet", "--json"]) == 0
@@ -170,7 +174,7 @@ def test_cli_surrogate_fidelity(gp, tmp_path, capsys):
     assert main(["train", "--fidelity", "surrogate", "--surrogate-grid", "3", "--timesteps", "20", "--out", str(out),
                  "--eval-freq", "20", "--eval-episodes", "1", "--quiet", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["linear_evaluations"] == 3 * 3 * 9
-    assert (out / "surrogate.joblib").is_file()
+    assert (out / "surrogate.npz").is_file() and not list(out.glob("*.joblib"))
 
 
 def test_search_baselines_on_the_default_space():

@@ -91,30 +91,61 @@ def test_fit_conventions():
 
 
 def test_save_load_round_trip(tmp_path, branin_gp):
-    """Saved and loaded model predicts identically and carries its metadata."""
-    path = branin_gp.save(tmp_path / "gp.joblib")
+    """Saved (NPZ + JSON, no pickle) and loaded model predicts identically and carries its metadata."""
+    path = branin_gp.save(tmp_path / "gp.npz")
+    assert path == tmp_path / "gp.npz"
+    with np.load(path, allow_pickle=False) as z:          # data only: plain arrays and one JSON text
+        assert {"meta", "X_train", "y_train", "bounds", "length_scale", "theta"} <= set(z.files)
+        assert all(z[k].dtype.kind in "fU" for k in z.files)
+        saved = json.loads(str(z["meta"]))
+    assert saved["format_version"] == 2 and saved["kernel"]["length_scale"] == branin_gp.length_scales_.tolist()
     again = load(path)
     X = _sobol(32, BRANIN_BOUNDS, 5)
     m1, s1 = branin_gp.predict(X, return_std=True)
     m2, s2 = again.predict(X, return_std=True)
     assert np.array_equal(m1, m2) and np.array_equal(s1, s2)
+    p1, p2 = branin_gp.get_params(), again.get_params()
+    assert np.array_equal(p1.pop("bounds"), p2.pop("bounds")) and p1 == p2     # (JSON: bounds as lists)
+    assert np.array_equal(again.gp_.kernel_.theta, branin_gp.gp_.kernel_.theta)
+    assert again.log_marginal_likelihood_ == pytest.approx(branin_gp.log_marginal_likelihood_, rel=1e-12)
     meta = again.metadata_
     assert meta["n_samples"] == 64 and meta["input_names"] == ["x0", "x1"]
     assert meta["bounds"] == [[-5.0, 10.0], [0.0, 15.0]]
-    assert {"numpy", "scipy", "scikit-learn", "joblib", "python"} <= set(meta["versions"])
+    assert {"numpy", "scipy", "scikit-learn", "python", "frbenv"} <= set(meta["versions"])
     assert "fitted_at" in meta and "saved_at" in meta
     json.dumps(meta)  # JSON-ready
     assert np.array_equal(GPSurrogate.load(path).predict(X[:3]), branin_gp.predict(X[:3]))
+    # any file name: the format is in the content (an old "model.joblib" name keeps working)
+    assert np.array_equal(load(branin_gp.save(tmp_path / "gp.joblib")).predict(X), m1)
 
 
-def test_load_rejects_other_files(tmp_path):
+def test_load_rejects_other_files(tmp_path, branin_gp):
     import joblib
 
+    from frbenv.model.errors import InputError
+
     joblib.dump({"format": "something else"}, tmp_path / "x.joblib")
-    with pytest.raises(ValueError, match="not a GPSurrogate"):
+    with pytest.raises(InputError, match="is a pickle .* re-create the model|is a pickle"):
         load(tmp_path / "x.joblib")
+    (tmp_path / "x.txt").write_text("hello")
+    with pytest.raises(ValueError, match="not a GPSurrogate"):
+        load(tmp_path / "x.txt")
+    np.savez(tmp_path / "x.npz", a=np.zeros(3))
+    with pytest.raises(ValueError, match="not a GPSurrogate"):
+        load(tmp_path / "x.npz")
+    with np.load(branin_gp.save(tmp_path / "gp.npz"), allow_pickle=False) as z:
+        entries = {k: z[k] for k in z.files}
+    meta = json.loads(str(entries["meta"]))
+    for key, value in (("format", "something else"), ("format_version", 1)):
+        bad = dict(meta, **{key: value})
+        np.savez(tmp_path / "bad.npz", **dict(entries, meta=np.array(json.dumps(bad))))
+        with pytest.raises(ValueError, match="not a GPSurrogate|format_version 1"):
+            load(tmp_path / "bad.npz")
+    np.savez(tmp_path / "short.npz", **dict(entries, X_train=entries["X_train"][:5]))
+    with pytest.raises(ValueError, match="not a valid GPSurrogate"):
+        load(tmp_path / "short.npz")
     with pytest.raises(FileNotFoundError):
-        load(tmp_path / "missing.joblib")
+        load(tmp_path / "missing.npz")
 
 
 def test_cross_validate_report(branin_gp):
