@@ -2,11 +2,13 @@
 :func:`load_source` (a probe file or a simulated run-up NPZ)."""
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from frbenv.model.errors import InputError
 from frbenv.signal.series import UM_TO_M, _as_1d, sample_rate_hz
 
 __all__ = ["Probe", "read_probe", "write_probe", "load_source"]
@@ -82,6 +84,36 @@ def _columns_from(path: Path, names: list[str], get) -> Probe:
     return Probe(t_s=t, speed_rpm=speed, channels=channels, path=str(path), ring_speed_rpm=ring)
 
 
+def _existing_file(path) -> Path:
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{p}: is a folder, not a probe record or run-up file")
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: no such file")
+    return p
+
+
+def open_npz(path) -> np.lib.npyio.NpzFile:
+    """``np.load`` of an NPZ archive of plain arrays (never pickles), with an error naming the file
+    for anything else (garbage, a truncated archive, a bare .npy)."""
+    p = Path(path)
+    try:
+        z = np.load(p, allow_pickle=False)
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        why = "it is not a zip archive of .npy arrays" if "pickle" in str(exc) else str(exc)
+        raise InputError(f"{p}: not a readable NPZ file ({why})") from None
+    if not isinstance(z, np.lib.npyio.NpzFile):
+        raise InputError(f"{p}: a single .npy array, not an NPZ archive of named arrays")
+    return z
+
+
+def _member(p: Path, z, name: str) -> np.ndarray:
+    try:
+        return z[name]
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise InputError(f"{p}: array {name!r} cannot be read as plain numbers ({exc})") from None
+
+
 def read_probe(path) -> Probe:
     """Read a probe record from CSV or NPZ.
 
@@ -97,16 +129,14 @@ def read_probe(path) -> Probe:
     ValueError
         Unknown suffix, a missing or malformed column (named, with the file), non-uniform times.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"{p}: no such file")
+    p = _existing_file(path)
     suffix = p.suffix.lower()
     if suffix == ".npz":
-        with np.load(p, allow_pickle=False) as z:
+        with open_npz(p) as z:
             names = list(z.files)
             if "station_xy_m" in names:
                 raise ValueError(f"{p}: this is a simulated run-up (frbenv.nonlinear.runup.RunUp.save); use load_source()")
-            data = {k: z[k] for k in names}
+            data = {k: _member(p, z, k) for k in names}
         return _columns_from(p, names, data.__getitem__)
     if suffix in (".csv", ".txt"):
         with open(p, encoding="utf-8") as fh:
@@ -163,9 +193,9 @@ def write_probe(path, t_s, speed_rpm, *, displacement_m=None, x_m=None, y_m=None
 
 def load_source(path):
     """A probe CSV/NPZ (:class:`Probe`) or a simulated run-up NPZ (``frbenv.nonlinear.runup.RunUp.load``)."""
-    p = Path(path)
-    if p.suffix.lower() == ".npz" and p.is_file():
-        with np.load(p, allow_pickle=False) as z:
+    p = _existing_file(path)
+    if p.suffix.lower() == ".npz":
+        with open_npz(p) as z:
             is_runup = "station_xy_m" in z.files
         if is_runup:
             from frbenv.nonlinear.runup import RunUp
