@@ -1,7 +1,7 @@
 """Per-context search baselines: Bayesian optimisation, random search, grid search, dense-grid optimum.
 
 Each searches one operating context on its own, through the same objective as the environments
-(:class:`frbenv.evaluation.problem.Objective`: linear min log dec, power-loss terms, tolerance box), so a
+(:class:`frbenv.evaluation.objective.Objective`: linear min log dec, power-loss terms, tolerance box), so a
 policy's one-shot design, a search's best design and the dense-grid optimum are scored alike::
 
     >>> from agents.search import ContextProblem, bo_search, dense_optimum
@@ -33,7 +33,7 @@ class ContextProblem:
 
     Parameters
     ----------
-    objective : frbenv.evaluation.problem.Objective
+    objective : frbenv.evaluation.objective.Objective
         The reward definition (fidelity, power terms, tolerance); shared caches are fine.
     context : mapping
         ``{"inlet_temperature_c": °C, "speed_rpm": rpm, "unbalance_scale": -}``.
@@ -57,7 +57,7 @@ class ContextProblem:
         ``design_space``, ``speeds``, ``family``, ``band_hz``, power and tolerance terms,
         ``surrogate*``, ``reward_scale``/``reward_offset``, ``cache_size``, ``store``, ``blas_threads``).
         """
-        from frbenv.evaluation.problem import Objective, design_space, resolve_design, warm_up
+        from frbenv.evaluation.objective import Objective, design_space, resolve_design, warm_up
         kw = dict(env_kwargs or {})
         keep = ("fidelity", "speeds", "family", "band_hz", "power_weight", "power_budget", "power_budget_penalty",
                 "tolerance", "surrogate", "surrogate_inputs", "surrogate_kappa", "nonlinear", "reward_scale",

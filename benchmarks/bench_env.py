@@ -28,7 +28,7 @@ from _common import git_rev, record  # noqa: E402
 def bare_linear_ms(design, n: int, seed: int = 0) -> tuple[float, float]:
     """(median wall ms, mean CPU ms) of evaluate_point at random designs of the paper's domain
     (prepared rotor and one BLAS thread, as in the env)."""
-    from frbenv.evaluation.problem import _blas_threads
+    from frbenv.evaluation.runtime import _blas_threads
     from frbenv.linear import evaluate_point
     from frbenv.linear.system import prepare
     rng = np.random.default_rng(seed)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import sys
 from pathlib import Path
@@ -84,17 +85,21 @@ def register(sub) -> None:
                       description="Fit a GP surrogate on one or more log-dec maps (frb map ... logdec_map.npz; "
                                   "several maps at several speeds make speed_rpm an input) or on the linear "
                                   "evaluations of an evaluation store (.db/.sqlite), then print its k-fold "
-                                  "cross-validated error and save it (joblib) with its metadata.")
+                                  "cross-validated error and save it with its metadata (NPZ of plain arrays + "
+                                  "JSON; never a pickle).")
     f.add_argument("sources", nargs="+", help="MAP.npz file(s) or one STORE.db")
     f.add_argument("--speeds", type=_floats, default=None,
                    help="keep only these speeds, rpm (comma-separated; maps or store records)")
     f.add_argument("--campaign", default=None, help="store: only this campaign's evaluations")
+    f.add_argument("--design-hash", default=None, metavar="HASH",
+                   help="store: only the evaluations of this design (its hash, or a unique prefix of it, "
+                        "or its name); needed when the store holds several designs")
     f.add_argument("--cv", type=int, default=5, help="folds of the cross-validation report (default 5; 0 = none)")
     f.add_argument("--max-samples", type=int, default=300,
                    help="fit on a space-filling subset of at most this many points that keeps the best one "
                         "(exact GPs cost O(n^3); default 300, 0 = all)")
     f.add_argument("--seed", type=int, default=0, help="random seed of the optimiser restarts (default 0)")
-    f.add_argument("--out", required=True, help="model file to write (e.g. model.joblib)")
+    f.add_argument("--out", required=True, help="model file to write (e.g. model.npz)")
     f.add_argument("--json", action="store_true", help="print the fit report as JSON")
     f.set_defaults(func=cmd_surrogate_fit)
     c = ss.add_parser("check", help="held-out error and a parity plot of a saved surrogate",
@@ -173,27 +178,64 @@ def cmd_optimize(args) -> int:
     return 0
 
 
-def _fit_from_store(path, speeds, campaign, seed, max_samples=300):
+def _record_design(r) -> str:
+    """What design a stored linear evaluation is of: its ``design_hash`` field, else ``name:NAME``."""
+    h = r.design.get("design_hash")
+    if isinstance(h, str) and h:
+        return h
+    name = r.design.get("name")
+    return f"name:{name}" if isinstance(name, str) and name else "unidentified"
+
+
+def _designs_listing(st, rows, campaign) -> str:
+    """The designs among ``rows`` with their counts and campaigns, for a message."""
+    counts = collections.Counter(row[3] for row in rows)
+    keys = {row[4]: row[3] for row in rows}
+    campaigns = collections.defaultdict(set)
+    for c in ([st.campaign(campaign)] if campaign else st.campaigns()):
+        for r in st.records(fidelity="linear", campaign=c.name):
+            if r.key in keys:
+                campaigns[keys[r.key]].add(c.name)
+    return "; ".join(f"{d if d.startswith(('name:', 'unidentified')) else d[:12]}: {n} evaluation(s)"
+                     + (f" (campaigns {', '.join(sorted(campaigns[d]))})" if campaigns[d] else "")
+                     for d, n in counts.most_common())
+
+
+def _fit_from_store(path, speeds, campaign, seed, max_samples=300, design_hash=None):
     from frbenv.infra.store import EvaluationStore
 
     from .gp import GPSurrogate
 
     with EvaluationStore(path) as st:
         recs = st.records(fidelity="linear", campaign=campaign)
-    rows = []
-    for r in recs:
-        if not isinstance(r.metrics, dict) or "min_logdec" not in r.metrics:
-            continue
-        params = {k: v for k, v in r.design.items() if k != "design_hash" and isinstance(v, (int, float))}
-        if not params:
-            continue
-        rows.append((params, float(r.settings.get("speed_rpm", float("nan"))), float(r.metrics["min_logdec"])))
-    if speeds is not None:
-        rows = [r for r in rows if any(abs(r[1] - s) <= 1e-6 * s for s in speeds)]
-    if not rows:
-        raise ValueError(f"{path}: no linear evaluations with named design parameters"
-                         + (f" in campaign {campaign!r}" if campaign else "")
-                         + (f" at speeds {speeds}" if speeds else ""))
+        rows = []
+        for r in recs:
+            if not isinstance(r.metrics, dict) or "min_logdec" not in r.metrics:
+                continue
+            params = {k: v for k, v in r.design.items() if k != "design_hash" and isinstance(v, (int, float))}
+            if not params:
+                continue
+            rows.append((params, float(r.settings.get("speed_rpm", float("nan"))), float(r.metrics["min_logdec"]),
+                         _record_design(r), r.key))
+        if speeds is not None:
+            rows = [r for r in rows if any(abs(r[1] - s) <= 1e-6 * s for s in speeds)]
+        where = ((f" in campaign {campaign!r}" if campaign else "") + (f" at speeds {speeds}" if speeds else ""))
+        if not rows:
+            raise ValueError(f"{path}: no linear evaluations with named design parameters{where}")
+        designs = sorted({r[3] for r in rows})
+        if design_hash is not None:
+            chosen = [d for d in designs if d.startswith(design_hash) or d == f"name:{design_hash}"]
+            if len(chosen) != 1:
+                raise ValueError(f"{path}: --design-hash {design_hash!r} matches "
+                                 f"{'no' if not chosen else len(chosen)} of the designs of its linear "
+                                 f"evaluations{where}: {_designs_listing(st, rows, campaign)}")
+            rows = [r for r in rows if r[3] == chosen[0]]
+        elif len(designs) > 1:
+            raise ValueError(f"{path} holds linear evaluations of {len(designs)} designs{where} "
+                             f"(design hash: count): {_designs_listing(st, rows, campaign)}; a surrogate "
+                             "fits one design: choose it with --design-hash HASH (a unique prefix is enough) "
+                             "or --campaign NAME")
+    design = rows[0][3]
     names = sorted(set(rows[0][0]))
     rows = [r for r in rows if sorted(r[0]) == names]
     distinct_speeds = sorted({r[1] for r in rows})
@@ -201,7 +243,8 @@ def _fit_from_store(path, speeds, campaign, seed, max_samples=300):
     inputs = names + (["speed_rpm"] if with_speed else [])
     recs = [{"x": [r[0][n] for n in names] + ([r[1]] if with_speed else []), "y": r[2]} for r in rows]
     model = GPSurrogate.fit_records(recs, input_names=inputs, random_state=seed, max_samples=max_samples)
-    model.metadata_.update(source="store", store=str(path), campaign=campaign, speed_rpm=distinct_speeds)
+    model.metadata_.update(source="store", store=str(path), campaign=campaign, speed_rpm=distinct_speeds,
+                           design_hash=design)
     return model
 
 
@@ -229,7 +272,8 @@ def cmd_surrogate_fit(args) -> int:
                                         max_samples=args.max_samples or None)
             model.metadata_["files"] = [str(s) for s in srcs]
         elif len(srcs) == 1:
-            model = _fit_from_store(srcs[0], args.speeds, args.campaign, args.seed, args.max_samples or None)
+            model = _fit_from_store(srcs[0], args.speeds, args.campaign, args.seed, args.max_samples or None,
+                                    getattr(args, "design_hash", None))
         else:
             raise ValueError("sources must be MAP.npz file(s) or one store file (.db/.sqlite)")
         report = model.cross_validate(k=min(args.cv, len(model.y_train_))) if args.cv else None

@@ -75,9 +75,17 @@ def reference_grid(problem, n, store, *, workers=None, progress=False):
 
     axes = [np.linspace(lo, hi, int(n)) for lo, hi in problem.bounds]
     X = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
-    name = f"reference-grid-{n}-" + "-".join(problem.names) + f"-{problem.speed_rpm:g}"
+    from frbenv.infra.keys import design_hash
+
+    # one campaign per design, grid and evaluation settings: the name carries the design hash and a
+    # hash of the settings, which are recorded with the campaign
+    settings = {"design_hash": problem.design.hash, "names": list(problem.names), "n": int(n),
+                "bounds": [list(b) for b in problem.bounds], "evaluation": problem.store_key(X[0])[2]}
+    name = (f"reference-grid-{n}-" + "-".join(problem.names) + f"-{problem.speed_rpm:g}"
+            f"-{problem.design.hash[:12]}-{design_hash(settings)[:8]}")
     rows = run_campaign(name, [tuple(x) for x in X], problem, store, key_fn=problem.store_key,
-                        workers=workers, method="grid", progress=progress, desc="reference grid")
+                        workers=workers, method="grid", settings=settings, progress=progress,
+                        desc="reference grid")
     return X, rows
 
 
@@ -385,7 +393,7 @@ def _multifidelity(opt, problem, st, campaign, X, M, n_runups, duration_s, unbal
 
 def _runup_with_envelope(rp, x):
     """Run-up metrics plus the orbit width in 20 speed bins (for the overlay plot)."""
-    from frbenv.signal import spectra
+    from frbenv import spectra
     from frbenv.nonlinear.runup import SimulationError
 
     try:

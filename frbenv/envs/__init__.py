@@ -7,7 +7,7 @@ Importing this package registers both ids with Gymnasium (idempotent; the one si
 this package, which only imports ``gymnasium.envs.registration``); the environment classes load
 on first use. Worker processes can make them with ``gym.make("frbenv.envs:frbenv/ClearanceDesign-v0")``
 (Gymnasium imports the module before the id) or ``functools.partial(frbenv.envs.make_env, id, ...)``.
-The objective without Gymnasium is :class:`frbenv.evaluation.problem.Objective`.
+The objective without Gymnasium is :class:`frbenv.evaluation.objective.Objective`.
 """
 from frbenv.envs.registration import ENV_IDS, make_env, register_envs
 

@@ -1,8 +1,9 @@
-"""Public path of the environments' objective (kept for users' scripts): see
-:mod:`frbenv.evaluation.problem`."""
-from frbenv.evaluation.problem import (CONTEXT_NAMES, FAMILIES, FIDELITIES, LOGDEC_CAP, Box, NonlinearSettings,
-                                       Objective, context_space, design_space, nominal_values, resolve_design,
-                                       warm_up)
+"""Public path of the environments' objective and spaces (kept for users' scripts): see
+:mod:`frbenv.evaluation.objective` and :mod:`frbenv.evaluation.spaces`."""
+from frbenv.evaluation.objective import NonlinearSettings, Objective
+from frbenv.evaluation.runtime import warm_up
+from frbenv.evaluation.spaces import (CONTEXT_NAMES, FAMILIES, FIDELITIES, LOGDEC_CAP, Box, context_space,
+                                      design_space, nominal_values, resolve_design)
 
 __all__ = ["CONTEXT_NAMES", "FIDELITIES", "FAMILIES", "LOGDEC_CAP", "Box", "NonlinearSettings", "Objective",
            "context_space", "design_space", "nominal_values", "resolve_design", "warm_up"]

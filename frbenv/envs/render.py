@@ -14,7 +14,7 @@ def design_space_frame(space, *, history=(), trajectory=(), current=None, logdec
 
     Parameters
     ----------
-    space : frbenv.evaluation.problem.Box
+    space : frbenv.evaluation.spaces.Box
         The design space; its first two parameters are the axes (one parameter: value vs reward).
     history : sequence of (values: dict, reward: float)
         Points evaluated so far (coloured by reward).

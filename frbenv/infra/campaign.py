@@ -30,7 +30,9 @@ import time
 from typing import Any, Callable, Iterable
 
 from frbenv.infra.parallel import TaskError, run_tasks
-from frbenv.infra.store import EvaluationStore, Outcome, _roundtrip, evaluation_key
+from frbenv.infra.keys import evaluation_key, roundtrip
+from frbenv.infra.records import Outcome
+from frbenv.infra.store import EvaluationStore
 
 __all__ = ["run_campaign"]
 
@@ -88,7 +90,8 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
         How the items were chosen (``"grid"``, ``"bo"``, ...), recorded with the campaign.
     settings : dict or None
         Campaign settings, recorded; resuming with other ``method``/``settings`` under the
-        same name raises ValueError.
+        same name raises ValueError. Put into ``name`` or ``settings`` whatever makes two
+        campaigns different (the design hash, the grid), so that one name never lists two.
     desc : str or None
         Progress-bar label (default: the campaign name).
 
@@ -102,6 +105,11 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
     ------
     frbenv.infra.parallel.TaskError
         When an evaluation raised; everything that finished before is in the store.
+    frbenv.infra.errors.CampaignLeaseError
+        When another live run of campaign ``name`` holds its lease (the run holds it from
+        start to end: :meth:`~frbenv.infra.store.EvaluationStore.start_campaign`).
+    frbenv.infra.errors.StoreError
+        When ``store_path`` is not a usable store.
     """
     items = list(items)
     if not callable(fn) or not callable(key_fn):
@@ -110,6 +118,7 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
     keys = [evaluation_key(*spec) for spec in specs]
     own = not isinstance(store_path, EvaluationStore)
     store = EvaluationStore(store_path) if own else store_path
+    held = store.holds_lease(name)          # a caller running the campaign already holds it
     try:
         store.start_campaign(name, method=method, settings=settings)
         results: list = [None] * len(items)
@@ -131,7 +140,7 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
             store.put(design, fidelity, eval_settings, outcome.metrics, cost_s=cost_s,
                       timings=outcome.timings, artefacts=outcome.artefacts, campaign=name,
                       item_index=index, host=host, pid=pid)
-            metrics = _roundtrip(outcome.metrics)
+            metrics = roundtrip(outcome.metrics)
             for position in positions[keys[index]]:
                 results[position] = metrics
 
@@ -148,6 +157,8 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
                             exc.item) from exc.__cause__
         return results
     finally:
+        if not held:
+            store.release_campaign(name)
         if own:
             store.close()
 

@@ -2,13 +2,11 @@
 
 An *evaluation* is one call of an analysis on one design at one fidelity with given
 settings (a linear stability point, a nonlinear run-up, ...). The store keeps each one,
-keyed by :func:`evaluation_key`, with its metrics, timings, artefact paths, code version,
-wall time, host and pid, so that identical evaluations are never computed twice and an
-interrupted campaign resumes where it stopped.
-
-The store is generic: it never looks inside designs or metrics beyond converting them to
-JSON (dicts with string keys, lists/tuples, str, int, float, bool, None, NumPy scalars and
-arrays, dataclasses, paths).
+keyed by :func:`~frbenv.infra.keys.evaluation_key`, with its metrics, timings, artefact
+paths, code version, wall time, host and pid, so that identical evaluations are never
+computed twice and an interrupted campaign resumes where it stopped. What identifies an
+evaluation (JSON conversion, keys) is in :mod:`frbenv.infra.keys`; the records read back
+are in :mod:`frbenv.infra.records` (all re-exported here).
 
 Usage
 -----
@@ -18,6 +16,20 @@ Usage
 ...                              {"speed_rpm": 220_000},
 ...                              lambda: {"min_logdec": 0.31}, campaign="map-1")
 ...     store.count(), store.records(campaign="map-1")[0].cost_s
+
+Safety
+------
+Opening a store checks the file before anything is written to it, through a read-only
+connection: a file that is not SQLite, an SQLite file of another application, a store of a
+newer schema version, a damaged file (``PRAGMA quick_check``: truncated, overwritten pages)
+and a read-only file or directory are refused with :class:`~frbenv.infra.errors.StoreError`
+naming the file and what to do; such a file is left byte for byte as it was.
+
+:meth:`EvaluationStore.start_campaign` takes the campaign's exclusive lease
+(:mod:`frbenv.infra.lease`): a second live run of the same campaign, in any process, is
+refused with :class:`~frbenv.infra.errors.CampaignLeaseError` naming the owner; the lease of a
+run that died (its pid gone on this host, or no heartbeat for ``lease_timeout_s``) is taken
+over. It is held until :meth:`~EvaluationStore.release_campaign` or :meth:`~EvaluationStore.close`.
 
 Concurrency
 -----------
@@ -33,340 +45,58 @@ may lose the last transactions.
 Keys identify *what* is computed (design, fidelity, settings), not the code that computes
 it; the code version is recorded with every evaluation. When the physics changes in a way
 that changes results, put a model version into ``settings`` or start a new file.
+
+Schema version 1 (``PRAGMA user_version``). The ``campaign_leases`` table is an addition
+that version-1 readers ignore; it is created when a version-1 store without it is opened.
 """
 from __future__ import annotations
 
-import dataclasses
-import datetime as _dt
-import functools
-import hashlib
 import json
 import math
 import os
 import random
 import socket
 import sqlite3
-import subprocess
-import sys
 import threading
 import time
+import uuid
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
+from frbenv.infra import lease as _lease
+from frbenv.infra import schema as _schema
+from frbenv.infra.errors import CampaignLeaseError, StoreError
+from frbenv.infra.keys import canonical_json as _canonical_json
+from frbenv.infra.keys import check_fidelity as _check_fidelity
+from frbenv.infra.keys import check_settings as _check_settings
+from frbenv.infra.keys import code_version, design_hash, evaluation_key
+from frbenv.infra.keys import identify as _identify
+from frbenv.infra.keys import json_dump as _dump
+from frbenv.infra.keys import roundtrip as _roundtrip
+from frbenv.infra.keys import to_jsonable
+from frbenv.infra.keys import utc_now as _now
+from frbenv.infra.records import CampaignInfo, Outcome, Record
+from frbenv.infra.schema import SCHEMA_VERSION  # noqa: F401  (re-exported)
+from frbenv.infra.schema import is_busy as _is_busy
+from frbenv.infra.schema import is_readonly as _is_readonly
+
 __all__ = [
     "CampaignInfo",
+    "CampaignLeaseError",
     "EvaluationStore",
     "Outcome",
     "Record",
+    "StoreError",
     "code_version",
     "design_hash",
     "evaluation_key",
     "to_jsonable",
 ]
 
-SCHEMA_VERSION = 1
-
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS evaluations (
-    id            INTEGER PRIMARY KEY,
-    key           TEXT NOT NULL UNIQUE,
-    design_hash   TEXT NOT NULL,
-    fidelity      TEXT NOT NULL,
-    design_json   TEXT NOT NULL,
-    settings_json TEXT NOT NULL,
-    code_version  TEXT NOT NULL,
-    metrics_json  TEXT NOT NULL,
-    timings_json  TEXT NOT NULL,
-    artefacts_json TEXT NOT NULL,
-    cost_s        REAL,
-    created_at    TEXT NOT NULL,
-    host          TEXT NOT NULL,
-    pid           INTEGER NOT NULL
-);
-CREATE INDEX IF NOT EXISTS evaluations_fidelity ON evaluations (fidelity);
-CREATE INDEX IF NOT EXISTS evaluations_design ON evaluations (design_hash);
-CREATE TABLE IF NOT EXISTS campaigns (
-    name          TEXT PRIMARY KEY,
-    method        TEXT NOT NULL,
-    settings_json TEXT NOT NULL,
-    started_at    TEXT NOT NULL,
-    code_version  TEXT NOT NULL,
-    host          TEXT NOT NULL,
-    pid           INTEGER NOT NULL
-);
-CREATE TABLE IF NOT EXISTS campaign_evaluations (
-    campaign      TEXT NOT NULL REFERENCES campaigns (name),
-    key           TEXT NOT NULL REFERENCES evaluations (key),
-    seq           INTEGER NOT NULL,
-    item_index    INTEGER,
-    linked_at     TEXT NOT NULL,
-    PRIMARY KEY (campaign, key)
-);
-CREATE UNIQUE INDEX IF NOT EXISTS campaign_order ON campaign_evaluations (campaign, seq);
-"""
-
 _JITTER = random.Random()     # retry back-off jitter; leaves the global random state alone
 
 _EVAL_COLUMNS = ("key, design_hash, fidelity, design_json, settings_json, code_version, "
                  "metrics_json, timings_json, artefacts_json, cost_s, created_at, host, pid")
-
-
-# --------------------------------------------------------------------------- JSON, keys
-
-def to_jsonable(obj: Any, *, name: str = "value", finite: bool = False) -> Any:
-    """Convert ``obj`` to plain JSON types, recursively.
-
-    dict (string keys only) → dict; list/tuple → list; NumPy arrays → nested lists;
-    NumPy scalars → Python scalars; dataclass instances → dict of their fields;
-    ``os.PathLike`` → str; str, int, float, bool, None unchanged.
-
-    Parameters
-    ----------
-    obj : object
-        Value to convert.
-    name : str
-        How the value is named in error messages (``design``, ``metrics`` ...).
-    finite : bool
-        If true, NaN and ±inf raise ValueError and −0.0 becomes 0.0 (used for keys).
-
-    Raises
-    ------
-    TypeError
-        For a non-string dict key or a type with no JSON form; the message gives the path.
-    ValueError
-        For a non-finite float when ``finite`` is true.
-    """
-    return _convert(obj, name, finite)
-
-
-def _convert(obj: Any, path: str, finite: bool) -> Any:
-    if obj is None or isinstance(obj, (str, bool)):
-        return obj
-    if isinstance(obj, int):
-        return int(obj)
-    if isinstance(obj, float):
-        value = float(obj)
-        if finite:
-            if not math.isfinite(value):
-                raise ValueError(f"{path}: non-finite float {value!r} cannot identify an "
-                                 "evaluation; use None or a string")
-            if value == 0.0:
-                value = 0.0            # −0.0 and 0.0 are one design
-        return value
-    if isinstance(obj, dict):
-        out = {}
-        for k, v in obj.items():
-            if not isinstance(k, str):
-                raise TypeError(f"{path}: dict keys must be str, got {type(k).__name__} "
-                                f"{k!r}")
-            out[k] = _convert(v, f"{path}[{k!r}]", finite)
-        return out
-    if isinstance(obj, (list, tuple)):
-        return [_convert(v, f"{path}[{i}]", finite) for i, v in enumerate(obj)]
-    np = sys.modules.get("numpy")
-    if np is not None:
-        if isinstance(obj, np.ndarray):
-            return _convert(obj.tolist(), path, finite)
-        if isinstance(obj, np.generic):
-            return _convert(obj.item(), path, finite)
-    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: _convert(getattr(obj, f.name), f"{path}.{f.name}", finite)
-                for f in dataclasses.fields(obj)}
-    if isinstance(obj, os.PathLike):
-        return os.fspath(obj)
-    raise TypeError(f"{path}: {type(obj).__name__} {obj!r:.80} has no JSON form "
-                    "(use dict, list, str, int, float, bool, None or NumPy values)")
-
-
-def _canonical_json(obj: Any) -> str:
-    # json writes floats with float.__repr__ (shortest round-trip form): 17 significant
-    # digits where needed, so a change in the 12th digit changes the text.
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=False,
-                      allow_nan=False)
-
-
-def _sha256(text: str) -> str:
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-def _check_fidelity(fidelity: Any) -> str:
-    if not isinstance(fidelity, str) or not fidelity:
-        raise TypeError(f"fidelity must be a non-empty str, got {fidelity!r}")
-    return fidelity
-
-
-def _check_design(design: Any) -> dict:
-    if not (isinstance(design, dict)
-            or (dataclasses.is_dataclass(design) and not isinstance(design, type))):
-        raise TypeError(f"design must be a dict (or a dataclass instance), got "
-                        f"{type(design).__name__}")
-    return to_jsonable(design, name="design", finite=True)
-
-
-def _check_settings(settings: Any) -> dict:
-    if settings is None:
-        return {}
-    if not isinstance(settings, dict):
-        raise TypeError(f"settings must be a dict or None, got {type(settings).__name__}")
-    return to_jsonable(settings, name="settings", finite=True)
-
-
-def design_hash(design: dict) -> str:
-    """sha256 (hex) of the canonical JSON of ``design`` alone."""
-    return _sha256(_canonical_json(_check_design(design)))
-
-
-def evaluation_key(design: dict, fidelity: str, settings: dict | None) -> str:
-    """Key of one evaluation: sha256 (hex) of the canonical JSON of design, fidelity, settings.
-
-    Canonical JSON: sorted keys, no whitespace, floats written by ``repr`` (shortest
-    round-trip digits), NumPy scalars/arrays converted to Python values, tuples as lists,
-    −0.0 as 0.0. The key is the same in every process and on every platform, does not
-    depend on dict order, and differs when any float differs in any digit. ``1`` and
-    ``1.0`` are different keys (a cache miss, never a wrong hit).
-
-    Parameters
-    ----------
-    design : dict
-        What is evaluated (for frbenv: the design's fields or the clearance multipliers
-        plus the design's name/hash). A dataclass instance is converted field by field.
-    fidelity : str
-        Which analysis, e.g. ``"linear"`` or ``"runup"``.
-    settings : dict or None
-        Everything else that changes the result (speed, grid, film model, tolerances).
-
-    Returns
-    -------
-    str
-        64 hexadecimal characters.
-
-    Raises
-    ------
-    TypeError, ValueError
-        For values with no JSON form and for NaN/inf, naming where they are.
-    """
-    return _identify(design, fidelity, settings)[0]
-
-
-def _identify(design: Any, fidelity: Any, settings: Any) -> tuple[str, str, str, str]:
-    """(key, design hash, canonical design JSON, canonical settings JSON)."""
-    design, fidelity = _check_design(design), _check_fidelity(fidelity)
-    settings = _check_settings(settings)
-    key = _sha256(_canonical_json({"design": design, "fidelity": fidelity,
-                                   "settings": settings}))
-    design_json = _canonical_json(design)
-    return key, _sha256(design_json), design_json, _canonical_json(settings)
-
-
-# --------------------------------------------------------------------------- code version
-
-@functools.lru_cache(maxsize=1)
-def code_version() -> str:
-    """frbenv's version, plus ``git describe`` of the source tree when it is a checkout.
-
-    ``frbenv.__version__`` if defined, else the installed distribution's version, else
-    ``"unknown"``; e.g. ``"0.1.0+git:c1ecb97-dirty"``. Cached per process (one ``git``
-    call, about 10 ms).
-    """
-    version = getattr(sys.modules.get("frbenv"), "__version__", None)
-    if not version:
-        try:
-            from importlib.metadata import PackageNotFoundError, version as _version
-            version = _version("frbenv")
-        except PackageNotFoundError:
-            version = "unknown"
-    source = Path(__file__).resolve().parent.parent
-    if (source / ".git").exists():
-        try:
-            done = subprocess.run(
-                ["git", "-C", str(source), "describe", "--always", "--dirty", "--tags"],
-                capture_output=True, text=True, timeout=5, check=False)
-        except (OSError, subprocess.SubprocessError):
-            done = None
-        if done is not None and done.returncode == 0 and done.stdout.strip():
-            version = f"{version}+git:{done.stdout.strip()}"
-    return str(version)
-
-
-# --------------------------------------------------------------------------- records
-
-
-@dataclasses.dataclass(frozen=True)
-class Outcome:
-    """What an evaluated function may return instead of bare metrics.
-
-    Attributes
-    ----------
-    metrics : object
-        JSON-able results (usually a dict of floats), returned to the caller.
-    timings : dict or None
-        Named phase durations, s (e.g. ``{"equilibrium_s": 0.01, "eigen_s": 0.002}``).
-    artefacts : dict or list or None
-        Paths of files written by the evaluation (waterfalls, time series).
-    """
-
-    metrics: Any
-    timings: dict | None = None
-    artefacts: dict | list | None = None
-
-
-@dataclasses.dataclass(frozen=True)
-class Record:
-    """One stored evaluation, as read back from the store.
-
-    ``item_index`` and ``seq`` are set when the record was listed for a campaign:
-    the item's position in the campaign's input and the order of completion (1, 2, ...).
-    ``host`` and ``pid`` name the process that computed the evaluation.
-    """
-
-    key: str
-    design_hash: str
-    fidelity: str
-    design: dict
-    settings: dict
-    code_version: str
-    metrics: Any
-    timings: dict
-    artefacts: Any
-    cost_s: float | None
-    created_at: str
-    host: str
-    pid: int
-    item_index: int | None = None
-    seq: int | None = None
-
-
-@dataclasses.dataclass(frozen=True)
-class CampaignInfo:
-    """A named campaign in a store: how it was started and with what settings."""
-
-    name: str
-    method: str
-    settings: dict
-    started_at: str
-    code_version: str
-    host: str
-    pid: int
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="microseconds").replace(
-        "+00:00", "Z")
-
-
-def _dump(obj: Any, name: str) -> str:
-    return json.dumps(to_jsonable(obj, name=name), separators=(",", ":"), allow_nan=True,
-                      ensure_ascii=False)
-
-
-def _roundtrip(obj: Any) -> Any:
-    """``obj`` as the store gives it back (JSON round trip)."""
-    return json.loads(_dump(obj, "metrics"))
-
-
-def _is_busy(exc: sqlite3.OperationalError) -> bool:
-    text = str(exc).lower()
-    return "locked" in text or "busy" in text
 
 
 class EvaluationStore:
@@ -378,6 +108,17 @@ class EvaluationStore:
         Database file; created (with its tables) if absent. Its directory must exist.
     timeout_s : float
         How long a write waits for other writers before giving up, s.
+    lease_timeout_s : float
+        A campaign lease whose heartbeat is older than this is stale and taken over, s
+        (module docstring); its holder refreshes it far more often.
+
+    Raises
+    ------
+    frbenv.infra.errors.StoreError
+        For a file that is not an evaluation store, damaged, of a newer schema version, or
+        read-only (the message names the file and what to do); nothing is written to it.
+    FileNotFoundError
+        When the directory does not exist.
 
     Notes
     -----
@@ -386,11 +127,14 @@ class EvaluationStore:
     opens its own connection. Use as a context manager or call :meth:`close`.
     """
 
-    def __init__(self, path: str | os.PathLike, *, timeout_s: float = 60.0):
+    def __init__(self, path: str | os.PathLike, *, timeout_s: float = 60.0,
+                 lease_timeout_s: float = 300.0):
         if not isinstance(path, (str, os.PathLike)):
             raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
         if not (isinstance(timeout_s, (int, float)) and timeout_s > 0):
             raise ValueError(f"timeout_s must be a number > 0, got {timeout_s!r}")
+        if not (isinstance(lease_timeout_s, (int, float)) and lease_timeout_s > 0):
+            raise ValueError(f"lease_timeout_s must be a number > 0, got {lease_timeout_s!r}")
         self._path = os.fspath(path)
         if self._path != ":memory:":
             parent = Path(self._path).resolve().parent
@@ -398,12 +142,18 @@ class EvaluationStore:
                 raise FileNotFoundError(f"store path {self._path!r}: directory {str(parent)!r} "
                                         "does not exist")
         self._timeout_s = float(timeout_s)
+        self._lease_timeout_s = float(lease_timeout_s)
         self._lock = threading.RLock()
         self._db: sqlite3.Connection | None = None
         self._inherited: list[sqlite3.Connection] = []
         self._campaigns_seen: set[str] = set()
+        self._token = uuid.uuid4().hex          # this object's identity as a lease holder
+        self._leases: set[str] = set()
+        self._lease_pid = os.getpid()
+        self._heartbeat: _lease.Heartbeat | None = None
         self._pid = -1
         self._closed = False
+        self._checked = False
         self.journal_mode = ""
         self._connection()           # open now: bad files fail here, not at first use
 
@@ -424,50 +174,30 @@ class EvaluationStore:
         if self._db is not None:
             self._inherited.append(self._db)
             self._db = None
+        if not self._checked and self._path != ":memory:":
+            _schema.check_file(self._path, timeout_s=self._timeout_s, retry=self._retry)
         db = sqlite3.connect(self._path, timeout=min(self._timeout_s, 10.0),
                              isolation_level=None, check_same_thread=False)
         try:
             self.journal_mode = self._retry(
                 lambda: db.execute("PRAGMA journal_mode=WAL").fetchone()[0])
             db.execute("PRAGMA synchronous=NORMAL")
-            self._retry(lambda: self._create_schema(db))
+            self._retry(lambda: _schema.create_schema(db, self._path))
+        except StoreError:
+            db.close()
+            raise
         except sqlite3.DatabaseError as exc:
             db.close()
             if isinstance(exc, sqlite3.OperationalError) and _is_busy(exc):
                 raise
-            raise ValueError(f"store {self._path!r} is not a usable SQLite evaluation "
-                             f"store: {exc}") from exc
+            if _is_readonly(exc):
+                raise _schema.read_only(self._path) from exc
+            raise _schema.refuse(self._path, f"is not a usable SQLite evaluation store: {exc}") from exc
         except BaseException:
             db.close()
             raise
-        self._db, self._pid = db, os.getpid()
+        self._db, self._pid, self._checked = db, os.getpid(), True
         return db
-
-    def _create_schema(self, db: sqlite3.Connection) -> None:
-        version = db.execute("PRAGMA user_version").fetchone()[0]
-        if version == SCHEMA_VERSION:
-            return
-        if version > SCHEMA_VERSION:
-            raise ValueError(f"store {self._path!r} has schema version {version}, newer than "
-                             f"this frbenv ({SCHEMA_VERSION}); upgrade frbenv")
-        db.execute("BEGIN IMMEDIATE")
-        try:
-            version = db.execute("PRAGMA user_version").fetchone()[0]
-            if version == 0:
-                tables = db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
-                if tables:
-                    raise ValueError(f"store {self._path!r} is an SQLite file with other "
-                                     "tables, not an evaluation store")
-                # statement by statement: executescript() would COMMIT our transaction
-                for statement in _SCHEMA.split(";"):
-                    if statement.strip():
-                        db.execute(statement)
-                db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
-            db.execute("COMMIT")
-        except BaseException:
-            if db.in_transaction:
-                db.execute("ROLLBACK")
-            raise
 
     def _retry(self, action: Callable[[], Any]) -> Any:
         deadline = time.monotonic() + self._timeout_s
@@ -495,15 +225,29 @@ class EvaluationStore:
                 raise
             return out
         with self._lock:
-            return self._retry(attempt)
+            try:
+                return self._retry(attempt)
+            except sqlite3.OperationalError as exc:
+                if _is_readonly(exc):
+                    raise _schema.read_only(self._path) from exc
+                raise
 
     def _read(self, sql: str, params: Iterable = ()) -> list[tuple]:
         with self._lock:
             return self._retry(lambda: self._connection().execute(sql, tuple(params)).fetchall())
 
     def close(self) -> None:
-        """Close the connection (idempotent)."""
+        """Release the campaign leases this object holds and close the connection (idempotent)."""
         with self._lock:
+            if not self._closed and self._leases and self._lease_pid == os.getpid():
+                try:
+                    for name in sorted(self._leases):
+                        self.release_campaign(name)
+                except sqlite3.Error:
+                    pass          # left to go stale: its pid is gone once this process ends
+            if self._heartbeat is not None:
+                self._heartbeat.stop()
+                self._heartbeat = None
             if self._db is not None and self._pid == os.getpid():
                 self._db.close()
             self._db, self._closed = None, True
@@ -698,6 +442,8 @@ class EvaluationStore:
         self._check_name(campaign)
         if item_index is not None and not isinstance(item_index, int):
             raise TypeError(f"item_index must be an int or None, got {item_index!r}")
+        if campaign in self._leases:                     # a result of our run: heartbeat
+            _lease.touch(db, campaign, self._token, path=self._path)
         if campaign not in self._campaigns_seen:         # campaigns are never deleted
             db.execute("INSERT OR IGNORE INTO campaigns (name, method, settings_json, "
                        "started_at, code_version, host, pid) VALUES (?, '', '{}', ?, ?, ?, ?)",
@@ -717,15 +463,23 @@ class EvaluationStore:
             raise KeyError(f"no evaluation with key {key!r} in {self._path!r}")
         return self._write(lambda db: self._link(db, campaign, key, item_index))
 
-    def start_campaign(self, name: str, *, method: str = "",
-                       settings: dict | None = None) -> CampaignInfo:
-        """Create campaign ``name``, or return it if it exists with the same method/settings.
+    def start_campaign(self, name: str, *, method: str = "", settings: dict | None = None,
+                       lease: bool = True) -> CampaignInfo:
+        """Create campaign ``name``, or return it if it exists with the same method/settings,
+        and (``lease``) take its exclusive lease for this store object.
+
+        The lease is held until :meth:`release_campaign` or :meth:`close` and refreshed with
+        every result written for the campaign; starting it again from the same object is a
+        no-op. Evaluations may still be listed under any campaign without a lease
+        (``put(..., campaign=...)``): the lease keeps two *runs* apart.
 
         Raises
         ------
         ValueError
             If ``name`` exists with a different method or settings (resuming a different
             campaign under the same name).
+        frbenv.infra.errors.CampaignLeaseError
+            If another live run holds the campaign's lease (the message names it).
         """
         self._check_name(name)
         if not isinstance(method, str):
@@ -733,19 +487,58 @@ class EvaluationStore:
         settings_json = _canonical_json(_check_settings(settings))
 
         def action(db):
-            db.execute("INSERT OR IGNORE INTO campaigns (name, method, settings_json, "
-                       "started_at, code_version, host, pid) VALUES (?, ?, ?, ?, ?, ?, ?)",
-                       (name, method, settings_json, _now(), code_version(),
-                        socket.gethostname(), os.getpid()))
-        self._write(action)
-        info = self.campaign(name)
-        stored_settings = _canonical_json(info.settings)
-        if info.method != method or stored_settings != settings_json:
-            raise ValueError(
-                f"campaign {name!r} in {self._path!r} was started with method "
-                f"{info.method!r}, settings {stored_settings}; now method {method!r}, "
-                f"settings {settings_json}: use another name or the same settings")
-        return info
+            row = db.execute("SELECT method, settings_json FROM campaigns WHERE name = ?",
+                             (name,)).fetchone()
+            if row is not None:
+                stored_settings = _canonical_json(json.loads(row[1]))
+                if row[0] != method or stored_settings != settings_json:
+                    raise ValueError(
+                        f"campaign {name!r} in {self._path!r} was started with method "
+                        f"{row[0]!r}, settings {stored_settings}; now method {method!r}, "
+                        f"settings {settings_json}: use another name or the same settings")
+            else:
+                db.execute("INSERT INTO campaigns (name, method, settings_json, started_at, "
+                           "code_version, host, pid) VALUES (?, ?, ?, ?, ?, ?, ?)",
+                           (name, method, settings_json, _now(), code_version(),
+                            socket.gethostname(), os.getpid()))
+            if lease:
+                _lease.acquire(db, name, self._token, timeout_s=self._lease_timeout_s,
+                               path=self._path)
+        with self._lock:
+            self._write(action)
+            if lease:
+                self._leases.add(name)
+                self._lease_pid = os.getpid()
+                if self._heartbeat is None and self._path != ":memory:":
+                    self._heartbeat = _lease.Heartbeat(
+                        self._path, self._token, min(60.0, self._lease_timeout_s / 5.0))
+        return self.campaign(name)
+
+    def holds_lease(self, name: str) -> bool:
+        """Whether this store object holds the lease of campaign ``name``."""
+        return self._check_name(name) in self._leases
+
+    def lease_holder(self, name: str) -> dict | None:
+        """Who holds the lease of campaign ``name``: ``pid``, ``host``, ``since`` (ISO),
+        ``heartbeat`` (epoch s), or None."""
+        self._check_name(name)
+        with self._lock:
+            owner = self._retry(lambda: _lease.holder(self._connection(), name))
+        if owner is not None:
+            owner.pop("token")
+        return owner
+
+    def release_campaign(self, name: str) -> None:
+        """Release the lease of campaign ``name`` if this object holds it (idempotent)."""
+        self._check_name(name)
+        with self._lock:
+            if name not in self._leases:
+                return
+            self._write(lambda db: _lease.release(db, name, self._token))
+            self._leases.discard(name)
+            if not self._leases and self._heartbeat is not None:
+                self._heartbeat.stop()
+                self._heartbeat = None
 
     def campaign(self, name: str) -> CampaignInfo | None:
         """The campaign called ``name``, or None."""

@@ -7,12 +7,10 @@ ValueError`` keeps working.
 """
 from __future__ import annotations
 
+from frbenv.infra.errors import FrbError, StoreError  # noqa: F401  (defined in infra: it imports no layer)
+
 __all__ = ["FrbError", "InputError", "InputTypeError", "DesignError", "ConvergenceError", "SimulationError",
            "StoreError"]
-
-
-class FrbError(Exception):
-    """Base class of every user-data and domain error of frbenv."""
 
 
 class InputError(FrbError, ValueError):
@@ -48,6 +46,3 @@ class SimulationError(FrbError, ArithmeticError):
         self.t_s, self.speed_rpm, self.bearing = t_s, speed_rpm, bearing
         self.film, self.eccentricity = film, eccentricity
 
-
-class StoreError(FrbError, RuntimeError):
-    """An evaluation store cannot be used (not a store, corrupt, newer schema, read-only, locked)."""

@@ -1,7 +1,7 @@
 """Gymnasium environments (issue 6): registration, both checkers, vector envs, fidelities, caching.
 
 Rewards are checked against the analysis functions they must call (one physics path:
-frbenv.linear.evaluate_point, the run-up reward formula of frbenv.evaluation.problem) and against the
+frbenv.linear.evaluate_point, the run-up reward formula of frbenv.evaluation.objective) and against the
 physics of the baseline (linear screen: every design unstable at 220 krpm, min log dec ≈ −2 to −3).
 """
 import functools
@@ -16,7 +16,7 @@ import pytest
 import frbenv
 import frbenv.envs
 from frbenv.envs import ENV_IDS, make_env, register_envs
-from frbenv.evaluation.problem import design_space
+from frbenv.evaluation.spaces import design_space
 from frbenv.linear import evaluate_point
 
 DESIGN_ID, TUNING_ID = ENV_IDS
@@ -154,7 +154,7 @@ def test_worst_over_speeds_one_family_and_affine_normalisation():
 
 def test_friction_power_penalty_and_budget():
     """reward = δ − w (P/P_ref − 1) − k max(0, P/B − 1), P and P_ref from the linear screen; Couette
-    friction (VALIDATION.md §4, T ∝ 1/c) makes the tight-clearance corner the lossy one."""
+    friction (docs/validation.md §4, T ∝ 1/c) makes the tight-clearance corner the lossy one."""
     tight, loose = {"inner": 0.78, "outer": 0.84}, {"inner": 1.65, "outer": 1.40}
     p_nom = _nominal_linear({"inner": 1.0, "outer": 1.0}).power_loss_w
     pt, pl = _nominal_linear(tight), _nominal_linear(loose)
@@ -415,7 +415,7 @@ import sys, warnings
 warnings.simplefilter("error")                  # a second registration would warn "Overriding environment"
 import frbenv
 assert "frbenv.envs.registration" in sys.modules
-assert not {"frbenv.envs.design_env", "frbenv.envs.tuning_env", "frbenv.evaluation.problem", "frbenv.linear"} & set(sys.modules)
+assert not {"frbenv.envs.design_env", "frbenv.envs.tuning_env", "frbenv.evaluation.objective", "frbenv.linear"} & set(sys.modules)
 import gymnasium as gym
 assert {"frbenv/ClearanceDesign-v0", "frbenv/ClearanceTuning-v0"} <= set(gym.registry)
 import frbenv.envs
@@ -460,7 +460,7 @@ def test_warm_up_compiles_the_cached_kernels_once_per_process(monkeypatch):
     problem.warm_up("linear")
     kernels = _frbenv_kernels()
     compiled = {k: len(o.signatures) for k, o in kernels.items()}
-    assert compiled[("frbenv.films.ring", "_ring_kernel")] >= 1
+    assert compiled[("frbenv.films.short_ring", "_ring_kernel")] >= 1
     assert all(type(o._cache).__name__ == "FunctionCache" for o in kernels.values())    # cache=True
 
     def fail():
@@ -493,3 +493,24 @@ def test_the_rl_users_example_in_docs_runs_and_prints_what_the_doc_says(capsys):
     quoted = re.search(r"This prints `\{.*?\} (reward .*?)`", doc).group(1)
     assert quoted in printed and f"min log dec {lin.min_logdec:+.3f}" in quoted
     ns["env"].close()
+
+
+@pytest.mark.parametrize("env_id, options", [("frbenv/ClearanceDesign-v0", {"contxt": {}}),
+                                             ("frbenv/ClearanceDesign-v0", {"design": "centre"}),
+                                             ("frbenv/ClearanceTuning-v0", {"seed": 3})])
+def test_unknown_reset_options_are_refused(env_id, options):
+    """Issue 16: unknown ``reset(options=...)`` keys were silently ignored."""
+    import gymnasium as gym
+    env = gym.make(env_id, fidelity="linear")
+    with pytest.raises(ValueError, match=r"unknown key\(s\)"):
+        env.reset(seed=0, options=options)
+    env.reset(seed=0, options={"context": {}})          # the known key still works
+
+
+def test_complex_action_is_refused_not_truncated():
+    """Issue 16: a complex action was silently cast to its real part."""
+    import gymnasium as gym
+    env = gym.make("frbenv/ClearanceDesign-v0", fidelity="linear")
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match="complex"):
+        env.step(np.array([0.1 + 0.5j, 0.2]))

@@ -18,8 +18,9 @@ import pytest
 
 from frbenv.infra.campaign import run_campaign
 from frbenv.infra.parallel import TaskError
+from frbenv.infra.errors import StoreError
 from frbenv.infra.store import (EvaluationStore, Outcome, code_version, design_hash,
-                          evaluation_key)
+                                evaluation_key)
 
 DATA = Path(__file__).parent / "data"
 REPO = Path(__file__).resolve().parents[2]
@@ -192,11 +193,11 @@ def test_campaigns_share_one_file_and_list_in_completion_order(tmp_path):
 
 def test_rejects_files_that_are_not_stores(tmp_path):
     (tmp_path / "text.sqlite").write_text("not a database at all, just text\n" * 100)
-    with pytest.raises(ValueError, match="not a usable SQLite evaluation store"):
+    with pytest.raises(StoreError, match="is not an SQLite file"):
         EvaluationStore(tmp_path / "text.sqlite")
     with sqlite3.connect(tmp_path / "other.sqlite") as db:
         db.execute("CREATE TABLE t (x)")
-    with pytest.raises(ValueError, match="other tables"):
+    with pytest.raises(StoreError, match="other tables"):
         EvaluationStore(tmp_path / "other.sqlite")
     with pytest.raises(FileNotFoundError, match="does not exist"):
         EvaluationStore(tmp_path / "missing" / "e.sqlite")

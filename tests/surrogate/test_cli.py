@@ -45,7 +45,9 @@ def test_optimize_bo_finds_the_stable_region(tmp_path, capsys, problem):
     assert s["best"]["value"] == pytest.approx(direct, abs=1e-9)
     with EvaluationStore(db) as st:
         assert st.count(campaign="optimize-bo-s0") == 15
-        assert st.count(campaign="reference-grid-9-inner-outer-60000") == 81
+        grid = [c.name for c in st.campaigns() if c.name.startswith("reference-grid-9-inner-outer-60000-")]
+        assert len(grid) == 1 and problem.design.hash[:12] in grid[0]      # one grid, named by its design
+        assert st.count(campaign=grid[0]) == 81
         n_linear = st.count(fidelity="linear")   # BO and grid share some points (corners)
     assert 81 < n_linear <= 96
     for f in ("convergence.png", "map.png", "summary.json", "evaluations.csv"):

@@ -1,11 +1,12 @@
-"""Design space, operating context and objective of the frbenv environments (no Gymnasium here).
+"""Objective of the frbenv environments (no Gymnasium here); its spaces are in
+:mod:`frbenv.evaluation.spaces`.
 
 The environments in :mod:`frbenv.envs` are thin Gymnasium shells around :class:`Objective`, which
 maps a point of the design space and an operating context to a reward through the same analysis
 functions as the CLI (:func:`frbenv.linear.evaluate_point`, :func:`frbenv.nonlinear.runup.simulate`,
 :mod:`frbenv.signal.spectra`). Search loops that do not want Gymnasium can use it directly::
 
-    >>> from frbenv.evaluation.problem import Objective, design_space
+    >>> from frbenv.evaluation.objective import Objective, design_space
     >>> obj = Objective(load_design(), design_space(None))              # doctest: +SKIP
     >>> obj.evaluate({"inner": 1.2, "outer": 1.1},
     ...              {"inlet_temperature_c": 105.0, "speed_rpm": 220_000.0, "unbalance_scale": 1.0})
@@ -48,8 +49,6 @@ box's corners and centre; contact at any of them ends the episode.
 """
 from __future__ import annotations
 
-import collections
-import contextlib
 import copy
 import dataclasses
 import itertools
@@ -61,193 +60,17 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from frbenv.model.design import Design, FloatingRingBearing, load_design
-from frbenv.linear import SHAPES
-from frbenv.model.parameters import PARAMETERS, apply_parameters
+from frbenv.evaluation.runtime import _LRU, _blas_threads, warm_up
+from frbenv.evaluation.spaces import (CONTEXT_NAMES, FAMILIES, FIDELITIES, LOGDEC_CAP, Box, _finite, _range,
+                                      context_space, design_space, nominal_values, resolve_design)
+from frbenv.model.design import Design, FloatingRingBearing
+from frbenv.model.parameters import apply_parameters
 
-__all__ = ["CONTEXT_NAMES", "FIDELITIES", "FAMILIES", "LOGDEC_CAP", "Box", "NonlinearSettings",
-           "Objective", "context_space", "design_space", "nominal_values", "resolve_design", "warm_up"]
+__all__ = ["CONTEXT_NAMES", "ENV_METRICS_VERSION", "FIDELITIES", "FAMILIES", "LOGDEC_CAP", "Box",
+           "NonlinearSettings", "Objective", "context_space", "design_space", "nominal_values", "resolve_design",
+           "warm_up"]
 
-CONTEXT_NAMES = ("inlet_temperature_c", "speed_rpm", "unbalance_scale")
-CONTEXT_UNITS = {"inlet_temperature_c": "degC", "speed_rpm": "rpm", "unbalance_scale": "-"}
-FIDELITIES = ("linear", "nonlinear", "surrogate")
-FAMILIES = tuple(SHAPES)
-LOGDEC_CAP = 10.0          # a log dec above this (or +inf: no mode in the band) counts as this
-DEFAULT_DESIGN_SPACE = ("inner", "outer")
-DEFAULT_TEMPERATURE_RANGE_C = (90.0, 120.0)
-DEFAULT_SPEED_FRACTION = (0.8, 1.0)        # of the design's max_speed_rpm
-DEFAULT_UNBALANCE_RANGE = (0.25, 1.0)      # the paper screens with 1/4 of the limits
 ENV_METRICS_VERSION = "frbenv.envs/1"      # goes into store settings: layout of the stored metrics
-
-
-# --------------------------------------------------------------------------------------------
-# spaces
-# --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Box:
-    """Named axis-aligned box; ``to_unit`` maps it onto [−1, 1] per axis (0 where low == high)."""
-
-    names: tuple[str, ...]
-    low: tuple[float, ...]
-    high: tuple[float, ...]
-    units: tuple[str, ...] = ()
-
-    @property
-    def dim(self) -> int:
-        return len(self.names)
-
-    @property
-    def fixed(self) -> tuple[bool, ...]:
-        return tuple(lo == hi for lo, hi in zip(self.low, self.high))
-
-    def to_unit(self, values: Mapping[str, float]) -> np.ndarray:
-        """[−1, 1] coordinates of ``values`` (clipped into the box)."""
-        out = np.zeros(self.dim)
-        for i, (name, lo, hi) in enumerate(zip(self.names, self.low, self.high)):
-            if hi > lo:
-                out[i] = 2.0 * (float(values[name]) - lo) / (hi - lo) - 1.0
-        return np.clip(out, -1.0, 1.0)
-
-    def from_unit(self, u) -> dict[str, float]:
-        """Values at [−1, 1] coordinates ``u`` (clipped into [−1, 1] first)."""
-        u = np.clip(np.asarray(u, dtype=float), -1.0, 1.0)
-        return {name: float(lo + 0.5 * (ui + 1.0) * (hi - lo))
-                for name, lo, hi, ui in zip(self.names, self.low, self.high, u)}
-
-    def contains(self, name: str, value: float) -> bool:
-        i = self.names.index(name)
-        return self.low[i] <= value <= self.high[i]
-
-    def as_dict(self) -> dict:
-        return {n: [lo, hi] for n, lo, hi in zip(self.names, self.low, self.high)}
-
-
-def _finite(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return value
-
-
-def _range(name: str, spec) -> tuple[float, float]:
-    try:
-        lo, hi = spec
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a (low, high) pair, got {spec!r}") from None
-    lo, hi = _finite(f"{name} low", lo), _finite(f"{name} high", hi)
-    if not lo <= hi:
-        raise ValueError(f"{name}: low must be <= high, got ({lo!r}, {hi!r})")
-    return lo, hi
-
-
-def resolve_design(design) -> Design:
-    """A Design from None (the embedded baseline), a path, or a Design; it needs an FRB."""
-    if design is None:
-        design = load_design()
-    elif isinstance(design, (str, os.PathLike)):
-        design = load_design(design)
-    elif not isinstance(design, Design):
-        raise TypeError(f"design must be None, a path or a frbenv Design, got {type(design).__name__}")
-    if not design.floating_ring_bearings:
-        raise ValueError(f"design {design.name!r} has no floating ring bearing to design")
-    if design.oil is None:
-        raise ValueError(f"design {design.name!r} has no [oil] table")
-    return design
-
-
-def design_space(spec=None) -> Box:
-    """The design space from ``None`` (inner and outer clearance multipliers over the paper's
-    domain), a sequence of parameter names (their default ranges, frbenv.model.parameters) or a mapping
-    {name: (low, high) or None (default range)}."""
-    if spec is None:
-        spec = DEFAULT_DESIGN_SPACE
-    if isinstance(spec, str):
-        raise TypeError(f"design_space must be a sequence of parameter names or a mapping, got {spec!r}")
-    if not isinstance(spec, Mapping):
-        spec = {name: None for name in spec}
-    if not spec:
-        raise ValueError("design_space must name at least one design parameter")
-    names, low, high, units = [], [], [], []
-    for name, rng in spec.items():
-        if name not in PARAMETERS:
-            raise ValueError(f"design_space: unknown design parameter {name!r} (known: {', '.join(PARAMETERS)})")
-        lo, hi = PARAMETERS[name].default_range if rng is None else _range(f"design_space[{name!r}]", rng)
-        if not lo < hi:
-            raise ValueError(f"design_space[{name!r}]: low must be < high, got ({lo!r}, {hi!r})")
-        if PARAMETERS[name].unit == "-" and lo <= 0:
-            raise ValueError(f"design_space[{name!r}]: {name} is a positive ratio, low must be > 0, got {lo!r}")
-        names.append(name)
-        low.append(float(lo))
-        high.append(float(hi))
-        units.append(PARAMETERS[name].unit)
-    return Box(tuple(names), tuple(low), tuple(high), tuple(units))
-
-
-def nominal_context(design: Design) -> dict[str, float]:
-    """The design's own operating point: its oil inlet temperature, its top speed, unbalance 1."""
-    return {"inlet_temperature_c": float(design.oil.inlet_temperature_c),
-            "speed_rpm": float(design.max_speed_rpm), "unbalance_scale": 1.0}
-
-
-def context_space(spec, design: Design, space: Box) -> Box:
-    """The context box from ``None`` (defaults of the module), "nominal" (all fixed at
-    :func:`nominal_context`) or a mapping {name: (low, high) | value (fixed) | None (default)}.
-    The oil inlet temperature leaves the context when it is a design parameter."""
-    nominal = nominal_context(design)
-    default = {"inlet_temperature_c": DEFAULT_TEMPERATURE_RANGE_C,
-               "speed_rpm": tuple(f * design.max_speed_rpm for f in DEFAULT_SPEED_FRACTION),
-               "unbalance_scale": DEFAULT_UNBALANCE_RANGE}
-    if spec is None:
-        spec = {}
-    elif isinstance(spec, str):
-        if spec != "nominal":
-            raise ValueError(f"context must be None, 'nominal' or a mapping, got {spec!r}")
-        spec = {name: nominal[name] for name in CONTEXT_NAMES if name not in space.names}
-    elif not isinstance(spec, Mapping):
-        raise TypeError(f"context must be None, 'nominal' or a mapping, got {type(spec).__name__}")
-    for name in spec:
-        if name not in CONTEXT_NAMES:
-            raise ValueError(f"context: unknown name {name!r} (known: {', '.join(CONTEXT_NAMES)})")
-        if name in space.names:
-            raise ValueError(f"context: {name!r} is a design parameter of this environment; "
-                             f"remove it from the context or from the design space")
-    names, low, high, units = [], [], [], []
-    for name in CONTEXT_NAMES:
-        if name in space.names:
-            continue
-        rng = spec.get(name)
-        if rng is None:
-            lo, hi = default[name]
-        elif isinstance(rng, (int, float, np.integer, np.floating)) and not isinstance(rng, bool):
-            lo = hi = _finite(f"context[{name!r}]", rng)
-        else:
-            lo, hi = _range(f"context[{name!r}]", rng)
-        if name == "speed_rpm" and not lo > 0:
-            raise ValueError(f"context['speed_rpm'] must be > 0 rpm, got low {lo!r}")
-        if name == "unbalance_scale" and not lo >= 0:
-            raise ValueError(f"context['unbalance_scale'] must be >= 0, got low {lo!r}")
-        names.append(name)
-        low.append(float(lo))
-        high.append(float(hi))
-        units.append(CONTEXT_UNITS[name])
-    return Box(tuple(names), tuple(low), tuple(high), tuple(units))
-
-
-def nominal_values(design: Design, space: Box) -> dict[str, float]:
-    """The design's own values of the design parameters (multipliers 1, its ring radius ratio and
-    oil inlet temperature)."""
-    out = {}
-    for name in space.names:
-        if name == "ring_radius_ratio":
-            b = design.floating_ring_bearings[0]
-            out[name] = b.ring_outer_radius_m / b.journal_radius_m
-        elif name == "inlet_temperature_c":
-            out[name] = float(design.oil.inlet_temperature_c)
-        else:
-            out[name] = 1.0
-    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -316,67 +139,6 @@ class NonlinearSettings:
         return d
 
 
-# --------------------------------------------------------------------------------------------
-# process-level helpers: warm-up, BLAS threads
-# --------------------------------------------------------------------------------------------
-_WARM: set = set()
-_CONTROLLER = None
-
-
-def warm_up(fidelity: str = "linear") -> None:
-    """Compile or load (numba ``cache=True``) the kernels a fidelity needs, once per process."""
-    if fidelity not in FIDELITIES:
-        raise ValueError(f"fidelity must be one of {FIDELITIES}, got {fidelity!r}")
-    if "linear" not in _WARM:
-        from frbenv.linear import warm_up as linear_warm_up
-        linear_warm_up()
-        _WARM.add("linear")
-    if fidelity == "nonlinear" and "nonlinear" not in _WARM:
-        from frbenv.signal import spectra
-        from frbenv.nonlinear.runup import simulate
-        d = load_design()
-        simulate(d, d.max_speed_rpm, d.max_speed_rpm, 2e-3)
-        t = np.arange(512) / 1e4                  # the spectra's first call imports scipy.signal (~1-2 s)
-        spectra.waterfall(t, np.full(512, 6e4), np.exp(2j * np.pi * 1e3 * t))
-        _WARM.add("nonlinear")
-
-
-@contextlib.contextmanager
-def _blas_threads(n: int | None):
-    """At most ``n`` BLAS threads inside the block (None: leave them alone).
-
-    The linear systems are ~60×60: on a shared machine a second OpenBLAS thread makes one
-    evaluation several times slower, not faster (measured 2 ms vs 23 ms on 2 busy cores).
-    """
-    global _CONTROLLER
-    if n is None:
-        yield
-        return
-    if _CONTROLLER is None:
-        from threadpoolctl import ThreadpoolController
-        _CONTROLLER = ThreadpoolController()
-    with _CONTROLLER.limit(limits=n, user_api="blas"):
-        yield
-
-
-class _LRU:
-    def __init__(self, size: int):
-        self.size = size
-        self.data: "collections.OrderedDict" = collections.OrderedDict()
-
-    def get(self, key):
-        hit = self.data.get(key)
-        if hit is not None:
-            self.data.move_to_end(key)
-        return hit
-
-    def put(self, key, value):
-        if self.size <= 0:
-            return
-        self.data[key] = value
-        if len(self.data) > self.size:
-            self.data.popitem(last=False)
-
 
 def _point_dict(p) -> dict:
     """PointMetrics as plain data (lists, not tuples)."""
@@ -390,6 +152,7 @@ def _point_dict(p) -> dict:
 
 def _cap(v: float) -> float:
     return min(float(v), LOGDEC_CAP)
+
 
 
 # --------------------------------------------------------------------------------------------
@@ -414,7 +177,7 @@ class Objective:
                  cache_size: int = 4096, store=None, blas_threads: int | None = 1):
         self.design = resolve_design(design)
         if not isinstance(space, Box):
-            raise TypeError(f"space must be a Box (frbenv.evaluation.problem.design_space), got {type(space).__name__}")
+            raise TypeError(f"space must be a Box (frbenv.evaluation.spaces.design_space), got {type(space).__name__}")
         self.space = space
         if fidelity not in FIDELITIES:
             raise ValueError(f"fidelity must be one of {FIDELITIES}, got {fidelity!r}")
@@ -618,14 +381,17 @@ class Objective:
         return self._cached(self._runup_cache, key, compute, store_args)
 
     def _compute_runup(self, point: Design, start_rpm: float, stop_rpm: float, unbalance_scale: float) -> dict:
-        from frbenv.signal import spectra
-        from frbenv.nonlinear.runup import SimulationError, simulate
+        from frbenv.signal.envelope import displacement_envelope
+        from frbenv.signal.series import UM_TO_M
+        from frbenv.signal.waterfall import waterfall
+        from frbenv.nonlinear.runup import SimulationError, SolverSettings, simulate
         s = self.nonlinear
         out: dict[str, Any] = {"start_rpm": start_rpm, "stop_rpm": stop_rpm, "duration_s": s.duration_s,
                                "unbalance_scale": unbalance_scale, "contact": None, "diverged": None}
         try:
+            solver, model_options = SolverSettings.split(s.runup)    # solver keys -> SolverSettings
             r = simulate(point, start_rpm, stop_rpm, s.duration_s, unbalance_scale=unbalance_scale,
-                         **dict(s.runup))
+                         solver=solver, **model_options)
         except SimulationError as exc:
             out.update(value=None, diverged=str(exc), contact={
                 "t_s": exc.t_s, "speed_rpm": exc.speed_rpm, "bearing": exc.bearing, "film": exc.film,
@@ -639,9 +405,9 @@ class Objective:
         k = int(len(r.t_s) * s.settle_fraction)
         t, speed = r.t_s[k:], r.speed_rpm[k:]
         z = r.displacement(s.station, "x")[k:] + 1j * r.displacement(s.station, "y")[k:]
-        envelope = spectra.displacement_envelope(t, speed, z, n_bins=1, detrend=True)
-        amplitude_m = float(envelope.peak_to_peak_um[0]) * spectra.UM_TO_M
-        wf = spectra.waterfall(t, speed, z)
+        envelope = displacement_envelope(t, speed, z, n_bins=1, detrend=True)
+        amplitude_m = float(envelope.peak_to_peak_um[0]) * UM_TO_M
+        wf = waterfall(t, speed, z)
         e_sub = e_all = 0.0
         peak_f, peak_a = 0.0, -1.0
         for j in range(wf.n_segments):
@@ -656,7 +422,7 @@ class Objective:
                     peak_f, peak_a = float(wf.frequency_hz[i]), float(wf.amplitude_um[j, i])
         share = e_sub / e_all if e_all > 0 else 0.0
         out.update(amplitude_pp_m=amplitude_m, subsync_share=float(share),
-                   subsync_peak_frequency_hz=peak_f, subsync_peak_amplitude_m=max(peak_a, 0.0) * spectra.UM_TO_M,
+                   subsync_peak_frequency_hz=peak_f, subsync_peak_amplitude_m=max(peak_a, 0.0) * UM_TO_M,
                    value=-amplitude_m / self.amplitude_ref_m - s.subsync_weight * float(share))
         return out
 

@@ -1,0 +1,74 @@
+"""Process-level helpers of the objective: kernel warm-up, the BLAS thread limit, an LRU cache."""
+from __future__ import annotations
+
+import collections
+import contextlib
+
+import numpy as np
+
+from frbenv.evaluation.spaces import FIDELITIES
+from frbenv.model.design import load_design
+
+__all__ = ["warm_up"]
+
+# --------------------------------------------------------------------------------------------
+# process-level helpers: warm-up, BLAS threads
+# --------------------------------------------------------------------------------------------
+_WARM: set = set()
+_CONTROLLER = None
+
+
+def warm_up(fidelity: str = "linear") -> None:
+    """Compile or load (numba ``cache=True``) the kernels a fidelity needs, once per process."""
+    if fidelity not in FIDELITIES:
+        raise ValueError(f"fidelity must be one of {FIDELITIES}, got {fidelity!r}")
+    if "linear" not in _WARM:
+        from frbenv.linear import warm_up as linear_warm_up
+        linear_warm_up()
+        _WARM.add("linear")
+    if fidelity == "nonlinear" and "nonlinear" not in _WARM:
+        from frbenv.signal.waterfall import waterfall
+        from frbenv.nonlinear.runup import simulate
+        d = load_design()
+        simulate(d, d.max_speed_rpm, d.max_speed_rpm, 2e-3)
+        t = np.arange(512) / 1e4                  # the spectra's first call imports scipy.signal (~1-2 s)
+        waterfall(t, np.full(512, 6e4), np.exp(2j * np.pi * 1e3 * t))
+        _WARM.add("nonlinear")
+
+
+@contextlib.contextmanager
+def _blas_threads(n: int | None):
+    """At most ``n`` BLAS threads inside the block (None: leave them alone).
+
+    The linear systems are ~60×60: on a shared machine a second OpenBLAS thread makes one
+    evaluation several times slower, not faster (measured 2 ms vs 23 ms on 2 busy cores).
+    """
+    global _CONTROLLER
+    if n is None:
+        yield
+        return
+    if _CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+        _CONTROLLER = ThreadpoolController()
+    with _CONTROLLER.limit(limits=n, user_api="blas"):
+        yield
+
+
+class _LRU:
+    def __init__(self, size: int):
+        self.size = size
+        self.data: "collections.OrderedDict" = collections.OrderedDict()
+
+    def get(self, key):
+        hit = self.data.get(key)
+        if hit is not None:
+            self.data.move_to_end(key)
+        return hit
+
+    def put(self, key, value):
+        if self.size <= 0:
+            return
+        self.data[key] = value
+        if len(self.data) > self.size:
+            self.data.popitem(last=False)
+
