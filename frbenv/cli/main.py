@@ -204,13 +204,20 @@ def main(argv: list[str] | None = None) -> int:
     """Run ``frb`` with ``argv``; user-data and domain errors (:class:`~frbenv.model.errors.FrbError`,
     ``OSError`` and, until every check raises an FrbError, ``ValueError``) print
     ``frb CMD: error: ...`` and return 2; anything else is a bug and keeps its traceback."""
+    from frbenv.infra.parallel import TaskError
     from frbenv.model.errors import FrbError
     parser = build_parser()
     args = parser.parse_args(argv)
+    user_errors = (FrbError, OSError, ValueError)
     try:
         return int(args.func(args) or 0)
-    except (FrbError, OSError, ValueError) as exc:
+    except user_errors as exc:
         print(f"frb {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except TaskError as exc:          # a worker's user-data error is reported as such; a bug keeps its traceback
+        if not isinstance(exc.__cause__, user_errors):
+            raise
+        print(f"frb {args.command}: error: {exc.__cause__}", file=sys.stderr)
         return 2
 
 

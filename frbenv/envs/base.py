@@ -103,12 +103,15 @@ class ClearanceEnvBase(gym.Env):
                              f"{', '.join(repr(k) for k in allowed)}")
 
     def _check_action(self, action) -> tuple[np.ndarray, bool]:
-        if np.iscomplexobj(action):
-            raise TypeError(f"action must be real numbers, got a complex array {np.asarray(action).tolist()}")
+        if action is None or isinstance(action, (str, bytes, dict)):
+            raise TypeError(f"action must be an array of {self.action_space.shape[0]} numbers, got {action!r}")
         try:
-            a = np.asarray(action, dtype=float)
+            complex_action = np.iscomplexobj(action)
+            a = None if complex_action else np.asarray(action, dtype=float)
         except (TypeError, ValueError):
             raise TypeError(f"action must be an array of {self.action_space.shape[0]} numbers, got {action!r}") from None
+        if complex_action:
+            raise TypeError(f"action must be real numbers, got a complex array {np.asarray(action).tolist()}")
         if a.shape != self.action_space.shape:
             a = a.reshape(-1) if a.size == self.action_space.shape[0] else a
             if a.shape != self.action_space.shape:

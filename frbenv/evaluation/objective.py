@@ -205,6 +205,8 @@ class Objective:
             raise ValueError(f"power_budget must be > 0 W, got {power_budget!r}")
         self.power_budget = power_budget
         self.power_budget_penalty = _finite("power_budget_penalty", power_budget_penalty)
+        if self.power_budget_penalty < 0:       # a negative penalty would turn a violation into a bonus
+            raise ValueError(f"power_budget_penalty must be >= 0, got {power_budget_penalty!r}")
         self.tolerance = self._tolerance(tolerance)
         self.nonlinear = NonlinearSettings.from_any(nonlinear)
         if self.nonlinear.amplitude_ref_m is None:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from frbenv.model.checks import real
+from frbenv.model.checks import integer, real
 from frbenv.model.design import Design, FloatingRingBearing
 from frbenv.rotor import DOF_PER_NODE
 from frbenv.model.units import RAD_S_TO_HZ
@@ -309,6 +309,7 @@ class Campbell:
 def campbell(design: Design, speeds_rpm, *, n_modes: int = 12, max_frequency_hz: float = math.inf,
              progress: bool = False) -> Campbell:
     """Modes at each speed of ``speeds_rpm`` (the lowest ``n_modes`` by damped frequency)."""
+    integer(n_modes, "n_modes", low=1)
     speeds = np.asarray(speeds_rpm, dtype=float)
     if speeds.ndim != 1 or speeds.size < 2:
         raise ValueError("speeds_rpm must be a 1-D sequence of at least two speeds")
@@ -509,6 +510,10 @@ def logdec_map(design: Design, inner=None, outer=None, speed_rpm: float | None =
             raise ValueError(f"map axis {name!r} must be a non-empty 1-D array of finite values")
     if x_name == y_name:
         raise ValueError("the two map axes must differ")
+    from frbenv.model.parameters import apply_parameters
+    for name, arr in ((x_name, x), (y_name, y)):     # bad values fail here, not inside a worker
+        for v in (arr.min(), arr.max()):
+            apply_parameters(design, {name: float(v)})
     speed = design.max_speed_rpm if speed_rpm is None else real(speed_rpm, "speed_rpm", low=0.0, low_open=True)
     speed = float(speed)
     t0 = time.perf_counter()

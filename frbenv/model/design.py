@@ -526,6 +526,9 @@ def validate(design: Design) -> Design:
 
 def load_design(path: str | Path | None = None) -> Design:
     """Load a design file; ``None`` (or ``"baseline"``) gives the embedded baseline turbocharger."""
+    if path is not None and not isinstance(path, (str, Path)):
+        raise TypeError(f"load_design: path must be a file path (str or Path) or None, got "
+                        f"{type(path).__name__} {path!r}")
     if path is None or str(path) == BASELINE:
         text = resources.files("frbenv").joinpath("data/baseline.toml").read_text(encoding="utf-8")
         source = "frbenv/data/baseline.toml"

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from frbenv.model.errors import InputTypeError
 from frbenv.model.checks import real
 from frbenv.model.units import CELSIUS_TO_KELVIN
 
@@ -66,7 +67,11 @@ def _is_scalar(v) -> bool:
 
 
 def _as_temperature(temperature_c, name="temperature_c"):
-    t = np.asarray(temperature_c, dtype=float)
+    try:
+        t = np.asarray(temperature_c, dtype=float)
+    except (TypeError, ValueError):
+        raise InputTypeError(f"{name} must be a number or an array of numbers, got "
+                             f"{type(temperature_c).__name__} {temperature_c!r}") from None
     if not np.all(np.isfinite(t)):
         raise ValueError(f"{name} must be finite, got {temperature_c!r}")
     return t

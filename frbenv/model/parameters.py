@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
+from frbenv.model.checks import real
 from frbenv.model.design import Design, FloatingRingBearing
 
 
@@ -76,9 +77,7 @@ def apply_parameters(design: Design, values: Mapping[str, float]) -> Design:
     for name, value in values.items():
         if name not in PARAMETERS:
             raise ValueError(f"unknown design parameter {name!r} (known: {', '.join(PARAMETERS)})")
-        value = float(value)
-        if not math.isfinite(value):
-            raise ValueError(f"design parameter {name!r} must be finite, got {value!r}")
+        value = real(value, f"design parameter {name!r}")
         if PARAMETERS[name].unit == "-" and value <= 0:
             raise ValueError(f"design parameter {name!r} must be > 0, got {value!r}")
         design = PARAMETERS[name].apply(design, value)
