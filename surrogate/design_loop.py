@@ -147,108 +147,28 @@ def run_design_campaign(problem: LinearProblem, *, method="bo", budget=30, store
     """
     from sklearn.exceptions import ConvergenceWarning
 
-    from frbenv.infra.store import EvaluationStore, evaluation_key
+    from frbenv.infra.store import EvaluationStore
 
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
-    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
-        raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    if not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    _check_campaign_args(method, budget, workers, seed)
     campaign = campaign or f"optimize-{method}-s{seed}"
-    d = len(problem.names)
     t_start = time.perf_counter()
-    power_budget_w = None
     with warnings.catch_warnings(), EvaluationStore(store) as st:
         warnings.simplefilter("ignore", ConvergenceWarning)   # hyperparameters at bounds on tiny data sets
-        if method in ("constrained", "pareto") or power_budget != "nominal":
-            if power_budget == "nominal":
-                nominal = [1.0 if lo <= 1.0 <= hi else 0.5 * (lo + hi) for lo, hi in problem.bounds]
-                power_budget_w = float(st.evaluate(*problem.store_key(nominal), lambda: problem(nominal))
-                                       ["power_loss_w"])
-            else:
-                power_budget_w = float(power_budget)
-                if not (math.isfinite(power_budget_w) and power_budget_w > 0):
-                    raise ValueError(f"power_budget must be 'nominal' or a power > 0 W, got {power_budget!r}")
+        power_budget_w = _power_budget_w(st, problem, method, power_budget)
         settings = {"names": list(problem.names), "bounds": [list(b) for b in problem.bounds],
                     "speed_rpm": problem.speed_rpm, "design_hash": problem.design.hash, "seed": int(seed),
                     "tolerance": tolerance if method == "robust" else None,
                     "power_budget_w": power_budget_w if method == "constrained" else None,
                     "options": options or {}}
-        existing = st.count(campaign=campaign) if st.campaign(campaign) is not None else 0
-        if existing and not resume:
-            raise ValueError(f"campaign {campaign!r} already has {existing} evaluation(s) in {store}: "
-                             "pass --resume to continue it, or another --campaign")
-        st.start_campaign(campaign, method=method, settings=settings)
-        records = st.records(campaign=campaign)
-        history = []
-        for rec in records:
-            x = [rec.design[n] for n in problem.names]
-            told = _values(method, rec.metrics, power_budget_w)
-            history.append({"x": x, "y": told[0], "g": told[1]} if method == "constrained" else {"x": x, "y": told})
+        history = _open_campaign(st, store, campaign, method, settings, problem, resume, power_budget_w)
         opt = _make_optimizer(method, problem, int(seed), history, int(budget), tolerance, power_budget_w,
                               dict(options or {}))
-        n_resumed = len(records)
-        n = n_resumed
-        bar = None
-        if progress:
-            from tqdm.auto import tqdm
-            bar = tqdm(total=int(budget), initial=n, desc=f"{method} ({campaign})", unit="eval")
-        closers = []
-        if dask is not None:
-            from frbenv.infra.parallel import dask_client
-            client, closers = dask_client(dask, workers if workers > 1 else None)
-            pool = client.get_executor()
-            width = int(workers) if workers > 1 else max(1, len(client.scheduler_info().get("workers", {})))
-        else:
-            pool = ProcessPoolExecutor(max_workers=int(workers)) if workers > 1 else None
-            width = int(workers)
-        rounds = 0
-        try:
-            while n < budget and not opt.done and rounds < 4 * budget:
-                rounds += 1
-                q = min(width, int(budget) - n)
-                X = np.atleast_2d(opt.ask(q))
-                running = {}
-                for x in X:
-                    spec = problem.store_key(x)
-                    hit = st.get(evaluation_key(*spec))
-                    if hit is not None:           # computed before (any campaign): reuse it
-                        if st.add_to_campaign(campaign, hit.key):
-                            n += 1
-                            if bar is not None:
-                                bar.update(1)
-                        _tell(opt, method, x, hit.metrics, power_budget_w)
-                    elif pool is None:
-                        m, cost, _ = _timed(problem, x)
-                        st.put(*spec, m, cost_s=cost, campaign=campaign)
-                        n += 1
-                        if bar is not None:
-                            bar.update(1)
-                        _tell(opt, method, x, m, power_budget_w)
-                    else:
-                        running[pool.submit(_timed, problem, x)] = (x, spec)
-                while running:
-                    done, _ = wait(list(running), return_when=FIRST_COMPLETED)
-                    for f in done:
-                        x, spec = running.pop(f)
-                        m, cost, pid = f.result()
-                        st.put(*spec, m, cost_s=cost, campaign=campaign, pid=pid)
-                        n += 1
-                        if bar is not None:
-                            bar.update(1)
-                        _tell(opt, method, x, m, power_budget_w)
-        finally:
-            if pool is not None and dask is None:
-                pool.shutdown(wait=True, cancel_futures=True)
-            for c in reversed(closers):
-                c.close()
-            if bar is not None:
-                bar.close()
+        n_resumed = len(history)
+        _CampaignRun(st, problem, opt, method, campaign, power_budget_w).run(
+            int(budget), n_resumed, int(workers), dask, progress)
         records = st.records(campaign=campaign)
-        X = np.array([[r.design[nm] for nm in problem.names] for r in records], dtype=float).reshape(-1, d)
+        X = np.array([[r.design[nm] for nm in problem.names] for r in records],
+                     dtype=float).reshape(-1, len(problem.names))
         M = [r.metrics for r in records]
         summary = _summary(method, problem, opt, X, M, power_budget_w)
         summary.update(evaluations=len(records), resumed_from=n_resumed, campaign=campaign, store=str(store),
@@ -259,23 +179,140 @@ def run_design_campaign(problem: LinearProblem, *, method="bo", budget=30, store
         if method == "multifidelity":
             summary["multifidelity"] = _multifidelity(opt, problem, st, campaign, X, M, n_runups,
                                                       runup_duration_s, runup_unbalance, out)
-        if reference_points is None:
-            reference_points = 21 if d == 2 else 0
-        ref = None
-        if reference_points:
-            RX, rows = reference_grid(problem, int(reference_points), st, workers=workers if workers > 1 else None)
-            if method != "pareto":
-                bx, bv = _reference_best(method, RX, rows, power_budget_w)
-                summary["reference"] = {"grid_points_per_input": int(reference_points),
-                                        "best": {**problem.values(bx), "value": bv},
-                                        "location": _where(bx, problem.bounds)}
-                if method in ("bo", "random", "grid", "constrained", "multifidelity"):
-                    summary["regret"] = float(bv - summary["best"]["value"])
-            ref = (RX, rows)
+        ref = _reference(summary, st, problem, method, reference_points, workers, power_budget_w)
     summary["wall_s"] = time.perf_counter() - t_start
     if out is not None:
         _write_outputs(Path(out), method, problem, X, M, summary, ref, power_budget_w)
     return summary
+
+
+def _check_campaign_args(method, budget, workers, seed) -> None:
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 1:
+        raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+
+
+def _power_budget_w(st, problem, method, power_budget) -> float | None:
+    """The friction power limit, W: the nominal design's power (stored) or the given number; None
+    when no method uses one."""
+    if not (method in ("constrained", "pareto") or power_budget != "nominal"):
+        return None
+    if power_budget == "nominal":
+        nominal = [1.0 if lo <= 1.0 <= hi else 0.5 * (lo + hi) for lo, hi in problem.bounds]
+        return float(st.evaluate(*problem.store_key(nominal), lambda: problem(nominal))["power_loss_w"])
+    power_budget_w = float(power_budget)
+    if not (math.isfinite(power_budget_w) and power_budget_w > 0):
+        raise ValueError(f"power_budget must be 'nominal' or a power > 0 W, got {power_budget!r}")
+    return power_budget_w
+
+
+def _open_campaign(st, store, campaign, method, settings, problem, resume, power_budget_w) -> list[dict]:
+    """Start (or, with ``resume``, continue) the campaign; its stored evaluations as optimiser history."""
+    from frbenv.model.errors import InputError
+    info = st.campaign(campaign)
+    existing = st.count(campaign=campaign) if info is not None else 0
+    if existing and not resume:
+        raise ValueError(f"campaign {campaign!r} already has {existing} evaluation(s) in {store}: "
+                         "pass --resume to continue it, or another --campaign")
+    if resume and info is None:
+        names = [c.name for c in st.campaigns()]
+        raise InputError(f"--resume: there is no campaign {campaign!r} in {store} to resume (it holds "
+                         f"{', '.join(repr(n) for n in names) if names else 'no campaign'}); drop --resume to start it")
+    st.start_campaign(campaign, method=method, settings=settings)
+    history = []
+    for rec in st.records(campaign=campaign):
+        x = [rec.design[n] for n in problem.names]
+        told = _values(method, rec.metrics, power_budget_w)
+        history.append({"x": x, "y": told[0], "g": told[1]} if method == "constrained" else {"x": x, "y": told})
+    return history
+
+
+class _CampaignRun:
+    """The ask-evaluate-tell loop of one campaign: stored results are reused (from any campaign), new
+    ones computed in this process, in worker processes or on Dask, and each stored as it arrives."""
+
+    def __init__(self, st, problem, opt, method, campaign, power_budget_w):
+        self.st, self.problem, self.opt, self.method = st, problem, opt, method
+        self.campaign, self.power_budget_w = campaign, power_budget_w
+        self.n, self.bar = 0, None
+
+    def _told(self, x, metrics, counted: bool = True) -> None:
+        if counted:
+            self.n += 1
+            if self.bar is not None:
+                self.bar.update(1)
+        _tell(self.opt, self.method, x, metrics, self.power_budget_w)
+
+    def run(self, budget: int, n_done: int, workers: int, dask, progress: bool) -> None:
+        self.n = n_done
+        if progress:
+            from tqdm.auto import tqdm
+            self.bar = tqdm(total=budget, initial=n_done, desc=f"{self.method} ({self.campaign})", unit="eval")
+        closers = []
+        if dask is not None:
+            from frbenv.infra.parallel import dask_client
+            client, closers = dask_client(dask, workers if workers > 1 else None)
+            pool = client.get_executor()
+            width = workers if workers > 1 else max(1, len(client.scheduler_info().get("workers", {})))
+        else:
+            pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+            width = workers
+        rounds = 0
+        try:
+            while self.n < budget and not self.opt.done and rounds < 4 * budget:
+                rounds += 1
+                self._round(np.atleast_2d(self.opt.ask(min(width, budget - self.n))), pool)
+        finally:
+            if pool is not None and dask is None:
+                pool.shutdown(wait=True, cancel_futures=True)
+            for c in reversed(closers):
+                c.close()
+            if self.bar is not None:
+                self.bar.close()
+
+    def _round(self, X, pool) -> None:
+        from frbenv.infra.store import evaluation_key
+        st, problem, running = self.st, self.problem, {}
+        for x in X:
+            spec = problem.store_key(x)
+            hit = st.get(evaluation_key(*spec))
+            if hit is not None:           # computed before (any campaign): reuse it
+                self._told(x, hit.metrics, counted=st.add_to_campaign(self.campaign, hit.key))
+            elif pool is None:
+                m, cost, _ = _timed(problem, x)
+                st.put(*spec, m, cost_s=cost, campaign=self.campaign)
+                self._told(x, m)
+            else:
+                running[pool.submit(_timed, problem, x)] = (x, spec)
+        while running:
+            done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+            for f in done:
+                x, spec = running.pop(f)
+                m, cost, pid = f.result()
+                st.put(*spec, m, cost_s=cost, campaign=self.campaign, pid=pid)
+                self._told(x, m)
+
+
+def _reference(summary, st, problem, method, reference_points, workers, power_budget_w):
+    """The dense reference grid (stored) and the regret against its best point, into ``summary``."""
+    if reference_points is None:
+        reference_points = 21 if len(problem.names) == 2 else 0
+    if not reference_points:
+        return None
+    RX, rows = reference_grid(problem, int(reference_points), st, workers=workers if workers > 1 else None)
+    if method != "pareto":
+        bx, bv = _reference_best(method, RX, rows, power_budget_w)
+        summary["reference"] = {"grid_points_per_input": int(reference_points),
+                                "best": {**problem.values(bx), "value": bv},
+                                "location": _where(bx, problem.bounds)}
+        if method in ("bo", "random", "grid", "constrained", "multifidelity"):
+            summary["regret"] = float(bv - summary["best"]["value"])
+    return RX, rows
 
 
 def _tell(opt, method, x, metrics, power_budget_w):
