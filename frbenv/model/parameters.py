@@ -16,7 +16,6 @@ ratio and the oil inlet temperature are absolute.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Callable, Mapping
 

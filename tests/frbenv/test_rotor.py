@@ -171,7 +171,8 @@ def free_free_timoshenko_hz(n_modes, L, E, G, rho, A, I, kappa):
         a2 = E * I * rho * A * w**2 / kGA + rho * I * w**2
         a0 = rho * I * w**2 * rho * A * w**2 / kGA - rho * A * w**2
         s = np.roots([a4, a2, a0])
-        alpha = math.sqrt(max(s.real)); beta = math.sqrt(-min(s.real))
+        alpha = math.sqrt(max(s.real))
+        beta = math.sqrt(-min(s.real))
         cols = []
         for r in (alpha, -alpha, 1j * beta, -1j * beta):
             P = (kGA * r * r + rho * A * w * w) / (kGA * r)
