@@ -10,14 +10,19 @@ import contextlib
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
 
 from frbenv.model.checks import integer, real
 from frbenv.model.design import Design, FloatingRingBearing
 from frbenv.rotor import DOF_PER_NODE
 from frbenv.model.units import RAD_S_TO_HZ
+
+if TYPE_CHECKING:  # pragma: no cover
+    from frbenv.linear.system import LinearModel
 
 SHAPES = ("cylindrical", "conical", "bending", "ring")
 BENDING_RESIDUAL = 0.35   # rigid-line fit residual (fraction of shaft amplitude) above which a mode is 'bending'
@@ -306,7 +311,7 @@ class Campbell:
                                 f"{self.whirl[i, j]},{self.shape[i, j]}\n")
 
 
-def campbell(design: Design, speeds_rpm, *, n_modes: int = 12, max_frequency_hz: float = math.inf,
+def campbell(design: Design, speeds_rpm: ArrayLike, *, n_modes: int = 12, max_frequency_hz: float = math.inf,
              progress: bool = False) -> Campbell:
     """Modes at each speed of ``speeds_rpm`` (the lowest ``n_modes`` by damped frequency)."""
     integer(n_modes, "n_modes", low=1)
@@ -485,10 +490,11 @@ def warm_up() -> None:
     stability(d, 0.5 * d.max_speed_rpm)
 
 
-def logdec_map(design: Design, inner=None, outer=None, speed_rpm: float | None = None, *,
-               x_name: str = "inner", y_name: str = "outer", x=None, y=None, band_hz=None, model=None,
-               workers: int | None = None, dask=None, progress: bool = False, store=None,
-               campaign: str | None = None) -> LogDecMap:
+def logdec_map(design: Design, inner: ArrayLike | None = None, outer: ArrayLike | None = None,
+               speed_rpm: float | None = None, *, x_name: str = "inner", y_name: str = "outer",
+               x: ArrayLike | None = None, y: ArrayLike | None = None, band_hz: tuple[float, float] | None = None,
+               model: LinearModel | None = None, workers: int | None = None, dask: Any = None,
+               progress: bool = False, store: Any = None, campaign: str | None = None) -> LogDecMap:
     """Minimum log dec over a grid of two design parameters (default: inner × outer clearance
     multipliers) at ``speed_rpm`` (default: the design's top speed).
 

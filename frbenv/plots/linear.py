@@ -4,7 +4,15 @@ matplotlib is imported here only, with the non-interactive Agg backend unless on
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from frbenv.linear import Campbell, LogDecMap
 
 
 def _plt():
@@ -32,7 +40,8 @@ _SHAPE_COLOURS = {"cylindrical": "tab:blue", "conical": "tab:orange", "bending":
                   "ring": "tab:purple", "": "grey"}
 
 
-def campbell(result, *, ax=None, orders=(1.0,), title: str | None = None):
+def campbell(result: Campbell, *, ax: Axes | None = None, orders: tuple[float, ...] = (1.0,),
+             title: str | None = None) -> Figure:
     """Campbell diagram: damped frequencies vs speed, forward (filled) / backward (open), 1X line.
 
     Marker colour is the mode family; unstable points (log dec < 0) are outlined in red.
@@ -70,7 +79,7 @@ def campbell(result, *, ax=None, orders=(1.0,), title: str | None = None):
     return fig
 
 
-def logdec_vs_speed(result, *, ax=None, title: str | None = None):
+def logdec_vs_speed(result: Campbell, *, ax: Axes | None = None, title: str | None = None) -> Figure:
     """Log decrement of each mode vs speed, coloured by family."""
     fig, ax = _fig_ax(ax)
     s = result.speed_rpm / 1000.0
@@ -93,7 +102,7 @@ _AXIS_LABELS = {"inner": "inner clearance multiplier", "outer": "outer clearance
                 "ring_radius_ratio": "ring radius ratio R_o/R_i", "inlet_temperature_c": "oil inlet temperature (°C)"}
 
 
-def logdec_map(result, *, points=None, title: str | None = None):
+def logdec_map(result: LogDecMap, *, points: np.ndarray | None = None, title: str | None = None) -> Figure:
     """Paper Fig. 3 style: 3D surface (left) and filled contour (right) of min log dec.
 
     x is ``result.x_name`` (inner clearance by default), y ``result.y_name``; ``points`` (n, 2)
@@ -125,7 +134,7 @@ def logdec_map(result, *, points=None, title: str | None = None):
     return fig
 
 
-def family_maps(result, *, title: str | None = None):
+def family_maps(result: LogDecMap, *, title: str | None = None) -> Figure:
     """Min log dec of each mode family (one panel each) and the limiting family."""
     plt = _plt()
     fams = sorted(result.family_min_logdec)
