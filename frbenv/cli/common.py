@@ -88,3 +88,38 @@ def check_speed(speed_rpm: float | None, design: Design, *, force: bool, option:
         raise InputError(f"{option} {v:g} is above {limit:g} rpm (3 x the design's max_speed_rpm "
                          f"{design.max_speed_rpm:g}, at most {MAX_SPEED_RPM:g}); pass --force to run it anyway")
     return v
+
+
+#: Kernel modules (numba, cache=True) each kind of work compiles on first use.
+KERNELS = {
+    "linear": ("frbenv.films.short", "frbenv.films.short_ring"),
+    "runup": ("frbenv.films.short", "frbenv.films.short_ring", "frbenv.nonlinear.film_kernels",
+              "frbenv.nonlinear.rhs_kernels", "frbenv.nonlinear.stepper_kernels"),
+    "fdm": ("frbenv.films.fdm_kernels", "frbenv.films.fdm_solve_kernels", "frbenv.films.fdm_integral_kernels"),
+}
+#: Measured first-use compile time of each kind on this project's machines (2 cores), s.
+COMPILE_S = {"linear": 5, "runup": 25, "fdm": 40}
+
+
+def kernels_compiled(kind: str) -> bool:
+    """True when every kernel module of ``kind`` has a numba cache index newer than its source."""
+    import importlib.util
+    for name in KERNELS[kind]:
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            return False
+        src = Path(spec.origin)
+        index = list((src.parent / "__pycache__").glob(f"{src.stem}.*.nbi"))
+        if not index or max(p.stat().st_mtime for p in index) < src.stat().st_mtime:
+            return False
+    return True
+
+
+def compile_notice(*kinds: str, quiet: bool = False) -> None:
+    """Say on stderr when the numba kernels of ``kinds`` will compile (first use after an install)."""
+    import sys
+    cold = [k for k in kinds if not kernels_compiled(k)]
+    if cold and not quiet:
+        seconds = sum(COMPILE_S[k] for k in cold)
+        print(f"compiling numerical kernels, once per install, about {seconds} s "
+              "(`frb warmup` does it ahead) ...", file=sys.stderr, flush=True)

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 
 from frbenv.cli.common import (add_design_argument, add_film_model_arguments, add_force_argument, check_grid,
-                               check_speed, design_from_args, out_dir)
+                               check_speed, compile_notice, design_from_args, out_dir)
 
 
 def cmd_modal(args) -> int:
@@ -73,6 +73,7 @@ def cmd_map(args) -> int:
     check_grid(args.grid, force=args.force, workers=args.workers)
     speed_rpm = check_speed(args.speed_rpm, design, force=args.force)
     out = out_dir(args.out)                       # a bad --out fails before the work, not after
+    compile_notice("linear", *(("fdm",) if args.film_model == "fdm" else ()), quiet=args.quiet)
     x_range = args.x_range or PARAMETERS[args.x].default_range
     y_range = args.y_range or PARAMETERS[args.y].default_range
     x = np.linspace(*x_range, args.grid)
@@ -94,6 +95,33 @@ def cmd_map(args) -> int:
     print(f"{len(x)}x{len(y)} map at {result.speed_rpm:g} rpm in {result.wall_s:.1f} s -> {out}/")
     print(f"best: {args.x} = {b[args.x]:.3f}, {args.y} = {b[args.y]:.3f}: min log dec {b['value']:.4f} "
           f"({b['family']}, {b['frequency_hz']:.1f} Hz); stable fraction {summary['stable_fraction']:.2f}")
+    return 0
+
+
+def cmd_warmup(args) -> int:
+    """Compile (or load from numba's cache) every kernel a first map or run-up would compile."""
+    import time
+
+    from frbenv.cli.common import KERNELS, kernels_compiled
+    from frbenv.linear import warm_up
+    from frbenv.model.design import load_design
+    from frbenv.runup import simulate
+    design = load_design()
+    stages = [("linear", "linear screen: films and ring equilibria", warm_up),
+              ("runup", "run-up: film forces, right-hand side, IMEX stepper",
+               lambda: simulate(design, 60_000, 60_000, 0.002, unbalance_scale=0.0))]
+    if args.fdm:
+        stages.append(("fdm", "finite-difference films",
+                       lambda: simulate(design, 60_000, 60_000, 0.0005, unbalance_scale=0.0, film_model="fdm",
+                                        fdm_grid=(24, 6))))
+    total = time.perf_counter()
+    for kind, what, run in stages:
+        cached = kernels_compiled(kind)
+        t0 = time.perf_counter()
+        run()
+        print(f"{what}: {'loaded from cache' if cached else 'compiled'} in {time.perf_counter() - t0:.1f} s "
+              f"({len(KERNELS[kind])} modules)")
+    print(f"kernels ready in {time.perf_counter() - total:.1f} s")
     return 0
 
 
@@ -194,6 +222,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="top of the frequency axis (default 1.5 x the top rotation frequency)")
     p.add_argument("--log", action="store_true", help="logarithmic colour scale (60 dB)")
     p.set_defaults(func=cmd_waterfall)
+
+    p = sub.add_parser("warmup", help="compile the numerical kernels ahead of the first map or run-up",
+                       description="Compile (numba, cached on disk) the kernels of the linear screen and the run-up "
+                                   "once after an install, so the first real command starts at once. About 30 s on "
+                                   "2 cores; later runs load them from the cache in about a second.")
+    p.add_argument("--fdm", action="store_true", help="also the finite-difference film kernels (about 40 s more)")
+    p.set_defaults(func=cmd_warmup)
 
     _register_commands(sub)   # run-ups, then the entry points (heavy imports stay inside the commands)
     return parser
