@@ -179,8 +179,8 @@ def _fdm_before_after(duration_s: float) -> list[str]:
 
 def runup_section(duration_s: float, save: str | None) -> list[str]:
     """fdm vs short run-up of the baseline, Newton matrices, short path before/after."""
-    from frbenv.nonlinear.runup import FDM_JACOBIANS, simulate
-    from frbenv.signal.spectra import analyse
+    from frbenv.nonlinear.runup import FDM_JACOBIANS, SolverSettings, simulate
+    from frbenv.spectra import analyse
     d = load_design()
     simulate(d, 10_000, 10_000, 1e-3)
     simulate(d, 10_000, 10_000, 1e-3, film_model="fdm")          # numba load / compile
@@ -227,7 +227,8 @@ def runup_section(duration_s: float, save: str | None) -> list[str]:
               "|---|---:|---:|---:|---:|"]
     for jac in FDM_JACOBIANS:
         t = time.perf_counter()
-        r = simulate(d, 100_000, 121_000, 0.2, unbalance_scale=0.25, film_model="fdm", fdm_jacobian=jac)
+        r = simulate(d, 100_000, 121_000, 0.2, unbalance_scale=0.25, film_model="fdm",
+                     solver=SolverSettings(fdm_jacobian=jac))
         w = time.perf_counter() - t
         st = r.settings
         lines.append(f"| {jac}{' (default)' if jac == 'fd-step' else ''} | {w:.2f} | {st['steps']} | "

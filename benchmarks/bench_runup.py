@@ -36,7 +36,7 @@ from _common import record  # noqa: E402
 
 from frbenv.model.design import load_design  # noqa: E402
 from frbenv.linear.system import LinearModel, system_matrices  # noqa: E402
-from frbenv.nonlinear.runup import ARK548, simulate, solve_ivp_runup  # noqa: E402
+from frbenv.nonlinear.runup import ARK548, SolverSettings, simulate, solve_ivp_runup  # noqa: E402
 
 START, STOP, DURATION = 10_000.0, 220_000.0, 2.0
 
@@ -96,7 +96,7 @@ def main() -> None:
     solve_ivp_runup(d, 10_000, 10_000, 1e-4)
     t_warm = time.perf_counter() - t0
 
-    t_ref, ref = timed(lambda: simulate(d, START, STOP, DURATION, rtol=1e-10, atol=1e-14), 1)
+    t_ref, ref = timed(lambda: simulate(d, START, STOP, DURATION, solver=SolverSettings(rtol=1e-10, atol=1e-14)), 1)
 
     rows = []
     cases = [("frbenv ARK5(4)8L[2]SA (default: rtol 1e-6, atol 1e-10 m)", {}),
@@ -104,14 +104,15 @@ def main() -> None:
              ("frbenv ARK5(4)8L[2]SA, modal diagonal explicit", dict(implicit_modes=False)),
              ("frbenv ARK5(4)8L[2]SA, rtol 1e-8, atol 1e-12 m", dict(rtol=1e-8, atol=1e-12))]
     for label, kw in cases:
-        wall, r = timed(lambda: simulate(d, START, STOP, DURATION, **kw), 1 if quick else 3)
+        wall, r = timed(lambda: simulate(d, START, STOP, DURATION, solver=SolverSettings(**kw)), 1 if quick else 3)
         med, mx = env_error(r, ref)
         s = r.settings
         rows.append((label, wall, s["integration_wall_s"], s["steps"], s["rejected"], med, mx))
     t_default = rows[0][1]
     lsoda = []
     for rtol, atol in ((1e-6, 1e-10),) if quick else ((1e-6, 1e-10), (1e-7, 1e-11)):
-        wall, r = timed(lambda: solve_ivp_runup(d, START, STOP, DURATION, rtol=rtol, atol=atol), 1)
+        wall, r = timed(lambda: solve_ivp_runup(d, START, STOP, DURATION, solver=SolverSettings(rtol=rtol, atol=atol)),
+                        1)
         med, mx = env_error(r, ref)
         s = r.settings
         lsoda.append((f"SciPy LSODA, same RHS (rtol {rtol:g}, atol {atol:g} m)", wall,

@@ -1,6 +1,6 @@
 """Public path of the run-up (kept for users' scripts): see :mod:`frbenv.nonlinear.runup`."""
 from frbenv.nonlinear.runup import (ARK436, ARK548, FDM_JACOBIANS, Contact, FdmOptions, ModalBasis, RunUp,
-                                    SimulationError, modal_basis, simulate, solve_ivp_runup)
+                                    SimulationError, SolverSettings, modal_basis, simulate, solve_ivp_runup)
 
 __all__ = ["ARK436", "ARK548", "FDM_JACOBIANS", "Contact", "FdmOptions", "ModalBasis", "RunUp",
-           "SimulationError", "modal_basis", "simulate", "solve_ivp_runup"]
+           "SimulationError", "SolverSettings", "modal_basis", "simulate", "solve_ivp_runup"]

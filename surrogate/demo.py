@@ -249,7 +249,7 @@ def _stage_runups(demo: _Demo, lmap):
     from frbenv.evaluation.runups import run_runups
     from frbenv.nonlinear.runup import RunUp
     from frbenv.plots import runup as plots_runup
-    from frbenv.signal.spectra import displacement_envelope
+    from frbenv.spectra import displacement_envelope
     s, t0 = demo.settings, time.perf_counter()
     points = _pick_contrasting(lmap, s.n_points)
     demo.log(f"3/4 {len(points)} run-ups {s.start_rpm / 1000:g}→{demo.stop_rpm / 1000:g} krpm in {s.duration_s:g} s "

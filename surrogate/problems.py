@@ -133,7 +133,7 @@ class RunupProblem:
 
     def envelope(self, r, n_bins=1):
         """Orbit width vs speed over the last two thirds of run-up ``r`` (frbenv.signal.spectra.Envelope)."""
-        from frbenv.signal import spectra
+        from frbenv import spectra
 
         k = len(r.t_s) // 3
         z = r.displacement(self.station, "x")[k:] + 1j * r.displacement(self.station, "y")[k:]
@@ -145,7 +145,7 @@ class RunupProblem:
         return float(np.max(pp[1:-1] if pp.size > 2 else pp))
 
     def __call__(self, x) -> dict:
-        from frbenv.signal import spectra
+        from frbenv import spectra
         from frbenv.nonlinear.runup import SimulationError
 
         try:

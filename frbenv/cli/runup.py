@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 #: exit code of a run-up that stopped at a film contact (results written)
 EXIT_CONTACT = 3
@@ -104,7 +103,7 @@ def cmd_runup(args) -> int:
     import numpy as np
 
     from frbenv.cli.common import design_from_args, out_dir
-    from frbenv.nonlinear.runup import SimulationError, simulate
+    from frbenv.nonlinear.runup import SimulationError, SolverSettings, simulate
 
     t0 = time.perf_counter()
     base = design_from_args(args)
@@ -116,9 +115,10 @@ def cmd_runup(args) -> int:
     out = out_dir(args.out)
     try:
         r = simulate(design, args.start_rpm, stop, args.duration_s, unbalance_scale=args.unbalance_scale,
-                     rtol=args.rtol, atol=args.atol_m, contact_limit=args.contact_limit,
-                     samples_per_rev=args.samples_per_rev, progress=not args.quiet,
-                     film_model=args.film_model, fdm_grid=tuple(args.fdm_grid), fdm_cavitation=args.cavitation)
+                     contact_limit=args.contact_limit, film_model=args.film_model,
+                     fdm_grid=tuple(args.fdm_grid), fdm_cavitation=args.cavitation,
+                     solver=SolverSettings(rtol=args.rtol, atol=args.atol_m, samples_per_rev=args.samples_per_rev),
+                     progress=not args.quiet)
     except SimulationError as exc:    # message has time, speed, bearing and film -> exit code 2
         raise ValueError(str(exc)) from exc
     r.save(out / "runup.npz")

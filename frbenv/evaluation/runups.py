@@ -59,7 +59,7 @@ def runup_metrics(run, stop_rpm: float, *, station: str = "compressor_nose", top
 
     A run that touched (contact) has ``top_speed_pp_um = inf``: it never reached top speed intact.
     """
-    from frbenv.signal.spectra import displacement_envelope
+    from frbenv.signal.envelope import displacement_envelope
     env = displacement_envelope(run.t_s, run.speed_rpm, run.displacement(station, "x"), n_bins=60)
     top = env.speed_rpm >= top_band * stop_rpm
     amp = float(np.mean(env.peak_to_peak_um[top])) if run.contact is None and np.any(top) else math.inf
@@ -79,13 +79,13 @@ class RunUpTask:
     out_dir: str
 
     def __call__(self, item):
-        from frbenv.nonlinear.runup import simulate
+        from frbenv.nonlinear.runup import SolverSettings, simulate
         from frbenv.infra.store import Outcome
         name, inner, outer = item
         s = self.settings
         stop = float(s.stop_rpm or self.design.max_speed_rpm)
         run = simulate(self.design.with_clearances(inner=inner, outer=outer), s.start_rpm, stop, s.duration_s,
-                       unbalance_scale=s.unbalance_scale, rtol=s.rtol)
+                       unbalance_scale=s.unbalance_scale, solver=SolverSettings(rtol=s.rtol))
         path = Path(self.out_dir) / f"{name}.npz"
         path.parent.mkdir(parents=True, exist_ok=True)
         run.save(path)
@@ -102,7 +102,7 @@ def _warm_up() -> None:
 
 
 def run_runups(design: Design, points, settings: RunUpSettings = RunUpSettings(), *, out_dir, store,
-               names=None, campaign: str = "runups", workers: int | None = None, dask=None,
+               names=None, campaign: str | None = None, workers: int | None = None, dask=None,
                progress: bool = True) -> list[dict]:
     """Run-ups at clearance multiplier ``points`` [(inner, outer), ...], persisted and resumable.
 
@@ -119,6 +119,9 @@ def run_runups(design: Design, points, settings: RunUpSettings = RunUpSettings()
         Evaluation store; a point with the same design, clearances and settings is read back.
     names : sequence of str, optional
         File stems (default ``P1, P2, ...``).
+    campaign : str, optional
+        Campaign name in the store (default ``runups-<design hash>-<settings hash>``: one campaign
+        per design and run-up settings, never two designs under one name).
     workers, dask, progress
         As for :func:`frbenv.infra.parallel.run_tasks`.
 
@@ -129,6 +132,7 @@ def run_runups(design: Design, points, settings: RunUpSettings = RunUpSettings()
         run's NPZ has gone missing it is recomputed.
     """
     from frbenv.infra.campaign import run_campaign
+    from frbenv.infra.keys import design_hash
     from frbenv.infra.store import EvaluationStore, evaluation_key
 
     pts = [(float(a), float(b)) for a, b in points]
@@ -143,6 +147,8 @@ def run_runups(design: Design, points, settings: RunUpSettings = RunUpSettings()
     stop = float(settings.stop_rpm or design.max_speed_rpm)
     run_settings = {**dataclasses.asdict(settings), "stop_rpm": stop, "metrics_version": METRICS_VERSION}
     items = [(n, a, b) for n, (a, b) in zip(names, pts)]
+    if campaign is None:
+        campaign = f"runups-{design.hash[:12]}-{design_hash(run_settings)[:8]}"
 
     def key(item):
         n, a, b = item

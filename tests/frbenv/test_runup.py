@@ -1,6 +1,6 @@
 """Nonlinear run-up: integrator, model consistency with the linear analysis, contact, results.
 
-Sources: Kennedy & Carpenter (2003) ARK order conditions; VALIDATION.md §4 (ring torques), §6
+Sources: Kennedy & Carpenter (2003) ARK order conditions; docs/validation.md §4 (ring torques), §6
 (run-up loads); frbenv.linear.stability (the linearised FRB model at the same equilibrium).
 """
 import math
@@ -9,11 +9,15 @@ import numpy as np
 import pytest
 
 import frbenv
-import frbenv.nonlinear.kernels as rk
+import frbenv.nonlinear.film_kernels as fk
+import frbenv.nonlinear.rhs_kernels as rhk
+import frbenv.nonlinear.stepper_kernels as sk
 from frbenv.films.short import film_torques
 from frbenv.rotor import assemble
-from frbenv.nonlinear.runup import (ARK436, ARK548, RunUp, SimulationError, _pack, _profile, _speed_angle,
-                          modal_basis, simulate)
+from frbenv.model.errors import InputError, InputTypeError
+from frbenv.nonlinear.model import _pack, _profile, _speed_angle
+from frbenv.nonlinear.runup import (ARK436, ARK548, RunUp, SimulationError, SolverSettings, modal_basis,
+                                    simulate)
 from frbenv.model.units import RPM_TO_RAD_S
 
 DESIGN = frbenv.load_design()
@@ -86,7 +90,7 @@ def test_hermite5_reproduces_quintic():
     d1, d2 = p.deriv(1), p.deriv(2)
     t0, h = 0.4, 0.7
     for th in (0.0, 0.13, 0.5, 0.91, 1.0):
-        got = rk.hermite5(p(t0), d1(t0), d2(t0), p(t0 + h), d1(t0 + h), d2(t0 + h), h, th)
+        got = sk.hermite5(p(t0), d1(t0), d2(t0), p(t0 + h), d1(t0 + h), d2(t0 + h), h, th)
         assert got == pytest.approx(p(t0 + th * h), rel=1e-13, abs=1e-13)
 
 
@@ -96,7 +100,7 @@ def test_speed_profile_angle_exact():
     assert kind == "linear"
     w0, a = 10_000 * RPM_TO_RAD_S, 210_000 * RPM_TO_RAD_S / 2.0
     for t in (0.0, 0.37, 1.5, 2.0):
-        om, dom, phi = rk.speed_at(t, tp, wp, php)
+        om, dom, phi = rhk.speed_at(t, tp, wp, php)
         assert (om, dom, phi) == pytest.approx((w0 + a * t, a, w0 * t + 0.5 * a * t * t), rel=1e-13)
     # a table profile, inside and beyond its ends: kernel and vectorised result views agree
     tp, wp, php, kind = _profile(1.0, 1.0, 1.0, (np.array([-0.1, 0.2, 0.5, 1.0]),
@@ -104,7 +108,7 @@ def test_speed_profile_angle_exact():
     t = np.array([0.0, 0.1, 0.2, 0.33, 0.9, 1.0, 1.2])
     om, phi = _speed_angle(t, tp, wp, php)
     for k in range(len(t)):
-        ref = rk.speed_at(t[k], tp, wp, php)
+        ref = rhk.speed_at(t[k], tp, wp, php)
         assert (om[k], phi[k]) == pytest.approx((ref[0], ref[2]), rel=1e-12, abs=1e-9)
     assert phi[0] == pytest.approx(0.0, abs=1e-9)
 
@@ -116,8 +120,8 @@ def test_ring_torque_matches_film_torques():
     xj, yj, xr, yr = 9e-6, -12e-6, 4e-6, -20e-6
     vxj, vyj, vxr, vyr = 0.01, -0.02, 0.003, 0.001
     om, omr = 12_000.0, 3_000.0
-    fix, fiy, fox, foy = rk.film_pair(xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp)
-    got = rk.ring_torque(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp)
+    fix, fiy, fox, foy = fk.film_pair(xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp)
+    got = fk.ring_torque(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp)
     _, tb_i, _ = film_torques(xj - xr, yj - yr, vxj - vxr, vyj - vyr, om, omr, *bp[:4])
     tj_o, _, _ = film_torques(xr, yr, vxr, vyr, omr, 0.0, *bp[4:8])
     assert got == pytest.approx(tb_i + tj_o, rel=1e-12)
@@ -141,8 +145,8 @@ def test_rhs_unbalance_and_speed_change_terms():
         y[j:j + 2] = model.phib[k] @ y[:nm]
     dy = np.zeros(n)
     t = 0.043
-    rk.rhs(t, y, dy, *args, np.zeros(3 * n + nm))
-    om, dom, phi = rk.speed_at(t, tp, wp, php)
+    rhk.rhs(t, y, dy, *args, np.zeros(3 * n + nm))
+    om, dom, phi = rhk.speed_at(t, tp, wp, php)
     q = basis.phi @ y[:nm]
     f = np.zeros(rotor.n_dof)
     for u in DESIGN.unbalance:
@@ -187,7 +191,7 @@ def test_linear_nonlinear_consistency(speed_rpm, duration_s):
     j = st.least_stable
     lam = st.eigenvalues[j]
     ratios = [e.ring_speed_ratio for e in st.equilibria]
-    kw = dict(unbalance_scale=0.0, ring_speed=ratios, rtol=1e-10, atol=1e-15)
+    kw = dict(unbalance_scale=0.0, ring_speed=ratios, solver=SolverSettings(rtol=1e-10, atol=1e-15))
     ref = simulate(DESIGN, speed_rpm, speed_rpm, 1e-6, **kw)
     r = simulate(DESIGN, speed_rpm, speed_rpm, duration_s, perturbation=eigen_perturbation(st, j, 1e-3), **kw)
     X = channels(r, ref)
@@ -214,7 +218,7 @@ def test_unbalance_response_equals_linear():
         F[4 * u.node] += a
         F[4 * u.node + 1] += -1j * a
     Q = np.linalg.solve(-om**2 * M + 1j * om * C + K, F)
-    kw = dict(ring_speed=ratios, rtol=1e-9, atol=1e-14)
+    kw = dict(ring_speed=ratios, solver=SolverSettings(rtol=1e-9, atol=1e-14))
     ref = simulate(DESIGN, speed, speed, 1e-6, unbalance_scale=0.0, **kw)
     revs = 40
     r = simulate(DESIGN, speed, speed, revs * 2 * np.pi / om, unbalance_scale=scale, **kw)
@@ -235,7 +239,7 @@ def test_unbalance_response_equals_linear():
 def test_stable_rotor_without_unbalance_stays_at_equilibrium():
     """At 10 krpm (all modes damped) with no unbalance the start state is an equilibrium of the
     nonlinear model: nothing moves by more than 1e-6 clearance in 0.1 s."""
-    r = simulate(DESIGN, 10_000, 10_000, 0.1, unbalance_scale=0.0, rtol=1e-9, atol=1e-14)
+    r = simulate(DESIGN, 10_000, 10_000, 0.1, unbalance_scale=0.0, solver=SolverSettings(rtol=1e-9, atol=1e-14))
     drift = np.abs(r.journal_xy_m - r.journal_xy_m[0]).max()
     assert drift < 1e-12
     assert np.abs(r.ring_speed_ratio - r.ring_speed_ratio[0]).max() < 1e-9
@@ -261,7 +265,8 @@ def test_ring_speed_converges_to_torque_balance():
     from frbenv.linear import stability
     eqs = stability(DESIGN, 10_000).equilibria
     profile = (np.array([0.0, 0.005, 1.5]), np.array([8_000.0, 10_000.0, 10_000.0]))
-    r = simulate(DESIGN, 8_000, 10_000, 1.5, profile=profile, unbalance_scale=0.0, samples_per_rev=4)
+    r = simulate(DESIGN, 8_000, 10_000, 1.5, profile=profile, unbalance_scale=0.0,
+                 solver=SolverSettings(samples_per_rev=4))
     early = r.ring_speed_ratio[np.searchsorted(r.t_s, 0.006)]
     for i, eq in enumerate(eqs):
         assert abs(early[i] - eq.ring_speed_ratio) > 1e-3 * eq.ring_speed_ratio   # it did lag
@@ -273,9 +278,10 @@ def test_ring_speed_converges_to_torque_balance():
 def test_adaptive_agrees_with_fine_fixed_step():
     """Adaptive ARK5(4) (rtol 1e-8) and a fixed step of 0.2 µs (about 30× smaller than the
     adaptive steps) give the same unbalance response during a 120 → 130 krpm ramp, to 1e-5."""
-    kw = dict(unbalance_scale=1.0, samples_per_rev=30)
-    a = simulate(DESIGN, 120_000, 130_000, 0.004, rtol=1e-8, atol=1e-13, **kw)
-    f = simulate(DESIGN, 120_000, 130_000, 0.004, fixed_step_s=2e-7, **kw)
+    kw = dict(unbalance_scale=1.0)
+    a = simulate(DESIGN, 120_000, 130_000, 0.004, solver=SolverSettings(rtol=1e-8, atol=1e-13, samples_per_rev=30),
+                 **kw)
+    f = simulate(DESIGN, 120_000, 130_000, 0.004, solver=SolverSettings(fixed_step_s=2e-7, samples_per_rev=30), **kw)
     assert a.settings["steps"] * 10 < f.settings["steps"]
     xa, xf = a.station_xy_m, f.station_xy_m
     dev = xa - xa[0]
@@ -287,7 +293,7 @@ def test_reduced_model_agrees_with_full_model():
     25 → 30 krpm ramp (linearly stable): 18 free–free modes (cut-off 11 kHz) within 2 % of the
     response amplitude at every station (measured 1.3 %); with the static correction vectors of
     the bearing and unbalance nodes (30 modes) within 0.2 % (measured 0.07 %)."""
-    kw = dict(unbalance_scale=1.0, rtol=1e-8, atol=1e-13)
+    kw = dict(unbalance_scale=1.0, solver=SolverSettings(rtol=1e-8, atol=1e-13))
     full = simulate(DESIGN, 25_000, 30_000, 0.015, n_modes="all", **kw)
     red = simulate(DESIGN, 25_000, 30_000, 0.015, **kw)
     cor = simulate(DESIGN, 25_000, 30_000, 0.015, static_correction=True, **kw)
@@ -324,7 +330,7 @@ def test_contact_inside_a_step_is_caught():
     """A fixed step of 0.15 ms at 50 krpm is unstable for the explicit part: the films are driven
     beyond the limit between step ends. The dense output is checked inside every step, so the
     run stops at contact and no output sample shows a film beyond the limit."""
-    r = simulate(DESIGN, 50_000, 50_000, 0.02, fixed_step_s=1.5e-4, unbalance_scale=0.0,
+    r = simulate(DESIGN, 50_000, 50_000, 0.02, solver=SolverSettings(fixed_step_s=1.5e-4), unbalance_scale=0.0,
                  perturbation=1e-3, seed=1)
     assert r.contact is not None and r.contact.eccentricity == pytest.approx(0.98, abs=1e-6)
     assert r.eccentricity.max() <= 0.98 + 1e-9
@@ -339,7 +345,7 @@ def test_contact_inside_a_step_is_caught():
 def test_divergence_raises_clear_error(kwargs, what):
     """A run that cannot finish raises SimulationError carrying time, speed, bearing and film."""
     with pytest.raises(SimulationError, match=r"diverged at t = .* s, .* rpm: " + what) as exc:
-        simulate(DESIGN, 50_000, 60_000, 0.01, **kwargs)
+        simulate(DESIGN, 50_000, 60_000, 0.01, solver=SolverSettings(**kwargs))
     e = exc.value
     assert e.bearing in ("compressor_side", "turbine_side") and e.film in ("inner", "outer")
     assert e.bearing in str(e) and f"{e.film} film" in str(e)
@@ -361,7 +367,7 @@ def test_save_load_round_trip(tmp_path):
 
 
 def test_output_grid_and_shapes():
-    r = simulate(DESIGN, 30_000, 60_000, 0.01, samples_per_rev=32)
+    r = simulate(DESIGN, 30_000, 60_000, 0.01, solver=SolverSettings(samples_per_rev=32))
     n = len(r.t_s)
     assert r.sample_rate_hz == pytest.approx(32 * 60_000 / 60, rel=1e-9)
     assert np.allclose(np.diff(r.t_s), 1 / r.sample_rate_hz)
@@ -374,11 +380,11 @@ def test_output_grid_and_shapes():
 @pytest.mark.parametrize("kwargs, match", [
     (dict(duration_s=-1.0), "duration_s"),
     (dict(start_rpm=0.0), "start_rpm"),
-    (dict(rtol=float("nan")), "rtol"),
+    (dict(solver=dict(rtol=float("nan"))), "rtol"),
     (dict(contact_limit=1.0), "contact_limit"),
     (dict(ring_speed="fixed"), "ring_speed"),
     (dict(ring_speed=[0.2]), "ring_speed"),
-    (dict(method="rk4"), "method"),
+    (dict(solver=dict(method="rk4")), "method"),
     (dict(n_modes=7), "n_modes"),
     (dict(profile=(np.array([0.0, 0.5]), np.array([1e4, 2e4]))), "cover"),
     (dict(profile=lambda t: -1.0), "profile"),
@@ -387,6 +393,8 @@ def test_bad_input_is_rejected(kwargs, match):
     base = dict(start_rpm=10_000.0, stop_rpm=20_000.0, duration_s=1.0)
     base.update(kwargs)
     with pytest.raises((ValueError, TypeError), match=match):
+        if "solver" in base:
+            base["solver"] = SolverSettings(**base["solver"])
         simulate(DESIGN, base.pop("start_rpm"), base.pop("stop_rpm"), base.pop("duration_s"), **base)
     with pytest.raises(ValueError, match="station"):
         simulate(DESIGN, 1e4, 1e4, 1e-5).displacement("nowhere", "x")
@@ -420,7 +428,7 @@ def test_fdm_runup_stays_at_fdm_equilibrium():
     from frbenv.linear import stability
     from frbenv.linear.system import LinearModel
     st = stability(DESIGN, 20_000, model=LinearModel(film_model="fdm"))
-    r = simulate(DESIGN, 20_000, 20_000, 0.01, unbalance_scale=0.0, rtol=1e-9, atol=1e-14,
+    r = simulate(DESIGN, 20_000, 20_000, 0.01, unbalance_scale=0.0, solver=SolverSettings(rtol=1e-9, atol=1e-14),
                  film_model="fdm")
     assert r.settings["film_models"] == ["fdm", "fdm"] and r.settings["fdm_solves"] > 0
     for i, eq in enumerate(st.equilibria):
@@ -447,7 +455,7 @@ def test_fdm_linear_nonlinear_consistency():
     lam = st.eigenvalues[j]
     short = stability(DESIGN, 20_000, model=LinearModel(reduce=False)).eigenvalues
     kw = dict(unbalance_scale=0.0, ring_speed=[e.ring_speed_ratio for e in st.equilibria],
-              rtol=1e-10, atol=1e-15, film_model="fdm")
+              solver=SolverSettings(rtol=1e-10, atol=1e-15), film_model="fdm")
     ref = simulate(DESIGN, 20_000, 20_000, 1e-6, **kw)
     r = simulate(DESIGN, 20_000, 20_000, 0.02, perturbation=eigen_perturbation(st, j, 1e-3), **kw)
     X = channels(r, ref)
@@ -486,8 +494,9 @@ def test_fdm_and_short_runups_agree_on_the_baseline(unbalance_pair):
 def test_fdm_newton_matrices_agree():
     """The four Newton matrices of the fdm ring solve converge to the same run-up (40 → 42 krpm
     with unbalance, rtol 1e-8): station displacements within 1e-6 of the response amplitude."""
-    kw = dict(unbalance_scale=1.0, rtol=1e-8, atol=1e-13, film_model="fdm")
-    runs = {jac: simulate(DESIGN, 40_000, 42_000, 0.002, fdm_jacobian=jac, **kw)
+    kw = dict(unbalance_scale=1.0, film_model="fdm")
+    runs = {jac: simulate(DESIGN, 40_000, 42_000, 0.002, solver=SolverSettings(rtol=1e-8, atol=1e-13, fdm_jacobian=jac),
+                          **kw)
             for jac in ("fd-step", "fd-stage", "fd-reuse", "short")}
     ref = runs["fd-step"].station_xy_m
     amp = np.abs(ref - ref[0]).max()
@@ -555,10 +564,49 @@ def test_fdm_feed_runup_starts_at_the_fed_equilibrium(feed, where):
 
 @pytest.mark.parametrize("kwargs, match", [
     (dict(film_model="long"), "film_model"),
-    (dict(film_model="fdm", fdm_jacobian="exact"), "fdm_jacobian"),
+    (dict(film_model="fdm", solver=dict(fdm_jacobian="exact")), "fdm_jacobian"),
     (dict(film_model="fdm", fdm_cavitation="jfo"), "fdm_cavitation"),
     (dict(film_model="fdm", fdm_grid=(48, 5)), "n_z"),
 ])
 def test_fdm_bad_options_are_rejected(kwargs, match):
     with pytest.raises(ValueError, match=match):
+        if "solver" in kwargs:
+            kwargs = {**kwargs, "solver": SolverSettings(**kwargs["solver"])}
         simulate(DESIGN, 1e4, 1e4, 1e-5, **kwargs)
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    (dict(rtol=True), InputTypeError, r"rtol must be a number, got bool True"),
+    (dict(atol=float("nan")), InputError, r"atol must be finite, got nan"),
+    (dict(rtol=-1e-6), InputError, r"rtol must be > 0, got -1e-06"),
+    (dict(samples_per_rev=0), InputError, r"samples_per_rev must be > 0, got 0"),
+    (dict(fixed_step_s=-1e-7), InputError, r"fixed_step_s must be > 0"),
+    (dict(max_step_s=float("inf")), InputError, r"max_step_s must be finite"),
+    (dict(max_steps=1e6), InputTypeError, r"max_steps must be an integer, got float"),
+    (dict(max_steps=0), InputError, r"max_steps must be >= 1, got 0"),
+    (dict(max_steps=np.True_), InputTypeError, r"max_steps must be an integer"),
+    (dict(implicit_modes=1), InputTypeError, r"implicit_modes must be a bool"),
+    (dict(method="rk4"), InputError, r"method must be one of \['ark436', 'ark548'\], got 'rk4'"),
+    (dict(fdm_jacobian="exact"), InputError, r"fdm_jacobian must be one of .*, got 'exact'"),
+])
+def test_solver_settings_reject_bad_values(kwargs, error, match):
+    """SolverSettings checks every field on construction with frbenv.model.checks (bool refused, NaN,
+    negative and unknown names rejected) and says which field; the errors are ValueError/TypeError."""
+    with pytest.raises(error, match=match):
+        SolverSettings(**kwargs)
+    assert issubclass(error, (ValueError, TypeError))
+
+
+def test_solver_settings_defaults_and_numpy_scalars():
+    """The documented defaults; NumPy scalars are accepted and stored as Python numbers; frozen."""
+    s = SolverSettings()
+    assert (s.rtol, s.atol, s.samples_per_rev, s.method, s.implicit_modes, s.fixed_step_s, s.max_step_s,
+            s.max_steps, s.fdm_jacobian) == (1e-6, 1e-10, 30.0, "ark548", True, None, None, 20_000_000, "fd-step")
+    t = SolverSettings(rtol=np.float32(1e-5), samples_per_rev=np.int64(16), max_steps=np.int64(100),
+                       implicit_modes=np.bool_(False))
+    assert type(t.rtol) is float and t.samples_per_rev == 16.0 and type(t.max_steps) is int
+    assert t.implicit_modes is False
+    with pytest.raises(AttributeError):
+        t.rtol = 1e-3
+    solver, rest = SolverSettings.split({"rtol": 1e-5, "contact_limit": 0.95})
+    assert solver == SolverSettings(rtol=1e-5) and rest == {"contact_limit": 0.95}

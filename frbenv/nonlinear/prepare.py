@@ -1,0 +1,210 @@
+"""One run-up prepared and finished: validated arguments → packed model, equilibrium start state,
+tolerances per state component and output grid (:func:`_setup`); the kernels' output rows → a
+:class:`~frbenv.nonlinear.result.RunUp` (:func:`_finish`). Shared by :func:`frbenv.nonlinear.runup.simulate`
+and :func:`frbenv.nonlinear.lsoda.solve_ivp_runup`.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from frbenv.model.checks import real
+from frbenv.model.design import Design, LinearBearing
+from frbenv.model.errors import InputError, InputTypeError
+from frbenv.model.units import RAD_S_TO_RPM, RPM_TO_RAD_S
+from frbenv.nonlinear.modal_basis import modal_basis
+from frbenv.nonlinear.model import (FdmOptions, _equilibrium, _Model, _pack, _perturbation, _profile, _rows,
+                                    _speed_angle)
+from frbenv.nonlinear.result import FILMS, Contact, RunUp
+from frbenv.nonlinear.rhs_kernels import speed_at
+from frbenv.nonlinear.settings import SolverSettings
+from frbenv.nonlinear.stepper_kernels import project
+from frbenv.nonlinear.tableaux import METHODS, Tableau
+from frbenv.rotor import assemble
+
+
+@dataclass
+class _Run:
+    """Everything a solver needs for one run (built by _setup)."""
+
+    design: Design
+    model: _Model
+    tab: Tableau
+    tp: np.ndarray
+    wp: np.ndarray
+    php: np.ndarray
+    kind: str
+    y0: np.ndarray
+    y_eq: np.ndarray
+    atol_v: np.ndarray
+    t_out: np.ndarray
+    out: np.ndarray
+    dt_out: float
+    w_top: float
+    w_start: float
+    duration_s: float
+    solver: SolverSettings
+    contact_limit: float
+    settings: dict
+
+
+def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalance_scale,
+           contact_limit, ring_speed, n_modes, cutoff_hz, static_correction, perturbation, seed,
+           gravity_m_s2, film_model, fdm_grid, fdm_cavitation) -> _Run:
+    """Validate the arguments, build the model, its equilibrium, tolerances and output grid."""
+    if not isinstance(design, Design):
+        raise InputTypeError(f"design must be a frbenv Design, got {type(design).__name__}")
+    if not isinstance(solver, SolverSettings):
+        raise InputTypeError(f"solver must be a SolverSettings, got {type(solver).__name__}")
+    start_rpm = real(start_rpm, "start_rpm", low=0.0, low_open=True)
+    stop_rpm = real(stop_rpm, "stop_rpm", low=0.0, low_open=True)
+    duration_s = real(duration_s, "duration_s", low=0.0, low_open=True)
+    unbalance_scale = real(unbalance_scale, "unbalance_scale", low=0.0)
+    gravity_m_s2 = real(gravity_m_s2, "gravity_m_s2", low=0.0)
+    contact_limit = real(contact_limit, "contact_limit", low=0.0, low_open=True)
+    rtol, atol, samples_per_rev = solver.rtol, solver.atol, solver.samples_per_rev
+    from frbenv.films.short import EPS_MAX
+    if not contact_limit <= EPS_MAX:
+        raise InputError(f"contact_limit must be in (0, {EPS_MAX}] (the film kernels clamp there), "
+                         f"got {contact_limit!r}")
+    tab = METHODS[solver.method]
+    n_frb = len(design.floating_ring_bearings)
+    if film_model not in (None, "short", "fdm"):
+        raise InputError(f"film_model must be None, 'short' or 'fdm', got {film_model!r}")
+    film_models = tuple(film_model or getattr(b, "film_model", "short")
+                        for b in design.floating_ring_bearings)
+    for b, kind in zip(design.floating_ring_bearings, film_models):
+        if kind not in ("short", "fdm"):
+            raise InputError(f"bearing {b.name!r}: film_model must be 'short' or 'fdm', got {kind!r}")
+    fdm_opts = None
+    if "fdm" in film_models:
+        from frbenv.films.fdm import CAVITATION_MODELS
+        if fdm_cavitation not in CAVITATION_MODELS:
+            raise InputError(f"fdm_cavitation must be one of {sorted(CAVITATION_MODELS)}, "
+                             f"got {fdm_cavitation!r}")
+        fdm_opts = FdmOptions(grid=tuple(int(v) for v in fdm_grid), cavitation=fdm_cavitation,
+                              jacobian=solver.fdm_jacobian)
+    if isinstance(ring_speed, str):
+        if ring_speed != "torque":
+            raise InputError(f"ring_speed must be 'torque', a ratio in (0, 1] or one ratio per "
+                             f"floating ring bearing, got {ring_speed!r}")
+        ring_ratio = None
+    else:
+        values = list(ring_speed) if np.ndim(ring_speed) else [ring_speed] * n_frb
+        if len(values) != n_frb:
+            raise InputError(f"ring_speed: {len(values)} ratios given for {n_frb} floating ring bearings")
+        ring_ratio = tuple(real(v, "ring_speed", low=0.0, low_open=True) for v in values)
+        if not all(v <= 1.0 for v in ring_ratio):
+            raise InputError(f"ring_speed ratios must be in (0, 1], got {ring_speed!r}")
+    if not design.floating_ring_bearings and not any(isinstance(b, LinearBearing) for b in design.bearings):
+        raise InputError(f"design {design.name!r} has no bearings to carry the rotor")
+    if design.floating_ring_bearings and design.oil is None:
+        raise InputError(f"design {design.name!r}: floating ring bearings need an [oil] table")
+
+    tp, wp, php, kind = _profile(start_rpm, stop_rpm, duration_s, profile)
+    w_top = float(wp.max())
+    w_start = float(speed_at(0.0, tp, wp, php)[0])
+
+    rotor = assemble(design)
+    if n_modes is None and cutoff_hz is None:
+        cutoff_hz = 3.0 * max(design.max_speed_rpm * RPM_TO_RAD_S, w_top) / (2 * math.pi)
+    corr = ()
+    if static_correction:
+        corr = [b.node for b in design.bearings] + [u.node for u in design.unbalance]
+    basis = modal_basis(rotor, n_modes=n_modes, cutoff_hz=cutoff_hz, correction_nodes=corr)
+    model = _pack(design, basis, rotor, unbalance_scale=unbalance_scale, ring_ratio=ring_ratio,
+                  implicit_modes=solver.implicit_modes, gravity_m_s2=gravity_m_s2,
+                  film_models=film_models, fdm_options=fdm_opts)
+    nm, nr, n = model.nm, model.nr, model.n_state
+    y, _ = _equilibrium(model, design, w_start * RAD_S_TO_RPM, ring_ratio, film_models, fdm_opts)
+    y_eq = y.copy()
+    if perturbation is not None:
+        y = y + _perturbation(model, perturbation, seed)
+
+    # tolerances per component
+    trans = np.r_[0:rotor.n_dof:4, 1:rotor.n_dof:4]
+    phimax = np.abs(basis.phi[trans]).max(axis=0)
+    atol_v = np.empty(n)
+    atol_v[:nm] = atol / phimax
+    atol_v[nm:2 * nm] = atol * w_top / phimax
+    ci_min = min([b.inner_clearance_m for b in model.frbs] or [1.0])
+    for k in range(nr):
+        j = 2 * nm + 4 * k
+        atol_v[j:j + 2] = atol
+        atol_v[j + 2:j + 4] = atol * w_top
+        atol_v[2 * nm + 4 * nr + k] = atol * w_top / ci_min
+
+    # output grid
+    dt_out = 2 * math.pi / (samples_per_rev * w_top)
+    n_out = int(math.floor(duration_s / dt_out + 1e-9)) + 1
+    t_out = np.minimum(np.arange(n_out) * dt_out, duration_s)
+    nrow = nm + 3 * nr
+    out = np.zeros((n_out, nrow))
+    out[0, :nm] = y[:nm]
+    for k in range(nr):
+        out[0, nm + 2 * k:nm + 2 * k + 2] = y[2 * nm + 4 * k:2 * nm + 4 * k + 2]
+        out[0, nm + 2 * nr + k] = y[2 * nm + 4 * nr + k]
+
+    settings = {"design": design.name, "design_hash": design.hash, "start_rpm": start_rpm,
+                "stop_rpm": stop_rpm, "duration_s": duration_s, "profile": kind,
+                "unbalance_scale": unbalance_scale, "rtol": rtol, "atol_m": atol,
+                "samples_per_rev": samples_per_rev, "sample_rate_hz": 1.0 / dt_out,
+                "contact_limit": contact_limit,
+                "ring_speed": "torque" if ring_ratio is None else list(ring_ratio),
+                "n_modes": nm, "cutoff_hz": cutoff_hz, "static_correction": bool(static_correction),
+                "max_mode_hz": float(basis.frequency_hz.max()),
+                "method": tab.name, "implicit_modes": solver.implicit_modes,
+                "fixed_step_s": solver.fixed_step_s,
+                "perturbation": None if perturbation is None else
+                ("random %g" % perturbation if np.isscalar(perturbation) else "given"),
+                "seed": seed, "gravity_m_s2": gravity_m_s2,
+                "start_ring_speed_ratio": [float(y_eq[2 * nm + 4 * nr + k] / w_start) for k in range(nr)],
+                "film_models": list(film_models)}
+    if fdm_opts is not None:
+        settings.update(fdm_grid=list(fdm_opts.grid), fdm_cavitation=fdm_opts.cavitation,
+                        fdm_jacobian=fdm_opts.jacobian)
+    return _Run(design=design, model=model, tab=tab, tp=tp, wp=wp, php=php, kind=kind, y0=y,
+                y_eq=y_eq, atol_v=atol_v, t_out=t_out, out=out, dt_out=dt_out, w_top=w_top,
+                w_start=w_start, duration_s=duration_s, solver=solver, contact_limit=contact_limit,
+                settings=settings)
+
+
+def _finish(S: _Run, out: np.ndarray, peak: np.ndarray, contact: Contact | None, stats: dict,
+            t_wall: float) -> RunUp:
+    """RunUp from the interpolated rows [η, ring x, y, ring spin] at S.t_out[:len(out)]."""
+    model, design, basis = S.model, S.design, S.model.basis
+    nm, nr = model.nm, model.nr
+    names = tuple(b.name for b in model.frbs)
+    if contact is not None:
+        i = names.index(contact.bearing)
+        f = FILMS.index(contact.film)
+        peak[i, f] = max(peak[i, f], contact.eccentricity)
+    m = len(out)
+    t_s = S.t_out[:m]
+    out = np.ascontiguousarray(out)
+    omega, angle = _speed_angle(t_s, S.tp, S.wp, S.php)
+    stations = tuple(design.stations.items())
+    st_rows = np.array([_rows(basis.phi, node) for _, node in stations]).reshape(-1, nm)
+    station_xy = np.empty((m, 2 * len(stations)))
+    project(out, np.ascontiguousarray(st_rows), nm, station_xy)
+    station_xy = station_xy.reshape(m, len(stations), 2)
+    jr = np.array([_rows(basis.phi, b.node) for b in model.frbs]).reshape(-1, nm)
+    journal = np.empty((m, 2 * nr))
+    project(out, np.ascontiguousarray(jr), nm, journal)
+    journal = journal.reshape(m, nr, 2)
+    ring = out[:, nm:nm + 2 * nr].reshape(m, nr, 2)
+    ratio = out[:, nm + 2 * nr:] / omega[:, None]
+    ci = np.array([b.inner_clearance_m for b in model.frbs])
+    co = np.array([b.outer_clearance_m for b in model.frbs])
+    ecc = np.stack([np.linalg.norm(journal - ring, axis=2) / ci,
+                    np.linalg.norm(ring, axis=2) / co], axis=2) if nr else np.zeros((m, 0, 2))
+    settings = dict(S.settings)
+    settings.update(stats)
+    return RunUp(t_s=t_s, speed_rpm=omega * RAD_S_TO_RPM,
+                 station_names=tuple(k for k, _ in stations), station_nodes=tuple(v for _, v in stations),
+                 station_xy_m=station_xy, bearing_names=names, journal_xy_m=journal, ring_xy_m=ring,
+                 ring_speed_ratio=ratio, eccentricity=ecc, contact=contact, settings=settings,
+                 wall_s=time.perf_counter() - t_wall, angle_rad=angle, peak_eccentricity=peak)

@@ -1,0 +1,114 @@
+"""How a run-up is integrated: :class:`SolverSettings` (tolerances, tableau, step limits, output rate).
+
+The model of the run-up (design, speeds, films, loads) is given to
+:func:`frbenv.nonlinear.runup.simulate` as keywords; everything that only changes how accurately
+and how fast that model is integrated is in this one frozen object (docs/runup.md).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, Mapping
+
+from frbenv.model.checks import integer, real
+from frbenv.model.errors import InputError, InputTypeError
+from frbenv.nonlinear.model import FDM_JACOBIANS
+from frbenv.nonlinear.tableaux import METHODS
+
+__all__ = ["SolverSettings", "DEFAULT_SOLVER"]
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Settings of the run-up integrator (IMEX Runge–Kutta with error control, docs/runup.md).
+
+    Parameters
+    ----------
+    rtol : float
+        Relative tolerance of the error control (> 0). Default 1e-6.
+    atol : float
+        Absolute tolerance in metres of physical displacement (> 0); velocities: atol × top speed
+        in rad/s; ring speeds: atol × top speed / inner clearance. Default 1e-10 m.
+    samples_per_rev : float
+        Output samples per revolution at the top speed of the run (> 0; the output rate is
+        fixed). Default 30.
+    method : {"ark548", "ark436"}
+        IMEX tableau: ARK5(4)8L[2]SA (default) or ARK4(3)6L[2]SA (Kennedy & Carpenter 2003).
+    implicit_modes : bool
+        Treat the diagonal modal terms implicitly (default True) or explicitly.
+    fixed_step_s : float or None
+        Fixed step size, s (> 0; no error control), for convergence tests. Default None (adaptive).
+    max_step_s : float or None
+        Upper bound of the step size, s (> 0). Default None: 1/8 of the revolution at the start
+        speed.
+    max_steps : int
+        Safety limit on accepted + rejected steps (≥ 1). Default 20 000 000.
+    fdm_jacobian : {"fd-step", "fd-stage", "fd-reuse", "short"}
+        Newton matrix of the implicit ring solve with fdm films: "fd-step" (default: forward
+        differences of the FDM force at the first implicit stage of every step, reused by its
+        later stages), "fd-stage" (at every stage), "fd-reuse" (kept over steps until the Newton
+        contracts worse than 0.1 per iteration) or "short" (the short-bearing closed-form Jacobian
+        at every iterate, a quasi-Newton). All converge; film solves and wall time of each in
+        docs/film-models.md. Used only by bearings with fdm films.
+
+    Raises
+    ------
+    frbenv.model.errors.InputTypeError, frbenv.model.errors.InputError
+        A value of the wrong type (a bool where a number belongs, ...) or out of range (NaN,
+        ≤ 0, an unknown method); the message names the field.
+    """
+
+    rtol: float = 1e-6
+    atol: float = 1e-10
+    samples_per_rev: float = 30.0
+    method: str = "ark548"
+    implicit_modes: bool = True
+    fixed_step_s: float | None = None
+    max_step_s: float | None = None
+    max_steps: int = 20_000_000
+    fdm_jacobian: str = "fd-step"
+
+    def __post_init__(self):
+        def put(name, value):
+            object.__setattr__(self, name, value)
+
+        for name in ("rtol", "atol", "samples_per_rev"):
+            put(name, real(getattr(self, name), name, low=0.0, low_open=True))
+        for name in ("fixed_step_s", "max_step_s"):
+            if getattr(self, name) is not None:
+                put(name, real(getattr(self, name), name, low=0.0, low_open=True))
+        put("max_steps", integer(self.max_steps, "max_steps", low=1))
+        if type(self.implicit_modes).__name__ not in ("bool", "bool_"):
+            raise InputTypeError(f"implicit_modes must be a bool, got {type(self.implicit_modes).__name__} "
+                                 f"{self.implicit_modes!r}")
+        put("implicit_modes", bool(self.implicit_modes))
+        if not isinstance(self.method, str) or self.method not in METHODS:
+            raise InputError(f"method must be one of {sorted(METHODS)}, got {self.method!r}")
+        if not isinstance(self.fdm_jacobian, str) or self.fdm_jacobian not in FDM_JACOBIANS:
+            raise InputError(f"fdm_jacobian must be one of {sorted(FDM_JACOBIANS)}, "
+                             f"got {self.fdm_jacobian!r}")
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """The field names."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def split(cls, options: Mapping[str, Any]) -> tuple["SolverSettings", dict]:
+        """(SolverSettings of the solver keys of ``options``, the other keys): for keyword mappings
+        written before the solver settings had their own object (e.g. the ``runup`` mapping of
+        frbenv.evaluation's NonlinearSettings, ``{"rtol": 1e-5, "contact_limit": 0.95}``)."""
+        rest = dict(options)
+        solver = rest.pop("solver", None)
+        own = {k: rest.pop(k) for k in cls.names() if k in rest}
+        if solver is not None:
+            if not isinstance(solver, SolverSettings):
+                raise InputTypeError(f"solver must be a SolverSettings, got {type(solver).__name__}")
+            if own:
+                raise InputError(f"give the solver settings either as solver= or as keys, not both "
+                                 f"(got solver= and {sorted(own)})")
+            return solver, rest
+        return cls(**own), rest
+
+
+#: the defaults (frozen: safe as a default argument)
+DEFAULT_SOLVER = SolverSettings()
