@@ -128,8 +128,12 @@ class RunupProblem:
         from frbenv.nonlinear.runup import simulate
 
         point = apply_parameters(self.design, self.values(x))
-        return simulate(point, (1 - self.band) * self.top_rpm, self.top_rpm, self.duration_s,
-                        unbalance_scale=self.unbalance_scale)
+        r = simulate(point, (1 - self.band) * self.top_rpm, self.top_rpm, self.duration_s,
+                     unbalance_scale=self.unbalance_scale)
+        failure = r.failure()            # simulate returns a numerical stop; this method raises it
+        if failure is not None:
+            raise failure
+        return r
 
     def envelope(self, r, n_bins=1):
         """Orbit width vs speed over the last two thirds of run-up ``r`` (frbenv.signal.spectra.Envelope)."""

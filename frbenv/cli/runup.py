@@ -12,8 +12,10 @@ Writes into ``--out``:
 Exit codes: 0 the run-up reached ``--stop-rpm``; **3** a film reached the contact limit — the run
 stops there, everything computed up to the contact is written (figures only when the record is
 long enough for a waterfall) and the contact (time, speed, bearing, film) is printed and stored in
-``runup.json``; 2 bad input or a diverged integration (``frb runup: error: ...`` with time, speed,
-bearing).
+``runup.json``; **4** the run stopped early at ``--max-steps`` or by Ctrl-C — what it integrated is
+written (``runup.npz`` holds a checkpoint: ``--resume OUT/runup.npz`` with the same arguments
+continues it); 2 bad input or a diverged integration (``frb runup: error: ...`` with time, speed,
+bearing; what was integrated up to there is written first).
 """
 from __future__ import annotations
 
@@ -23,11 +25,14 @@ import sys
 
 #: exit code of a run-up that stopped at a film contact (results written)
 EXIT_CONTACT = 3
+#: exit code of a run-up stopped early by --max-steps or Ctrl-C (partial results and checkpoint written)
+EXIT_STOPPED = 4
 
 
 def register(subparsers) -> None:
     """Add the ``runup`` subcommand."""
-    from frbenv.cli.common import add_design_argument, add_film_model_arguments
+    from frbenv.cli.common import add_design_argument, add_film_model_arguments, add_force_argument
+    from frbenv.nonlinear.settings import DEFAULT_UNBALANCE_SCALE
     p = subparsers.add_parser(
         "runup", help="nonlinear run-up: waterfalls, orbits, Sub 1/2/3 and CLC regimes",
         description=(
@@ -38,7 +43,8 @@ def register(subparsers) -> None:
             "displacement_vs_speed.png, orbits.png, regimes.json and runup.json into --out and prints "
             "the regimes, jump speeds, peak film eccentricities and wall time. Exit code 0: reached "
             "the stop speed; 3: a film reached --contact-limit (where and when is printed; what was "
-            "computed is written); 2: bad input or a diverged integration."),
+            "computed is written); 4: stopped early at --max-steps or by Ctrl-C (what was computed is "
+            "written, --resume continues it); 2: bad input or a diverged integration."),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     add_design_argument(p)
     p.add_argument("--inner", type=float, default=1.0, help="inner clearance multiplier (of the design's)")
@@ -50,14 +56,25 @@ def register(subparsers) -> None:
     p.add_argument("--start-rpm", type=float, default=10_000.0, help="speed at t = 0, rpm")
     p.add_argument("--stop-rpm", type=float, default=None,
                    help="speed at the end, rpm (default: the design's max_speed_rpm)")
-    p.add_argument("--unbalance-scale", type=float, default=0.25,
-                   help="multiplies the design's unbalance (the paper's run-ups: 1/4 of the limits)")
+    p.add_argument("--unbalance-scale", type=float, default=DEFAULT_UNBALANCE_SCALE,
+                   help="multiplies the design's unbalance (the same default as simulate(); the paper's "
+                        "run-ups: 0.25, 1/4 of the limits)")
+    p.add_argument("--no-pressure-torque", dest="pressure_torque", action="store_false",
+                   help="Couette torques only in the ring torque balance (short films; as the linear "
+                        "screen's pressure_torque=False)")
+    p.add_argument("--max-steps", type=int, default=None,
+                   help="stop after this many accepted integrator steps (partial results and a checkpoint "
+                        "are written, exit code 4; default: the solver's limit, 20 000 000)")
+    p.add_argument("--resume", default=None, metavar="NPZ",
+                   help="continue the stopped run in this runup.npz (same arguments as the run it continues)")
     p.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance of the integrator")
     p.add_argument("--atol-m", type=float, default=1e-10, help="absolute tolerance, m of displacement")
     p.add_argument("--contact-limit", type=float, default=0.98,
                    help="film eccentricity ratio taken as contact (the run stops there)")
     p.add_argument("--samples-per-rev", type=float, default=30.0, help="output samples per rev at top speed")
-    p.add_argument("--station", default="compressor_nose", help="station of the waterfall and displacement plot")
+    p.add_argument("--station", default=None,
+                   help="station of the waterfall and displacement plot (default: compressor_nose if the "
+                        "design has it, else its first station)")
     p.add_argument("--direction", choices=("x", "y", "xy"), default="x",
                    help="displacement direction of the waterfall; xy: complex (forward/backward whirl)")
     p.add_argument("--max-frequency-hz", type=float, default=None,
@@ -67,6 +84,7 @@ def register(subparsers) -> None:
                        "14x at --fdm-grid 32 8")
     p.add_argument("--out", default="frb-out/runup", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_force_argument(p)
     p.set_defaults(func=cmd_runup)
 
 
@@ -102,36 +120,49 @@ def cmd_runup(args) -> int:
 
     import numpy as np
 
-    from frbenv.cli.common import design_from_args, out_dir
-    from frbenv.nonlinear.runup import SimulationError, SolverSettings, simulate
+    from frbenv.cli.common import check_speed, compile_notice, design_from_args, out_dir
+    from frbenv.model.checks import integer
+    from frbenv.model.errors import InputError
+    from frbenv.nonlinear.result import RunUp, default_station
+    from frbenv.nonlinear.runup import SolverSettings, simulate
 
     t0 = time.perf_counter()
     base = design_from_args(args)
     which = _bearing_selection(base, args.bearing)
     design = base.with_clearances(args.inner, args.outer, bearing=which)
-    stop = base.max_speed_rpm if args.stop_rpm is None else args.stop_rpm
+    check_speed(args.start_rpm, base, force=args.force, option="--start-rpm")
+    stop = check_speed(args.stop_rpm, base, force=args.force, option="--stop-rpm")
+    stop = base.max_speed_rpm if stop is None else stop
+    station = args.station
+    if station is None:
+        station = default_station(design.stations, design.stations.values())
+    elif station not in design.stations:
+        raise InputError(f"--station {station!r}: the design has stations {list(design.stations)}")
     from frbenv.films.fdm import FdmGrid
     FdmGrid(*args.fdm_grid)            # bad grid -> ValueError before any work
+    limits = {} if args.max_steps is None else {"max_steps": integer(args.max_steps, "--max-steps", low=1)}
+    solver = SolverSettings(rtol=args.rtol, atol=args.atol_m, samples_per_rev=args.samples_per_rev, **limits)
+    resume = None if args.resume is None else RunUp.load(args.resume)
     out = out_dir(args.out)
-    try:
-        r = simulate(design, args.start_rpm, stop, args.duration_s, unbalance_scale=args.unbalance_scale,
-                     contact_limit=args.contact_limit, film_model=args.film_model,
-                     fdm_grid=tuple(args.fdm_grid), fdm_cavitation=args.cavitation,
-                     solver=SolverSettings(rtol=args.rtol, atol=args.atol_m, samples_per_rev=args.samples_per_rev),
-                     progress=not args.quiet)
-    except SimulationError as exc:    # message has time, speed, bearing and film -> exit code 2
-        raise ValueError(str(exc)) from exc
+    fdm = args.film_model == "fdm" or (args.film_model is None and any(
+        getattr(b, "film_model", "short") == "fdm" for b in design.floating_ring_bearings))
+    compile_notice("runup", *(("fdm",) if fdm else ()), quiet=args.quiet)
+    r = simulate(design, args.start_rpm, stop, args.duration_s, unbalance_scale=args.unbalance_scale,
+                 contact_limit=args.contact_limit, film_model=args.film_model,
+                 fdm_grid=tuple(args.fdm_grid), fdm_cavitation=args.cavitation,
+                 pressure_torque=args.pressure_torque, solver=solver, progress=not args.quiet,
+                 resume=resume)
     r.save(out / "runup.npz")
     files = ["runup.npz"]
     report, report_error = None, None
     try:
         from frbenv.plots.runup import write_report
-        report = write_report(r, out, station=args.station, direction=args.direction, log=args.log,
+        report = write_report(r, out, station=station, direction=args.direction, log=args.log,
                               max_frequency_hz=args.max_frequency_hz,
                               label=f"{design.name} (inner {args.inner:g}, outer {args.outer:g})")
         files += report["files"]
-    except ValueError as exc:          # too short a record for a waterfall (e.g. an early contact)
-        if r.contact is None:
+    except ValueError as exc:          # too short a record for a waterfall (an early contact or stop)
+        if r.completed:
             raise
         report_error = str(exc)
     wall = time.perf_counter() - t0
@@ -145,6 +176,8 @@ def cmd_runup(args) -> int:
         "start_rpm": args.start_rpm, "stop_rpm": stop, "duration_s": args.duration_s,
         "unbalance_scale": args.unbalance_scale,
         "reached_rpm": float(r.speed_rpm[-1]) if len(r.speed_rpm) else args.start_rpm,
+        "stop_reason": r.stop_reason, "stop_message": (r.stop_info or {}).get("message"),
+        "pressure_torque": args.pressure_torque, "station": station,
         "contact": None if c is None else {"t_s": c.t_s, "speed_rpm": c.speed_rpm, "bearing": c.bearing,
                                            "film": c.film, "eccentricity": c.eccentricity},
         "max_eccentricity": r.max_eccentricity,
@@ -184,6 +217,13 @@ def cmd_runup(args) -> int:
                f"stopped there" + (f" (no waterfall: {report_error})" if report_error else ""))
         print(msg, file=sys.stderr)
         return EXIT_CONTACT
+    if r.stop_reason in ("max_steps", "interrupted"):
+        print(f"STOPPED EARLY: {r.stop_info['message']}; the run-up up to there is written "
+              f"(continue it: frb runup ... --resume {out / 'runup.npz'})"
+              + (f" (no waterfall: {report_error})" if report_error else ""), file=sys.stderr)
+        return EXIT_STOPPED
+    if not r.completed:                # diverged: written, then an error (exit code 2)
+        raise ValueError(f"{r.stop_info['message']}; what was integrated up to there is written in {out}")
     if len(r.t_s) and not np.isfinite(r.station_xy_m).all():     # never silently
         raise ValueError("the run-up produced non-finite displacements")
     return 0

@@ -394,6 +394,9 @@ class Objective:
             solver, model_options = SolverSettings.split(s.runup)    # solver keys -> SolverSettings
             r = simulate(point, start_rpm, stop_rpm, s.duration_s, unbalance_scale=unbalance_scale,
                          solver=solver, **model_options)
+            failure = r.failure()        # a numerical stop (simulate returns it, it does not raise)
+            if failure is not None:
+                raise failure
         except SimulationError as exc:
             out.update(value=None, diverged=str(exc), contact={
                 "t_s": exc.t_s, "speed_rpm": exc.speed_rpm, "bearing": exc.bearing, "film": exc.film,

@@ -86,6 +86,9 @@ class RunUpTask:
         stop = float(s.stop_rpm or self.design.max_speed_rpm)
         run = simulate(self.design.with_clearances(inner=inner, outer=outer), s.start_rpm, stop, s.duration_s,
                        unbalance_scale=s.unbalance_scale, solver=SolverSettings(rtol=s.rtol))
+        failure = run.failure()          # a diverged run fails the task, as before (not stored as a result)
+        if failure is not None:
+            raise failure
         path = Path(self.out_dir) / f"{name}.npz"
         path.parent.mkdir(parents=True, exist_ok=True)
         run.save(path)

@@ -496,7 +496,9 @@ def ring_equilibrium_short(bearing: "FloatingRingBearing", oil: "Oil | None", sp
             f"bearing {name!r} at {speed_rpm:g} rpm, load {wx:g}, {wy:g} N: no forward ring speed "
             f"balances the film torques (the inner film's pressure torque exceeds its Couette "
             f"torque at ε_i = {out[3]:.4f}); short-bearing theory is outside its validity here; "
-            f"use pressure_torque=False or a fixed ring_speed_ratio", last=out.copy())
+            f"pass pressure_torque=False (ring_equilibrium, LinearModel, simulate, frb runup "
+            f"--no-pressure-torque) or fix the ring speed ratio (ring_speed_ratio= of ring_equilibrium "
+            f"and LinearModel; ring_speed= of simulate)", last=out.copy())
     if status != OK:
         raise ConvergenceError(f"bearing {name!r} at {speed_rpm:g} rpm: ring equilibrium did not "
                                f"converge", last=out.copy())

@@ -26,7 +26,7 @@ from numba import njit
 from frbenv.films.fdm_kernels import fdm_film_force
 from frbenv.films.short import EPS_MAX, short_bearing_force, short_bearing_force_jacobian
 from frbenv.nonlinear.layout import (B_C_I, B_C_O, B_INERTIA, B_L_I, B_L_O, B_MASS, B_MU_I, B_MU_O,  # noqa: F401
-                                     B_R_I, B_R_O, D_FX, D_FY, D_VXX, D_VXY, D_VYX, D_VYY, D_XX,
+                                     B_PTORQUE, B_R_I, B_R_O, D_FX, D_FY, D_VXX, D_VXY, D_VYX, D_VYY, D_XX,
                                      D_XY, D_YX, D_YY, F_ANGLE_INNER, F_ANGLE_OUTER, F_CENTRIFUGAL,
                                      F_DENSITY, F_DR2, F_JACOBIAN, F_PS_INNER, F_PS_OUTER, F_SOLVES,
                                      F_WARM, FC_IX, FC_IY, FC_OX, FC_OY, FC_TORQUE, J_INNER,
@@ -80,7 +80,8 @@ def ring_torque(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp):
         Y *= f
         rho = EPS_MAX * EPS_MAX
     tci = 2.0 * math.pi * bp[B_MU_I] * bp[B_R_I] ** 3 * bp[B_L_I] * (om - omr) / (ci * math.sqrt(1.0 - rho))
-    t = tci - 0.5 * ci * (X * fiy - Y * fix)
+    pt = bp[B_PTORQUE]          # 1.0 or 0.0: × 1.0 is exact, the default torque is unchanged
+    t = tci - pt * 0.5 * ci * (X * fiy - Y * fix)
     # outer film: journal = ring, bearing = housing: T_j = −T_c − ½ (r × F)_z
     co = bp[B_C_O]
     X = xr / co
@@ -92,7 +93,7 @@ def ring_torque(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp):
         Y *= f
         rho = EPS_MAX * EPS_MAX
     tco = 2.0 * math.pi * bp[B_MU_O] * bp[B_R_O] ** 3 * bp[B_L_O] * omr / (co * math.sqrt(1.0 - rho))
-    t += -tco - 0.5 * co * (X * foy - Y * fox)
+    t += -tco - pt * 0.5 * co * (X * foy - Y * fox)
     return t
 
 

@@ -18,6 +18,9 @@ import numpy as np
 
 # status codes of stepper_kernels.advance
 OK, CONTACT, DIVERGED, NEWTON_FAILED, MAX_STEPS = range(5)
+#: RunUp.stop_reason of each status code
+STOP_REASON = {OK: "completed", CONTACT: "contact", DIVERGED: "diverged", NEWTON_FAILED: "newton_failed",
+               MAX_STEPS: "max_steps"}
 
 # ipar: integer model parameters
 (P_NM,            # number of modes n_m
@@ -36,7 +39,8 @@ FP_GRAVITY, NFP = range(2)
  B_MU_O, B_R_O, B_L_O, B_C_O,    # outer film: viscosity, ring outer radius, length, clearance
  B_MASS, B_INERTIA,              # ring mass, kg; polar moment of inertia, kg m²
  B_RATIO,                        # fixed ring speed ratio Ω_r/Ω (P_FIXED_RATIO)
- NB) = range(12)
+ B_PTORQUE,                      # 1.0: the pressure torques −½ (r × F)_z in the ring torque, 0.0: not
+ NB) = range(13)
 # lpar[k]: linear bearing k, stiffness (L_K + 0..3: kxx, kxy, kyx, kyy), damping (L_C + 0..3)
 L_K, L_C, NL = 0, 4, 8
 # upar[k]: unbalance plane k
@@ -138,7 +142,7 @@ class Controls(NamedTuple):
     h_max: float          # largest step, s
     contact_limit: float  # eccentricity ratio of a contact
     newton_tol: float     # ring Newton tolerance as a fraction of the position atol
-    max_steps: int        # accepted + rejected steps
+    max_steps: int        # accepted steps (st[ST_ACCEPTED], counted over resumed runs too)
 
 
 class Work(NamedTuple):

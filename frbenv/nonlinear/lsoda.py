@@ -15,15 +15,15 @@ from frbenv.nonlinear.model import _speed_angle
 from frbenv.nonlinear.prepare import _finish, _setup
 from frbenv.nonlinear.result import RunUp
 from frbenv.nonlinear.rhs_kernels import rhs, speed_at
-from frbenv.nonlinear.settings import DEFAULT_SOLVER, SolverSettings
+from frbenv.nonlinear.settings import DEFAULT_SOLVER, DEFAULT_UNBALANCE_SCALE, SolverSettings
 
 __all__ = ["solve_ivp_runup"]
 
 #: the model options of simulate and their defaults
-MODEL_OPTIONS = dict(profile=None, unbalance_scale=1.0, contact_limit=0.98, ring_speed="torque",
-                     n_modes=None, cutoff_hz=None, static_correction=False, perturbation=None,
-                     seed=None, gravity_m_s2=GRAVITY_M_S2, film_model=None, fdm_grid=(48, 12),
-                     fdm_cavitation="gumbel")
+MODEL_OPTIONS = dict(profile=None, unbalance_scale=DEFAULT_UNBALANCE_SCALE, contact_limit=0.98,
+                     ring_speed="torque", n_modes=None, cutoff_hz=None, static_correction=False,
+                     perturbation=None, seed=None, gravity_m_s2=GRAVITY_M_S2, film_model=None,
+                     fdm_grid=(48, 12), fdm_cavitation="gumbel", pressure_torque=True)
 
 
 def solve_ivp_runup(design: Design, start_rpm: float, stop_rpm: float, duration_s: float, *,

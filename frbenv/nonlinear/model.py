@@ -155,7 +155,8 @@ def _fdm_arrays(design: Design, frbs, kinds, opts: FdmOptions) -> FdmArrays:
 
 def _pack(design: Design, basis: ModalBasis, rotor: Rotor, *, unbalance_scale: float,
           ring_ratio: float | None, implicit_modes: bool, gravity_m_s2: float,
-          film_models: tuple | None = None, fdm_options: "FdmOptions | None" = None) -> _Model:
+          film_models: tuple | None = None, fdm_options: "FdmOptions | None" = None,
+          pressure_torque: bool = True) -> _Model:
     phi = basis.phi
     nm = basis.n_modes
     frbs = design.floating_ring_bearings
@@ -170,7 +171,8 @@ def _pack(design: Design, basis: ModalBasis, rotor: Rotor, *, unbalance_scale: f
         # in the B_* order of layout
         bpar[k] = (mu_i, b.journal_radius_m, b.inner_length_m, b.inner_clearance_m,
                    mu_o, b.ring_outer_radius_m, b.outer_length_m, b.outer_clearance_m,
-                   b.ring_mass, b.ring_polar_inertia, 0.0 if ring_ratio is None else ring_ratio[k])
+                   b.ring_mass, b.ring_polar_inertia, 0.0 if ring_ratio is None else ring_ratio[k],
+                   1.0 if pressure_torque else 0.0)
         phib[k] = _rows(phi, b.node)
     phil = np.zeros((max(len(lins), 1), 2, nm))
     lpar = np.zeros((max(len(lins), 1), lay.NL))
@@ -264,7 +266,8 @@ def _speed_angle(t: np.ndarray, tp, wp, php) -> tuple[np.ndarray, np.ndarray]:
 # ---------------------------------------------------------------------------------------------
 # static equilibrium of the model
 def _equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: float | None,
-                 film_models: tuple | None = None, fdm_opts: "FdmOptions | None" = None):
+                 film_models: tuple | None = None, fdm_opts: "FdmOptions | None" = None,
+                 pressure_torque: bool = True):
     """State y0 (velocities zero) in static equilibrium at ``speed_rpm`` (no unbalance).
 
     Initial guess of every ring from the ring equilibrium of its film model (fdm: the same grid
@@ -294,7 +297,7 @@ def _equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: fl
             eq = ring_equilibrium(b, extra.pop("oil", None), speed_rpm,
                                   static.load_on_bearing_n(b.name),
                                   ring_speed_ratio=None if ring_ratio is None else ring_ratio[k],
-                                  viscosities_pa_s=mu,
+                                  pressure_torque=pressure_torque, viscosities_pa_s=mu,
                                   gravity_m_s2=float(model.fpar[lay.FP_GRAVITY]), **extra)
             eqs.append(eq)
             j = 2 * nm + 4 * k

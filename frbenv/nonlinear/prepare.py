@@ -53,7 +53,7 @@ class _Run:
 
 def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalance_scale,
            contact_limit, ring_speed, n_modes, cutoff_hz, static_correction, perturbation, seed,
-           gravity_m_s2, film_model, fdm_grid, fdm_cavitation) -> _Run:
+           gravity_m_s2, film_model, fdm_grid, fdm_cavitation, pressure_torque=True) -> _Run:
     """Validate the arguments, build the model, its equilibrium, tolerances and output grid."""
     if not isinstance(design, Design):
         raise InputTypeError(f"design must be a frbenv Design, got {type(design).__name__}")
@@ -72,6 +72,10 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
                          f"got {contact_limit!r}")
     tab = METHODS[solver.method]
     n_frb = len(design.floating_ring_bearings)
+    if type(pressure_torque).__name__ not in ("bool", "bool_"):
+        raise InputTypeError(f"pressure_torque must be a bool, got {type(pressure_torque).__name__} "
+                             f"{pressure_torque!r}")
+    pressure_torque = bool(pressure_torque)
     if film_model not in (None, "short", "fdm"):
         raise InputError(f"film_model must be None, 'short' or 'fdm', got {film_model!r}")
     film_models = tuple(film_model or getattr(b, "film_model", "short")
@@ -87,6 +91,10 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
                              f"got {fdm_cavitation!r}")
         fdm_opts = FdmOptions(grid=tuple(int(v) for v in fdm_grid), cavitation=fdm_cavitation,
                               jacobian=solver.fdm_jacobian)
+        if not pressure_torque:
+            raise InputError("pressure_torque=False is a switch of the short-bearing ring torque; fdm "
+                             "films take the ring torque from their friction torques (use "
+                             "film_model='short', or ring_speed= a fixed ratio)")
     if isinstance(ring_speed, str):
         if ring_speed != "torque":
             raise InputError(f"ring_speed must be 'torque', a ratio in (0, 1] or one ratio per "
@@ -107,6 +115,19 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
     tp, wp, php, kind = _profile(start_rpm, stop_rpm, duration_s, profile)
     w_top = float(wp.max())
     w_start = float(speed_at(0.0, tp, wp, php)[0])
+    _check_bearings(design)
+    # output grid and its memory, before any work
+    dt_out = 2 * math.pi / (samples_per_rev * w_top)
+    n_out = int(math.floor(duration_s / dt_out + 1e-9)) + 1
+    per_sample = 8 * (4 + 2 * len(design.stations) + 8 * n_frb)      # result arrays per sample
+    need = n_out * per_sample * 2 + n_out * 8 * (30 + 3 * n_frb)     # + the modal rows (≈ 30 modes)
+    if need > solver.max_output_bytes:
+        raise InputError(
+            f"the run-up would write {n_out:.4g} output samples ({duration_s:g} s at "
+            f"{1 / dt_out:.4g} Hz: {samples_per_rev:g} per rev at {w_top * RAD_S_TO_RPM:.6g} rpm), "
+            f"about {need / 1e9:.3g} GB of output arrays, above the budget of "
+            f"{solver.max_output_bytes / 1e9:.3g} GB (SolverSettings.max_output_bytes); shorten "
+            f"duration_s, lower samples_per_rev or raise the budget")
 
     rotor = assemble(design)
     if n_modes is None and cutoff_hz is None:
@@ -117,9 +138,14 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
     basis = modal_basis(rotor, n_modes=n_modes, cutoff_hz=cutoff_hz, correction_nodes=corr)
     model = _pack(design, basis, rotor, unbalance_scale=unbalance_scale, ring_ratio=ring_ratio,
                   implicit_modes=solver.implicit_modes, gravity_m_s2=gravity_m_s2,
-                  film_models=film_models, fdm_options=fdm_opts)
+                  film_models=film_models, fdm_options=fdm_opts, pressure_torque=pressure_torque)
     nm, nr, n = model.nm, model.nr, model.n_state
-    y, _ = _equilibrium(model, design, w_start * RAD_S_TO_RPM, ring_ratio, film_models, fdm_opts)
+
+    def equilibrium(rpm):
+        return _equilibrium(model, design, rpm, ring_ratio, film_models, fdm_opts, pressure_torque)[0]
+
+    y = _start_state(equilibrium, model, design, w_start * RAD_S_TO_RPM, w_top * RAD_S_TO_RPM,
+                     contact_limit)
     y_eq = y.copy()
     if perturbation is not None:
         y = y + _perturbation(model, perturbation, seed)
@@ -138,8 +164,6 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
         atol_v[2 * nm + 4 * nr + k] = atol * w_top / ci_min
 
     # output grid
-    dt_out = 2 * math.pi / (samples_per_rev * w_top)
-    n_out = int(math.floor(duration_s / dt_out + 1e-9)) + 1
     t_out = np.minimum(np.arange(n_out) * dt_out, duration_s)
     nrow = nm + 3 * nr
     out = np.zeros((n_out, nrow))
@@ -152,7 +176,7 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
                 "stop_rpm": stop_rpm, "duration_s": duration_s, "profile": kind,
                 "unbalance_scale": unbalance_scale, "rtol": rtol, "atol_m": atol,
                 "samples_per_rev": samples_per_rev, "sample_rate_hz": 1.0 / dt_out,
-                "contact_limit": contact_limit,
+                "contact_limit": contact_limit, "pressure_torque": pressure_torque,
                 "ring_speed": "torque" if ring_ratio is None else list(ring_ratio),
                 "n_modes": nm, "cutoff_hz": cutoff_hz, "static_correction": bool(static_correction),
                 "max_mode_hz": float(basis.frequency_hz.max()),
@@ -173,8 +197,9 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
 
 
 def _finish(S: _Run, out: np.ndarray, peak: np.ndarray, contact: Contact | None, stats: dict,
-            t_wall: float) -> RunUp:
-    """RunUp from the interpolated rows [η, ring x, y, ring spin] at S.t_out[:len(out)]."""
+            t_wall: float, first: int = 0, **stop) -> RunUp:
+    """RunUp from the interpolated rows [η, ring x, y, ring spin] at S.t_out[first:first + len(out)]
+    (``stop``: the RunUp's stop_reason, stop_info, checkpoint)."""
     model, design, basis = S.model, S.design, S.model.basis
     nm, nr = model.nm, model.nr
     names = tuple(b.name for b in model.frbs)
@@ -183,7 +208,7 @@ def _finish(S: _Run, out: np.ndarray, peak: np.ndarray, contact: Contact | None,
         f = FILMS.index(contact.film)
         peak[i, f] = max(peak[i, f], contact.eccentricity)
     m = len(out)
-    t_s = S.t_out[:m]
+    t_s = S.t_out[first:first + m]
     out = np.ascontiguousarray(out)
     omega, angle = _speed_angle(t_s, S.tp, S.wp, S.php)
     stations = tuple(design.stations.items())
@@ -207,4 +232,71 @@ def _finish(S: _Run, out: np.ndarray, peak: np.ndarray, contact: Contact | None,
                  station_names=tuple(k for k, _ in stations), station_nodes=tuple(v for _, v in stations),
                  station_xy_m=station_xy, bearing_names=names, journal_xy_m=journal, ring_xy_m=ring,
                  ring_speed_ratio=ratio, eccentricity=ecc, contact=contact, settings=settings,
-                 wall_s=time.perf_counter() - t_wall, angle_rad=angle, peak_eccentricity=peak)
+                 wall_s=time.perf_counter() - t_wall, angle_rad=angle, peak_eccentricity=peak, **stop)
+
+
+def _check_bearings(design: Design) -> None:
+    """Refuse, before any work, a bearing layout the run-up model cannot start from."""
+    frbs = design.floating_ring_bearings
+    if len(frbs) > 2:
+        raise InputError(
+            f"design {design.name!r} has {len(frbs)} floating ring bearings; run-ups support at most two "
+            f"(plus any linear bearings): the start equilibrium's initial guess pins the rotor at every "
+            f"fluid-film bearing (frbenv.rotor.static_deflection), statically indeterminate beyond two "
+            f"(a middle ring is given an upward reaction), and its Newton on the ring films does not "
+            f"converge from there (singular Jacobian once the films clamp)")
+
+
+def _eccentricity(model, y) -> float:
+    """Largest film eccentricity ratio of state y."""
+    nm = model.nm
+    e = 0.0
+    for k, b in enumerate(model.frbs):
+        j = 2 * nm + 4 * k
+        journal = model.phib[k] @ y[:nm]
+        ring = y[j:j + 2]
+        e = max(e, float(np.hypot(*(journal - ring))) / b.inner_clearance_m,
+                float(np.hypot(*ring)) / b.outer_clearance_m)
+    return e
+
+
+def _start_state(equilibrium, model, design, start_rpm, top_rpm, contact_limit) -> np.ndarray:
+    """The static equilibrium at ``start_rpm``; refused (InputError, with the lowest workable start
+    speed found by bisection) when a film of it is at or beyond the contact limit."""
+    from frbenv.model.errors import ConvergenceError
+
+    def ecc(rpm):
+        try:
+            return _eccentricity(model, equilibrium(rpm))
+        except (ConvergenceError, np.linalg.LinAlgError):
+            return math.inf
+
+    failed = None
+    try:
+        y = equilibrium(start_rpm)
+        e = _eccentricity(model, y)
+    except ConvergenceError as exc:
+        y, e, failed = None, math.inf, exc
+    if e < contact_limit:
+        return y
+    hi = max(top_rpm, design.max_speed_rpm)
+    if ecc(hi) >= contact_limit:
+        if failed is not None:
+            raise failed
+        raise InputError(f"start speed {start_rpm:g} rpm: the static equilibrium has a film at "
+                         f"eccentricity {e:.4g} ≥ contact_limit {contact_limit:g}, and no start speed up "
+                         f"to {hi:g} rpm keeps the films below it")
+    lo = start_rpm
+    for _ in range(40):               # geometric bisection to 1 %
+        if hi <= 1.01 * lo:
+            break
+        mid = math.sqrt(lo * hi)
+        if ecc(mid) < contact_limit:
+            hi = mid
+        else:
+            lo = mid
+    why = (f"no static equilibrium ({failed})" if failed is not None else
+           f"the static equilibrium puts a film at eccentricity {e:.4g}, at or beyond contact_limit "
+           f"{contact_limit:g} (the run would start in contact)")
+    raise InputError(f"start speed {start_rpm:g} rpm: {why}; the lowest workable start speed is about {math.ceil(hi):.0f} "
+                     f"rpm (start_rpm / --start-rpm)")

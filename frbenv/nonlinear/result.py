@@ -6,14 +6,40 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Contact", "RunUp", "FILMS"]
+from frbenv.model.errors import InputError, SimulationError
+
+__all__ = ["Contact", "RunUp", "FILMS", "STOP_REASONS", "default_station"]
 
 FILMS = ("inner", "outer")
+#: why a run-up ended: reached duration_s, a film contact, the step limit, a non-finite state or a
+#: collapsed step, a ring Newton solve that failed at the smallest step, Ctrl-C between chunks
+STOP_REASONS = ("completed", "contact", "max_steps", "diverged", "newton_failed", "interrupted")
+#: stop reasons a caller scoring a run treats as a failed integration (SimulationError)
+FAILED = ("max_steps", "diverged", "newton_failed")
+_CKPT = "checkpoint__"      # prefix of the checkpoint arrays in the NPZ file
+#: the station waterfalls and reports look at when none is given (if the design has it)
+PREFERRED_STATION = "compressor_nose"
+
+
+def default_station(names, nodes=()) -> str | int:
+    """The station to analyse when none is named: ``compressor_nose`` if the design has it, else
+    its first named station, else its first station node (``names``: station names in design
+    order, ``nodes``: their nodes). Used by ``frb runup`` and frbenv.signal.analysis.analyse."""
+    names = list(names)
+    if PREFERRED_STATION in names:
+        return PREFERRED_STATION
+    if names:
+        return names[0]
+    nodes = list(nodes)
+    if nodes:
+        return int(nodes[0])
+    raise ValueError("the run-up has no stations to analyse")
 
 
 @dataclass(frozen=True)
@@ -52,6 +78,37 @@ class RunUp:
     angle_rad: np.ndarray = field(default_factory=lambda: np.zeros(0))   # (n,) rotation angle φ
     peak_eccentricity: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     # (n_frb, 2) largest ε seen at output samples and at every integrator step end
+    stop_reason: str = "completed"  # one of STOP_REASONS
+    stop_info: dict | None = None   # where an early stop happened: message, t_s, speed_rpm, bearing,
+    #                                 film, eccentricity (None when completed)
+    checkpoint: dict = field(default_factory=dict)
+    # the integrator state at the stop (arrays: y, f0, st, emax, pos, n_chunks, fdm fields):
+    # simulate(..., resume=this) continues the run from there (empty when completed)
+
+    @property
+    def default_station(self) -> str | int:
+        """The station analysed when none is named (see :func:`default_station`)."""
+        return default_station(self.station_names, self.station_nodes)
+
+    @property
+    def completed(self) -> bool:
+        """The run reached ``duration_s``."""
+        return self.stop_reason == "completed"
+
+    def failure(self) -> SimulationError | None:
+        """The :class:`~frbenv.model.errors.SimulationError` of a run that stopped for a numerical
+        reason ("max_steps", "diverged", "newton_failed"), with time, speed, bearing and film; None
+        for a completed run or a contact (see ``contact``). A run stopped by Ctrl-C
+        ("interrupted") raises KeyboardInterrupt here: a caller scoring runs must not score it."""
+        if self.stop_reason == "interrupted":
+            raise KeyboardInterrupt(self.stop_info.get("message", "interrupted") if self.stop_info else
+                                    "interrupted")
+        if self.stop_reason not in FAILED:
+            return None
+        i = self.stop_info or {}
+        return SimulationError(i.get("message", self.stop_reason), t_s=float(i.get("t_s", math.nan)),
+                               speed_rpm=float(i.get("speed_rpm", math.nan)), bearing=i.get("bearing", ""),
+                               film=i.get("film", ""), eccentricity=float(i.get("eccentricity", 0.0)))
 
     def displacement(self, station: str | int, direction: str) -> np.ndarray:
         """Absolute shaft displacement at a station (name or node of a station), m."""
@@ -89,8 +146,10 @@ class RunUp:
         meta = {"station_names": list(self.station_names), "station_nodes": list(self.station_nodes),
                 "bearing_names": list(self.bearing_names), "settings": self.settings,
                 "wall_s": self.wall_s,
-                "contact": None if self.contact is None else vars(self.contact)}
-        np.savez_compressed(path, t_s=self.t_s, speed_rpm=self.speed_rpm, station_xy_m=self.station_xy_m,
+                "contact": None if self.contact is None else vars(self.contact),
+                "stop_reason": self.stop_reason, "stop_info": self.stop_info}
+        ckpt = {_CKPT + k: np.asarray(v) for k, v in self.checkpoint.items()}
+        np.savez_compressed(path, **ckpt, t_s=self.t_s, speed_rpm=self.speed_rpm, station_xy_m=self.station_xy_m,
                             journal_xy_m=self.journal_xy_m, ring_xy_m=self.ring_xy_m,
                             ring_speed_ratio=self.ring_speed_ratio, eccentricity=self.eccentricity,
                             angle_rad=self.angle_rad, peak_eccentricity=self.peak_eccentricity,
@@ -99,11 +158,24 @@ class RunUp:
 
     @classmethod
     def load(cls, path: str | Path) -> "RunUp":
-        """Read a result written by :meth:`save`."""
-        with np.load(Path(path), allow_pickle=False) as z:
-            meta = json.loads(str(z["meta"]))
-            c = meta["contact"]
-            return cls(t_s=z["t_s"], speed_rpm=z["speed_rpm"],
+        """Read a result written by :meth:`save` (files written before ``stop_reason`` existed
+        load as "completed").
+
+        Raises
+        ------
+        FileNotFoundError
+            No such file.
+        frbenv.model.errors.InputError
+            Not a run-up NPZ file (garbage, truncated, missing arrays); the message names the file.
+        """
+        p = Path(path)
+        if not p.is_file():
+            raise FileNotFoundError(f"{p}: no such run-up file")
+        with _open_npz(p) as z:
+            try:
+                meta = json.loads(str(z["meta"]))
+                c = meta["contact"]
+                return cls(t_s=z["t_s"], speed_rpm=z["speed_rpm"],
                        station_names=tuple(meta["station_names"]),
                        station_nodes=tuple(int(v) for v in meta["station_nodes"]),
                        station_xy_m=z["station_xy_m"], bearing_names=tuple(meta["bearing_names"]),
@@ -111,7 +183,26 @@ class RunUp:
                        ring_speed_ratio=z["ring_speed_ratio"], eccentricity=z["eccentricity"],
                        contact=None if c is None else Contact(**c), settings=meta["settings"],
                        wall_s=float(meta["wall_s"]), angle_rad=z["angle_rad"],
-                       peak_eccentricity=z["peak_eccentricity"])
+                       peak_eccentricity=z["peak_eccentricity"],
+                       stop_reason=str(meta.get("stop_reason", "completed")),
+                       stop_info=meta.get("stop_info"),
+                       checkpoint={k[len(_CKPT):]: z[k] for k in z.files if k.startswith(_CKPT)})
+            except (KeyError, TypeError, ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+                why = "an array is not plain numbers" if "pickle" in str(exc) else f"{type(exc).__name__}: {exc}"
+                raise InputError(f"{p}: not a run-up file written by RunUp.save ({why})") from None
+
+
+def _open_npz(p: Path):
+    """``np.load`` of an NPZ archive of plain arrays (never pickles), with an error naming the file
+    (the run-up's copy of frbenv.signal.probe.open_npz: nonlinear may not import signal)."""
+    try:
+        z = np.load(p, allow_pickle=False)
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        why = "it is not a zip archive of .npy arrays" if "pickle" in str(exc) else str(exc)
+        raise InputError(f"{p}: not a readable NPZ file ({why})") from None
+    if not isinstance(z, np.lib.npyio.NpzFile):
+        raise InputError(f"{p}: a single .npy array, not an NPZ archive of named arrays")
+    return z
 
 
 def _json_default(o):

@@ -57,7 +57,6 @@ cross-check) and the numba kernels :mod:`~frbenv.nonlinear.film_kernels`,
 :mod:`~frbenv.nonlinear.layout`).
 """
 from __future__ import annotations
-from __future__ import annotations
 
 import math
 import time
@@ -76,12 +75,13 @@ from frbenv.nonlinear.model import FDM_JACOBIANS, FdmOptions
 from frbenv.nonlinear.prepare import _finish, _setup
 from frbenv.nonlinear.result import FILMS, Contact, RunUp
 from frbenv.nonlinear.rhs_kernels import derivs, speed_at
-from frbenv.nonlinear.settings import DEFAULT_SOLVER, SolverSettings
+from frbenv.nonlinear.settings import DEFAULT_SOLVER, DEFAULT_UNBALANCE_SCALE, SolverSettings
 from frbenv.nonlinear.stepper_kernels import advance, track_eccentricity
 from frbenv.nonlinear.tableaux import ARK436, ARK548
 
 __all__ = ["Contact", "RunUp", "SimulationError", "ModalBasis", "modal_basis", "simulate", "FdmOptions",
-           "FDM_JACOBIANS", "SolverSettings", "solve_ivp_runup", "ARK548", "ARK436"]
+           "FDM_JACOBIANS", "SolverSettings", "solve_ivp_runup", "ARK548", "ARK436",
+           "DEFAULT_UNBALANCE_SCALE"]
 
 #: tolerance of the ring Newton solves, as a fraction of the ring position atol
 NEWTON_TOL = 1e-3
@@ -89,13 +89,14 @@ NEWTON_TOL = 1e-3
 
 def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: float, *,
              profile: None | Callable[[float], float] | tuple = None,
-             unbalance_scale: float = 1.0, contact_limit: float = 0.98,
+             unbalance_scale: float = DEFAULT_UNBALANCE_SCALE, contact_limit: float = 0.98,
              ring_speed: str | float = "torque", n_modes: int | str | None = None,
              cutoff_hz: float | None = None, static_correction: bool = False,
              perturbation: None | float | tuple = None, seed: int | None = None,
              gravity_m_s2: float = GRAVITY_M_S2, film_model: str | None = None,
              fdm_grid: tuple[int, int] = (48, 12), fdm_cavitation: str = "gumbel",
-             solver: SolverSettings = DEFAULT_SOLVER, progress: bool = False) -> RunUp:
+             pressure_torque: bool = True, solver: SolverSettings = DEFAULT_SOLVER,
+             progress: bool = False, resume: RunUp | None = None) -> RunUp:
     """Nonlinear run-up of ``design`` from ``start_rpm`` to ``stop_rpm`` in ``duration_s``.
 
     The keywords describe the model; how it is integrated (tolerances, tableau, step limits,
@@ -114,7 +115,9 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
         0.5 ms, at least 2001 points, linear between), or a table covering [0, duration_s]
         (linear between its points). ``start_rpm``/``stop_rpm`` are then only checked.
     unbalance_scale : float
-        Multiplies every unbalance of the design (≥ 0; the paper screens with 1/4 of the limits).
+        Multiplies every unbalance of the design (≥ 0). Default
+        :data:`~frbenv.nonlinear.settings.DEFAULT_UNBALANCE_SCALE` (1.0, the design's unbalance;
+        ``frb runup`` uses the same; the paper screens with 1/4 of the limits: pass 0.25).
     contact_limit : float
         Eccentricity ratio at which a film is taken as touching; the run stops there and
         ``contact`` says where (in (0, frbenv.films.short.EPS_MAX]).
@@ -150,32 +153,50 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
         ``solver.fdm_jacobian``.
     fdm_grid, fdm_cavitation : optional
         Grid (n_θ, n_z) and cavitation ("gumbel", "reynolds", "none") of the fdm films.
+    pressure_torque : bool
+        Include the pressure torques −½ (r × F)_z of both films in the ring torque balance (default
+        True), as ``pressure_torque`` of :func:`frbenv.films.ring.ring_equilibrium` and the linear
+        screen; False: Couette torques only (start equilibrium too). Short-bearing films only.
     solver : SolverSettings
         Integrator settings: ``rtol``, ``atol``, ``samples_per_rev``, ``method``,
         ``implicit_modes``, ``fixed_step_s``, ``max_step_s``, ``max_steps``, ``fdm_jacobian``
         (defaults and units in :class:`SolverSettings`).
     progress : bool
         Show a progress bar (tqdm) over simulated time.
+    resume : RunUp, optional
+        A run of the same design and arguments that stopped early (``stop_reason`` "max_steps" or
+        "interrupted", or any with a ``checkpoint``): continue it from its last state to the same
+        end. The result holds the whole run; with the same arguments it equals the uncut run bit for
+        bit (the checkpoint carries the full stepper state: state, derivatives, step size,
+        controller memory, counters, chunking, fdm pressure fields). ``solver.max_steps`` counts
+        the accepted steps of this call.
 
     Returns
     -------
     RunUp
-        Its ``settings`` dict records the model options, the solver settings used and the step
-        counts.
+        Everything integrated up to the stop: ``stop_reason`` says why it ended ("completed",
+        "contact", "max_steps", "diverged", "newton_failed", "interrupted" — Ctrl-C, taken between
+        chunks of the integration), ``stop_info`` where (message, time, speed, the most eccentric
+        film), ``checkpoint`` the state to ``resume`` from, ``failure()`` the SimulationError of a
+        numerical stop. Its ``settings`` dict records the model options, the solver settings used
+        and the step counts.
 
     Raises
     ------
-    SimulationError
-        The state diverged (non-finite, or the step size collapsed), with time, speed, bearing.
     frbenv.model.errors.InputError, frbenv.model.errors.InputTypeError
-        A bad argument (subclasses of ValueError and TypeError); the message names it.
+        A bad argument (subclasses of ValueError and TypeError); the message names it. Also: a
+        start speed whose static equilibrium is at the contact limit (with the lowest workable start
+        speed), more than two floating ring bearings, an output above ``solver.max_output_bytes``,
+        a ``resume`` run of other arguments.
     """
     t_wall = time.perf_counter()
     S = _setup(design, start_rpm, stop_rpm, duration_s, solver=solver, profile=profile,
                unbalance_scale=unbalance_scale, contact_limit=contact_limit, ring_speed=ring_speed,
                n_modes=n_modes, cutoff_hz=cutoff_hz, static_correction=static_correction,
                perturbation=perturbation, seed=seed, gravity_m_s2=gravity_m_s2,
-               film_model=film_model, fdm_grid=fdm_grid, fdm_cavitation=fdm_cavitation)
+               film_model=film_model, fdm_grid=fdm_grid, fdm_cavitation=fdm_cavitation,
+               pressure_torque=pressure_torque)
+    ckpt = _checkpoint_of(resume, S) if resume is not None else None
     model, tab, tp, wp, php = S.model, S.tab, S.tp, S.wp, S.php
     nm, nr, n = model.nm, model.nr, model.n_state
     y, out, duration_s = S.y0.copy(), S.out, S.duration_s
@@ -184,7 +205,9 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
     fm = np.zeros(nm)
     have = np.zeros(max(nr, 1), dtype=np.int64)
     fcache = np.zeros((max(nr, 1), lay.NFC))
-    derivs(0.0, y, f0[0], f0[1], *args, fm, have, fcache)
+    frpar = model.fdm.frpar
+    if ckpt is None:
+        derivs(0.0, y, f0[0], f0[1], *args, fm, have, fcache)
     s = len(tab.b)
     fixed_step_s = solver.fixed_step_s
     max_step_s = solver.max_step_s
@@ -198,32 +221,46 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
     if nr:
         track_eccentricity(out[0], nm, nr, model.phib, model.bpar, emax)    # the start state counts
     info = np.zeros(lay.NINFO)
-    rec = Record(S.t_out, out, np.array([1], dtype=np.int64), emax, info)
+    pos = np.array([1], dtype=np.int64)
+    n_chunks = 100 if progress else max(1, min(20, int(duration_s / 0.01)))
+    solves0 = float(frpar[:max(nr, 1), lay.F_SOLVES].sum())
+    if ckpt is not None:           # the full stepper state of the stopped run
+        y[:], f0[:], st[:], emax[:] = ckpt["y"], ckpt["f0"], ckpt["st"], ckpt["emax"]
+        pos[0] = int(ckpt["pos"])
+        n_chunks = int(ckpt["n_chunks"])
+        solves0 = float(ckpt["fdm_solves0"])
+        for name in ("fp", "fjac", "frpar"):
+            getattr(model.fdm, name)[...] = ckpt[name]
+    pos0 = 0 if ckpt is None else int(pos[0])      # first output row of this call's result
+    rec = Record(S.t_out, out, pos, emax, info)
     ctl = Controls(gamma=tab.gamma, order=float(tab.embedded_order + 1), rtol=solver.rtol,
                    atol=S.atol_v, fixed_step=fixed_step_s or 0.0, h_max=float(max_step_s),
-                   contact_limit=S.contact_limit, newton_tol=NEWTON_TOL, max_steps=solver.max_steps)
+                   contact_limit=S.contact_limit, newton_tol=NEWTON_TOL,
+                   max_steps=int(st[lay.ST_ACCEPTED]) + solver.max_steps)
     work = Work(KE=np.zeros((s, n)), KI=np.zeros((s, n)), z=np.zeros(n), acc=np.zeros(n),
                 y1=np.zeros(n), f1E=np.zeros(n), f1I=np.zeros(n), err=np.zeros(n), fm=fm,
                 have=have, fcache=fcache, row=np.zeros(out.shape[1]), res=np.zeros(3))
     butcher = tab.arrays
-    n_chunks = 100 if progress else max(1, min(20, int(duration_s / 0.01)))
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=duration_s, unit="s", desc="run-up", bar_format=
+        bar = tqdm(total=duration_s, unit="s", desc="run-up", initial=float(st[lay.ST_T]), bar_format=
                    "{l_bar}{bar}| {n:.3f}/{total:.3f} s simulated [{elapsed}<{remaining}]")
     status = lay.OK
-    frpar = model.fdm.frpar
-    solves0 = float(frpar[:max(nr, 1), lay.F_SOLVES].sum())
+    interrupted = False
     t_kernel = time.perf_counter()
     try:
         for ic in range(1, n_chunks + 1):
             t_end = duration_s * ic / n_chunks
+            if t_end <= st[lay.ST_T]:        # done before the checkpoint
+                continue
             status = advance(t_end, st, y, f0, butcher, ctl, *args, rec, work)
             if bar is not None:
                 bar.update(st[lay.ST_T] - bar.n)
             if status != lay.OK:
                 break
+    except KeyboardInterrupt:           # raised between kernel calls: the state is consistent
+        interrupted = True
     finally:
         if bar is not None:
             bar.close()
@@ -235,26 +272,79 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
     def rpm_at(t):
         return float(speed_at(t, tp, wp, php)[0] * RAD_S_TO_RPM)
 
-    if status == lay.CONTACT:
+    reason = "interrupted" if interrupted else lay.STOP_REASON[status]
+    stop_info = None
+    if status == lay.CONTACT and not interrupted:
         tc = float(info[lay.I_T])
         contact = Contact(t_s=tc, speed_rpm=rpm_at(tc), bearing=names[int(info[lay.I_RING])],
                           film=FILMS[int(info[lay.I_FILM])], eccentricity=float(info[lay.I_ECC]))
-    elif status != lay.OK:
+        stop_info = {"message": f"the {contact.film} film of {contact.bearing} reached the contact limit",
+                     **vars(contact)}
+    elif reason != "completed":
         tc = float(st[lay.ST_T])
         j = int(np.argmax(emax.max(axis=1))) if nr else 0
         f = int(np.argmax(emax[j])) if nr else 0
-        what = {lay.DIVERGED: "the state became non-finite or the step size collapsed",
-                lay.NEWTON_FAILED: "the ring Newton solve failed at the smallest step",
-                lay.MAX_STEPS: f"max_steps = {solver.max_steps} reached"}[status]
-        raise SimulationError(
-            f"run-up of {design.name!r} diverged at t = {tc:.6g} s, {rpm_at(tc):.6g} rpm: "
-            f"{what} (step {info[lay.I_H]:.3g} s; largest film eccentricity so far: bearing "
-            f"{names[j] if nr else '-'!r} {FILMS[f]} film, ε = {emax[j, f] if nr else 0:.4f})",
-            t_s=tc, speed_rpm=rpm_at(tc), bearing=names[j] if nr else "", film=FILMS[f],
-            eccentricity=float(emax[j, f]) if nr else 0.0)
+        what = {"diverged": "the state became non-finite or the step size collapsed",
+                "newton_failed": "the ring Newton solve failed at the smallest step",
+                "max_steps": f"max_steps = {solver.max_steps} accepted steps reached (resume= continues it)",
+                "interrupted": "interrupted (KeyboardInterrupt; resume= continues it)"}[reason]
+        verb = "diverged" if reason in ("diverged", "newton_failed") else "stopped"
+        stop_info = {"message": (
+            f"run-up of {design.name!r} {verb} at t = {tc:.6g} s, {rpm_at(tc):.6g} rpm: "
+            f"{what} (step {float(st[lay.ST_H] if reason in ('max_steps', 'interrupted') else info[lay.I_H]):.3g} s; "
+            f"largest film eccentricity so far: bearing "
+            f"{names[j] if nr else '-'!r} {FILMS[f]} film, ε = {emax[j, f] if nr else 0:.4f})"),
+            "t_s": tc, "speed_rpm": rpm_at(tc), "bearing": names[j] if nr else "", "film": FILMS[f],
+            "eccentricity": float(emax[j, f]) if nr else 0.0}
     stats = {"steps": int(st[lay.ST_ACCEPTED]), "rejected": int(st[lay.ST_REJECTED]),
              "newton_iterations": int(st[lay.ST_NEWTON]),
              "newton_failures": int(st[lay.ST_NEWTON_FAILED]), "integration_wall_s": t_kernel}
     if nr and np.any(frpar[:nr, lay.F_IS_FDM] != 0.0):      # film solves of the integration
         stats["fdm_solves"] = int(frpar[:nr, lay.F_SOLVES].sum() - solves0)
-    return _finish(S, out[:int(rec.pos[0])], emax[:nr].copy(), contact, stats, t_wall)
+    if resume is not None:
+        stats["integration_wall_s"] += float(resume.settings.get("integration_wall_s", 0.0))
+        stats["resumed"] = int(resume.settings.get("resumed", 0)) + 1
+    checkpoint = {}
+    if reason != "completed":
+        checkpoint = {"y": y.copy(), "f0": f0.copy(), "st": st.copy(), "emax": emax.copy(),
+                      "pos": np.int64(pos[0]), "n_chunks": np.int64(n_chunks),
+                      "fdm_solves0": np.float64(solves0), "fp": model.fdm.fp.copy(),
+                      "fjac": model.fdm.fjac.copy(), "frpar": model.fdm.frpar.copy()}
+    r = _finish(S, out[pos0:int(pos[0])], emax[:nr].copy(), contact, stats, t_wall, first=pos0,
+                stop_reason=reason, stop_info=stop_info, checkpoint=checkpoint)
+    return r if resume is None else _joined(resume, r)
+
+
+#: arguments a resumed run must share with the run it continues (settings keys)
+_SAME = ("design_hash", "start_rpm", "stop_rpm", "duration_s", "profile", "unbalance_scale", "rtol",
+         "atol_m", "samples_per_rev", "contact_limit", "ring_speed", "n_modes", "method",
+         "implicit_modes", "fixed_step_s", "perturbation", "seed", "gravity_m_s2", "film_models",
+         "pressure_torque")
+
+
+def _checkpoint_of(resume, S) -> dict:
+    """The checkpoint of ``resume``, checked against the run ``S`` it is to continue."""
+    from frbenv.model.errors import InputError, InputTypeError
+    if not isinstance(resume, RunUp):
+        raise InputTypeError(f"resume must be a RunUp, got {type(resume).__name__}")
+    if not resume.checkpoint:
+        raise InputError(f"resume: the run has no checkpoint (stop_reason {resume.stop_reason!r}); only "
+                         "a run that stopped early can be continued")
+    diff = [k for k in _SAME if resume.settings.get(k) != S.settings.get(k)]
+    if diff:
+        raise InputError(f"resume: the run was made with other arguments ({', '.join(diff)}: "
+                         f"{[resume.settings.get(k) for k in diff]} vs {[S.settings.get(k) for k in diff]}); "
+                         "resume it with the arguments it was started with")
+    ck = resume.checkpoint
+    if ck["y"].shape != S.y0.shape or int(ck["pos"]) != len(resume.t_s):
+        raise InputError("resume: the checkpoint does not match the run's model or its output")
+    return ck
+
+
+def _joined(first: RunUp, rest: RunUp) -> RunUp:
+    """One RunUp of a run and its continuation (arrays concatenated; the rest's stop)."""
+    from dataclasses import replace
+    cat = {k: np.concatenate([getattr(first, k), getattr(rest, k)])
+           for k in ("t_s", "speed_rpm", "station_xy_m", "journal_xy_m", "ring_xy_m", "ring_speed_ratio",
+                     "eccentricity", "angle_rad")}
+    return replace(rest, wall_s=first.wall_s + rest.wall_s, **cat)

@@ -14,7 +14,16 @@ from frbenv.model.errors import InputError, InputTypeError
 from frbenv.nonlinear.model import FDM_JACOBIANS
 from frbenv.nonlinear.tableaux import METHODS
 
-__all__ = ["SolverSettings", "DEFAULT_SOLVER"]
+__all__ = ["SolverSettings", "DEFAULT_SOLVER", "DEFAULT_UNBALANCE_SCALE", "DEFAULT_MAX_OUTPUT_BYTES"]
+
+#: The one default of ``unbalance_scale`` (simulate, ``frb runup``): 1.0, the design's unbalance
+#: as its file states it. The design file is where an unbalance belongs; a screening fraction (the
+#: paper's run-ups use 1/4 of the balancing limits) is a choice of the study and is passed
+#: explicitly (``--unbalance-scale 0.25``, frbenv.evaluation.runups.RunUpSettings). 1.0 also keeps
+#: every stored run-up reference (tests/data/references.npz) valid.
+DEFAULT_UNBALANCE_SCALE = 1.0
+#: Default budget of a run-up's output arrays (``SolverSettings.max_output_bytes``), bytes.
+DEFAULT_MAX_OUTPUT_BYTES = 2e9
 
 
 @dataclass(frozen=True)
@@ -41,7 +50,13 @@ class SolverSettings:
         Upper bound of the step size, s (> 0). Default None: 1/8 of the revolution at the start
         speed.
     max_steps : int
-        Safety limit on accepted + rejected steps (≥ 1). Default 20 000 000.
+        Limit on accepted steps (≥ 1; rejected steps do not count): a run that reaches it stops
+        with ``stop_reason="max_steps"`` and a checkpoint, and ``simulate(..., resume=run)``
+        continues it (max_steps more accepted steps). Default 20 000 000.
+    max_output_bytes : float
+        Budget of the output arrays, bytes (> 0): a run whose estimated output (samples × values
+        per sample × 8 bytes) exceeds it is refused before any work, with the estimate. Default
+        2e9.
     fdm_jacobian : {"fd-step", "fd-stage", "fd-reuse", "short"}
         Newton matrix of the implicit ring solve with fdm films: "fd-step" (default: forward
         differences of the FDM force at the first implicit stage of every step, reused by its
@@ -66,12 +81,13 @@ class SolverSettings:
     max_step_s: float | None = None
     max_steps: int = 20_000_000
     fdm_jacobian: str = "fd-step"
+    max_output_bytes: float = DEFAULT_MAX_OUTPUT_BYTES
 
     def __post_init__(self):
         def put(name, value):
             object.__setattr__(self, name, value)
 
-        for name in ("rtol", "atol", "samples_per_rev"):
+        for name in ("rtol", "atol", "samples_per_rev", "max_output_bytes"):
             put(name, real(getattr(self, name), name, low=0.0, low_open=True))
         for name in ("fixed_step_s", "max_step_s"):
             if getattr(self, name) is not None:

@@ -421,7 +421,7 @@ def advance(t_end, st, y, f0, tab, ctl, m, prof, fdm, rec, w):
     res = w.res
     rejected_last = False
     while t < t_end:
-        if st[ST_ACCEPTED] + st[ST_REJECTED] >= ctl.max_steps:
+        if st[ST_ACCEPTED] >= ctl.max_steps:      # accepted steps only: a stop here loses no work
             info[I_T] = t
             info[I_STEPS] = st[ST_ACCEPTED]
             info[I_H] = h

@@ -40,7 +40,7 @@ def _signal(source, station, direction: str) -> np.ndarray:
     return source.displacement(station, direction)
 
 
-def analyse(source, *, station="compressor_nose", direction: str | None = "x", n_bins: int = 100,
+def analyse(source, *, station=None, direction: str | None = "x", n_bins: int = 100,
             thresholds: RegimeThresholds | None = None, label: str = "", **waterfall_kw) -> RunUpSpectra:
     """Waterfall, regime summary and envelope of a run-up (RunUp-like) or a :class:`Probe`.
 
@@ -48,7 +48,8 @@ def analyse(source, *, station="compressor_nose", direction: str | None = "x", n
     ring bearings of ``ring_speed_ratio`` × speed), the first and last journals (mode shape) and
     each bearing's film whirls and eccentricities (CLC) are used too; a probe gives only what it
     holds (ring speed if it has the column). ``direction``: "x", "y" or "xy" (complex, forward and
-    backward whirl); for a single-channel probe None.
+    backward whirl); for a single-channel probe None. ``station`` None: ``compressor_nose`` if the
+    run-up has it, else its first station (frbenv.nonlinear.result.default_station).
     """
     if isinstance(source, (str, Path)):
         source = load_source(source)
@@ -58,6 +59,9 @@ def analyse(source, *, station="compressor_nose", direction: str | None = "x", n
                             f"got {type(source).__name__}")
     if isinstance(source, Probe) and direction == "x" and "x" not in source.channels:
         direction = None
+    if station is None and not isinstance(source, Probe):
+        from frbenv.nonlinear.result import default_station
+        station = default_station(getattr(source, "station_names", ()), getattr(source, "station_nodes", ()))
     t, speed = np.asarray(source.t_s, dtype=float), np.asarray(source.speed_rpm, dtype=float)
     sig = _signal(source, station, direction)
     name = "probe" if isinstance(source, Probe) else str(station)

@@ -4,6 +4,7 @@ Sources: Kennedy & Carpenter (2003) ARK order conditions; docs/validation.md §4
 (run-up loads); frbenv.linear.stability (the linearised FRB model at the same equilibrium).
 """
 import math
+import re
 
 import numpy as np
 import pytest
@@ -116,7 +117,7 @@ def test_speed_profile_angle_exact():
 def test_ring_torque_matches_film_torques():
     """The run-up's ring torque = inner film's bearing torque + outer film's journal torque of
     frbenv.films.short.film_torques (VALIDATION.md §4), at an arbitrary eccentric, moving state."""
-    bp = np.array([0.0035, 4.5e-3, 5e-3, 15e-6, 0.0042, 8.1e-3, 5.625e-3, 45e-6, 7e-3, 3e-7, 0.0])
+    bp = np.array([0.0035, 4.5e-3, 5e-3, 15e-6, 0.0042, 8.1e-3, 5.625e-3, 45e-6, 7e-3, 3e-7, 0.0, 1.0])
     xj, yj, xr, yr = 9e-6, -12e-6, 4e-6, -20e-6
     vxj, vyj, vxr, vyr = 0.01, -0.02, 0.003, 0.001
     om, omr = 12_000.0, 3_000.0
@@ -124,6 +125,12 @@ def test_ring_torque_matches_film_torques():
     got = fk.ring_torque(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp)
     _, tb_i, _ = film_torques(xj - xr, yj - yr, vxj - vxr, vyj - vyr, om, omr, *bp[:4])
     tj_o, _, _ = film_torques(xr, yr, vxr, vyr, omr, 0.0, *bp[4:8])
+    assert got == pytest.approx(tb_i + tj_o, rel=1e-12)
+    # pressure_torque=False (layout.B_PTORQUE = 0): the Couette torques alone
+    bp[-1] = 0.0
+    got = fk.ring_torque(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp)
+    _, tb_i, _ = film_torques(xj - xr, yj - yr, vxj - vxr, vyj - vyr, om, omr, *bp[:4], pressure=False)
+    tj_o, _, _ = film_torques(xr, yr, vxr, vyr, omr, 0.0, *bp[4:8], pressure=False)
     assert got == pytest.approx(tb_i + tj_o, rel=1e-12)
 
 
@@ -337,20 +344,27 @@ def test_contact_inside_a_step_is_caught():
     assert max(max(v.values()) for v in r.max_eccentricity.values()) <= 0.98 + 1e-9
 
 
-@pytest.mark.parametrize("kwargs, what", [
-    (dict(max_steps=20), "max_steps = 20 reached"),
+@pytest.mark.parametrize("kwargs, what, reason", [
+    (dict(max_steps=20), "stopped at t = .* s, .* rpm: max_steps = 20 accepted steps reached", "max_steps"),
     # a 3 ms fixed step: the ring Newton solve cannot converge (the state runs away in one step)
-    (dict(fixed_step_s=3e-3, max_step_s=3e-3), "the ring Newton solve failed"),
+    (dict(fixed_step_s=3e-3, max_step_s=3e-3), "diverged at t = .* s, .* rpm: the ring Newton solve failed",
+     "newton_failed"),
 ])
-def test_divergence_raises_clear_error(kwargs, what):
-    """A run that cannot finish raises SimulationError carrying time, speed, bearing and film."""
-    with pytest.raises(SimulationError, match=r"diverged at t = .* s, .* rpm: " + what) as exc:
-        simulate(DESIGN, 50_000, 60_000, 0.01, solver=SolverSettings(**kwargs))
-    e = exc.value
+def test_early_stop_returns_what_was_integrated(kwargs, what, reason):
+    """A run that cannot finish returns its partial result; failure() is the SimulationError
+    carrying time, speed, bearing and film."""
+    r = simulate(DESIGN, 50_000, 60_000, 0.01, solver=SolverSettings(**kwargs))
+    assert r.stop_reason == reason and not r.completed and r.contact is None
+    e = r.failure()
+    assert isinstance(e, SimulationError)
+    assert re.search(r"run-up of 'baseline turbocharger' " + what, str(e))
     assert e.bearing in ("compressor_side", "turbine_side") and e.film in ("inner", "outer")
     assert e.bearing in str(e) and f"{e.film} film" in str(e)
     assert 0.0 <= e.t_s < 0.01 and 50_000 <= e.speed_rpm < 60_000
     assert 0.0 < e.eccentricity < 1.0      # the start state's films count (static eccentricity)
+    assert len(r.t_s) >= 1 and r.t_s[-1] <= e.t_s + 1e-12 and r.checkpoint
+    if reason == "max_steps":
+        assert r.settings["steps"] == 20
 
 
 def test_save_load_round_trip(tmp_path):
