@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from frbenv.model.files import open_npz
 from frbenv.model.errors import InputError, SimulationError
 
 __all__ = ["Contact", "RunUp", "FILMS", "STOP_REASONS", "default_station"]
@@ -171,7 +172,7 @@ class RunUp:
         p = Path(path)
         if not p.is_file():
             raise FileNotFoundError(f"{p}: no such run-up file")
-        with _open_npz(p) as z:
+        with open_npz(p) as z:
             try:
                 meta = json.loads(str(z["meta"]))
                 c = meta["contact"]
@@ -190,19 +191,6 @@ class RunUp:
             except (KeyError, TypeError, ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
                 why = "an array is not plain numbers" if "pickle" in str(exc) else f"{type(exc).__name__}: {exc}"
                 raise InputError(f"{p}: not a run-up file written by RunUp.save ({why})") from None
-
-
-def _open_npz(p: Path):
-    """``np.load`` of an NPZ archive of plain arrays (never pickles), with an error naming the file
-    (the run-up's copy of frbenv.signal.probe.open_npz: nonlinear may not import signal)."""
-    try:
-        z = np.load(p, allow_pickle=False)
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        why = "it is not a zip archive of .npy arrays" if "pickle" in str(exc) else str(exc)
-        raise InputError(f"{p}: not a readable NPZ file ({why})") from None
-    if not isinstance(z, np.lib.npyio.NpzFile):
-        raise InputError(f"{p}: a single .npy array, not an NPZ archive of named arrays")
-    return z
 
 
 def _json_default(o):

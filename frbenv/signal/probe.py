@@ -2,13 +2,13 @@
 :func:`load_source` (a probe file or a simulated run-up NPZ)."""
 from __future__ import annotations
 
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from frbenv.model.errors import InputError
+from frbenv.model.files import npz_member, open_npz
 from frbenv.signal.series import UM_TO_M, _as_1d, sample_rate_hz
 
 __all__ = ["Probe", "read_probe", "write_probe", "load_source"]
@@ -93,27 +93,6 @@ def _existing_file(path) -> Path:
     return p
 
 
-def open_npz(path) -> np.lib.npyio.NpzFile:
-    """``np.load`` of an NPZ archive of plain arrays (never pickles), with an error naming the file
-    for anything else (garbage, a truncated archive, a bare .npy)."""
-    p = Path(path)
-    try:
-        z = np.load(p, allow_pickle=False)
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        why = "it is not a zip archive of .npy arrays" if "pickle" in str(exc) else str(exc)
-        raise InputError(f"{p}: not a readable NPZ file ({why})") from None
-    if not isinstance(z, np.lib.npyio.NpzFile):
-        raise InputError(f"{p}: a single .npy array, not an NPZ archive of named arrays")
-    return z
-
-
-def _member(p: Path, z, name: str) -> np.ndarray:
-    try:
-        return z[name]
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        raise InputError(f"{p}: array {name!r} cannot be read as plain numbers ({exc})") from None
-
-
 def read_probe(path) -> Probe:
     """Read a probe record from CSV or NPZ.
 
@@ -136,7 +115,7 @@ def read_probe(path) -> Probe:
             names = list(z.files)
             if "station_xy_m" in names:
                 raise ValueError(f"{p}: this is a simulated run-up (frbenv.nonlinear.runup.RunUp.save); use load_source()")
-            data = {k: _member(p, z, k) for k in names}
+            data = {k: npz_member(p, z, k) for k in names}
         return _columns_from(p, names, data.__getitem__)
     if suffix in (".csv", ".txt"):
         with open(p, encoding="utf-8") as fh:
