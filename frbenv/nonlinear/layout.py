@@ -31,7 +31,8 @@ STOP_REASON = {OK: "completed", CONTACT: "contact", DIVERGED: "diverged", NEWTON
  P_FIXED_RATIO,   # 1: ring speeds fixed at B_RATIO × Ω (no spin state equation)
  P_CROSS_ONLY,    # 1: modes alternate x–z / y–z and G couples only across planes
  P_DAMPED,        # 1: the modal damping has off-diagonal terms
- NP) = range(9)
+ P_IMPLICIT_JOURNALS,  # 1: the inner-film loads on the journals are implicit (journal_kernels)
+ NP) = range(10)
 # fpar: float model parameters
 FP_GRAVITY, NFP = range(2)
 # bpar[k]: floating ring bearing k (inner film: shaft in the ring bore, outer: ring in the housing)
@@ -74,6 +75,10 @@ J_INNER, J_OUTER, J_STATE = range(3)
 JS_RATE, JS_REFRESH, JS_REFRESH_RATE = 0, 1, 3   # last contraction rate; 1: recompute; threshold
 # fcache[k]: film forces of ring k known from its Newton solve (have[k] = 1)
 FC_IX, FC_IY, FC_OX, FC_OY, FC_TORQUE, NFC = range(6)   # F_inner on the journal, F_outer, torque
+
+# jv[:, ·]: vectors of the implicit journal solve (journal_kernels), rows journals q then rings p:
+# iterate, residual → update, base (q₀ / ring a_p), velocity base (q̇₀ / ring a_v), ring speeds
+JV_CUR, JV_RES, JV_BASE, JV_VBASE, JV_OMR, NJV = range(6)
 
 # st: integrator state of advance, kept between its calls
 (ST_T, ST_H, ST_ERR_PREV, ST_ACCEPTED, ST_REJECTED, ST_NEWTON, ST_NEWTON_FAILED, ST_SPARE,
@@ -156,11 +161,26 @@ class Work(NamedTuple):
     f1E: np.ndarray      # (n,) f_E, f_I at the step end
     f1I: np.ndarray
     err: np.ndarray      # (n,) scratch
-    fm: np.ndarray       # (n_m,) modal load
+    fm: np.ndarray       # (2 n_m,) modal load: explicit, then the inner films' (implicit journals)
     have: np.ndarray     # (n_r,) int64: 1 = fcache[k] holds ring k's film forces
     fcache: np.ndarray   # (n_r, NFC)
     row: np.ndarray      # (n_m + 3 n_r,) an interpolated output row
     res: np.ndarray      # (3,) R_ECC, R_RING, R_FILM
+    jb: np.ndarray       # (2 n_r, 2 n_r) implicit journals: mobility B = g Φ_J D Φ_Jᵀ
+    jm: np.ndarray       # (4 n_r, 4 n_r) its Newton matrix
+    jv: np.ndarray       # (4 n_r, NJV) its vectors (JV_*)
+    jf: np.ndarray       # (n_r, 2 ND) its film forces and Jacobians (inner, outer)
+
+
+def new_work(n_stages: int, n: int, nm: int, nr: int) -> Work:
+    """Zeroed work arrays of advance for a state of length n (n_m modes, n_r floating rings)."""
+    nr1 = max(nr, 1)
+    return Work(KE=np.zeros((n_stages, n)), KI=np.zeros((n_stages, n)), z=np.zeros(n),
+                acc=np.zeros(n), y1=np.zeros(n), f1E=np.zeros(n), f1I=np.zeros(n), err=np.zeros(n),
+                fm=np.zeros(2 * nm), have=np.zeros(nr1, dtype=np.int64), fcache=np.zeros((nr1, NFC)),
+                row=np.zeros(nm + 3 * nr), res=np.zeros(3), jb=np.zeros((2 * nr1, 2 * nr1)),
+                jm=np.zeros((4 * nr1, 4 * nr1)), jv=np.zeros((4 * nr1, NJV)),
+                jf=np.zeros((nr1, 2 * ND)))
 
 
 class Record(NamedTuple):

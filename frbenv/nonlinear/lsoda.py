@@ -55,7 +55,7 @@ def solve_ivp_runup(design: Design, start_rpm: float, stop_rpm: float, duration_
     model = S.model
     nm, nr, n = model.nm, model.nr, model.n_state
     args = model.args(S.tp, S.wp, S.php)
-    work = np.zeros(3 * n + nm)
+    work = np.zeros(3 * n + 2 * nm)
     calls = [0]
 
     def fun(t, y):

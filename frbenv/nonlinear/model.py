@@ -195,7 +195,7 @@ def _pack(design: Design, basis: ModalBasis, rotor: Rotor, *, unbalance_scale: f
     cross_only = bool(np.all(gm[same_plane] == 0.0)) and np.all(basis.plane[0::2] == "x")
     # in the P_* order of layout
     ipar = np.array([nm, len(frbs), len(unb), len(lins), int(implicit_modes),
-                     int(ring_ratio is not None), int(cross_only), int(np.any(coff != 0.0))],
+                     int(ring_ratio is not None), int(cross_only), int(np.any(coff != 0.0)), 0],
                     dtype=np.int64)
     fpar = np.array([gravity_m_s2])
     return _Model(basis=basis, ipar=ipar, fpar=fpar, lam=np.ascontiguousarray(basis.omega2),
@@ -326,7 +326,7 @@ def _equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: fl
     cref = min([b.inner_clearance_m for b in model.frbs] or [1e-5])
     scale = np.concatenate([cref / np.maximum(phimax, 1e-300), np.full(2 * nr, cref),
                             np.full(nr if spin else 0, omega)])
-    work = np.zeros(3 * n + nm)
+    work = np.zeros(3 * n + 2 * nm)
     dy = np.zeros(n)
 
     def resid(u):

@@ -15,12 +15,13 @@ from frbenv.model.checks import real
 from frbenv.model.design import Design, LinearBearing
 from frbenv.model.errors import InputError, InputTypeError
 from frbenv.model.units import RAD_S_TO_RPM, RPM_TO_RAD_S
+from frbenv.nonlinear import layout as lay
 from frbenv.nonlinear.modal_basis import modal_basis
 from frbenv.nonlinear.model import (FdmOptions, _equilibrium, _Model, _pack, _perturbation, _profile, _rows,
                                     _speed_angle)
 from frbenv.nonlinear.result import FILMS, Contact, RunUp
 from frbenv.nonlinear.rhs_kernels import speed_at
-from frbenv.nonlinear.settings import SolverSettings
+from frbenv.nonlinear.settings import JOURNAL_STIFF_1_S, SolverSettings
 from frbenv.nonlinear.stepper_kernels import project
 from frbenv.nonlinear.tableaux import METHODS, Tableau
 from frbenv.rotor import assemble
@@ -147,6 +148,9 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
     y = _start_state(equilibrium, model, design, w_start * RAD_S_TO_RPM, w_top * RAD_S_TO_RPM,
                      contact_limit)
     y_eq = y.copy()
+    lam_j = _journal_film_eigenvalue(model, y_eq, w_start)
+    jimp = _implicit_journals(solver, lam_j, film_models)
+    model.ipar[lay.P_IMPLICIT_JOURNALS] = int(jimp)
     if perturbation is not None:
         y = y + _perturbation(model, perturbation, seed)
 
@@ -181,6 +185,7 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
                 "n_modes": nm, "cutoff_hz": cutoff_hz, "static_correction": bool(static_correction),
                 "max_mode_hz": float(basis.frequency_hz.max()),
                 "method": tab.name, "implicit_modes": solver.implicit_modes,
+                "implicit_journals": jimp, "journal_film_eigenvalue_1_s": lam_j,
                 "fixed_step_s": solver.fixed_step_s,
                 "perturbation": None if perturbation is None else
                 ("random %g" % perturbation if np.isscalar(perturbation) else "given"),
@@ -245,6 +250,40 @@ def _check_bearings(design: Design) -> None:
             f"fluid-film bearing (frbenv.rotor.static_deflection), statically indeterminate beyond two "
             f"(a middle ring is given an upward reaction), and its Newton on the ring films does not "
             f"converge from there (singular Jacobian once the films clamp)")
+
+
+def _journal_film_eigenvalue(model, y, omega) -> float:
+    """λ_J, 1/s: the largest max |eig(Φ_J Φ_Jᵀ C_inner)| over the bearings at state y and speed
+    omega (rad/s) — the rate of a journal moving on its inner-film damping with its modal mass
+    (SolverSettings.implicit_journals); 0 without floating rings."""
+    from frbenv.films.short import short_bearing_force_jacobian
+    nm, nr = model.nm, model.nr
+    out = 0.0
+    for k in range(nr):
+        bp = model.bpar[k]
+        q = model.phib[k] @ y[:nm]
+        p = y[2 * nm + 4 * k:2 * nm + 4 * k + 2]
+        omr = bp[lay.B_RATIO] * omega if model.ipar[lay.P_FIXED_RATIO] else y[2 * nm + 4 * nr + k]
+        d = short_bearing_force_jacobian(q[0] - p[0], q[1] - p[1], 0.0, 0.0, omega, omr, bp[lay.B_MU_I],
+                                         bp[lay.B_R_I], bp[lay.B_L_I], bp[lay.B_C_I])
+        c = -np.array(d[lay.D_VXX:lay.D_VYY + 1]).reshape(2, 2)
+        out = max(out, float(np.abs(np.linalg.eigvals(model.phib[k] @ model.phib[k].T @ c)).max()))
+    return out
+
+
+def _implicit_journals(solver: SolverSettings, lam_j: float, film_models) -> bool:
+    """Whether the journals are implicit (SolverSettings.implicit_journals)."""
+    choice = solver.implicit_journals
+    if choice == "auto":
+        return bool(lam_j > JOURNAL_STIFF_1_S and solver.implicit_modes and film_models
+                    and all(k == "short" for k in film_models))
+    if choice and not solver.implicit_modes:
+        raise InputError("implicit_journals=True needs implicit_modes=True (the journals join the "
+                         "implicit modal rows)")
+    if choice and (not film_models or any(k != "short" for k in film_models)):
+        raise InputError("implicit_journals=True needs short-bearing films on every floating ring "
+                         f"bearing (film models: {list(film_models) or 'no floating rings'})")
+    return bool(choice)
 
 
 def _eccentricity(model, y) -> float:

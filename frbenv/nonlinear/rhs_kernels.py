@@ -25,8 +25,8 @@ from numba import njit
 from frbenv.nonlinear.film_kernels import fdm_pair, film_pair, journal_state, ring_torque
 from frbenv.nonlinear.layout import (B_INERTIA, B_MASS, B_RATIO, F_IS_FDM, FC_IX, FC_IY, FC_OX,
                                      FC_OY, FC_TORQUE, FP_GRAVITY, L_C, L_K, NFC, P_CROSS_ONLY,
-                                     P_DAMPED, P_FIXED_RATIO, P_IMPLICIT, P_NL, P_NM, P_NR, P_NU,
-                                     U_MAG, U_PHASE)
+                                     P_DAMPED, P_FIXED_RATIO, P_IMPLICIT, P_IMPLICIT_JOURNALS, P_NL,
+                                     P_NM, P_NR, P_NU, U_MAG, U_PHASE)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -77,8 +77,9 @@ def _film_forces(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, is_fdm, hav
 @njit(cache=True, inline="always")
 def _rings(z, fE, fI, om, m, fdm, fm, have, fcache):
     """Rows of every floating ring (translation in f_I, spin in f_E); their inner films' load on
-    the shaft added to the modal load fm."""
+    the shaft added to the modal load fm (to fm[n_m:], the implicit part, with P_IMPLICIT_JOURNALS)."""
     nm = m.ipar[P_NM]
+    o_f = nm if m.ipar[P_IMPLICIT_JOURNALS] else 0
     nr = m.ipar[P_NR]
     fixed = m.ipar[P_FIXED_RATIO]
     grav = m.fpar[FP_GRAVITY]
@@ -102,7 +103,7 @@ def _rings(z, fE, fI, om, m, fdm, fm, have, fcache):
         fix, fiy, fox, foy, tq = _film_forces(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp,
                                               is_fdm, have, fcache, fdm)
         for i in range(nm):
-            fm[i] += px[i] * fix + py[i] * fiy
+            fm[o_f + i] += px[i] * fix + py[i] * fiy
         mr = bp[B_MASS]
         fE[j] = 0.0
         fE[j + 1] = 0.0
@@ -160,11 +161,12 @@ def _unbalance(om, dom, phi, m, fm):
 
 @njit(cache=True, inline="always")
 def _modal_rows(z, fE, fI, om, dom, m, fm):
-    """η̈ = fm − Ω G η̇ − Ω̇ G η − C_off η̇ (− Λ η − c η̇, in f_I when P_IMPLICIT). Modes alternate
-    between the x–z and y–z planes and G couples only across planes (P_CROSS_ONLY): half the
-    products."""
+    """η̈ = fm − Ω G η̇ − Ω̇ G η − C_off η̇ (− Λ η − c η̇, in f_I when P_IMPLICIT; with
+    P_IMPLICIT_JOURNALS also the inner films' load fm[n_m:]). Modes alternate between the x–z and
+    y–z planes and G couples only across planes (P_CROSS_ONLY): half the products."""
     nm = m.ipar[P_NM]
     imp = m.ipar[P_IMPLICIT]
+    jimp = m.ipar[P_IMPLICIT_JOURNALS]
     stride = 2 if m.ipar[P_CROSS_ONLY] else 1
     damped = m.ipar[P_DAMPED]
     gm = m.gm
@@ -181,6 +183,8 @@ def _modal_rows(z, fE, fI, om, dom, m, fm):
             for mm in range(nm):
                 s -= coff[i, mm] * z[nm + mm]
         diag = -lam[i] * z[i] - cdiag[i] * z[nm + i]
+        if jimp:
+            diag += fm[nm + i]
         if imp:
             fE[i] = 0.0
             fI[i] = z[nm + i]
@@ -195,7 +199,7 @@ def _modal_rows(z, fE, fI, om, dom, m, fm):
 
 @njit(cache=True, _nrt=False)     # allocates nothing: no reference counting of the tuples' arrays
 def derivs(t, z, fE, fI, m, prof, fdm, fm, have, fcache):
-    """f_E and f_I at state z (time t). Writes fE, fI (length n); fm is a work array (n_m).
+    """f_E and f_I at state z (time t). Writes fE, fI (length n); fm is a work array (2 n_m).
 
     ``m`` (layout.ModelArrays), ``prof`` (layout.Profile), ``fdm`` (layout.FdmArrays). ``have[k]``
     = 1 uses the film forces ``fcache[k]`` of ring k instead of evaluating them (the Newton solve of
@@ -206,6 +210,9 @@ def derivs(t, z, fE, fI, m, prof, fdm, fm, have, fcache):
     fg = m.fg
     for i in range(m.ipar[P_NM]):
         fm[i] = fg[i]
+    if m.ipar[P_IMPLICIT_JOURNALS]:
+        for i in range(m.ipar[P_NM], 2 * m.ipar[P_NM]):
+            fm[i] = 0.0
     _rings(z, fE, fI, om, m, fdm, fm, have, fcache)
     _linear_bearings(z, m, fm)
     _unbalance(om, dom, phi, m, fm)
@@ -214,13 +221,13 @@ def derivs(t, z, fE, fI, m, prof, fdm, fm, have, fcache):
 
 @njit(cache=True)
 def rhs(t, y, dy, m, prof, fdm, work):
-    """Full right-hand side dy = f_E + f_I (for SciPy's solvers and for checks); ``work`` (3n + n_m)."""
+    """Full right-hand side dy = f_E + f_I (for SciPy's solvers and for checks); ``work`` (3n + 2n_m)."""
     n = y.shape[0]
     nm = m.ipar[P_NM]
     nr = m.ipar[P_NR]
     fE = work[0:n]
     fI = work[n:2 * n]
-    fm = work[2 * n:2 * n + nm]
+    fm = work[2 * n:2 * n + 2 * nm]
     have = np.zeros(max(nr, 1), dtype=np.int64)
     fcache = np.zeros((max(nr, 1), NFC))
     derivs(t, y, fE, fI, m, prof, fdm, fm, have, fcache)

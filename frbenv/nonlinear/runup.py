@@ -68,7 +68,7 @@ from frbenv.model.design import Design
 from frbenv.model.errors import SimulationError
 from frbenv.model.units import GRAVITY_M_S2, RAD_S_TO_RPM
 from frbenv.nonlinear import layout as lay
-from frbenv.nonlinear.layout import Controls, Record, Work
+from frbenv.nonlinear.layout import Controls, Record
 from frbenv.nonlinear.lsoda import solve_ivp_runup
 from frbenv.nonlinear.modal_basis import ModalBasis, modal_basis
 from frbenv.nonlinear.model import FDM_JACOBIANS, FdmOptions
@@ -202,7 +202,7 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
     y, out, duration_s = S.y0.copy(), S.out, S.duration_s
     args = model.args(tp, wp, php)
     f0 = np.zeros((2, n))
-    fm = np.zeros(nm)
+    fm = np.zeros(2 * nm)
     have = np.zeros(max(nr, 1), dtype=np.int64)
     fcache = np.zeros((max(nr, 1), lay.NFC))
     frpar = model.fdm.frpar
@@ -237,9 +237,7 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
                    atol=S.atol_v, fixed_step=fixed_step_s or 0.0, h_max=float(max_step_s),
                    contact_limit=S.contact_limit, newton_tol=NEWTON_TOL,
                    max_steps=int(st[lay.ST_ACCEPTED]) + solver.max_steps)
-    work = Work(KE=np.zeros((s, n)), KI=np.zeros((s, n)), z=np.zeros(n), acc=np.zeros(n),
-                y1=np.zeros(n), f1E=np.zeros(n), f1I=np.zeros(n), err=np.zeros(n), fm=fm,
-                have=have, fcache=fcache, row=np.zeros(out.shape[1]), res=np.zeros(3))
+    work = lay.new_work(s, n, nm, nr)._replace(fm=fm, have=have, fcache=fcache)
     butcher = tab.arrays
     bar = None
     if progress:
@@ -318,7 +316,7 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
 #: arguments a resumed run must share with the run it continues (settings keys)
 _SAME = ("design_hash", "start_rpm", "stop_rpm", "duration_s", "profile", "unbalance_scale", "rtol",
          "atol_m", "samples_per_rev", "contact_limit", "ring_speed", "n_modes", "method",
-         "implicit_modes", "fixed_step_s", "perturbation", "seed", "gravity_m_s2", "film_models",
+         "implicit_modes", "implicit_journals", "fixed_step_s", "perturbation", "seed", "gravity_m_s2", "film_models",
          "pressure_torque")
 
 

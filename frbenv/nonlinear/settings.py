@@ -14,7 +14,8 @@ from frbenv.model.errors import InputError, InputTypeError
 from frbenv.nonlinear.model import FDM_JACOBIANS
 from frbenv.nonlinear.tableaux import METHODS
 
-__all__ = ["SolverSettings", "DEFAULT_SOLVER", "DEFAULT_UNBALANCE_SCALE", "DEFAULT_MAX_OUTPUT_BYTES"]
+__all__ = ["SolverSettings", "DEFAULT_SOLVER", "DEFAULT_UNBALANCE_SCALE", "DEFAULT_MAX_OUTPUT_BYTES",
+           "JOURNAL_STIFF_1_S"]
 
 #: The one default of ``unbalance_scale`` (simulate, ``frb runup``): 1.0, the design's unbalance
 #: as its file states it. The design file is where an unbalance belongs; a screening fraction (the
@@ -22,6 +23,9 @@ __all__ = ["SolverSettings", "DEFAULT_SOLVER", "DEFAULT_UNBALANCE_SCALE", "DEFAU
 #: explicitly (``--unbalance-scale 0.25``, frbenv.evaluation.runups.RunUpSettings). 1.0 also keeps
 #: every stored run-up reference (tests/data/references.npz) valid.
 DEFAULT_UNBALANCE_SCALE = 1.0
+#: Journal film eigenvalue (1/s) above which ``implicit_journals="auto"`` treats the journals
+#: implicitly (SolverSettings).
+JOURNAL_STIFF_1_S = 2e5
 #: Default budget of a run-up's output arrays (``SolverSettings.max_output_bytes``), bytes.
 DEFAULT_MAX_OUTPUT_BYTES = 2e9
 
@@ -44,6 +48,14 @@ class SolverSettings:
         IMEX tableau: ARK5(4)8L[2]SA (default) or ARK4(3)6L[2]SA (Kennedy & Carpenter 2003).
     implicit_modes : bool
         Treat the diagonal modal terms implicitly (default True) or explicitly.
+    implicit_journals : "auto", True or False
+        Treat the inner-film loads on the journals implicitly, in one Newton solve with the rings
+        (:mod:`frbenv.nonlinear.journal_kernels`; short films and implicit modes only), or
+        explicitly as the baseline needs. "auto" (default) measures at the start equilibrium the
+        journal's film eigenvalue λ_J = max |eig(Φ_J Φ_Jᵀ C_inner)| (1/s) and goes implicit when
+        it exceeds :data:`JOURNAL_STIFF_1_S` (2e5 1/s: the explicit stability limit h ≈ 3/λ_J then
+        falls below 15 µs, the baseline's typical step); baseline 3.2e4 1/s (explicit), the light-
+        journal Jeffcott rotor of the tests 5.9e6 1/s at 600 rpm (implicit).
     fixed_step_s : float or None
         Fixed step size, s (> 0; no error control), for convergence tests. Default None (adaptive).
     max_step_s : float or None
@@ -77,6 +89,7 @@ class SolverSettings:
     samples_per_rev: float = 30.0
     method: str = "ark548"
     implicit_modes: bool = True
+    implicit_journals: bool | str = "auto"
     fixed_step_s: float | None = None
     max_step_s: float | None = None
     max_steps: int = 20_000_000
@@ -97,6 +110,15 @@ class SolverSettings:
             raise InputTypeError(f"implicit_modes must be a bool, got {type(self.implicit_modes).__name__} "
                                  f"{self.implicit_modes!r}")
         put("implicit_modes", bool(self.implicit_modes))
+        if isinstance(self.implicit_journals, str):
+            if self.implicit_journals != "auto":
+                raise InputError(f"implicit_journals must be 'auto', True or False, got "
+                                 f"{self.implicit_journals!r}")
+        elif type(self.implicit_journals).__name__ in ("bool", "bool_"):
+            put("implicit_journals", bool(self.implicit_journals))
+        else:
+            raise InputTypeError(f"implicit_journals must be 'auto', True or False, got "
+                                 f"{type(self.implicit_journals).__name__} {self.implicit_journals!r}")
         if not isinstance(self.method, str) or self.method not in METHODS:
             raise InputError(f"method must be one of {sorted(METHODS)}, got {self.method!r}")
         if not isinstance(self.fdm_jacobian, str) or self.fdm_jacobian not in FDM_JACOBIANS:

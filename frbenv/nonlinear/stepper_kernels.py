@@ -26,10 +26,11 @@ import math
 from numba import njit
 
 from frbenv.nonlinear.film_kernels import ring_newton, ring_newton_fdm
+from frbenv.nonlinear.journal_kernels import journals_newton
 from frbenv.nonlinear.layout import (B_C_I, B_C_O, B_RATIO, CONTACT, DIVERGED, F_IS_FDM,
                                      F_TOL_FACTOR, FP_GRAVITY, I_ECC, I_FILM, I_H, I_RING, I_STEPS,
                                      I_T, MAX_STEPS, NEWTON_FAILED, OK, P_FIXED_RATIO, P_IMPLICIT,
-                                     P_NM, P_NR, R_ECC, R_FILM, R_RING, ST_ACCEPTED, ST_ERR_PREV,
+                                     P_IMPLICIT_JOURNALS, P_NM, P_NR, R_ECC, R_FILM, R_RING, ST_ACCEPTED, ST_ERR_PREV,
                                      ST_H, ST_NEWTON, ST_NEWTON_FAILED, ST_REJECTED, ST_T)
 from frbenv.nonlinear.rhs_kernels import derivs, speed_at
 
@@ -195,6 +196,17 @@ def _stage(si, t, h, y, tab, ctl, m, prof, fdm, w, st):
         # predictor: v = a_v + g·(previous stage's ring acceleration), p = a_p + g v
         z[j] = acc[j] + g * (acc[j + 2] + g * KI[si - 1, j + 2])
         z[j + 1] = acc[j + 1] + g * (acc[j + 3] + g * KI[si - 1, j + 3])
+    if m.ipar[P_IMPLICIT_JOURNALS]:
+        # journals and rings together (journal_kernels; short films, implicit modes)
+        itn = journals_newton(z, acc, g, nm, nr, om, fixed, m, grav, newton_tol * atol[2 * nm],
+                              12, w.jb, w.jm, w.jv, w.jf, fcache)
+        if itn < 0:
+            return False
+        st[ST_NEWTON] += itn
+        for k in range(nr):
+            have[k] = 1
+    for k in range(nr if not m.ipar[P_IMPLICIT_JOURNALS] else 0):
+        j = 2 * nm + 4 * k
         omr = bpar[k, B_RATIO] * om if fixed else z[o_s + k]
         if frpar[k, F_IS_FDM] != 0.0:
             itn = ring_newton_fdm(z, acc, g, k, nm, om, omr, bpar[k], phib[k, 0], phib[k, 1], grav,

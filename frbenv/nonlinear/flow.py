@@ -1,0 +1,182 @@
+"""The run-up model at constant speed as a flow map: y(t0) → y(t0 + T), for steady responses.
+
+:class:`Flow` packs a design once (the model of :func:`frbenv.nonlinear.runup.simulate`, at one
+speed) and integrates it from any state with the same IMEX stepper and settings. Without
+unbalance the system is autonomous; with unbalance the forcing phase is Ω t, so ``t0`` matters.
+The state is the kernels' (:mod:`frbenv.nonlinear.layout`): ``[η, η̇, ring (x, y, ẋ, ẏ)..., Ω_r...]``
+in modal coordinates; :meth:`Flow.physical` turns output rows into station, journal and ring
+displacements.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from frbenv.model.design import Design
+from frbenv.model.errors import InputError
+from frbenv.nonlinear import layout as lay
+from frbenv.nonlinear.layout import Controls, Record
+from frbenv.nonlinear.model import _rows
+from frbenv.nonlinear.prepare import _setup
+from frbenv.nonlinear.rhs_kernels import derivs
+from frbenv.nonlinear.settings import DEFAULT_SOLVER, SolverSettings
+from frbenv.nonlinear.stepper_kernels import advance
+
+__all__ = ["Flow", "FlowResult"]
+
+#: tolerance of the ring Newton solves, as a fraction of the ring position atol (as simulate)
+_NEWTON_TOL = 1e-3
+
+
+class FlowResult:
+    """One integration of a :class:`Flow`: end state, status, output rows and step counts."""
+
+    __slots__ = ("y", "t_s", "rows", "status", "stop_reason", "t_stop_s", "steps", "rejected",
+                 "peak_eccentricity")
+
+    def __init__(self, y, t_s, rows, status, t_stop_s, steps, rejected, peak_eccentricity):
+        self.y = y                        # state at the end (at the stop for an early stop)
+        self.t_s = t_s                    # output times, s
+        self.rows = rows                  # (len(t_s), n_m + 3 n_r) output rows [η, ring x, y, Ω_r]
+        self.status = status              # layout status code
+        self.stop_reason = lay.STOP_REASON[status]
+        self.t_stop_s = t_stop_s          # where the integration stopped, s
+        self.steps = steps                # accepted steps
+        self.rejected = rejected          # rejected steps
+        self.peak_eccentricity = peak_eccentricity   # (n_r, 2) largest ε inner/outer seen
+
+    @property
+    def completed(self) -> bool:
+        return self.status == lay.OK
+
+
+class Flow:
+    """The run-up model of ``design`` at the constant speed ``speed_rpm`` (rpm > 0).
+
+    Keywords are those of :func:`frbenv.nonlinear.runup.simulate` that describe the model
+    (``unbalance_scale`` defaults to 0 here: the autonomous system). Attributes: ``y_eq`` (the
+    static equilibrium of the model at this speed, kernel state), ``n`` (state length), ``nm``,
+    ``nr``, ``omega`` (rad/s), ``model`` (the packed model), ``atol`` (per state component).
+    """
+
+    def __init__(self, design: Design, speed_rpm: float, *, unbalance_scale: float = 0.0,
+                 contact_limit: float = 0.98, ring_speed="torque", n_modes=None, cutoff_hz=None,
+                 gravity_m_s2: float | None = None, pressure_torque: bool = True,
+                 solver: SolverSettings = DEFAULT_SOLVER):
+        from frbenv.model.units import GRAVITY_M_S2
+        S = _setup(design, speed_rpm, speed_rpm, 1.0, solver=solver, profile=None,
+                   unbalance_scale=unbalance_scale, contact_limit=contact_limit, ring_speed=ring_speed,
+                   n_modes=n_modes, cutoff_hz=cutoff_hz, static_correction=False, perturbation=None,
+                   seed=None, gravity_m_s2=GRAVITY_M_S2 if gravity_m_s2 is None else gravity_m_s2,
+                   film_model="short", fdm_grid=(48, 12), fdm_cavitation="gumbel",
+                   pressure_torque=pressure_torque)
+        self._S = S
+        self.design = design
+        self.speed_rpm = float(speed_rpm)
+        self.model = S.model
+        self.nm, self.nr, self.n = S.model.nm, S.model.nr, S.model.n_state
+        self.omega = S.w_top
+        self.y_eq = S.y_eq.copy()
+        self.atol = S.atol_v.copy()
+        self.solver = solver
+        self.contact_limit = S.contact_limit
+        self._args = S.model.args(S.tp, S.wp, S.php)
+        s = len(S.tab.b)
+        n = self.n
+        self._work = lay.new_work(s, n, self.nm, self.nr)
+        self._butcher = S.tab.arrays
+        self._ctl0 = dict(gamma=S.tab.gamma, order=float(S.tab.embedded_order + 1), rtol=solver.rtol,
+                          atol=S.atol_v, fixed_step=solver.fixed_step_s or 0.0,
+                          contact_limit=S.contact_limit, newton_tol=_NEWTON_TOL)
+        self.period_rev_s = 2 * math.pi / self.omega
+
+    def derivative(self, y: np.ndarray, t0: float = 0.0) -> np.ndarray:
+        """dy/dt at state ``y`` and time ``t0`` (the full right-hand side f_E + f_I)."""
+        y = np.ascontiguousarray(y, dtype=float)
+        fE = np.zeros(self.n)
+        fI = np.zeros(self.n)
+        w = self._work
+        derivs(float(t0), y, fE, fI, *self._args, w.fm, w.have, w.fcache)
+        return fE + fI
+
+    def integrate(self, y0: np.ndarray, duration_s: float, *, t0: float = 0.0, n_samples: int = 0,
+                  max_steps: int | None = None, h0: float | None = None) -> FlowResult:
+        """Integrate from state ``y0`` at time ``t0`` (s) for ``duration_s`` (s > 0).
+
+        ``n_samples`` ≥ 2: output rows at that many equally spaced times over [t0, t0 + T]
+        (both ends included); 0: none. Stops early at a contact (``stop_reason`` "contact"),
+        divergence or the step limit (``max_steps``, default the solver's). ``h0``: first step.
+        """
+        if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
+            raise InputError(f"duration_s must be a finite number > 0, got {duration_s!r}")
+        y = np.array(y0, dtype=float)
+        if y.shape != (self.n,) or not np.all(np.isfinite(y)):
+            raise InputError(f"y0 must be a finite state of length {self.n}, got shape {y.shape}")
+        n, nm, nr = self.n, self.nm, self.nr
+        f0 = np.zeros((2, n))
+        w = self._work
+        w.have[:] = 0
+        derivs(float(t0), y, f0[0], f0[1], *self._args, w.fm, w.have, w.fcache)
+        t_end = float(t0) + float(duration_s)
+        if n_samples >= 2:
+            t_out = np.linspace(float(t0), t_end, int(n_samples))
+        else:
+            t_out = np.array([t_end + 1.0])            # never reached
+        rows = np.zeros((len(t_out), nm + 3 * nr))
+        pos = np.array([0], dtype=np.int64)
+        if n_samples >= 2:
+            rows[0, :nm] = y[:nm]
+            for k in range(nr):
+                rows[0, nm + 2 * k:nm + 2 * k + 2] = y[2 * nm + 4 * k:2 * nm + 4 * k + 2]
+                rows[0, nm + 2 * nr + k] = y[2 * nm + 4 * nr + k]
+            pos[0] = 1
+        emax = np.zeros((max(nr, 1), 2))
+        info = np.zeros(lay.NINFO)
+        st = np.zeros(lay.NST)
+        st[lay.ST_T] = float(t0)
+        st[lay.ST_H] = h0 if h0 else (self.solver.fixed_step_s or min(1e-6, self.period_rev_s / 100))
+        st[lay.ST_ERR_PREV] = 1e-4
+        limit = self.solver.max_steps if max_steps is None else int(max_steps)
+        ctl = Controls(h_max=float(self.solver.max_step_s or self.period_rev_s / 8),
+                       max_steps=limit, **self._ctl0)
+        rec = Record(t_out, rows, pos, emax, info)
+        status = advance(t_end, st, y, f0, self._butcher, ctl, *self._args, rec, w)
+        t_stop = float(info[lay.I_T]) if status == lay.CONTACT else float(st[lay.ST_T])
+        m = int(pos[0])
+        return FlowResult(y=y, t_s=t_out[:m].copy() if n_samples >= 2 else np.zeros(0),
+                          rows=rows[:m].copy() if n_samples >= 2 else np.zeros((0, rows.shape[1])),
+                          status=status, t_stop_s=t_stop, steps=int(st[lay.ST_ACCEPTED]),
+                          rejected=int(st[lay.ST_REJECTED]), peak_eccentricity=emax[:nr].copy())
+
+    # ---------------------------------------------------------------------------------------------
+    # reading states and rows
+    def station_rows(self, node: int) -> np.ndarray:
+        """(2, n_m) rows of Φ at a shaft node: x = rows[0] @ η, y = rows[1] @ η."""
+        return _rows(self.model.basis.phi, int(node))
+
+    def eccentricities(self, rows: np.ndarray) -> np.ndarray:
+        """(len(rows), n_r, 2) film eccentricity ratios (inner, outer) of output rows (or states
+        passed through :meth:`state_rows`)."""
+        nm, nr = self.nm, self.nr
+        rows = np.atleast_2d(rows)
+        out = np.zeros((len(rows), nr, 2))
+        for k, b in enumerate(self.model.frbs):
+            journal = rows[:, :nm] @ self.model.phib[k].T
+            ring = rows[:, nm + 2 * k:nm + 2 * k + 2]
+            out[:, k, 0] = np.hypot(*(journal - ring).T) / b.inner_clearance_m
+            out[:, k, 1] = np.hypot(*ring.T) / b.outer_clearance_m
+        return out
+
+    def state_rows(self, y: np.ndarray) -> np.ndarray:
+        """Output rows [η, ring x, y, Ω_r] of states y (n,) or (m, n)."""
+        y = np.atleast_2d(y)
+        nm, nr = self.nm, self.nr
+        ring = np.concatenate([y[:, 2 * nm + 4 * k:2 * nm + 4 * k + 2] for k in range(nr)], axis=1) \
+            if nr else np.zeros((len(y), 0))
+        return np.concatenate([y[:, :nm], ring, y[:, 2 * nm + 4 * nr:]], axis=1)
+
+    def ring_speed_ratio(self, rows: np.ndarray) -> np.ndarray:
+        """(len(rows), n_r) Ω_r/Ω of output rows."""
+        nm, nr = self.nm, self.nr
+        return np.atleast_2d(rows)[:, nm + 2 * nr:nm + 3 * nr] / self.omega
