@@ -32,6 +32,13 @@ def add_film_model_arguments(p: argparse.ArgumentParser, cost: str = "") -> None
                         "default), reynolds (Swift-Stieber by projected SOR) or none")
 
 
+def add_pressure_torque_argument(p: argparse.ArgumentParser) -> None:
+    """``--no-pressure-torque`` (the linear commands and ``frb runup``: one name everywhere)."""
+    p.add_argument("--no-pressure-torque", dest="pressure_torque", action="store_false",
+                   help="Couette torques only in the ring torque balance (pressure_torque=False of the "
+                        "linear model, simulate() and the environments; short films)")
+
+
 def out_dir(path: str) -> Path:
     """``path`` as a folder, created if missing; a clear error if it is a file or cannot be made."""
     from frbenv.model.errors import InputError

@@ -7,7 +7,8 @@ import sys
 
 import numpy as np
 
-from frbenv.cli.common import (add_design_argument, add_film_model_arguments, add_force_argument, check_grid,
+from frbenv.cli.common import (add_design_argument, add_film_model_arguments, add_force_argument,
+                               add_pressure_torque_argument, check_grid,
                                check_speed, compile_notice, design_from_args, out_dir)
 
 
@@ -17,7 +18,7 @@ def cmd_modal(args) -> int:
     design = design_from_args(args)
     speed_rpm = check_speed(args.speed_rpm, design, force=args.force, allow_zero=True)
     max_frequency_hz = real(args.max_frequency_hz, "--max-frequency-hz", low=0.0, low_open=True, finite=False)
-    result = modal(design, speed_rpm, max_frequency_hz=max_frequency_hz)
+    result = modal(design, speed_rpm, max_frequency_hz=max_frequency_hz, pressure_torque=args.pressure_torque)
     if args.json:
         print(json.dumps(result.to_json_dict(), indent=2))
         return 0
@@ -46,7 +47,8 @@ def cmd_campbell(args) -> int:
     integer(args.modes, "--modes", low=1)
     speeds = np.linspace(low, top, args.speeds)
     out = out_dir(args.out)
-    result = campbell(design, speeds, n_modes=args.modes, progress=not args.quiet)
+    result = campbell(design, speeds, n_modes=args.modes, progress=not args.quiet,
+                      pressure_torque=args.pressure_torque)
     plots.campbell(result).savefig(out / "campbell.png", dpi=130)
     plots.logdec_vs_speed(result).savefig(out / "logdec_vs_speed.png", dpi=130)
     result.to_csv(out / "campbell.csv")
@@ -81,7 +83,8 @@ def cmd_map(args) -> int:
     from frbenv.linear.system import LinearModel
     from frbenv.films.fdm import FdmGrid
     FdmGrid(*args.fdm_grid)            # bad grid -> ValueError before any work
-    model = LinearModel(film_model=args.film_model, fdm_grid=tuple(args.fdm_grid), fdm_cavitation=args.cavitation)
+    model = LinearModel(film_model=args.film_model, fdm_grid=tuple(args.fdm_grid), fdm_cavitation=args.cavitation,
+                        pressure_torque=args.pressure_torque)
     result = logdec_map(design, speed_rpm=speed_rpm, x_name=args.x, y_name=args.y, x=x, y=y,
                         workers=args.workers, dask=args.dask, progress=not args.quiet, model=model,
                         store=args.store)
@@ -167,6 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed-rpm", type=float, required=True, help="rotor speed, rpm")
     p.add_argument("--max-frequency-hz", type=float, default=float("inf"), help="list modes up to this frequency")
     p.add_argument("--json", action="store_true", help="print JSON (layout in docs/architecture.md)")
+    add_pressure_torque_argument(p)
     add_force_argument(p)
     p.set_defaults(func=cmd_modal)
 
@@ -177,6 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-speed-rpm", type=float, default=None, help="default: the design's max_speed_rpm")
     p.add_argument("--speeds", type=int, default=45, help="number of speeds")
     p.add_argument("--modes", type=int, default=12, help="modes per speed (lowest frequencies)")
+    add_pressure_torque_argument(p)
     p.add_argument("--out", default="frb-out/campbell", help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_force_argument(p)
@@ -196,6 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: in this process)")
     p.add_argument("--dask", default=None, metavar="ADDRESS", help='"local" or a scheduler address tcp://host:8786')
     add_film_model_arguments(p)
+    add_pressure_torque_argument(p)
     p.add_argument("--store", default=None, metavar="FILE.db",
                    help="evaluation store (SQLite): rows persist as they finish; a re-run or resumed map reads them back")
     p.add_argument("--out", default="frb-out/map", help="output folder")

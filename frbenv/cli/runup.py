@@ -32,6 +32,7 @@ EXIT_STOPPED = 4
 def register(subparsers) -> None:
     """Add the ``runup`` subcommand."""
     from frbenv.cli.common import add_design_argument, add_film_model_arguments, add_force_argument
+    from frbenv.cli.common import add_pressure_torque_argument
     from frbenv.nonlinear.settings import DEFAULT_UNBALANCE_SCALE
     p = subparsers.add_parser(
         "runup", help="nonlinear run-up: waterfalls, orbits, Sub 1/2/3 and CLC regimes",
@@ -59,9 +60,7 @@ def register(subparsers) -> None:
     p.add_argument("--unbalance-scale", type=float, default=DEFAULT_UNBALANCE_SCALE,
                    help="multiplies the design's unbalance (the same default as simulate(); the paper's "
                         "run-ups: 0.25, 1/4 of the limits)")
-    p.add_argument("--no-pressure-torque", dest="pressure_torque", action="store_false",
-                   help="Couette torques only in the ring torque balance (short films; as the linear "
-                        "screen's pressure_torque=False)")
+    add_pressure_torque_argument(p)
     p.add_argument("--max-steps", type=int, default=None,
                    help="stop after this many accepted integrator steps (partial results and a checkpoint "
                         "are written, exit code 4; default: the solver's limit, 20 000 000)")

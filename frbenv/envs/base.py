@@ -28,7 +28,8 @@ class ClearanceEnvBase(gym.Env):
                  power_budget_penalty: float = 10.0, tolerance=None, surrogate=None, surrogate_inputs=None,
                  surrogate_kappa: float = 0.0, nonlinear=None, reward_scale: float = 1.0,
                  reward_offset: float = 0.0, cache_size: int = 4096, store=None, blas_threads: int | None = 1,
-                 warm_up: bool = True, render_mode: str | None = None, render_map_grid: int = 0):
+                 warm_up: bool = True, render_mode: str | None = None, render_map_grid: int = 0,
+                 pressure_torque: bool = True):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if isinstance(render_map_grid, bool) or not isinstance(render_map_grid, int) or render_map_grid < 0 \
@@ -46,7 +47,8 @@ class ClearanceEnvBase(gym.Env):
                                    surrogate=surrogate, surrogate_inputs=surrogate_inputs,
                                    surrogate_kappa=surrogate_kappa, nonlinear=nonlinear,
                                    reward_scale=reward_scale, reward_offset=reward_offset,
-                                   cache_size=cache_size, store=store, blas_threads=blas_threads)
+                                   cache_size=cache_size, store=store, blas_threads=blas_threads,
+                                   pressure_torque=pressure_torque)
         self.fidelity = fidelity
         d = design_space_box.dim
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(d,), dtype=np.float32)
@@ -132,6 +134,7 @@ class ClearanceEnvBase(gym.Env):
         """Linear log-dec map (frbenv.linear.logdec_map) over the first two design parameters at the
         current context (other parameters at ``values`` or at the current design); kept for render()."""
         from frbenv.linear import logdec_map
+        from frbenv.linear.system import LinearModel
         from frbenv.model.parameters import apply_parameters
         if self.design_space.dim < 2:
             raise ValueError("compute_map needs a design space of at least two parameters")
@@ -150,7 +153,8 @@ class ClearanceEnvBase(gym.Env):
             base = apply_parameters(self.objective.design, others)
             m = logdec_map(base, x_name=xn, y_name=yn, x=np.linspace(space.low[0], space.high[0], grid),
                            y=np.linspace(space.low[1], space.high[1], grid), speed_rpm=self._context["speed_rpm"],
-                           band_hz=self.objective.band_hz)
+                           band_hz=self.objective.band_hz,
+                           model=None if self.objective.pressure_torque else LinearModel(pressure_torque=False))
             self._map = (key, m, dict(self._context))
         return self._map[1]
 

@@ -96,6 +96,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     | cache_size | int | 4096 | in-process LRU entries per kind of evaluation |
     | store | path, EvaluationStore or None | None | shared SQLite store of evaluations |
     | blas_threads | int or None | 1 | BLAS threads during evaluations (None: leave alone) |
+    | pressure_torque | bool | True | pressure torques in the ring torque balance, linear model and run-ups alike |
     | warm_up | bool | True | load the numba kernels when the env is made |
     | render_mode | "rgb_array" or None | None | draws the design space |
     | render_map_grid | int | 0 | ≥ 2: render() computes a linear log-dec map of this grid |

@@ -174,8 +174,15 @@ class Objective:
                  power_budget_penalty: float = 10.0, tolerance=None, surrogate=None,
                  surrogate_inputs: Sequence[str] | None = None, surrogate_kappa: float = 0.0,
                  nonlinear=None, reward_scale: float = 1.0, reward_offset: float = 0.0,
-                 cache_size: int = 4096, store=None, blas_threads: int | None = 1):
+                 cache_size: int = 4096, store=None, blas_threads: int | None = 1,
+                 pressure_torque: bool = True):
         self.design = resolve_design(design)
+        if type(pressure_torque).__name__ not in ("bool", "bool_"):
+            raise TypeError(f"pressure_torque must be a bool, got {type(pressure_torque).__name__} "
+                            f"{pressure_torque!r}")
+        #: the ring torque balance with (True) or without its pressure torques, in the linear model
+        #: and the run-ups alike (LinearModel.pressure_torque, simulate(pressure_torque=))
+        self.pressure_torque = bool(pressure_torque)
         if not isinstance(space, Box):
             raise TypeError(f"space must be a Box (frbenv.evaluation.spaces.design_space), got {type(space).__name__}")
         self.space = space
@@ -209,6 +216,9 @@ class Objective:
             raise ValueError(f"power_budget_penalty must be >= 0, got {power_budget_penalty!r}")
         self.tolerance = self._tolerance(tolerance)
         self.nonlinear = NonlinearSettings.from_any(nonlinear)
+        if "pressure_torque" in self.nonlinear.runup:
+            raise ValueError("nonlinear runup must not set pressure_torque; give pressure_torque= to the "
+                             "objective (or environment): it applies to the linear model and the run-ups alike")
         if self.nonlinear.amplitude_ref_m is None:
             b = self.design.floating_ring_bearings[0]
             self.amplitude_ref_m = 2.0 * (b.inner_clearance_m + b.outer_clearance_m)
@@ -353,15 +363,20 @@ class Objective:
         from frbenv.linear import evaluate_point
         full = dict(full)
         key = (tuple(sorted(full.items())), float(speed_rpm), self.band_hz)
+        model = None
+        if not self.pressure_torque:
+            from frbenv.linear.system import LinearModel
+            model = LinearModel(pressure_torque=False)
 
         def compute():
             return _point_dict(evaluate_point(self.design, full, float(speed_rpm), band_hz=self.band_hz,
-                                              frozen=self._frozen_rotor()))
+                                              frozen=self._frozen_rotor(), model=model))
         store_args = None
         if self._store is not None:
             store_args = (apply_parameters(self.design, full).to_dict(), "linear",
                           {"source": ENV_METRICS_VERSION, "kind": "point_metrics", "speed_rpm": float(speed_rpm),
-                           "band_hz": None if self.band_hz is None else list(self.band_hz)})
+                           "band_hz": None if self.band_hz is None else list(self.band_hz),
+                           **self._torque_key()})
         return self._cached(self._linear_cache, key, compute, store_args)
 
     def runup(self, full: Mapping[str, float], top_rpm: float, unbalance_scale: float) -> dict:
@@ -379,8 +394,12 @@ class Objective:
             store_args = (apply_parameters(self.design, full).to_dict(), "nonlinear",
                           {"source": ENV_METRICS_VERSION, "kind": "runup_reward", "start_rpm": start_rpm,
                            "stop_rpm": float(top_rpm), "unbalance_scale": float(unbalance_scale),
-                           "amplitude_ref_m": self.amplitude_ref_m, **s.as_dict()})
+                           "amplitude_ref_m": self.amplitude_ref_m, **s.as_dict(), **self._torque_key()})
         return self._cached(self._runup_cache, key, compute, store_args)
+
+    def _torque_key(self) -> dict:
+        """The pressure-torque switch in a store key: only when off (the keys of the default stay)."""
+        return {} if self.pressure_torque else {"pressure_torque": False}
 
     def _compute_runup(self, point: Design, start_rpm: float, stop_rpm: float, unbalance_scale: float) -> dict:
         from frbenv.signal.envelope import displacement_envelope
@@ -393,7 +412,7 @@ class Objective:
         try:
             solver, model_options = SolverSettings.split(s.runup)    # solver keys -> SolverSettings
             r = simulate(point, start_rpm, stop_rpm, s.duration_s, unbalance_scale=unbalance_scale,
-                         solver=solver, **model_options)
+                         solver=solver, pressure_torque=self.pressure_torque, **model_options)
             failure = r.failure()        # a numerical stop (simulate returns it, it does not raise)
             if failure is not None:
                 raise failure

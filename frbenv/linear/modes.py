@@ -221,12 +221,21 @@ def _check_speed(speed_rpm: float) -> float:
 
 @_single_blas_thread
 def modal(design: Design, speed_rpm: float, *, band_hz: tuple[float, float] | None = None,
-          max_frequency_hz: float = math.inf) -> Stability:
+          max_frequency_hz: float = math.inf, pressure_torque: bool = True) -> Stability:
     """Damped modes of the rotor on its bearings at ``speed_rpm`` (linear bearings, and floating
-    rings on their linearised films); :func:`stability` on the full (unreduced) FE model."""
+    rings on their linearised films); :func:`stability` on the full (unreduced) FE model.
+    ``pressure_torque``: as :class:`frbenv.linear.system.LinearModel`'s."""
     from frbenv.linear.system import LinearModel
     return stability(design, speed_rpm, band_hz=band_hz, max_frequency_hz=max_frequency_hz,
-                     model=LinearModel(reduce=False))
+                     model=LinearModel(reduce=False, pressure_torque=_bool(pressure_torque, "pressure_torque")))
+
+
+def _bool(value, name: str) -> bool:
+    """``value`` if it is a bool (NumPy's too); InputTypeError naming ``name`` otherwise."""
+    from frbenv.model.errors import InputTypeError
+    if type(value).__name__ not in ("bool", "bool_"):
+        raise InputTypeError(f"{name} must be a bool, got {type(value).__name__} {value!r}")
+    return bool(value)
 
 
 def _solve(design, speed_rpm, M, C, K, E, node_z_m, band_hz, max_frequency_hz, equilibria=()) -> Stability:
@@ -312,8 +321,9 @@ class Campbell:
 
 
 def campbell(design: Design, speeds_rpm: ArrayLike, *, n_modes: int = 12, max_frequency_hz: float = math.inf,
-             progress: bool = False) -> Campbell:
-    """Modes at each speed of ``speeds_rpm`` (the lowest ``n_modes`` by damped frequency)."""
+             progress: bool = False, pressure_torque: bool = True) -> Campbell:
+    """Modes at each speed of ``speeds_rpm`` (the lowest ``n_modes`` by damped frequency);
+    ``pressure_torque`` as :func:`modal`'s."""
     integer(n_modes, "n_modes", low=1)
     speeds = np.asarray(speeds_rpm, dtype=float)
     if speeds.ndim != 1 or speeds.size < 2:
@@ -327,7 +337,7 @@ def campbell(design: Design, speeds_rpm: ArrayLike, *, n_modes: int = 12, max_fr
         from tqdm import tqdm
         it = tqdm(speeds, desc="campbell", unit="speed")
     for i, s in enumerate(it):
-        m = modal(design, float(s), max_frequency_hz=max_frequency_hz)
+        m = modal(design, float(s), max_frequency_hz=max_frequency_hz, pressure_torque=pressure_torque)
         k = min(n_modes, len(m.eigenvalues))
         f[i, :k], ld[i, :k] = m.frequency_hz[:k], m.logdec[:k]
         wh[i, :k], sh[i, :k] = m.whirl[:k], m.shape[:k]

@@ -169,6 +169,32 @@ def test_pressure_torque_switch_moves_the_ring_speed_as_the_equilibrium():
     assert d_want[1] == pytest.approx(0.00718, abs=3e-4)
 
 
+def test_pressure_torque_has_one_name_in_linear_model_envs_and_cli(tmp_path):
+    """The same switch in the linear screen, the environments (linear point and run-up alike) and
+    the linear commands: the env's linear metrics equal evaluate_point with
+    LinearModel(pressure_torque=False), and they differ from the default."""
+    from frbenv.evaluation.objective import Objective
+    from frbenv.evaluation.spaces import design_space
+    from frbenv.linear import evaluate_point
+    from frbenv.linear.system import LinearModel
+    from frbenv.cli import main
+    values = {"inner": 1.0, "outer": 1.0}
+    off = Objective(DESIGN, design_space(None), pressure_torque=False).linear_point(values, 220_000)
+    on = Objective(DESIGN, design_space(None)).linear_point(values, 220_000)
+    ref = evaluate_point(DESIGN, values, 220_000, model=LinearModel(pressure_torque=False))
+    assert off["min_logdec"] == pytest.approx(ref.min_logdec, rel=1e-9)
+    assert abs(off["min_logdec"] - on["min_logdec"]) > 1e-3
+    with pytest.raises(TypeError, match="pressure_torque must be a bool"):
+        Objective(DESIGN, design_space(None), pressure_torque="no")
+    with pytest.raises(ValueError, match="must not set pressure_torque"):
+        Objective(DESIGN, design_space(None), nonlinear={"runup": {"pressure_torque": False}})
+    assert main(["map", "--grid", "2", "--no-pressure-torque", "--out", str(tmp_path), "--quiet"]) == 0
+    best = json.loads((tmp_path / "logdec_map.json").read_text())["best"]
+    corner = evaluate_point(DESIGN, {"inner": best["inner"], "outer": best["outer"]}, 220_000,
+                            model=LinearModel(pressure_torque=False))
+    assert best["value"] == pytest.approx(corner.min_logdec, rel=1e-6)
+
+
 def test_pressure_torque_is_refused_for_fdm_films():
     with pytest.raises(InputError, match="pressure_torque=False"):
         simulate(DESIGN, 40_000, 40_000, 1e-4, pressure_torque=False, film_model="fdm")
@@ -299,3 +325,63 @@ def test_error_messages_name_options_that_exist():
     assert "ring_speed_ratio" in inspect.signature(ring_equilibrium).parameters
     assert {"pressure_torque", "ring_speed"} <= set(inspect.signature(simulate).parameters)
     assert {"pressure_torque", "ring_speed_ratio"} <= set(LinearModel.__dataclass_fields__)
+
+
+# ------------------------------------------------------------------------ stiffness where it is
+LIGHT = frbenv.load_design(__file__.rsplit("/", 1)[0] + "/data/light_journal_rotor.toml")
+SEGMENT = (3000, 3600, 0.05)
+
+
+@pytest.fixture(scope="module")
+def light_runs():
+    from frbenv.nonlinear.lsoda import solve_ivp_runup
+    return {"explicit": simulate(LIGHT, *SEGMENT, solver=SolverSettings(implicit_journals=False)),
+            "auto": simulate(LIGHT, *SEGMENT), "lsoda": solve_ivp_runup(LIGHT, *SEGMENT)}
+
+
+def test_auto_partition_follows_the_rotor(light_runs, uncut):
+    """The journal film eigenvalue decides: the baseline's journals (λ_J ≈ 3e4 1/s, modal mass
+    0.03–0.18 kg) stay explicit, the 5 g journals of the Jeffcott rotor (λ_J ≈ 1.2e6 1/s at
+    3 krpm) go implicit."""
+    from frbenv.nonlinear.settings import JOURNAL_STIFF_1_S
+    assert uncut.settings["implicit_journals"] is False
+    assert 1e4 < uncut.settings["journal_film_eigenvalue_1_s"] < 0.5 * JOURNAL_STIFF_1_S
+    auto = light_runs["auto"]
+    assert auto.settings["implicit_journals"] is True
+    assert auto.settings["journal_film_eigenvalue_1_s"] == pytest.approx(1.18e6, rel=0.05)
+
+
+def test_light_journals_implicit_match_explicit_and_lsoda_in_far_fewer_steps(light_runs):
+    """Same rotor, same RHS: implicit journals agree with the explicit partition to 1e-4 and with
+    SciPy LSODA to 1e-3 of the disk's p-p (the integrators' rtol 1e-6 over a 50 ms segment), in
+    over 100× fewer steps than the explicit partition and fewer than LSODA, which makes 1 Python
+    call per RHS evaluation (wall times side by side: benchmarks/bench_any_rotor.py)."""
+    ex, im, ls = light_runs["explicit"], light_runs["auto"], light_runs["lsoda"]
+    assert ex.completed and im.completed
+    pp = np.ptp(ex.displacement("disk", "x"))
+    assert pp > 1e-6                                      # a real orbit (unbalance response)
+    assert np.abs(im.displacement("disk", "x") - ex.displacement("disk", "x")).max() < 1e-4 * pp
+    assert np.abs(im.displacement("disk", "x") - ls.displacement("disk", "x")).max() < 1e-3 * pp
+    jx = ex.journal_xy_m[:, 0, 0]
+    assert np.abs(im.journal_xy_m[:, 0, 0] - jx).max() < 1e-3 * np.ptp(jx)
+    assert np.abs(im.ring_speed_ratio - ex.ring_speed_ratio).max() < 1e-6
+    assert ex.settings["steps"] > 100 * im.settings["steps"]
+    assert im.settings["steps"] < ls.settings["steps"]
+
+
+def test_implicit_journals_on_the_baseline_agree_with_its_explicit_journals(uncut):
+    r = simulate(*ARGS, solver=SolverSettings(implicit_journals=True))
+    assert r.settings["implicit_journals"] is True
+    for station in ("compressor_nose", "turbine_bearing"):
+        x0, x1 = uncut.displacement(station, "x"), r.displacement(station, "x")
+        assert np.abs(x1 - x0).max() < 1e-3 * np.ptp(x0)
+
+
+@pytest.mark.parametrize("kw, solver, match", [
+    ({"film_model": "fdm", "fdm_grid": (24, 6)}, {"implicit_journals": True}, "needs short-bearing films"),
+    ({}, {"implicit_journals": True, "implicit_modes": False}, "needs implicit_modes=True"),
+    ({}, {"implicit_journals": "yes"}, "implicit_journals must be 'auto', True or False"),
+])
+def test_implicit_journals_refusals(kw, solver, match):
+    with pytest.raises(InputError, match=match):
+        simulate(DESIGN, 50_000, 50_000, 1e-4, solver=SolverSettings(**solver), **kw)
