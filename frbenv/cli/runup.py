@@ -66,6 +66,10 @@ def register(subparsers) -> None:
                         "are written, exit code 4; default: the solver's limit, 20 000 000)")
     p.add_argument("--resume", default=None, metavar="NPZ",
                    help="continue the stopped run in this runup.npz (same arguments as the run it continues)")
+    p.add_argument("--implicit-journals", choices=("auto", "on", "off"), default="auto",
+                   help="inner-film loads on the journals in the implicit part of the integrator (on), explicit "
+                        "(off) or chosen from the journal's film eigenvalue at the start (auto, default: implicit "
+                        "above 2e5 1/s, light journals; the baseline's are explicit)")
     p.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance of the integrator")
     p.add_argument("--atol-m", type=float, default=1e-10, help="absolute tolerance, m of displacement")
     p.add_argument("--contact-limit", type=float, default=0.98,
@@ -140,7 +144,9 @@ def cmd_runup(args) -> int:
     from frbenv.films.fdm import FdmGrid
     FdmGrid(*args.fdm_grid)            # bad grid -> ValueError before any work
     limits = {} if args.max_steps is None else {"max_steps": integer(args.max_steps, "--max-steps", low=1)}
-    solver = SolverSettings(rtol=args.rtol, atol=args.atol_m, samples_per_rev=args.samples_per_rev, **limits)
+    journals = {"auto": "auto", "on": True, "off": False}[args.implicit_journals]
+    solver = SolverSettings(rtol=args.rtol, atol=args.atol_m, samples_per_rev=args.samples_per_rev,
+                            implicit_journals=journals, **limits)
     resume = None if args.resume is None else RunUp.load(args.resume)
     out = out_dir(args.out)
     fdm = args.film_model == "fdm" or (args.film_model is None and any(
@@ -187,7 +193,8 @@ def cmd_runup(args) -> int:
         "clc": [] if report is None else report["clc"],
         "report_error": report_error,
         "film_models": dict(zip(r.bearing_names, r.settings.get("film_models", []))),
-        "solver": {k: r.settings[k] for k in ("method", "rtol", "atol_m", "n_modes", "steps", "rejected",
+        "solver": {k: r.settings[k] for k in ("method", "rtol", "atol_m", "n_modes", "implicit_journals",
+                                              "journal_film_eigenvalue_1_s", "steps", "rejected",
                                               "integration_wall_s", "fdm_grid", "fdm_cavitation",
                                               "fdm_jacobian", "fdm_solves") if k in r.settings},
         "simulation_wall_s": r.wall_s, "wall_s": wall,

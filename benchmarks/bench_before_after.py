@@ -1,0 +1,71 @@
+"""The baseline run-up before and after a change, side by side: fresh processes, interleaved.
+
+    git worktree add /tmp/before <rev>
+    python benchmarks/bench_before_after.py /tmp/before [--repeat 3] [--label "what changed"]
+
+Runs bench_runup's default row (baseline 10 → 220 krpm over 2 s, unbalance × 1, default solver)
+with ``PYTHONPATH`` set to the old checkout and to this one, alternately, each in a fresh process
+after a compile run (numba caches warm), and records the best integration time of each, their
+ratio and whether the step counts and the nose displacement are identical.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import record  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+CHILD = r"""
+import json, sys, time, hashlib
+import numpy as np
+import frbenv
+from frbenv.runup import simulate
+d = frbenv.load_design()
+r = simulate(d, 10_000, 220_000, 2.0)
+x = np.ascontiguousarray(r.displacement("compressor_nose", "x"))
+print(json.dumps({"integration_s": r.settings["integration_wall_s"], "steps": r.settings["steps"],
+                  "digest": hashlib.sha256(x.tobytes()).hexdigest()[:16], "file": frbenv.__file__}))
+"""
+
+
+def run(path: Path) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(path), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, "-c", CHILD], env=env, cwd="/tmp", capture_output=True, text=True,
+                         check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv):
+    before = Path(argv[0]).resolve()
+    repeat = int(argv[argv.index("--repeat") + 1]) if "--repeat" in argv else 3
+    label = argv[argv.index("--label") + 1] if "--label" in argv else ""
+    for p in (before, ROOT):              # compile runs (fill each checkout's numba cache)
+        got = run(p)
+        assert Path(got["file"]).resolve().is_relative_to(p), (got["file"], p)
+    res = {"before": [], "after": []}
+    for _ in range(repeat):
+        res["before"].append(run(before))
+        res["after"].append(run(ROOT))
+    tb = [r["integration_s"] for r in res["before"]]
+    ta = [r["integration_s"] for r in res["after"]]
+    same_steps = len({r["steps"] for r in res["before"] + res["after"]}) == 1
+    same_x = len({r["digest"] for r in res["before"] + res["after"]}) == 1
+    rev = subprocess.run(["git", "-C", str(before), "rev-parse", "--short", "HEAD"], capture_output=True,
+                         text=True).stdout.strip() or str(before)
+    lines = [f"Baseline 10 → 220 krpm, 2 s, unbalance × 1 (bench_runup's default row), before (git {rev}) and "
+             f"after{': ' + label if label else ''}; fresh processes, interleaved, integration wall time:", "",
+             "| | integration s | steps |", "|---|---|---|",
+             f"| before | {', '.join(f'{t:.2f}' for t in tb)} | {res['before'][0]['steps']} |",
+             f"| after | {', '.join(f'{t:.2f}' for t in ta)} | {res['after'][0]['steps']} |", "",
+             f"After / before (best): **{min(ta) / min(tb):.3f}**; identical step counts: {same_steps}; "
+             f"bit-identical nose displacement: {same_x}."]
+    record("Baseline run-up before/after", lines)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
