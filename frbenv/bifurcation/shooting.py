@@ -1,12 +1,13 @@
-"""Newton shooting for periodic orbits of an autonomous :class:`frbenv.nonlinear.flow.Flow`.
+"""Newton multiple shooting for periodic orbits of an autonomous :class:`frbenv.nonlinear.flow.Flow`.
 
-Unknowns ``(y0, T)``: the orbit's state on the Poincaré section ``y0[k] = 0`` (``k`` a velocity
-component: the first ring's ẋ) and the period T (s). Equations: ``φ_T(y0) − y0 = 0`` and the
-phase condition ``y0[k] = 0``. The monodromy ``∂φ_T/∂y0`` is taken by forward differences of
-fixed-step integrations (a smooth discrete flow map), one per state component; ``∂φ_T/∂T`` is
-``f(φ_T(y0))``. The first Jacobian is exact, later iterations update it by Broyden's rank-one
-rule and fall back to a fresh one when the residual stops falling. Everything is scaled by the
-flow's absolute tolerances (``Flow.atol``: metres for displacements, atol × Ω for velocities).
+Unknowns: the start states of ``m`` arcs of the orbit (the first on the Poincaré section
+``y[k] = 0``, ``k`` the first ring's ẋ) and the period T (s). Equations: each arc φ_{T/m}(y_i)
+ends on y_{i+1} (cyclically) and the phase condition. Each arc's Jacobian is taken by forward
+differences of fixed-step integrations (a smooth discrete flow map), one per state component;
+∂φ/∂T is f(φ)/m. The monodromy is the product of the arcs' Jacobians. Newton with backtracking on
+‖F‖; a full step that cut the residual 3× is followed by a Broyden update, any other by a fresh
+Jacobian. Scaled by the flow's absolute tolerances (``Flow.atol``: metres for displacements,
+atol × Ω for velocities) times ``SCALE_ATOL``.
 """
 from __future__ import annotations
 
@@ -92,36 +93,57 @@ def monodromy(flow, y0, T, yT, scale) -> np.ndarray:
     return Mm
 
 
-def shoot(flow, y0, T0, *, tol: float = 1e-7, max_iter: int = 10) -> ShootingResult:
-    """Newton shooting from the guess (``y0`` near the section, ``T0`` s) on ``flow``
-    (a fixed-step :class:`~frbenv.nonlinear.flow.Flow`); ``tol``: on the scaled Newton step and
-    the relative residual. Raises ConvergenceError if an integration stops (contact)."""
-    n = flow.n
+def shoot(flow, y0, T0, *, tol: float = 1e-7, max_iter: int = 10, segments: int = 4,
+          final_monodromy: bool = True) -> ShootingResult:
+    """Newton (multiple) shooting from the guess (``y0`` near the section, ``T0`` s) on ``flow``
+    (a fixed-step :class:`~frbenv.nonlinear.flow.Flow`), the period cut into ``segments`` arcs
+    whose start states are unknowns too (the flow map of one arc is far less nonlinear than
+    that of the whole period: a wider Newton basin for the same n integrations per Jacobian).
+    ``tol``: on the scaled Newton step and the relative residual. ``final_monodromy``: take the
+    monodromy (the Floquet multipliers) afresh at the converged orbit (n more integrations; else
+    from the last exact Jacobian, an earlier iterate). Raises ConvergenceError if an integration
+    stops (contact) on every damped step."""
+    n, m = flow.n, int(segments)
     k = section_index(flow)
     scale = flow.atol * SCALE_ATOL
     w_eq = flow.y_eq
-    y = np.array(y0, dtype=float)
     T = float(T0)
-    integrations = 0
+    N = m * n + 1
+    # initial arcs from one integration of the guess
+    Y = np.empty((m, n))
+    Y[0] = y0
+    for i in range(1, m):
+        Y[i] = _phi(flow, Y[i - 1], T / m)
+    integrations = m - 1
 
-    def residual(y, T):
-        yT = _phi(flow, y, T)
-        F = np.empty(n + 1)
-        F[:n] = (yT - y) / scale
-        F[n] = y[k] / scale[k]
-        return yT, F
+    def residual(Y, T):
+        ends = np.array([_phi(flow, Y[i], T / m) for i in range(m)])
+        F = np.empty(N)
+        for i in range(m):
+            F[i * n:(i + 1) * n] = (ends[i] - Y[(i + 1) % m]) / scale
+        F[m * n] = Y[0, k] / scale[k]
+        return ends, F
 
-    def jacobian(y, T, yT):
-        Mm = monodromy(flow, y, T, yT, scale)
-        J = np.zeros((n + 1, n + 1))
-        J[:n, :n] = Mm - np.eye(n)
-        J[:n, n] = flow.derivative(yT) / scale
-        J[n, k] = 1.0
+    def jacobian(Y, T, ends):
+        J = np.zeros((N, N))
+        blocks = []
+        for i in range(m):
+            Mi = monodromy(flow, Y[i], T / m, ends[i], scale)
+            blocks.append(Mi)
+            r = slice(i * n, (i + 1) * n)
+            J[r, r] = Mi
+            c = ((i + 1) % m) * n
+            J[r, c:c + n] -= np.eye(n)
+            J[r, m * n] = flow.derivative(ends[i]) / scale / m
+        J[m * n, k] = 1.0
+        Mm = np.eye(n)
+        for Mi in blocks:
+            Mm = Mi @ Mm
         return J, Mm
 
-    yT, F = residual(y, T)
-    J, Mm = jacobian(y, T, yT)
-    integrations += 1 + n
+    ends, F = residual(Y, T)
+    J, Mm = jacobian(Y, T, ends)
+    integrations += m + m * n
     converged = False
     it = 0
     for it in range(1, max_iter + 1):
@@ -129,46 +151,50 @@ def shoot(flow, y0, T0, *, tol: float = 1e-7, max_iter: int = 10) -> ShootingRes
         # backtracking on ‖F‖: the period stays positive, a trial ending in contact or raising
         # the residual is halved (the flow map is strongly nonlinear near ε ≈ 0.95)
         lam = 1.0
-        if T + du[n] <= 0.5 * T:
-            lam = 0.5 * T / abs(du[n])
+        if T + du[-1] <= 0.5 * T:
+            lam = 0.5 * T / abs(du[-1])
         f_norm = float(np.linalg.norm(F))
         best = None
         for _ in range(8):
-            y_new = y + lam * du[:n] * scale
-            T_new = T + lam * du[n]
+            Y_new = Y + lam * du[:-1].reshape(m, n) * scale
+            T_new = T + lam * du[-1]
             try:
-                yT_new, F_new = residual(y_new, T_new)
+                ends_new, F_new = residual(Y_new, T_new)
             except ConvergenceError:
-                yT_new = None
-            integrations += 1
-            if yT_new is not None:
+                ends_new = None
+            integrations += m
+            if ends_new is not None:
                 if best is None or np.linalg.norm(F_new) < np.linalg.norm(best[3]):
-                    best = (y_new, T_new, yT_new, F_new, lam)
+                    best = (Y_new, T_new, ends_new, F_new, lam)
                 if np.linalg.norm(F_new) <= (1.0 - 0.25 * lam) * f_norm:
                     break
             lam *= 0.5
         if best is None:
             raise ConvergenceError(f"shooting at {flow.speed_rpm:g} rpm: every damped Newton step "
                                    "ends in contact")
-        y_new, T_new, yT_new, F_new, lam = best
+        Y_new, T_new, ends_new, F_new, lam = best
         step = lam * float(np.max(np.abs(du)))
         if _DEBUG:
             print(f"shoot it {it}: |F| {np.max(np.abs(F)):.3e} -> {np.max(np.abs(F_new)):.3e}, "
                   f"step {step:.3e}, lam {lam:.3f}, T {T_new:.6e}")
         s_ = lam * du
-        if lam == 1.0 and np.linalg.norm(F_new) < 0.3 * f_norm:
-            # quadratic convergence under way: Broyden's rank-one update is enough
-            J = J + np.outer(F_new - F - J @ s_, s_) / float(s_ @ s_)
-        else:
-            J, Mm = jacobian(y_new, T_new, yT_new)
-            integrations += n
-        y, T, yT, F = y_new, T_new, yT_new, F_new
-        amp = float(np.max(np.abs(y - w_eq) / flow.atol))
-        rel = float(np.max(np.abs(yT - y) / flow.atol)) / max(amp, 1e-300)
-        if step < tol * max(1.0, float(np.max(np.abs(y - w_eq) / scale))) and rel < 1e3 * tol:
+        quadratic = lam == 1.0 and np.linalg.norm(F_new) < 0.3 * f_norm
+        dF = F_new - F
+        Y, T, ends, F = Y_new, T_new, ends_new, F_new
+        size = float(np.max(np.abs(Y[0] - w_eq) / scale))
+        if step < tol * max(1.0, size) and float(np.max(np.abs(F))) < 1e3 * tol * max(1.0, size):
             converged = True
+            if final_monodromy:
+                _, Mm = jacobian(Y, T, ends)
+                integrations += m * n
             break
-    amp = float(np.max(np.abs(y - w_eq) / flow.atol))
-    rel = float(np.max(np.abs(yT - y) / flow.atol)) / max(amp, 1e-300)
-    return ShootingResult(y0=y, period_s=T, monodromy=Mm, residual=rel, iterations=it,
+        if quadratic:
+            # quadratic convergence under way: Broyden's rank-one update is enough
+            J = J + np.outer(dF - J @ s_, s_) / float(s_ @ s_)
+        else:
+            J, Mm = jacobian(Y, T, ends)
+            integrations += m * n
+    amp = float(np.max(np.abs(Y[0] - w_eq) / flow.atol))
+    rel = float(np.max(np.abs(F[:-1]) * SCALE_ATOL)) / max(amp, 1e-300)
+    return ShootingResult(y0=Y[0].copy(), period_s=T, monodromy=Mm, residual=rel, iterations=it,
                           integrations=integrations, converged=converged)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 
 from numba import njit
+from numba.extending import overload
 
 from frbenv.films.fdm_kernels import fdm_film_force
 from frbenv.films.short import EPS_MAX, short_bearing_force, short_bearing_force_jacobian
@@ -31,7 +32,7 @@ from frbenv.nonlinear.layout import (B_C_I, B_C_O, B_INERTIA, B_L_I, B_L_O, B_MA
                                      F_DENSITY, F_DR2, F_JACOBIAN, F_PS_INNER, F_PS_OUTER, F_SOLVES,
                                      F_WARM, FC_IX, FC_IY, FC_OX, FC_OY, FC_TORQUE, J_INNER,
                                      J_OUTER, J_STATE, JAC_FD_REUSE, JAC_FD_STAGE, JAC_FD_STEP,
-                                     JAC_SHORT, JS_RATE, JS_REFRESH, JS_REFRESH_RATE)
+                                     JAC_SHORT, JS_RATE, JS_REFRESH, JS_REFRESH_RATE, ShortFilms)
 
 
 @njit(cache=True, inline="always")
@@ -364,3 +365,44 @@ def ring_newton_fdm(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fca
             return it + 1
     js[JS_REFRESH] = 1.0
     return -1
+
+
+# ---------------------------------------------------------------------------------------------
+# compile only what a run needs: the fdm calls of derivs and of the stage, by the type of ``fdm``
+def fdm_pair_any(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, fdm):
+    """:func:`fdm_pair` in kernels; with ``fdm`` a layout.ShortFilms (every film short: never
+    called) a stub that returns NaN forces, so the FDM code is not compiled."""
+    raise NotImplementedError("a numba overload: call it from a kernel")
+
+
+@overload(fdm_pair_any, jit_options={"cache": True})
+def _fdm_pair_any(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, fdm):
+    if getattr(fdm, "instance_class", None) is ShortFilms:
+        def stub(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, fdm):
+            return math.nan, math.nan, math.nan, math.nan, 0.0, False
+        return stub
+
+    def impl(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, fdm):
+        return fdm_pair(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, fdm)
+    return impl
+
+
+def ring_newton_fdm_any(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fcache,
+                        first_stage, fdm):
+    """:func:`ring_newton_fdm` in kernels; a stub returning −1 for layout.ShortFilms (as
+    :func:`fdm_pair_any`)."""
+    raise NotImplementedError("a numba overload: call it from a kernel")
+
+
+@overload(ring_newton_fdm_any, jit_options={"cache": True})
+def _ring_newton_fdm_any(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fcache,
+                         first_stage, fdm):
+    if getattr(fdm, "instance_class", None) is ShortFilms:
+        def stub(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fcache, first_stage, fdm):
+            return -1
+        return stub
+
+    def impl(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fcache, first_stage, fdm):
+        return ring_newton_fdm(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fcache,
+                               first_stage, fdm)
+    return impl

@@ -126,6 +126,17 @@ class FdmArrays(NamedTuple):
     fjac: np.ndarray     # (n_r, 3, ND) film forces and Jacobians, Newton state
 
 
+class ShortFilms(NamedTuple):
+    """The ``fdm`` argument of the kernels when every film is short: FdmArrays' flags, fields and
+    Newton state without the FDM buffers. Its type selects, at compile time, kernels without the
+    finite-difference film code (film_kernels.fdm_pair_any, ring_newton_fdm_any): a run on short
+    films compiles none of it."""
+
+    frpar: np.ndarray    # (n_r, NF), F_IS_FDM = 0
+    fp: np.ndarray       # (1, 1, 1) unused
+    fjac: np.ndarray     # (n_r, 3, ND) unused
+
+
 class Butcher(NamedTuple):
     """Coefficients of an additive Runge–Kutta tableau (explicit ae, implicit ai)."""
 

@@ -17,7 +17,7 @@ from frbenv.model.design import Design, LinearBearing, PlainJournalBearing
 from frbenv.model.oil import film_viscosities_pa_s
 from frbenv.model.units import RPM_TO_RAD_S
 from frbenv.nonlinear import layout as lay
-from frbenv.nonlinear.layout import FdmArrays, ModelArrays, Profile
+from frbenv.nonlinear.layout import FdmArrays, ModelArrays, Profile, ShortFilms
 from frbenv.nonlinear.modal_basis import ModalBasis
 from frbenv.nonlinear.rhs_kernels import rhs, speed_at
 from frbenv.rotor import DOF_PER_NODE, Rotor, static_deflection
@@ -45,7 +45,7 @@ class _Model:
     upar: np.ndarray
     frbs: tuple
     rotor: Rotor
-    fdm: FdmArrays | None = None     # the fdm films (see _fdm_arrays; all short: _short_arrays)
+    fdm: FdmArrays | ShortFilms | None = None     # the fdm films (see _fdm_arrays; all short: _short_arrays)
 
     @property
     def nm(self) -> int:
@@ -74,11 +74,11 @@ def _rows(phi: np.ndarray, node: int) -> np.ndarray:
     return np.ascontiguousarray(phi[[DOF_PER_NODE * node, DOF_PER_NODE * node + 1], :])
 
 
-def _short_arrays(nr: int) -> FdmArrays:
-    """The fdm arguments of the kernels when every film is short (flags 0; buffers never read)."""
+def _short_arrays(nr: int) -> ShortFilms:
+    """The fdm argument of the kernels when every film is short (flags 0; layout.ShortFilms: the
+    kernels compiled for it contain no finite-difference film code)."""
     n = max(nr, 1)
-    return FdmArrays(np.zeros((1, 1)), np.zeros((n, lay.NF)), np.zeros((1, 1, 1)), np.zeros((1, 1)),
-                     np.zeros((1, 1)), np.zeros((n, 3, lay.ND)))
+    return ShortFilms(np.zeros((n, lay.NF)), np.zeros((1, 1, 1)), np.zeros((n, 3, lay.ND)))
 
 
 #: Newton matrix of the ring solve with fdm films (see film_kernels.ring_newton_fdm)

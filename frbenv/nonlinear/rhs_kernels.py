@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
-from frbenv.nonlinear.film_kernels import fdm_pair, film_pair, journal_state, ring_torque
+from frbenv.nonlinear.film_kernels import fdm_pair_any, film_pair, journal_state, ring_torque
 from frbenv.nonlinear.layout import (B_INERTIA, B_MASS, B_RATIO, F_IS_FDM, FC_IX, FC_IY, FC_OX,
                                      FC_OY, FC_TORQUE, FP_GRAVITY, L_C, L_K, NFC, P_CROSS_ONLY,
                                      P_DAMPED, P_FIXED_RATIO, P_IMPLICIT, P_IMPLICIT_JOURNALS, P_NL,
@@ -66,7 +66,7 @@ def _film_forces(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, is_fdm, hav
         return (fcache[k, FC_IX], fcache[k, FC_IY], fcache[k, FC_OX], fcache[k, FC_OY],
                 fcache[k, FC_TORQUE])
     if is_fdm:
-        fix, fiy, fox, foy, tq, ok = fdm_pair(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, fdm)
+        fix, fiy, fox, foy, tq, ok = fdm_pair_any(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, fdm)
         if not ok:
             return math.nan, fiy, math.nan, foy, tq
         return fix, fiy, fox, foy, tq

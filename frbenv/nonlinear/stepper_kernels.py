@@ -25,7 +25,7 @@ import math
 
 from numba import njit
 
-from frbenv.nonlinear.film_kernels import ring_newton, ring_newton_fdm
+from frbenv.nonlinear.film_kernels import ring_newton, ring_newton_fdm_any
 from frbenv.nonlinear.journal_kernels import journals_newton
 from frbenv.nonlinear.layout import (B_C_I, B_C_O, B_RATIO, CONTACT, DIVERGED, F_IS_FDM,
                                      F_TOL_FACTOR, FP_GRAVITY, I_ECC, I_FILM, I_H, I_RING, I_STEPS,
@@ -209,7 +209,7 @@ def _stage(si, t, h, y, tab, ctl, m, prof, fdm, w, st):
         j = 2 * nm + 4 * k
         omr = bpar[k, B_RATIO] * om if fixed else z[o_s + k]
         if frpar[k, F_IS_FDM] != 0.0:
-            itn = ring_newton_fdm(z, acc, g, k, nm, om, omr, bpar[k], phib[k, 0], phib[k, 1], grav,
+            itn = ring_newton_fdm_any(z, acc, g, k, nm, om, omr, bpar[k], phib[k, 0], phib[k, 1], grav,
                                   newton_tol * frpar[k, F_TOL_FACTOR] * atol[j], 30, fcache,
                                   si == 1, fdm)
         else:

@@ -1,0 +1,110 @@
+"""Hopf points of the linear screen: speeds where a mode family's least damped eigenvalue crosses
+the imaginary axis, with their criticality.
+
+Location: :func:`frbenv.linear.stability` on a speed grid (``step_rpm``), for each family of the
+screen's labels (``Stability.shape``) the smallest log dec; each sign change is refined by Brent's
+method to ``xtol_rpm`` (default 10 rpm ≪ the 0.1 krpm asked); a change across which the labels
+jump (the family's log dec far from 0 at the root) is dropped. Criticality: the sign of the first
+Lyapunov coefficient (:mod:`frbenv.bifurcation.lyapunov`) of the nonlinear vector field at the Hopf
+speed — the run-up model (``Flow``, ring spins included) for floating ring designs, nonlinear
+short films on the linear screen's rotor for plain journal bearings. Cost: one Flow setup
+(≈ 0.02 s after the first, ≈ 1 s cold) and a few hundred field evaluations per point;
+``criticality=False`` skips it ("not computed").
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+
+from frbenv.model.checks import real
+from frbenv.model.design import Design, PlainJournalBearing
+from frbenv.model.errors import InputError, InputTypeError
+
+__all__ = ["HopfPoint", "hopf_points"]
+
+#: a root whose family log dec is further than this from 0 is a label jump, not a crossing
+ROOT_LOGDEC_TOL = 0.02
+
+
+@dataclass(frozen=True)
+class HopfPoint:
+    """One Hopf point: speed (rpm), mode family (linear screen label), whirl frequency (Hz),
+    "destabilising" / "restabilising" with rising speed, and "supercritical" / "subcritical"
+    (or "not computed" / "unknown")."""
+
+    speed_rpm: float
+    family: str
+    frequency_hz: float
+    direction: str
+    criticality: str
+    lyapunov: float = math.nan      # first Lyapunov coefficient (scaled units; its sign matters)
+
+
+def _family_logdec(design, rpm, family, max_frequency_hz):
+    from frbenv.linear import stability
+    s = stability(design, rpm)
+    sel = (s.shape == family) & (s.frequency_hz > 1.0) & (s.frequency_hz <= max_frequency_hz)
+    if not sel.any():
+        return math.inf, math.nan
+    j = np.flatnonzero(sel)[np.argmin(s.logdec[sel])]
+    return float(s.logdec[j]), float(s.frequency_hz[j])
+
+
+def _criticality(design, rpm, frequency_hz):
+    from frbenv.bifurcation.lyapunov import first_lyapunov, plain_bearing_field
+    plain = any(isinstance(b, PlainJournalBearing) for b in design.bearings)
+    if design.floating_ring_bearings and not plain:
+        from frbenv.nonlinear.flow import Flow
+        flow = Flow(design, rpm)
+        f, x0, scale = flow.derivative, flow.y_eq, flow.atol * 1e4
+    elif plain and not design.floating_ring_bearings:
+        f, x0, scale = plain_bearing_field(design, rpm)
+    else:
+        return "unknown", math.nan
+    l1, _ = first_lyapunov(f, x0, scale, 2 * math.pi * frequency_hz)
+    return ("subcritical" if l1 > 0 else "supercritical"), l1
+
+
+def hopf_points(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: float = 2000.0,
+                xtol_rpm: float = 10.0, criticality: bool = True,
+                max_frequency_hz: float = math.inf) -> list[HopfPoint]:
+    """Hopf points of ``design`` between ``start_rpm`` and ``stop_rpm`` (rpm > 0), by speed."""
+    from frbenv.linear.modes import SHAPES
+    if not isinstance(design, Design):
+        raise InputTypeError(f"design must be a frbenv Design, got {type(design).__name__}")
+    if not design.fluid_film_bearings:
+        raise InputError(f"design {design.name!r} has no fluid-film bearings: no speed-dependent "
+                         "cross-coupling, no Hopf point")
+    lo = real(start_rpm, "start_rpm", low=0.0, low_open=True)
+    hi = real(stop_rpm, "stop_rpm", low=lo, low_open=True)
+    step = real(step_rpm, "step_rpm", low=0.0, low_open=True)
+    xtol = real(xtol_rpm, "xtol_rpm", low=0.0, low_open=True, high=100.0)
+    speeds = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / step) + 1))
+    from frbenv.linear import stability
+    table = []
+    for rpm in speeds:
+        s = stability(design, float(rpm))
+        row = {}
+        for fam in SHAPES:
+            sel = (s.shape == fam) & (s.frequency_hz > 1.0) & (s.frequency_hz <= max_frequency_hz)
+            row[fam] = float(s.logdec[sel].min()) if sel.any() else math.inf
+        table.append(row)
+    out = []
+    for fam in SHAPES:
+        g = np.array([r[fam] for r in table])
+        for i in range(len(g) - 1):
+            if not (np.isfinite(g[i]) and np.isfinite(g[i + 1])) or (g[i] > 0) == (g[i + 1] > 0):
+                continue
+            root = scipy.optimize.brentq(lambda r: _family_logdec(design, r, fam, max_frequency_hz)[0],
+                                         speeds[i], speeds[i + 1], xtol=xtol)
+            ld, f_hz = _family_logdec(design, root, fam, max_frequency_hz)
+            if not abs(ld) < ROOT_LOGDEC_TOL:
+                continue
+            direction = "destabilising" if g[i] > 0 else "restabilising"
+            crit, l1 = _criticality(design, root, f_hz) if criticality else ("not computed", math.nan)
+            out.append(HopfPoint(speed_rpm=float(root), family=fam, frequency_hz=f_hz,
+                                 direction=direction, criticality=crit, lyapunov=l1))
+    return sorted(out, key=lambda p: p.speed_rpm)
