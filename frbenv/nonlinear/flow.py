@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from frbenv.model.checks import real
 from frbenv.model.design import Design
 from frbenv.model.errors import InputError
 from frbenv.nonlinear import layout as lay
@@ -55,7 +56,9 @@ class Flow:
     """The run-up model of ``design`` at the constant speed ``speed_rpm`` (rpm > 0).
 
     Keywords are those of :func:`frbenv.nonlinear.runup.simulate` that describe the model
-    (``unbalance_scale`` defaults to 0 here: the autonomous system). Attributes: ``y_eq`` (the
+    (``unbalance_scale`` defaults to 0 here: the autonomous system). ``newton_tol``: tolerance of
+    the ring Newton solves as a fraction of the ring position atol (simulate's 1e-3; shooting with
+    finite-difference monodromies wants a smoother flow map, e.g. 1e-7). Attributes: ``y_eq`` (the
     static equilibrium of the model at this speed, kernel state), ``n`` (state length), ``nm``,
     ``nr``, ``omega`` (rad/s), ``model`` (the packed model), ``atol`` (per state component).
     """
@@ -63,7 +66,7 @@ class Flow:
     def __init__(self, design: Design, speed_rpm: float, *, unbalance_scale: float = 0.0,
                  contact_limit: float = 0.98, ring_speed="torque", n_modes=None, cutoff_hz=None,
                  gravity_m_s2: float | None = None, pressure_torque: bool = True,
-                 solver: SolverSettings = DEFAULT_SOLVER):
+                 solver: SolverSettings = DEFAULT_SOLVER, newton_tol: float = _NEWTON_TOL):
         from frbenv.model.units import GRAVITY_M_S2
         S = _setup(design, speed_rpm, speed_rpm, 1.0, solver=solver, profile=None,
                    unbalance_scale=unbalance_scale, contact_limit=contact_limit, ring_speed=ring_speed,
@@ -88,7 +91,8 @@ class Flow:
         self._butcher = S.tab.arrays
         self._ctl0 = dict(gamma=S.tab.gamma, order=float(S.tab.embedded_order + 1), rtol=solver.rtol,
                           atol=S.atol_v, fixed_step=solver.fixed_step_s or 0.0,
-                          contact_limit=S.contact_limit, newton_tol=_NEWTON_TOL)
+                          contact_limit=S.contact_limit,
+                          newton_tol=real(newton_tol, "newton_tol", low=0.0, low_open=True))
         self.period_rev_s = 2 * math.pi / self.omega
 
     def derivative(self, y: np.ndarray, t0: float = 0.0) -> np.ndarray:
