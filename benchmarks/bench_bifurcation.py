@@ -2,9 +2,10 @@
 
     python benchmarks/bench_bifurcation.py
 
-Baseline design. The branch is followed up from 60 krpm in 20 krpm steps (each orbit warm-started
-from the previous one); 220 krpm is timed warm (from the 200 krpm orbit) and cold (equilibrium +
-kick, 40 settling periods); side by side with the 2 s run-up 10 → 220 krpm. One BLAS thread.
+Baseline design, one BLAS thread. 60 krpm cold, then warm-started (``settle_periods=0``) in
+5 krpm steps through the torus bifurcation near 77 krpm; 215 and 220 krpm cold (the equilibrium
++ a 1 µm kick, 40 settling periods) and 220 krpm warm-started from the 215 krpm orbit; side by
+side with the 2 s run-up 10 → 220 krpm and hopf_points over 10–220 krpm.
 """
 from __future__ import annotations
 
@@ -30,42 +31,47 @@ from frbenv.runup import simulate  # noqa: E402
 
 def _line(lc, how):
     mu = np.abs(np.array(lc.floquet_multipliers))
-    return (f"| {lc.speed_rpm / 1e3:.0f} | {how} | {lc.wall_s:.2f} | {lc.iterations} | {lc.residual:.1e} | "
+    rest = np.delete(mu, int(np.argmin(np.abs(mu - 1.0))))
+    e = lc.max_eccentricity
+    return (f"| {lc.speed_rpm / 1e3:.1f} | {how} | {lc.wall_s:.2f} | {lc.iterations} | {lc.residual:.0e} | "
             f"{lc.frequency_hz:.1f} | {lc.peak_to_peak_m('compressor_nose') * 1e6:.1f} | "
-            f"{'stable' if lc.stable else 'unstable'} | {', '.join(f'{m:.3f}' for m in mu[:3])} |")
+            f"{max(b['outer'] for b in e.values()):.3f} | "
+            f"{', '.join(f'{r:.3f}' for r in lc.ring_speed_ratio)} | "
+            f"{'stable' if lc.stable else 'unstable'} | {', '.join(f'{m:.3f}' for m in rest[:3])} |")
 
 
 def main() -> None:
     d = frbenv.load_design()
     limit_cycle(d, 60_000)                     # compile and warm the caches
-    lines = ["| krpm | start | wall s | Newton it. | residual | f Hz | p-p nose µm | verdict | largest abs(μ) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| krpm | start | wall s | Newton it. | residual | f Hz | p-p nose µm | max ε outer | "
+             "Ω_r/Ω | verdict | largest non-trivial abs(μ) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     prev = limit_cycle(d, 60_000)
     lines.append(_line(prev, "cold"))
-    for s in range(80_000, 220_001, 20_000):
+    for target in (65_000, 70_000, 75_000, 80_000):          # through the torus bifurcation
+        prev = limit_cycle(d, target, start=prev, settle_periods=0.0)
+        lines.append(_line(prev, "warm from 5 krpm below"))
+    cold = {}
+    for target in (215_000, 220_000):
         try:
-            lc = limit_cycle(d, s, start=prev, settle_periods=0.0 if s < 220_000 else 0.0)
+            cold[target] = limit_cycle(d, target)
+            lines.append(_line(cold[target], "cold"))
         except ConvergenceError as e:
-            lines.append(f"| {s / 1e3:.0f} | warm | — | — | — | — | — | failed: {e} | |")
-            break
-        lines.append(_line(lc, "warm"))
-        prev = lc
+            lines.append(f"| {target / 1e3:.0f} | cold | — | — | — | — | — | — | — | failed: {e} | |")
+    if 215_000 in cold:
+        lines.append(_line(limit_cycle(d, 220_000, start=cold[215_000], settle_periods=0.0),
+                           "warm from 215"))
     t = time.perf_counter()
-    try:
-        lines.append(_line(limit_cycle(d, 220_000), "cold"))
-    except ConvergenceError as e:
-        lines.append(f"| 220 | cold | {time.perf_counter() - t:.2f} | — | — | — | — | failed: {e} | |")
-    t = time.perf_counter()
-    r = simulate(d, 10_000, 220_000, 2.0)
-    lines.append("")
-    lines.append(f"- 2 s run-up 10 → 220 krpm (unbalance × 1): {time.perf_counter() - t:.2f} s wall, "
-                 f"stop: {getattr(r, 'stop_reason', 'completed')}")
+    simulate(d, 10_000, 220_000, 2.0)
+    runup_s = time.perf_counter() - t
     t = time.perf_counter()
     hp = hopf_points(d, 10_000, 220_000)
-    lines.append(f"- hopf_points 10–220 krpm: {time.perf_counter() - t:.2f} s; "
-                 + "; ".join(f"{p.family} {p.speed_rpm / 1e3:.2f} krpm {p.frequency_hz:.0f} Hz "
-                             f"{p.direction} {p.criticality}" for p in hp))
-    record("bifurcation: limit cycles (baseline)", lines)
+    hopf_s = time.perf_counter() - t
+    lines += ["", f"- 2 s run-up 10 → 220 krpm (unbalance × 1), same run: {runup_s:.2f} s",
+              f"- hopf_points 10–220 krpm (criticality from l1): {hopf_s:.2f} s; "
+              + "; ".join(f"{p.family} {p.speed_rpm / 1e3:.2f} krpm {p.frequency_hz:.0f} Hz "
+                          f"{p.direction} {p.criticality}" for p in hp)]
+    record("bifurcation: limit cycles, cold and warm-started (baseline)", lines)
 
 
 if __name__ == "__main__":

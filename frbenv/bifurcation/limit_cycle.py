@@ -127,10 +127,7 @@ def _flows(design, speed_rpm, unbalance_scale, contact_limit, fixed_step_s):
     fa = Flow(design, speed_rpm, unbalance_scale=unbalance_scale, contact_limit=contact_limit)
     h = fixed_step_s or min(DEFAULT_STEP_S, fa.period_rev_s / 12.0)
     fh = Flow(design, speed_rpm, unbalance_scale=unbalance_scale, contact_limit=contact_limit,
-              solver=SolverSettings(fixed_step_s=h))
-    ctl = getattr(fh, "_ctl0", None)      # Flow has no public switch for the ring Newton tolerance
-    if isinstance(ctl, dict) and "newton_tol" in ctl:
-        ctl["newton_tol"] = SHOOT_NEWTON_TOL
+              solver=SolverSettings(fixed_step_s=h), newton_tol=SHOOT_NEWTON_TOL)
     return fa, fh
 
 
