@@ -150,8 +150,9 @@ COMMAND_GROUP = "frbenv.commands"
 def _register_commands(sub) -> None:
     from importlib.metadata import entry_points
 
-    from frbenv.cli import runup
+    from frbenv.cli import bifurcation, runup
     runup.register(sub)
+    bifurcation.register(sub)
     for ep in sorted(entry_points(group=COMMAND_GROUP), key=lambda e: e.name):
         ep.load()(sub)
 

@@ -1,0 +1,366 @@
+"""Bifurcation diagrams: periodic-orbit branches from the Hopf points, their Floquet stability and
+secondary bifurcations, and up/down sweeps of the settled state (hysteresis).
+
+Method
+------
+* **Hopf points** from :func:`~frbenv.bifurcation.hopf.hopf_points` (linear screen, criticality
+  from the first Lyapunov coefficient).
+* **Branches**: from each destabilising Hopf point the periodic orbit is followed in speed by
+  natural-parameter continuation: :func:`~frbenv.bifurcation.limit_cycle.limit_cycle` at the next
+  speed, Newton shooting started from the previous orbit (ring spins scaled with the speed), or,
+  when that fails, after 30 whirl periods of integration from it (the baseline's branch is steep
+  near its Hopf point, 14 → 41 µm p-p from Ω_H + 1 to + 2 krpm, and a direct start from the
+  neighbour misses); the step halved down to ``min_step_rpm`` when both fail. Upward for every Hopf point; for a
+  subcritical one also downward from a large-orbit start, to the lowest speed where the large orbit
+  exists (the fold that bounds the hysteresis). Pseudo-arclength continuation would pass a turning
+  point; natural continuation stops there, and the diagram says so (``end`` of the branch,
+  ``folds``).
+* **Floquet stability** along a branch from the multipliers of each orbit (the trivial one, nearest
+  1, left out). Between two orbits where the largest non-trivial |μ| crosses 1 the crossing is
+  located by linear interpolation of log|μ| and classified by the crossing multiplier: a complex
+  pair → Neimark–Sacker (a second whirl frequency f₂ = |arg μ| / (2π T) appears: quasi-periodic
+  whirl, the regime changes of run-up waterfalls), real and negative → period doubling, real and
+  positive → cyclic fold.
+* **Sweeps**: the settled state followed up and then down the speed grid: at each speed a
+  constant-speed integration (:class:`~frbenv.nonlinear.flow.Flow`) from the previous speed's end
+  state, ``settle_s`` to settle and ``record_s`` recorded; p-p at every station, the largest film
+  eccentricities and the dominant frequency of the first journal's x (FFT of the record). Where
+  the two sweeps differ, the state depends on its history (hysteresis, jumps).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from frbenv.model.checks import real
+from frbenv.model.design import Design
+from frbenv.model.errors import ConvergenceError, InputError, InputTypeError
+
+__all__ = ["Branch", "Sweep", "Bifurcation", "bifurcation", "sweep"]
+
+
+@dataclass(frozen=True, eq=False)
+class Branch:
+    """A periodic-orbit branch: its Hopf point, the orbits by speed, and why it ended."""
+
+    hopf: object                       # HopfPoint it starts from
+    direction: str                     # "up" or "down" in speed
+    cycles: tuple                      # LimitCycle, in the order traced
+    end: str                           # why the continuation stopped
+
+    @property
+    def speed_rpm(self) -> np.ndarray:
+        return np.array([c.speed_rpm for c in self.cycles])
+
+    def to_json(self, stations) -> dict:
+        cs = self.cycles
+        return {"hopf_speed_rpm": self.hopf.speed_rpm, "family": self.hopf.family,
+                "direction": self.direction, "end": self.end,
+                "speed_rpm": [c.speed_rpm for c in cs],
+                "pp_um": {s: [c.peak_to_peak_m(s, "x") * 1e6 for c in cs] for s in stations},
+                "frequency_hz": [c.frequency_hz for c in cs], "stable": [bool(c.stable) for c in cs],
+                "max_eccentricity": [c.max_eccentricity for c in cs],
+                "ring_speed_ratio": [list(c.ring_speed_ratio) for c in cs],
+                "max_floquet_modulus": [_largest_nontrivial(c.floquet_multipliers)[0] for c in cs]}
+
+
+@dataclass(frozen=True, eq=False)
+class Sweep:
+    """The settled state followed along the speed grid in one direction ("up" or "down")."""
+
+    direction: str
+    speed_rpm: np.ndarray
+    peak_to_peak_m: dict               # station -> (n,) p-p of x, m
+    frequency_hz: np.ndarray           # dominant frequency of the first journal's x (0: no whirl)
+    max_eccentricity: np.ndarray       # (n, n_rings, 2) inner/outer
+    contact: float | None = None       # speed of a contact that ended the sweep, rpm
+    unsettled: int = 0                 # speeds where the settling test was not met (max_windows)
+    ring_speed_ratio: np.ndarray | None = None   # (n, n_rings) mean Ω_r/Ω of the record
+
+    def to_json(self) -> dict:
+        return {"direction": self.direction, "speed_rpm": self.speed_rpm.tolist(),
+                "pp_um": {k: (v * 1e6).tolist() for k, v in self.peak_to_peak_m.items()},
+                "frequency_hz": self.frequency_hz.tolist(),
+                "max_eccentricity": self.max_eccentricity.tolist(), "contact_rpm": self.contact,
+                "unsettled": self.unsettled,
+                "ring_speed_ratio": None if self.ring_speed_ratio is None else self.ring_speed_ratio.tolist()}
+
+
+@dataclass(frozen=True, eq=False)
+class Bifurcation:
+    """A bifurcation diagram of one design (see the module docstring); ``to_json()`` is the JSON of
+    ``frb bifurcation``."""
+
+    design: str
+    stations: tuple
+    bearings: tuple
+    start_rpm: float
+    stop_rpm: float
+    hopf: tuple
+    branches: tuple
+    folds: tuple                       # dicts: speed_rpm, kind, branch
+    secondary: tuple                   # dicts: speed_rpm, kind, multiplier, frequency_hz, branch
+    sweeps: tuple = ()
+    wall_s: float = 0.0
+    settings: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {"design": self.design, "start_rpm": self.start_rpm, "stop_rpm": self.stop_rpm,
+                "hopf": [{"speed_rpm": h.speed_rpm, "family": h.family, "frequency_hz": h.frequency_hz,
+                          "direction": h.direction, "criticality": h.criticality} for h in self.hopf],
+                "branches": [b.to_json(self.stations) for b in self.branches],
+                "folds": list(self.folds), "secondary": list(self.secondary),
+                "sweeps": [s.to_json() for s in self.sweeps], "bearings": list(self.bearings),
+                "settings": dict(self.settings), "wall_s": self.wall_s}
+
+
+# ---------------------------------------------------------------------------------------------
+def _largest_nontrivial(mu) -> tuple[float, complex]:
+    """(|μ|, μ) of the largest non-trivial Floquet multiplier (the one nearest 1 left out)."""
+    mu = np.asarray(mu, dtype=complex)
+    if mu.size < 2:
+        return math.nan, complex(math.nan)
+    rest = np.delete(mu, int(np.argmin(np.abs(mu - 1.0))))
+    j = int(np.argmax(np.abs(rest)))
+    return float(abs(rest[j])), complex(rest[j])
+
+
+def _events(branch: Branch, index: int) -> tuple[list, list]:
+    """(folds, secondary) of a branch from its Floquet multipliers (module docstring)."""
+    folds, secondary = [], []
+    cs = branch.cycles
+    for a, b in zip(cs[:-1], cs[1:]):
+        ma, _ = _largest_nontrivial(a.floquet_multipliers)
+        mb, mu = _largest_nontrivial(b.floquet_multipliers)
+        if not (np.isfinite(ma) and np.isfinite(mb)) or (ma < 1.0) == (mb < 1.0):
+            continue
+        t = (0.0 - math.log(ma)) / (math.log(mb) - math.log(ma))
+        rpm = a.speed_rpm + t * (b.speed_rpm - a.speed_rpm)
+        if ma > 1.0:                            # crossing back inside: take the multiplier of a
+            _, mu = _largest_nontrivial(a.floquet_multipliers)
+        if abs(mu.imag) > 0.05 * abs(mu):
+            f2 = abs(math.atan2(mu.imag, mu.real)) / (2 * math.pi * b.period_s)
+            secondary.append({"speed_rpm": rpm, "kind": "neimark-sacker", "branch": index,
+                              "multiplier": [mu.real, mu.imag], "frequency_hz": f2,
+                              "stabilising": ma > 1.0})
+        elif mu.real < 0:
+            secondary.append({"speed_rpm": rpm, "kind": "period-doubling", "branch": index,
+                              "multiplier": [mu.real, mu.imag], "frequency_hz": 0.5 / b.period_s,
+                              "stabilising": ma > 1.0})
+        else:
+            folds.append({"speed_rpm": rpm, "kind": "cyclic fold (real multiplier through +1)",
+                          "branch": index})
+    if branch.end.startswith("turning point"):
+        folds.append({"speed_rpm": cs[-1].speed_rpm if cs else branch.hopf.speed_rpm,
+                      "kind": "turning point: the branch cannot be continued past this speed",
+                      "branch": index})
+    return folds, secondary
+
+
+def _trace(design, hopf, first, lo, hi, step, min_step, direction, lc_kw) -> Branch:
+    """Follow the branch from the LimitCycle ``first`` in ``direction`` until lo/hi."""
+    from frbenv.bifurcation.limit_cycle import limit_cycle
+    cycles = [first]
+    sign = 1.0 if direction == "up" else -1.0
+    h = step
+    end = f"{'stop' if sign > 0 else 'start'} speed reached"
+    while True:
+        cur = cycles[-1].speed_rpm
+        if (sign > 0 and cur >= hi - 1e-6) or (sign < 0 and cur <= lo + 1e-6):
+            break
+        nxt = min(hi, cur + h) if sign > 0 else max(lo, cur - h)
+        c = None
+        for settle in (0.0, 30.0):       # shoot from the last orbit; else settle from it first
+            try:
+                c = limit_cycle(design, nxt, start=cycles[-1], settle_periods=settle, max_iter=12, **lc_kw)
+            except ConvergenceError:
+                c = None
+            if c is not None and c.exists:
+                break
+        if c is None or not c.exists:
+            if h / 2 >= min_step:
+                h /= 2
+                continue
+            end = ("turning point: Newton shooting from the last orbit fails at steps down to "
+                   f"{min_step:g} rpm" if c is None else "the orbit collapsed onto the equilibrium")
+            break
+        if max(e for b in c.max_eccentricity.values() for e in b.values()) >= lc_kw.get("contact_limit", 0.98):
+            cycles.append(c)
+            end = "contact: a film reached the contact limit on the orbit"
+            break
+        cycles.append(c)
+        h = min(step, 1.5 * h)
+    return Branch(hopf=hopf, direction=direction, cycles=tuple(cycles), end=end)
+
+
+def _first_cycle(design, hopf, lo, hi, step, direction, lc_kw):
+    """The first orbit of a branch: above (up) or below (down) Ω_H, from a large orbit, then (up)
+    from a small kick (near a supercritical Ω_H the kick grows too slowly to leave the
+    equilibrium within the settling time, and shooting collapses onto it: measured on the
+    baseline at Ω_H + 0.5 and + 1 krpm; the large start converges in 4–7 Newton iterations)."""
+    from frbenv.bifurcation.limit_cycle import limit_cycle
+    starts = ("large", None) if direction == "up" else ("large",)
+    for frac in (0.5, 1.0, 2.0):
+        rpm = hopf.speed_rpm + (frac * step if direction == "up" else -frac * step)
+        if not lo <= rpm <= hi:
+            continue
+        for start in starts:
+            try:
+                c = limit_cycle(design, rpm, start=start, **lc_kw)
+            except ConvergenceError:
+                continue
+            if c.exists:
+                return c
+    return None
+
+
+def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: float = 5000.0,
+                min_step_rpm: float = 1250.0, sweeps: bool = True, sweep_step_rpm: float = 5000.0,
+                settle_s: float = 0.04, record_s: float = 0.02, contact_limit: float = 0.98,
+                hopf_step_rpm: float = 2000.0, branches: bool = True, all_hopf: bool = False,
+                progress: bool = False) -> Bifurcation:
+    """Bifurcation diagram of ``design`` between ``start_rpm`` and ``stop_rpm`` (module docstring).
+
+    ``step_rpm``/``min_step_rpm``: continuation steps; ``sweeps``: add the up/down sweeps of the
+    settled state on a grid of ``sweep_step_rpm``, each speed settled ``settle_s`` and recorded
+    ``record_s`` (s); ``branches=False``: Hopf points and sweeps only; ``all_hopf``: a branch from
+    every destabilising Hopf point (default: from the first, where the equilibrium loses
+    stability; the later ones start from an already unstable equilibrium). Raises InputError for bad inputs or a design without floating rings.
+    """
+    from frbenv.bifurcation.hopf import hopf_points
+    from frbenv.bifurcation.limit_cycle import _check_design
+    t0 = time.perf_counter()
+    _check_design(design)
+    lo = real(start_rpm, "start_rpm", low=0.0, low_open=True)
+    hi = real(stop_rpm, "stop_rpm", low=lo, low_open=True)
+    step = real(step_rpm, "step_rpm", low=0.0, low_open=True)
+    min_step = real(min_step_rpm, "min_step_rpm", low=0.0, low_open=True, high=step)
+    real(settle_s, "settle_s", low=0.0, low_open=True)
+    real(record_s, "record_s", low=0.0, low_open=True)
+    lc_kw = {"contact_limit": real(contact_limit, "contact_limit", low=0.0, low_open=True, high=0.99)}
+    hopf = tuple(hopf_points(design, lo, hi, step_rpm=hopf_step_rpm))
+    trace = branches
+    branches = []
+    first = [h for h in hopf if h.direction == "destabilising"][:None if all_hopf else 1]
+    for hp in hopf:
+        if hp not in first or not trace:
+            continue
+        dirs = ["up"] + (["down"] if hp.criticality == "subcritical" else [])
+        for d in dirs:
+            first = _first_cycle(design, hp, lo, hi, step, d, lc_kw)
+            if first is None:
+                continue
+            branches.append(_trace(design, hp, first, lo, hi, step, min_step, d, lc_kw))
+            if progress:
+                b = branches[-1]
+                print(f"branch from {hp.speed_rpm:.0f} rpm ({hp.family}, {d}): {len(b.cycles)} orbits, "
+                      f"{b.end}", flush=True)
+    folds, secondary = [], []
+    for i, b in enumerate(branches):
+        f, s = _events(b, i)
+        folds += f
+        secondary += s
+    done = ()
+    if sweeps:
+        grid = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / real(sweep_step_rpm, "sweep_step_rpm", low=0.0,
+                                                                            low_open=True)) + 1))
+        up = sweep(design, grid, settle_s=settle_s, record_s=record_s, contact_limit=contact_limit)
+        down = sweep(design, grid[::-1], settle_s=settle_s, record_s=record_s, contact_limit=contact_limit,
+                     start=up.state)
+        done = (up.result, down.result)
+    return Bifurcation(design=design.name, stations=tuple(design.stations),
+                       bearings=tuple(b.name for b in design.floating_ring_bearings), start_rpm=lo,
+                       stop_rpm=hi, hopf=hopf, branches=tuple(branches), folds=tuple(folds),
+                       secondary=tuple(secondary), sweeps=done, wall_s=time.perf_counter() - t0,
+                       settings={"step_rpm": step, "min_step_rpm": min_step, "settle_s": settle_s,
+                                 "record_s": record_s, "contact_limit": contact_limit,
+                                 "continuation": "natural-parameter, Newton shooting"})
+
+
+def _dominant_hz(x: np.ndarray, dt: float) -> float:
+    """Frequency (Hz) of the largest spectral line of x (Hann window, the peak bin refined by a
+    parabola through the log magnitudes of it and its neighbours: a fraction of a bin)."""
+    spec = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(len(x)))) + 1e-300
+    k = int(np.argmax(spec[1:])) + 1
+    shift = 0.0
+    if 1 <= k < len(spec) - 1:
+        a, b, c = np.log(spec[k - 1:k + 2])
+        den = a - 2 * b + c
+        shift = 0.5 * (a - c) / den if den != 0 else 0.0
+    return float((k + shift) / (len(x) * dt))
+
+
+@dataclass(frozen=True, eq=False)
+class _SweepRun:
+    result: Sweep
+    state: np.ndarray | None       # the kernel state at the last speed
+    speed_rpm: float
+
+
+def sweep(design: Design, speeds_rpm, *, settle_s: float = 0.04, record_s: float = 0.02,
+          contact_limit: float = 0.98, unbalance_scale: float = 0.0, start=None,
+          kick_m: float = 1e-6, settle_rtol: float = 0.02, max_windows: int = 12) -> _SweepRun:
+    """The settled state along ``speeds_rpm`` (in the given order), each speed integrated at
+    constant speed from the previous one's end state (module docstring): ``settle_s``, then windows
+    of ``record_s`` until the first journal's p-p changes by less than ``settle_rtol`` between two
+    windows (at most ``max_windows``; the last window is the record). ``start``: kernel state
+    at the first speed (default: its equilibrium + a ``kick_m`` ring kick). Returns the Sweep in
+    ``.result`` and the last state in ``.state`` (to sweep back)."""
+    from frbenv.nonlinear.flow import Flow
+    if not isinstance(design, Design):
+        raise InputTypeError(f"design must be a frbenv Design, got {type(design).__name__}")
+    speeds = np.asarray(speeds_rpm, dtype=float)
+    if speeds.ndim != 1 or speeds.size < 1 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
+        raise InputError(f"speeds_rpm must be a 1-D sequence of finite speeds > 0, got {speeds_rpm!r}")
+    direction = "up" if speeds.size < 2 or speeds[-1] >= speeds[0] else "down"
+    stations = dict(design.stations)
+    pp = {s: np.full(speeds.size, np.nan) for s in stations}
+    freq = np.full(speeds.size, np.nan)
+    n_r = len(design.floating_ring_bearings)
+    ecc = np.full((speeds.size, n_r, 2), np.nan)
+    ratio = np.full((speeds.size, n_r), np.nan)
+    y = None if start is None else np.asarray(start, dtype=float)
+    prev_rpm = speeds[0]
+    contact = None
+    unsettled = 0
+    floor_m = 1e-3 * design.floating_ring_bearings[0].inner_clearance_m if n_r else 1e-9
+    for i, rpm in enumerate(speeds):
+        flow = Flow(design, float(rpm), unbalance_scale=unbalance_scale, contact_limit=contact_limit)
+        if y is None:
+            y = flow.y_eq.copy()
+            y[2 * flow.nm] += kick_m
+        else:
+            y = y.copy()
+            y[2 * flow.nm + 4 * flow.nr:] *= rpm / prev_rpm       # ring spins scale with the speed
+        r = flow.integrate(y, settle_s)
+        rec, settled = r, False
+        n = max(64, int(record_s * flow.omega / (2 * math.pi) * 24))
+        last = None
+        for _ in range(max_windows if r.completed else 0):
+            rec = flow.integrate(rec.y, record_s, t0=rec.t_stop_s, n_samples=n)
+            if not rec.completed:
+                break
+            size = float(np.ptp(rec.rows[:, :flow.nm] @ flow.model.phib[0, 0]))
+            if last is not None and abs(size - last) <= settle_rtol * max(size, floor_m):
+                settled = True
+                break
+            last = size
+        if not rec.completed:
+            contact = float(rpm)
+            break
+        unsettled += not settled
+        rows = rec.rows
+        for s, node in stations.items():
+            pp[s][i] = float(np.ptp(rows[:, :flow.nm] @ flow.station_rows(node)[0]))
+        ecc[i] = flow.eccentricities(rows).max(axis=0)
+        ratio[i] = flow.ring_speed_ratio(rows).mean(axis=0)
+        xj = rows[:, :flow.nm] @ flow.model.phib[0, 0]
+        freq[i] = _dominant_hz(xj, rec.t_s[1] - rec.t_s[0]) if np.ptp(xj) > floor_m else 0.0
+        y = rec.y
+        prev_rpm = rpm
+    res = Sweep(direction=direction, speed_rpm=speeds, peak_to_peak_m=pp, frequency_hz=freq,
+                max_eccentricity=ecc, contact=contact, unsettled=unsettled, ring_speed_ratio=ratio)
+    return _SweepRun(result=res, state=None if contact is not None else y, speed_rpm=float(prev_rpm))

@@ -1,0 +1,117 @@
+"""``frb bifurcation``: Hopf points, periodic whirl branches with Floquet stability, secondary
+bifurcations and up/down sweeps of the settled state (frbenv.bifurcation.continuation).
+
+Writes into ``--out``: ``bifurcation.png`` (p-p at the station and the largest film eccentricities
+against speed: branches stable solid / unstable dashed, sweeps, Hopf points, folds, secondary
+bifurcations, a run-up's envelope with ``--runup``), ``frequencies.png`` (whirl frequency in Hz,
+over Ω and over Ω_ring) and ``bifurcation.json`` (``Bifurcation.to_json()``; ``--json`` prints it).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+
+__all__ = ["register"]
+
+
+def register(subparsers) -> None:
+    """Add the ``bifurcation`` subcommand."""
+    from frbenv.cli.common import add_design_argument, add_force_argument
+    p = subparsers.add_parser(
+        "bifurcation", help="Hopf points, whirl branches, Floquet stability and hysteresis sweeps (PNG + JSON)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=(
+            "Bifurcation diagram of the nonlinear model at constant speeds: the Hopf points of the linear "
+            "screen (with criticality), the periodic whirl orbit traced from each (Newton shooting, Floquet "
+            "multipliers: stable or not; Neimark-Sacker, period-doubling and fold points), and the settled "
+            "state swept up and down the speed range (hysteresis). Writes bifurcation.png, frequencies.png "
+            "and bifurcation.json into --out. Costs about 2-7 s per orbit; the sweeps about 0.2 s per speed."))
+    add_design_argument(p)
+    p.add_argument("--inner", type=float, default=1.0, help="inner clearance multiplier (both bearings)")
+    p.add_argument("--outer", type=float, default=1.0, help="outer clearance multiplier (both bearings)")
+    p.add_argument("--speeds", default=None, metavar="LO:HI",
+                   help="speed range, rpm (default 10000:the design's max_speed_rpm)")
+    p.add_argument("--step-rpm", type=float, default=5000.0, help="continuation step (default 5000)")
+    p.add_argument("--sweep-step-rpm", type=float, default=5000.0, help="speed step of the sweeps (default 5000)")
+    p.add_argument("--no-sweeps", dest="sweeps", action="store_false", help="branches only")
+    p.add_argument("--no-branches", dest="branches", action="store_false",
+                   help="Hopf points and sweeps only (the cheap diagram)")
+    p.add_argument("--station", default=None,
+                   help="station of the amplitude plot (default compressor_nose, else the first station)")
+    p.add_argument("--runup", default=None, metavar="RUN.npz", help="a run-up (frb runup's runup.npz) to overlay")
+    p.add_argument("--out", default="frb-out/bifurcation", help="output folder")
+    p.add_argument("--json", action="store_true", help="print the JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_force_argument(p)
+    p.set_defaults(func=cmd_bifurcation)
+
+
+def _speeds(text, design, force):
+    from frbenv.cli.common import check_speed
+    from frbenv.model.errors import InputError
+    if text is None:
+        return 10_000.0, float(design.max_speed_rpm)
+    parts = str(text).split(":")
+    if len(parts) != 2:
+        raise InputError(f"--speeds must be LO:HI in rpm (e.g. 10000:220000), got {text!r}")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise InputError(f"--speeds must be LO:HI in rpm (e.g. 10000:220000), got {text!r}") from None
+    lo = check_speed(lo, design, force=force, option="--speeds LO")
+    hi = check_speed(hi, design, force=force, option="--speeds HI")
+    if not lo < hi:
+        raise InputError(f"--speeds: LO {lo:g} must be below HI {hi:g}")
+    return lo, hi
+
+
+def cmd_bifurcation(args) -> int:
+    from frbenv import plots  # noqa: F401  (matplotlib backend)
+    from frbenv.bifurcation.continuation import bifurcation
+    from frbenv.cli.common import compile_notice, design_from_args, out_dir
+    from frbenv.model.errors import InputError
+    from frbenv.nonlinear.result import default_station
+    from frbenv.plots import bifurcation as figs
+    base = design_from_args(args)
+    design = base.with_clearances(args.inner, args.outer)
+    lo, hi = _speeds(args.speeds, base, args.force)
+    station = args.station or default_station(design.stations)
+    if station not in design.stations:
+        raise InputError(f"--station {station!r} is not a station of {design.name!r} "
+                         f"(stations: {', '.join(design.stations)})")
+    runup = None
+    if args.runup is not None:
+        from frbenv.nonlinear.result import RunUp
+        runup = RunUp.load(args.runup)
+    out = out_dir(args.out)
+    compile_notice("linear", "runup", quiet=args.quiet)
+    kw = {} if args.branches else {"branches": False}
+    b = bifurcation(design, lo, hi, step_rpm=args.step_rpm, sweeps=args.sweeps,
+                    sweep_step_rpm=args.sweep_step_rpm, progress=not args.quiet, **kw)
+    envelope = None
+    if runup is not None:
+        from frbenv.signal.envelope import displacement_envelope
+        if station not in runup.station_names:
+            raise InputError(f"--runup {args.runup}: the run-up has no station {station!r} "
+                             f"(it has {', '.join(runup.station_names)})")
+        envelope = displacement_envelope(runup.t_s, runup.speed_rpm, runup.displacement(station, "x"),
+                                         label=f"({runup.settings.get('duration_s', '?')} s ramp)")
+    figs.diagram(b, station=station, envelope=envelope).savefig(out / "bifurcation.png", dpi=120)
+    figs.frequencies(b).savefig(out / "frequencies.png", dpi=120)
+    data = b.to_json()
+    (out / "bifurcation.json").write_text(json.dumps(data, indent=1))
+    if args.json:
+        print(json.dumps(data, indent=1))
+        return 0
+    for h in b.hopf:
+        print(f"Hopf {h.speed_rpm:9.0f} rpm  {h.family:<12} {h.frequency_hz:7.1f} Hz  {h.direction}, {h.criticality}")
+    for i, br in enumerate(b.branches):
+        st = sum(bool(c.stable) for c in br.cycles)
+        print(f"branch {i} from {br.hopf.speed_rpm:.0f} rpm ({br.direction}): {len(br.cycles)} orbits "
+              f"{br.speed_rpm.min():.0f}-{br.speed_rpm.max():.0f} rpm, {st} stable; {br.end}")
+    for s in b.secondary:
+        print(f"{s['kind']} at {s['speed_rpm']:.0f} rpm (second frequency {s['frequency_hz']:.1f} Hz)")
+    for f in b.folds:
+        print(f"fold at {f['speed_rpm']:.0f} rpm: {f['kind']}")
+    print(f"wrote {out / 'bifurcation.png'}, frequencies.png, bifurcation.json ({b.wall_s:.1f} s)")
+    return 0

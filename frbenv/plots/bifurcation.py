@@ -1,0 +1,117 @@
+"""Figures of a bifurcation diagram (frbenv.bifurcation.continuation.Bifurcation): amplitude and film
+eccentricity against speed, whirl frequency against speed (Hz, over Ω, over Ω_ring)."""
+from __future__ import annotations
+
+import numpy as np
+
+from frbenv.plots.linear import _plt
+
+
+def _segments(x, y, stable):
+    """Runs of equal stability: (x, y, stable) per run, joined at the boundaries."""
+    out = []
+    i = 0
+    n = len(x)
+    while i < n:
+        j = i
+        while j + 1 < n and stable[j + 1] == stable[i]:
+            j += 1
+        out.append((x[i:min(j + 2, n)], y[i:min(j + 2, n)], bool(stable[i])))
+        i = j + 1
+    return out
+
+
+def diagram(b, *, station: str = "compressor_nose", envelope=None):
+    """p-p at ``station`` (top) and the largest film eccentricities (bottom) against speed:
+    branches stable solid, unstable dashed; sweeps up ▲ / down ▼; Hopf points ×, folds ◆,
+    secondary bifurcations ○ (Neimark–Sacker) / □ (period doubling); a run-up's envelope
+    (frbenv.signal.envelope.Envelope) overlaid when given."""
+    plt = _plt()
+    fig, (ax, ae) = plt.subplots(2, 1, figsize=(8.5, 7.5), sharex=True, height_ratios=(3, 2),
+                                 constrained_layout=True)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, br in enumerate(b.branches):
+        c = colours[i % len(colours)]
+        x = br.speed_rpm / 1e3
+        pp = np.array([cy.peak_to_peak_m(station, "x") * 1e6 for cy in br.cycles])
+        st = [bool(cy.stable) for cy in br.cycles]
+        eo = np.array([max(v["outer"] for v in cy.max_eccentricity.values()) for cy in br.cycles])
+        ei = np.array([max(v["inner"] for v in cy.max_eccentricity.values()) for cy in br.cycles])
+        label = f"orbit from Hopf {br.hopf.speed_rpm / 1e3:.1f} krpm ({br.hopf.family}, {br.direction})"
+        for xs, ys, s in _segments(x, pp, st):
+            ax.plot(xs, ys, "-" if s else "--", color=c, lw=2, label=label if label else None)
+            label = ""
+        for xs, ys, s in _segments(x, eo, st):
+            ae.plot(xs, ys, "-" if s else "--", color=c, lw=2)
+        for xs, ys, s in _segments(x, ei, st):
+            ae.plot(xs, ys, "-" if s else "--", color=c, lw=1, alpha=0.6)
+    for sw, marker in zip(b.sweeps, ("^", "v")):
+        ax.plot(sw.speed_rpm / 1e3, sw.peak_to_peak_m[station] * 1e6, marker, color="0.3", ms=5, ls="none",
+                mfc="none" if sw.direction == "down" else "0.3", label=f"settled state, sweep {sw.direction}")
+        ae.plot(sw.speed_rpm / 1e3, np.nanmax(sw.max_eccentricity[:, :, 1], axis=1), marker, color="0.3", ms=4,
+                ls="none", mfc="none" if sw.direction == "down" else "0.3")
+    if envelope is not None:
+        ax.plot(envelope.speed_rpm / 1e3, envelope.peak_to_peak_um, color="tab:red", lw=1, alpha=0.7,
+                label=f"run-up envelope {envelope.label}".strip())
+    for h in b.hopf:
+        ax.plot(h.speed_rpm / 1e3, 0.0, "kx", ms=10, mew=2)
+        ax.annotate(f"Hopf {h.family}\n{h.criticality}", (h.speed_rpm / 1e3, 0.0), textcoords="offset points",
+                    xytext=(4, 8), fontsize=7)
+    for f in b.folds:
+        ax.axvline(f["speed_rpm"] / 1e3, color="k", ls=":", lw=1)
+        ax.plot(f["speed_rpm"] / 1e3, 0.0, "kD", ms=6)
+    for s in b.secondary:
+        ax.axvline(s["speed_rpm"] / 1e3, color="tab:purple", ls=":", lw=1)
+        ax.plot(s["speed_rpm"] / 1e3, 0.0, "o" if s["kind"] == "neimark-sacker" else "s", color="tab:purple",
+                ms=7, mfc="none", mew=2)
+        ax.annotate(s["kind"], (s["speed_rpm"] / 1e3, 0.0), textcoords="offset points", xytext=(4, 22),
+                    fontsize=7, color="tab:purple", rotation=90)
+    ax.set_ylabel(f"p-p at {station}, µm")
+    ax.set_title(f"{b.design}: periodic whirl branches (solid stable, dashed unstable)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(alpha=0.3)
+    ae.set_ylabel("max film eccentricity (thick outer, thin inner)")
+    ae.set_xlabel("speed, krpm")
+    ae.set_ylim(0, 1)
+    ae.grid(alpha=0.3)
+    return fig
+
+
+def frequencies(b):
+    """Whirl frequency of the branches and the sweeps against speed: Hz, over Ω, over Ω_ring."""
+    plt = _plt()
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True, constrained_layout=True)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, br in enumerate(b.branches):
+        c = colours[i % len(colours)]
+        rpm = br.speed_rpm
+        f = np.array([cy.frequency_hz for cy in br.cycles])
+        om = rpm / 60.0
+        ring = np.array([np.mean(cy.ring_speed_ratio) for cy in br.cycles])
+        st = [bool(cy.stable) for cy in br.cycles]
+        for ax, y in zip(axes, (f, f / om, f / (ring * om))):
+            for xs, ys, s in _segments(rpm / 1e3, y, st):
+                ax.plot(xs, ys, "-" if s else "--", color=c, lw=2)
+    for sw, marker in zip(b.sweeps, ("^", "v")):
+        ok = sw.frequency_hz > 0
+        rpm = sw.speed_rpm[ok]
+        f = sw.frequency_hz[ok]
+        axes[0].plot(rpm / 1e3, f, marker, color="0.3", ls="none", ms=4, label=f"sweep {sw.direction}")
+        axes[1].plot(rpm / 1e3, f / (rpm / 60.0), marker, color="0.3", ls="none", ms=4)
+        if sw.ring_speed_ratio is not None:
+            r = np.nanmean(sw.ring_speed_ratio[ok], axis=1)
+            axes[2].plot(rpm / 1e3, f / (r * rpm / 60.0), marker, color="0.3", ls="none", ms=4)
+    for s in b.secondary:
+        if s["kind"] == "neimark-sacker":
+            axes[0].plot(s["speed_rpm"] / 1e3, s["frequency_hz"], "o", color="tab:purple", mfc="none", mew=2,
+                         label="second frequency at a Neimark–Sacker point")
+    axes[0].set_ylabel("whirl frequency, Hz")
+    axes[1].set_ylabel("f / Ω")
+    axes[2].set_ylabel("f / Ω_ring")
+    axes[2].axhline(0.5, color="k", ls=":", lw=1)
+    axes[2].set_xlabel("speed, krpm")
+    axes[0].set_title(f"{b.design}: whirl frequency of the branches (solid stable) and of the settled state")
+    axes[0].legend(fontsize=7)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return fig

@@ -1,0 +1,126 @@
+"""Bifurcation diagrams (frbenv.bifurcation.continuation) and `frb bifurcation`."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+import frbenv
+from frbenv.bifurcation import LimitCycle
+from frbenv.bifurcation.continuation import Branch, _events, bifurcation, sweep
+from frbenv.bifurcation.hopf import HopfPoint
+from frbenv.model.errors import InputError
+
+DESIGN = frbenv.load_design()
+HOPF = 52_040.0        # the baseline's first Hopf point (cylindrical mode), linear screen
+
+
+@pytest.fixture(scope="module")
+def sweeps():
+    grid = np.array([45_000.0, 60_000.0])
+    up = sweep(DESIGN, grid)
+    down = sweep(DESIGN, grid[::-1], start=up.state)
+    return up.result, down.result
+
+
+def test_sweeps_across_a_supercritical_hopf_point_have_no_hysteresis(sweeps):
+    """Below the (supercritical) Hopf point the settled state is the equilibrium, above it a whirl at
+    about the cylindrical mode's frequency (97 Hz at the Hopf point); sweeping back down, the whirl
+    dies out again (no coexisting large orbit below Ω_H: no hysteresis)."""
+    up, down = sweeps
+    nose_up = up.peak_to_peak_m["compressor_nose"]
+    assert nose_up[0] < 0.05e-6                      # 45 krpm: equilibrium (unbalance-free)
+    assert nose_up[1] > 10e-6                        # 60 krpm: a whirl orbit
+    assert 90.0 < up.frequency_hz[1] < 130.0
+    assert up.frequency_hz[0] == 0.0
+    assert down.direction == "down" and down.speed_rpm[0] == 60_000.0
+    assert down.peak_to_peak_m["compressor_nose"][0] == pytest.approx(nose_up[1], rel=0.1)
+    assert down.peak_to_peak_m["compressor_nose"][1] < 0.01 * nose_up[1]     # decaying to the equilibrium
+    assert 0.2 < float(np.nanmean(up.ring_speed_ratio[1])) < 0.35
+    assert up.contact is None and down.contact is None
+
+
+def _cycle(rpm, mu, period=0.01):
+    return LimitCycle(speed_rpm=rpm, exists=True, kind="periodic", stable=max(abs(m) for m in mu[1:]) < 1,
+                      period_s=period, frequency_hz=1 / period, peak_to_peak={"n": (1e-6, 1e-6)},
+                      station_nodes={"n": 0}, max_eccentricity={"b": {"inner": 0.3, "outer": 0.8}},
+                      ring_speed_ratio=(0.2,), floquet_multipliers=tuple(complex(m) for m in mu),
+                      residual=0.0, min_logdec=-1.0, wall_s=0.0)
+
+
+@pytest.mark.parametrize("mu_a, mu_b, kind, f2", [
+    (np.exp(0.3j) / 1.2, 1.2 * np.exp(0.3j), "neimark-sacker", 0.3 / (2 * math.pi * 0.01)),
+    (-1 / 1.1, -1.1, "period-doubling", 50.0),
+    (1 / 1.1, 1.1, "fold", None),
+])
+def test_secondary_bifurcations_are_classified_by_the_crossing_multiplier(mu_a, mu_b, kind, f2):
+    """|μ| through 1 between two orbits at 100 and 110 krpm, at log|μ| = 0 → 105 krpm."""
+    hp = HopfPoint(50_000.0, "cylindrical", 100.0, "destabilising", "supercritical")
+    a = _cycle(100_000.0, [1.0, mu_a, np.conj(mu_a), 0.1])
+    b = _cycle(110_000.0, [1.0, mu_b, np.conj(mu_b), 0.1])
+    folds, secondary = _events(Branch(hopf=hp, direction="up", cycles=(a, b), end="stop speed reached"), 0)
+    events = folds + secondary
+    assert len(events) == 1
+    e = events[0]
+    assert e["speed_rpm"] == pytest.approx(105_000.0, rel=1e-3)
+    assert kind in e["kind"]
+    if f2 is not None:
+        assert e["frequency_hz"] == pytest.approx(f2, rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def near_hopf():
+    return bifurcation(DESIGN, 50_000.0, 56_000.0, step_rpm=2000.0, min_step_rpm=1000.0, sweeps=False)
+
+
+def test_branch_from_the_first_hopf_point_grows_stably(near_hopf):
+    """From the cylindrical Hopf point (supercritical): a stable orbit whose amplitude grows with the
+    speed (fast: 14 µm p-p at Ω_H + 1 krpm, 41 µm at + 2 krpm — the √ law holds only within a few
+    hundred rpm, tested in test_bifurcation), at about the linear mode's frequency near Ω_H."""
+    b = near_hopf
+    assert [h.family for h in b.hopf] == ["cylindrical"]
+    assert b.hopf[0].speed_rpm == pytest.approx(HOPF, abs=100)
+    (br,) = b.branches
+    assert br.direction == "up" and br.end == "stop speed reached"
+    rpm = br.speed_rpm
+    pp = np.array([c.peak_to_peak_m("compressor_nose", "x") for c in br.cycles])
+    assert len(rpm) >= 3 and all(c.stable for c in br.cycles)
+    assert np.all(np.diff(pp) > 0)
+    assert 90.0 < br.cycles[0].frequency_hz < 115.0
+    assert b.folds == () and b.secondary == ()
+    j = b.to_json()
+    assert set(j) >= {"hopf", "branches", "folds", "secondary", "wall_s"}
+    assert set(j["hopf"][0]) >= {"speed_rpm", "family", "frequency_hz", "criticality"}
+    assert set(j["branches"][0]) >= {"speed_rpm", "pp_um", "frequency_hz", "stable"}
+    assert j["branches"][0]["pp_um"]["compressor_nose"][-1] == pytest.approx(pp[-1] * 1e6)
+
+
+def test_cli_writes_figures_and_json(tmp_path, capsys):
+    from frbenv.cli import main
+    out = tmp_path / "b"
+    assert main(["bifurcation", "--no-branches", "--speeds", "45000:60000", "--sweep-step-rpm", "15000",
+                 "--out", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [round(h["speed_rpm"], -2) for h in data["hopf"]] == [52_000.0]
+    assert [s["direction"] for s in data["sweeps"]] == ["up", "down"]
+    assert json.loads((out / "bifurcation.json").read_text()) == data
+    for png in ("bifurcation.png", "frequencies.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--speeds", "60000:50000"], "LO 60000 must be below HI 50000"),
+    (["--speeds", "abc"], "--speeds must be LO:HI"),
+    (["--station", "nowhere"], "--station 'nowhere' is not a station"),
+])
+def test_cli_bad_inputs(tmp_path, capsys, argv, match):
+    from frbenv.cli import main
+    assert main(["bifurcation", "--out", str(tmp_path), *argv]) == 2
+    assert match in capsys.readouterr().err
+
+
+def test_bad_inputs_of_the_api():
+    with pytest.raises(InputError, match="speeds_rpm must be"):
+        sweep(DESIGN, [0.0, 1000.0])
+    with pytest.raises(InputError, match="stop_rpm"):
+        bifurcation(DESIGN, 60_000, 50_000)
