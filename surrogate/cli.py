@@ -205,6 +205,7 @@ def _fit_from_store(path, speeds, campaign, seed, max_samples=300, design_hash=N
     from frbenv.infra.store import EvaluationStore
 
     from .gp import GPSurrogate
+    from .problems import linear_view
 
     with EvaluationStore(path) as st:
         recs = st.records(fidelity="linear", campaign=campaign)
@@ -215,8 +216,8 @@ def _fit_from_store(path, speeds, campaign, seed, max_samples=300, design_hash=N
             params = {k: v for k, v in r.design.items() if k != "design_hash" and isinstance(v, (int, float))}
             if not params:
                 continue
-            rows.append((params, float(r.settings.get("speed_rpm", float("nan"))), float(r.metrics["min_logdec"]),
-                         _record_design(r), r.key))
+            rows.append((params, float(r.settings.get("speed_rpm", float("nan"))),
+                         linear_view(r.metrics)["min_logdec"], _record_design(r), r.key))
         if speeds is not None:
             rows = [r for r in rows if any(abs(r[1] - s) <= 1e-6 * s for s in speeds)]
         where = ((f" in campaign {campaign!r}" if campaign else "") + (f" at speeds {speeds}" if speeds else ""))
@@ -236,8 +237,12 @@ def _fit_from_store(path, speeds, campaign, seed, max_samples=300, design_hash=N
                              "fits one design: choose it with --design-hash HASH (a unique prefix is enough) "
                              "or --campaign NAME")
     design = rows[0][3]
-    names = sorted(set(rows[0][0]))
+    groups = collections.Counter(tuple(sorted(r[0])) for r in rows)     # old and new key layouts
+    names = list(groups.most_common(1)[0][0])
     rows = [r for r in rows if sorted(r[0]) == names]
+    # the linear point key names every design parameter (frbenv.model.identity): fit the varied ones
+    varied = [n for n in names if len({r[0][n] for r in rows}) > 1]
+    names = varied or names[:1]
     distinct_speeds = sorted({r[1] for r in rows})
     with_speed = len(distinct_speeds) > 1
     inputs = names + (["speed_rpm"] if with_speed else [])

@@ -90,11 +90,13 @@ class _Log:
 def _linear_objective(design: Design, speed_rpm: float, store, campaign: str):
     """x = (inner, outer) → min log dec at ``speed_rpm``, every evaluation stored."""
     from frbenv.linear import evaluate_point
+    from frbenv.linear.system import LinearModel
+    from frbenv.model.identity import linear_point_spec
 
     def objective(x) -> float:
         values = {"inner": float(x[0]), "outer": float(x[1])}
-        metrics = store.evaluate({"design": design.hash, **values}, "linear", {"speed_rpm": speed_rpm},
-                                 lambda: dataclasses.asdict(evaluate_point(design, values, speed_rpm)),
+        spec = linear_point_spec(design, values, speed_rpm, model=LinearModel())   # the maps' and envs' key
+        metrics = store.evaluate(*spec, lambda: dataclasses.asdict(evaluate_point(design, values, speed_rpm)),
                                  campaign=campaign)
         return float(metrics["min_logdec"])
     return objective

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .problems import LinearProblem, RunupProblem, _json_ecc
+from .problems import LinearProblem, RunupProblem, _json_ecc, linear_view
 
 __all__ = ["METHODS", "run_design_campaign", "reference_grid"]
 
@@ -26,14 +26,15 @@ METHODS = ("bo", "robust", "multifidelity", "constrained", "pareto", "random", "
 
 
 def _timed(problem, x):
-    """``(problem(x), wall time s, pid)``; module level so worker processes can import it."""
+    """``(problem.record(x), wall time s, pid)``; module level so worker processes can import it."""
     t0 = time.perf_counter()
-    out = problem(x)
+    out = problem.record(x)
     return out, time.perf_counter() - t0, os.getpid()
 
 
 def _values(method, metrics, power_budget_w):
     """What the optimiser is told for one stored metrics dict."""
+    metrics = linear_view(metrics)
     v = float(metrics["min_logdec"])
     if method == "constrained":
         return v, [float(metrics["power_loss_w"])]
@@ -83,10 +84,10 @@ def reference_grid(problem, n, store, *, workers=None, progress=False):
                 "bounds": [list(b) for b in problem.bounds], "evaluation": problem.store_key(X[0])[2]}
     name = (f"reference-grid-{n}-" + "-".join(problem.names) + f"-{problem.speed_rpm:g}"
             f"-{problem.design.hash[:12]}-{design_hash(settings)[:8]}")
-    rows = run_campaign(name, [tuple(x) for x in X], problem, store, key_fn=problem.store_key,
+    rows = run_campaign(name, [tuple(x) for x in X], problem.record, store, key_fn=problem.store_key,
                         workers=workers, method="grid", settings=settings, progress=progress,
                         desc="reference grid")
-    return X, rows
+    return X, [linear_view(r) for r in rows]
 
 
 def _reference_best(method, X, rows, power_budget_w):
@@ -169,7 +170,7 @@ def run_design_campaign(problem: LinearProblem, *, method="bo", budget=30, store
         records = st.records(campaign=campaign)
         X = np.array([[r.design[nm] for nm in problem.names] for r in records],
                      dtype=float).reshape(-1, len(problem.names))
-        M = [r.metrics for r in records]
+        M = [linear_view(r.metrics) for r in records]
         summary = _summary(method, problem, opt, X, M, power_budget_w)
         summary.update(evaluations=len(records), resumed_from=n_resumed, campaign=campaign, store=str(store),
                        seed=int(seed), design=problem.design.name, speed_rpm=problem.speed_rpm)
@@ -204,7 +205,7 @@ def _power_budget_w(st, problem, method, power_budget) -> float | None:
         return None
     if power_budget == "nominal":
         nominal = [1.0 if lo <= 1.0 <= hi else 0.5 * (lo + hi) for lo, hi in problem.bounds]
-        return float(st.evaluate(*problem.store_key(nominal), lambda: problem(nominal))["power_loss_w"])
+        return float(st.evaluate(*problem.store_key(nominal), lambda: problem.record(nominal))["power_loss_w"])
     power_budget_w = float(power_budget)
     if not (math.isfinite(power_budget_w) and power_budget_w > 0):
         raise ValueError(f"power_budget must be 'nominal' or a power > 0 W, got {power_budget!r}")
@@ -354,8 +355,8 @@ def _robust(opt, problem, st, campaign):
     rr = opt.robust_result()
     measured = {}
     for k, p in rr.corners.items():
-        m = st.evaluate(*problem.store_key(p), lambda p=p: problem(p), campaign=f"{campaign}:corners")
-        measured[k] = float(m["min_logdec"])
+        m = st.evaluate(*problem.store_key(p), lambda p=p: problem.record(p), campaign=f"{campaign}:corners")
+        measured[k] = linear_view(m)["min_logdec"]
     res = rr.as_dict()
     res["measured"] = measured
     res["measured_worst_case"] = float(min(measured.values()))

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LinearProblem", "RunupProblem", "LOGDEC_CAP", "PROBLEM_VERSION"]
+__all__ = ["LinearProblem", "RunupProblem", "LOGDEC_CAP", "PROBLEM_VERSION", "linear_view"]
 
-PROBLEM_VERSION = "surrogate.problems/2"   # layout of the stored metrics
+PROBLEM_VERSION = "surrogate.problems/2"   # layout of the stored run-up metrics (linear: frbenv.infra.keys)
 LOGDEC_CAP = 10.0                          # larger (or +inf: no mode in the band) counts as this
 
 _WARM = set()
@@ -75,13 +75,23 @@ class LinearProblem:
         return {n: float(v) for n, v in zip(self.names, np.asarray(x, dtype=float).reshape(-1))}
 
     def store_key(self, x) -> tuple[dict, str, dict]:
-        """``(design, fidelity, settings)`` of the evaluation at ``x`` for `frbenv.infra.store`."""
-        return ({"design_hash": self.design.hash, **self.values(x)}, "linear",
-                {"source": PROBLEM_VERSION, "speed_rpm": self.speed_rpm})
+        """``(design, fidelity, settings)`` of the evaluation at ``x`` for `frbenv.infra.store`: the
+        linear point metrics' one key (`frbenv.model.identity.linear_point_spec`), shared with
+        `frb map --store` and the environments' ``store=``."""
+        from frbenv.linear.system import LinearModel
+        from frbenv.model.identity import linear_point_spec
+
+        return linear_point_spec(self.design, self.values(x), self.speed_rpm, model=LinearModel())
 
     def __call__(self, x) -> dict:
-        """Metrics at ``x``: ``min_logdec`` (capped at LOGDEC_CAP), ``power_loss_w`` (W),
-        ``limiting_family``, ``limiting_frequency_hz``."""
+        """Metrics at ``x``: :func:`linear_view` of :meth:`record`."""
+        return linear_view(self.record(x))
+
+    def record(self, x) -> dict:
+        """The linear point metrics at ``x`` as stored (`frbenv.linear.PointMetrics` as plain data,
+        ``min_logdec`` not capped), under :meth:`store_key`."""
+        import dataclasses
+
         from threadpoolctl import threadpool_limits
 
         from frbenv.linear import evaluate_point
@@ -89,11 +99,19 @@ class LinearProblem:
         _warm("linear")
         with threadpool_limits(limits=1, user_api="blas"):   # 60×60 systems: threads only thrash
             p = evaluate_point(self.design, self.values(x), self.speed_rpm)
-        v = float(p.min_logdec)
-        if not (v < LOGDEC_CAP):       # +inf: no mode in the band
-            v = LOGDEC_CAP
-        return {"min_logdec": v, "power_loss_w": float(p.power_loss_w),
-                "limiting_family": str(p.limiting_family), "limiting_frequency_hz": float(p.limiting_frequency_hz)}
+        return dataclasses.asdict(p)
+
+
+def linear_view(metrics: dict) -> dict:
+    """What the search loops use of stored linear point metrics: ``min_logdec`` capped at
+    LOGDEC_CAP (+inf: no mode in the band), ``power_loss_w`` (W), ``limiting_family``,
+    ``limiting_frequency_hz`` (Hz)."""
+    v = float(metrics["min_logdec"])
+    if not (v < LOGDEC_CAP):
+        v = LOGDEC_CAP
+    return {"min_logdec": v, "power_loss_w": float(metrics["power_loss_w"]),
+            "limiting_family": str(metrics.get("limiting_family", "")),
+            "limiting_frequency_hz": float(metrics.get("limiting_frequency_hz", 0.0))}
 
 
 @dataclass(frozen=True)

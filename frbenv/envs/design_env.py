@@ -94,7 +94,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     | nonlinear | dict or NonlinearSettings | None | run-up settings (frbenv.evaluation.objective.NonlinearSettings) |
     | reward_scale, reward_offset | float | 1.0, 0.0 | affine normalisation of the reward |
     | cache_size | int | 4096 | in-process LRU entries per kind of evaluation |
-    | store | path, EvaluationStore or None | None | shared SQLite store of evaluations |
+    | store | path, EvaluationStore or None | None | shared SQLite store of evaluations (linear points under the key shared with maps and frb optimize) |
     | blas_threads | int or None | 1 | BLAS threads during evaluations (None: leave alone) |
     | pressure_torque | bool | True | pressure torques in the ring torque balance, linear model and run-ups alike |
     | warm_up | bool | True | load the numba kernels when the env is made |
@@ -102,6 +102,11 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     | render_map_grid | int | 0 | ≥ 2: render() computes a linear log-dec map of this grid |
 
     ``gym.make("frbenv/ClearanceDesign-v0", fidelity="linear", context="nominal")``
+
+    ## Vector version
+    ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", ...)``:
+    :class:`frbenv.envs.vector.ClearanceDesignVectorEnv`, the N actions of a step evaluated in one
+    ``Objective.evaluate_batch`` call (autoreset ``NEXT_STEP``; docs/rl.md).
 
     ## Version History
     * v0: initial release
@@ -126,11 +131,24 @@ class ClearanceDesignEnv(ClearanceEnvBase):
         return np.clip(self._context_obs(), -1.0, 1.0).astype(np.float32)
 
     def step(self, action):
+        pending = self._begin_step(action)
+        values, context, need_linear = self._request(pending)
+        return self._finish_step(pending, self.objective.evaluate(values, context, need_linear=need_linear))
+
+    # one step in three parts, so that frbenv.envs.vector evaluates N of them in one batch
+    def _begin_step(self, action) -> tuple:
+        """Check the action (no state changes): (values, clipped)."""
         if self._context is None or self._done:
             raise RuntimeError("the episode has ended (one step per episode): call reset() first")
         a, clipped = self._check_action(action)
-        values = self.design_space.from_unit(a)
-        ev = self.objective.evaluate(values, self._context)
+        return self.design_space.from_unit(a), clipped
+
+    def _request(self, pending) -> tuple:
+        """(values, context, need_linear) of the evaluation behind this step."""
+        return pending[0], self._context, False
+
+    def _finish_step(self, pending, ev: dict):
+        values, clipped = pending
         self._done = True
         self._last = values
         self._history.append((dict(values), ev["reward"]))

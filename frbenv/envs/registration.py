@@ -1,7 +1,9 @@
 """Registration of the frbenv environments with Gymnasium (idempotent, no plugin entry points).
 
 ``register_envs()`` imports ``gymnasium.envs.registration`` only; the environment modules are
-loaded by ``gym.make`` through their entry-point strings.
+loaded by ``gym.make`` through their entry-point strings, the vector environments
+(frbenv.envs.vector) by ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``
+through their ``vector_entry_point``.
 """
 from __future__ import annotations
 
@@ -14,9 +16,11 @@ TUNING_MAX_EPISODE_STEPS = 20
 
 _SPECS = {
     # one-shot: the env terminates itself after its step; no TimeLimit (it would also truncate)
-    DESIGN_ID: {"entry_point": "frbenv.envs.design_env:ClearanceDesignEnv", "max_episode_steps": None},
+    DESIGN_ID: {"entry_point": "frbenv.envs.design_env:ClearanceDesignEnv", "max_episode_steps": None,
+                "vector_entry_point": "frbenv.envs.vector:ClearanceDesignVectorEnv"},
     TUNING_ID: {"entry_point": "frbenv.envs.tuning_env:ClearanceTuningEnv",
-                "max_episode_steps": TUNING_MAX_EPISODE_STEPS},
+                "max_episode_steps": TUNING_MAX_EPISODE_STEPS,
+                "vector_entry_point": "frbenv.envs.vector:ClearanceTuningVectorEnv"},
 }
 
 

@@ -103,6 +103,11 @@ class ClearanceTuningEnv(ClearanceEnvBase):
 
     ``gym.make("frbenv/ClearanceTuning-v0", fidelity="linear", max_episode_steps=20)``
 
+    ## Vector version
+    ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", ...)``:
+    :class:`frbenv.envs.vector.ClearanceTuningVectorEnv`, the N actions of a step evaluated in one
+    ``Objective.evaluate_batch`` call (autoreset ``NEXT_STEP``; docs/rl.md).
+
     ## Version History
     * v0: initial release
     """
@@ -183,12 +188,25 @@ class ClearanceTuningEnv(ClearanceEnvBase):
         return np.clip(obs, -1.0, 1.0).astype(np.float32)
 
     def step(self, action):
+        pending = self._begin_step(action)
+        values, context, need_linear = self._request(pending)
+        return self._finish_step(pending, self.objective.evaluate(values, context, need_linear=need_linear))
+
+    # one step in three parts, so that frbenv.envs.vector evaluates N of them in one batch
+    def _begin_step(self, action) -> tuple:
+        """Check the action (no state changes): (new unit coordinates, values, clipped)."""
         if self._u is None or self._terminated:
             raise RuntimeError("the episode has ended: call reset() first")
         a, clipped = self._check_action(action)
-        self._u = np.clip(self._u + self.max_step * a, -1.0, 1.0)
-        values = self.design_space.from_unit(self._u)
-        ev = self.objective.evaluate(values, self._context, need_linear=True)
+        u = np.clip(self._u + self.max_step * a, -1.0, 1.0)
+        return u, self.design_space.from_unit(u), clipped
+
+    def _request(self, pending) -> tuple:
+        """(values, context, need_linear) of the evaluation behind this step."""
+        return pending[1], self._context, True
+
+    def _finish_step(self, pending, ev: dict):
+        self._u, values, clipped = pending
         p_ref, _ = self.objective.power_reference_w(self._context)
         lin = ev["metrics"]["linear"]
         self._features = linear_features(lin, p_ref)

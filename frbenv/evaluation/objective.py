@@ -70,7 +70,8 @@ __all__ = ["CONTEXT_NAMES", "ENV_METRICS_VERSION", "FIDELITIES", "FAMILIES", "LO
            "NonlinearSettings", "Objective", "context_space", "design_space", "nominal_values", "resolve_design",
            "warm_up"]
 
-ENV_METRICS_VERSION = "frbenv.envs/1"      # goes into store settings: layout of the stored metrics
+ENV_METRICS_VERSION = "frbenv.envs/1"      # store settings of the run-up rewards (linear points:
+#                                            frbenv.infra.keys.LINEAR_POINT_VERSION, shared with maps, frb optimize)
 
 
 # --------------------------------------------------------------------------------------------
@@ -336,10 +337,11 @@ class Objective:
             return out
 
         t0 = time.perf_counter()
-        if self._store is not None and store_args is not None:
-            out = self._store.evaluate(*store_args, timed)
-        else:
+        out = self._stored(store_args) if self._store is not None and store_args is not None else None
+        if out is None:
             out = timed()
+            if self._store is not None and store_args is not None:
+                out = self._store_put(store_args, out)
         if computed:
             self.stats["computed"] += 1
         else:
@@ -347,6 +349,24 @@ class Objective:
         self.stats["wall_s"] += time.perf_counter() - t0
         cache.put(key, out)
         return out
+
+    def _stored(self, store_args) -> dict | None:
+        """The stored metrics of ``store_args`` with the record's ``cost_s``, or None. The store
+        keeps metrics without ``cost_s`` (a column of its own): records written by maps and
+        ``frb optimize`` under the same key are read the same way."""
+        from frbenv.infra.keys import evaluation_key
+        rec = self._store.get(evaluation_key(*store_args))
+        if rec is None:
+            return None
+        out = dict(rec.metrics)
+        out["cost_s"] = float(rec.cost_s or 0.0)
+        return out
+
+    def _store_put(self, store_args, out: dict) -> dict:
+        from frbenv.infra.keys import roundtrip
+        metrics = {k: v for k, v in out.items() if k != "cost_s"}
+        self._store.put(*store_args, metrics, cost_s=out["cost_s"])
+        return {**roundtrip(metrics), "cost_s": out["cost_s"]}
 
     def _frozen_rotor(self):
         """The speed- and film-independent part of the linear model (frbenv.linear.system.prepare),
@@ -363,20 +383,17 @@ class Objective:
         from frbenv.linear import evaluate_point
         full = dict(full)
         key = (tuple(sorted(full.items())), float(speed_rpm), self.band_hz)
-        model = None
-        if not self.pressure_torque:
-            from frbenv.linear.system import LinearModel
-            model = LinearModel(pressure_torque=False)
+        from frbenv.linear.system import LinearModel
+        model = None if self.pressure_torque else LinearModel(pressure_torque=False)
 
         def compute():
             return _point_dict(evaluate_point(self.design, full, float(speed_rpm), band_hz=self.band_hz,
                                               frozen=self._frozen_rotor(), model=model))
         store_args = None
-        if self._store is not None:
-            store_args = (apply_parameters(self.design, full).to_dict(), "linear",
-                          {"source": ENV_METRICS_VERSION, "kind": "point_metrics", "speed_rpm": float(speed_rpm),
-                           "band_hz": None if self.band_hz is None else list(self.band_hz),
-                           **self._torque_key()})
+        if self._store is not None:       # the one key of the linear point metrics (frbenv.model.identity)
+            from frbenv.model.identity import linear_point_spec
+            store_args = linear_point_spec(self.design, full, float(speed_rpm), band_hz=self.band_hz,
+                                           model=model or LinearModel())
         return self._cached(self._linear_cache, key, compute, store_args)
 
     def runup(self, full: Mapping[str, float], top_rpm: float, unbalance_scale: float) -> dict:
@@ -402,53 +419,9 @@ class Objective:
         return {} if self.pressure_torque else {"pressure_torque": False}
 
     def _compute_runup(self, point: Design, start_rpm: float, stop_rpm: float, unbalance_scale: float) -> dict:
-        from frbenv.signal.envelope import displacement_envelope
-        from frbenv.signal.series import UM_TO_M
-        from frbenv.signal.waterfall import waterfall
-        from frbenv.nonlinear.runup import SimulationError, SolverSettings, simulate
-        s = self.nonlinear
-        out: dict[str, Any] = {"start_rpm": start_rpm, "stop_rpm": stop_rpm, "duration_s": s.duration_s,
-                               "unbalance_scale": unbalance_scale, "contact": None, "diverged": None}
-        try:
-            solver, model_options = SolverSettings.split(s.runup)    # solver keys -> SolverSettings
-            r = simulate(point, start_rpm, stop_rpm, s.duration_s, unbalance_scale=unbalance_scale,
-                         solver=solver, pressure_torque=self.pressure_torque, **model_options)
-            failure = r.failure()        # a numerical stop (simulate returns it, it does not raise)
-            if failure is not None:
-                raise failure
-        except SimulationError as exc:
-            out.update(value=None, diverged=str(exc), contact={
-                "t_s": exc.t_s, "speed_rpm": exc.speed_rpm, "bearing": exc.bearing, "film": exc.film,
-                "eccentricity": exc.eccentricity})
-            return out
-        out["max_eccentricity"] = r.max_eccentricity
-        out["runup_wall_s"] = float(r.wall_s)
-        if r.contact is not None:
-            out.update(value=None, contact=dataclasses.asdict(r.contact))
-            return out
-        k = int(len(r.t_s) * s.settle_fraction)
-        t, speed = r.t_s[k:], r.speed_rpm[k:]
-        z = r.displacement(s.station, "x")[k:] + 1j * r.displacement(s.station, "y")[k:]
-        envelope = displacement_envelope(t, speed, z, n_bins=1, detrend=True)
-        amplitude_m = float(envelope.peak_to_peak_um[0]) * UM_TO_M
-        wf = waterfall(t, speed, z)
-        e_sub = e_all = 0.0
-        peak_f, peak_a = 0.0, -1.0
-        for j in range(wf.n_segments):
-            f_rot = float(wf.speed_hz[j])
-            lo, sub, top = s.floor_ratio * f_rot, s.subsync_max_ratio * f_rot, wf.max_frequency_hz
-            e_sub += wf.band_amplitude_um(j, lo, sub) ** 2 + wf.band_amplitude_um(j, -sub, -lo) ** 2
-            e_all += wf.band_amplitude_um(j, lo, top) ** 2 + wf.band_amplitude_um(j, -top, -lo) ** 2
-            sel = (np.abs(wf.frequency_hz) > lo) & (np.abs(wf.frequency_hz) <= sub)
-            if sel.any():
-                i = int(np.argmax(np.where(sel, wf.amplitude_um[j], -1.0)))
-                if wf.amplitude_um[j, i] > peak_a:
-                    peak_f, peak_a = float(wf.frequency_hz[i]), float(wf.amplitude_um[j, i])
-        share = e_sub / e_all if e_all > 0 else 0.0
-        out.update(amplitude_pp_m=amplitude_m, subsync_share=float(share),
-                   subsync_peak_frequency_hz=peak_f, subsync_peak_amplitude_m=max(peak_a, 0.0) * UM_TO_M,
-                   value=-amplitude_m / self.amplitude_ref_m - s.subsync_weight * float(share))
-        return out
+        from frbenv.evaluation.reward_runup import runup_reward
+        return runup_reward(point, self.nonlinear, start_rpm, stop_rpm, unbalance_scale,
+                            amplitude_ref_m=self.amplitude_ref_m, pressure_torque=self.pressure_torque)
 
     def predict(self, x: Sequence[float]) -> dict:
         """Surrogate mean and std at one input row ``x`` (in ``surrogate_inputs`` order)."""
@@ -528,6 +501,12 @@ class Objective:
                 raw = value - weight_term - self.power_budget_penalty * violation
         return {"raw": float(raw), "objective": float(value), "contact": contact, "metrics": metrics,
                 "cost_s": cost}
+
+    def evaluate_batch(self, values, contexts, *, need_linear: bool = False) -> list[dict]:
+        """:meth:`evaluate` of N designs at N contexts in one call (frbenv.evaluation.batch):
+        ``values`` a sequence of {parameter: value} or an (N, d) array in the parameters' units."""
+        from frbenv.evaluation.batch import evaluate_batch
+        return evaluate_batch(self, values, contexts, need_linear=need_linear)
 
     def evaluate(self, values: Mapping[str, float], context: Mapping[str, float], *,
                  need_linear: bool = False) -> dict:

@@ -34,7 +34,7 @@ from frbenv.infra.keys import evaluation_key, roundtrip
 from frbenv.infra.records import Outcome
 from frbenv.infra.store import EvaluationStore
 
-__all__ = ["run_campaign"]
+__all__ = ["run_campaign", "run_row_campaign"]
 
 
 class _Timed:
@@ -162,3 +162,71 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
         if own:
             store.close()
 
+
+
+def run_row_campaign(name: str, rows: Iterable, fn: Callable[[Any], list],
+                     store_path: str | os.PathLike | EvaluationStore, *,
+                     keys_fn: Callable[[Any], list], workers: int | None = None, dask: Any = None,
+                     method: str = "", settings: dict | None = None, progress: bool = True,
+                     desc: str | None = None, initializer: Callable[[], Any] | None = None) -> list[list]:
+    """:func:`run_campaign` for tasks that compute several evaluations at once (a map row), each
+    stored under its *own* key: ``keys_fn(row)`` gives one ``(design, fidelity, settings)`` per
+    point and ``fn(row)`` one metrics object per point, in the same order.
+
+    A row whose points are all stored (by any campaign or entry point) is read back; a row with a
+    missing point is computed whole and its missing points stored (stored points keep their
+    record: first writer wins, and the stored metrics are returned). Each point's ``cost_s`` is
+    the row's wall time over its points. Returns the metrics, one list per row, in input order.
+    """
+    rows = list(rows)
+    if not callable(fn) or not callable(keys_fn):
+        raise TypeError("fn and keys_fn must be callable")
+    specs = [[_spec(lambda s: s, index, s) for s in keys_fn(row)] for index, row in enumerate(rows)]
+    keys = [[evaluation_key(*spec) for spec in row] for row in specs]
+    own = not isinstance(store_path, EvaluationStore)
+    store = EvaluationStore(store_path) if own else store_path
+    held = store.holds_lease(name)
+    try:
+        store.start_campaign(name, method=method, settings=settings)
+        stored = store.get_many([k for row in keys for k in row])
+        results: list = [None] * len(rows)
+        todo = []
+        for index, row_keys in enumerate(keys):
+            if all(k in stored for k in row_keys):
+                for k in row_keys:
+                    store.add_to_campaign(name, k, item_index=index)
+                results[index] = [stored[k].metrics for k in row_keys]
+            else:
+                todo.append(index)
+
+        def persist(task_index: int, item: Any, timed: tuple) -> None:
+            out, cost_s, host, pid = timed
+            index = todo[task_index]
+            if len(out) != len(keys[index]):
+                raise ValueError(f"campaign {name!r}, row {index}: fn gave {len(out)} results for "
+                                 f"{len(keys[index])} keys")
+            row = []
+            for spec, key, metrics in zip(specs[index], keys[index], out):
+                if key in stored:
+                    store.add_to_campaign(name, key, item_index=index)
+                    row.append(stored[key].metrics)
+                    continue
+                store.put(*spec, metrics, cost_s=cost_s / max(len(out), 1), campaign=name,
+                          item_index=index, host=host, pid=pid)
+                row.append(roundtrip(metrics))
+            results[index] = row
+
+        label = desc if desc is not None else name
+        try:
+            run_tasks(_Timed(fn), [rows[index] for index in todo], workers=workers, dask=dask,
+                      progress=progress, desc=label, on_result=persist, initializer=initializer)
+        except TaskError as exc:
+            index = todo[exc.index]
+            raise TaskError(f"campaign {name!r}, row {index} of {len(rows)}: {exc}", index,
+                            exc.item) from exc.__cause__
+        return results
+    finally:
+        if not held:
+            store.release_campaign(name)
+        if own:
+            store.close()

@@ -19,7 +19,16 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["code_version", "design_hash", "evaluation_key", "to_jsonable"]
+__all__ = ["LINEAR_POINT_METRIC", "LINEAR_POINT_VERSION", "code_version", "design_hash", "evaluation_key",
+           "linear_point_spec", "to_jsonable"]
+
+#: The linear point metrics (min log dec, per-family minima, limiting mode, friction power, least
+#: stable modes) of one parameterised design at one speed: one definition, one key
+#: (:func:`linear_point_spec`) for maps, environments and ``frb optimize``. Bump the version when
+#: the definition or the stored layout changes: the old entries then no longer match any key (they
+#: stay in the file, readable with ``records()``, and are never returned for the new definition).
+LINEAR_POINT_METRIC = "linear_point"
+LINEAR_POINT_VERSION = 1
 
 
 def to_jsonable(obj: Any, *, name: str = "value", finite: bool = False) -> Any:
@@ -210,3 +219,23 @@ def code_version() -> str:
         if done is not None and done.returncode == 0 and done.stdout.strip():
             version = f"{version}+git:{done.stdout.strip()}"
     return str(version)
+
+
+def linear_point_spec(*, design_hash: str, point_hash: str, parameters: dict, speed_rpm: float,
+                      band_hz, model: dict) -> tuple[dict, str, dict]:
+    """``(design, fidelity, settings)`` of the linear point metrics (:data:`LINEAR_POINT_METRIC`).
+
+    Plain data only (this module knows no physics): ``design_hash`` of the base design,
+    ``point_hash`` of the design with the parameters applied, ``parameters`` the *full* set of
+    named parameter values at the point (every parameter, defaults filled in, so that any caller
+    naming the same point gets the same key; ``frbenv.model.identity.point_identity``),
+    ``speed_rpm`` in rpm, ``band_hz`` (low, high) in Hz or None, ``model`` the linear model's
+    switches as a dict (never None: pass the defaults explicitly).
+    """
+    if not isinstance(model, dict):
+        raise TypeError(f"model must be the linear model's settings as a dict, got {type(model).__name__}")
+    design = {**parameters, "design_hash": str(design_hash), "point_hash": str(point_hash)}
+    settings = {"metric": LINEAR_POINT_METRIC, "metric_version": LINEAR_POINT_VERSION,
+                "speed_rpm": float(speed_rpm), "band_hz": None if band_hz is None else [float(v) for v in band_hz],
+                "model": model}
+    return design, "linear", settings

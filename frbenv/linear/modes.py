@@ -510,8 +510,10 @@ def logdec_map(design: Design, inner: ArrayLike | None = None, outer: ArrayLike 
 
     ``workers`` > 1 runs rows in worker processes (one BLAS thread each); ``dask`` = "local" or a
     scheduler address runs them on Dask (frbenv.infra.parallel). ``store`` (a path or an
-    :class:`~frbenv.infra.store.EvaluationStore`) persists every row as it finishes (fidelity
-    ``"linear-map-row"``) and reads back rows already there: an interrupted map resumes.
+    :class:`~frbenv.infra.store.EvaluationStore`) persists every point as its row finishes, under the
+    linear point metrics' one key (frbenv.model.identity.linear_point_spec, fidelity ``"linear"``, shared
+    with the environments and ``frb optimize``), and reads back points already there: an interrupted map
+    resumes, and a map over points evaluated elsewhere computes nothing.
     """
     import time
 
@@ -543,19 +545,22 @@ def logdec_map(design: Design, inner: ArrayLike | None = None, outer: ArrayLike 
     else:
         import dataclasses as _dc
 
-        from frbenv.infra.campaign import run_campaign
+        from frbenv.infra.campaign import run_row_campaign
+        from frbenv.linear.system import LinearModel
+        from frbenv.model.identity import linear_point_spec
         settings = {"speed_rpm": speed, "band_hz": None if band_hz is None else list(band_hz),
                     "model": None if model is None else _dc.asdict(model)}
+        point_model = LinearModel() if model is None else model
 
-        def key(task):
-            return ({"design": design.hash, x_name: task[3], y_name: [float(v) for v in task[4]]}, "linear-map-row",
-                    settings)
+        def keys(task):    # one key per point: the linear point metrics' own, shared with envs and frb optimize
+            return [linear_point_spec(design, {x_name: task[3], y_name: float(yv)}, speed, band_hz=band_hz,
+                                      model=point_model) for yv in task[4]]
         from frbenv.infra.keys import design_hash as _settings_hash
         grid = {"settings": settings, x_name: [float(v) for v in x], y_name: [float(v) for v in y]}
         default = f"map-{design.hash[:12]}-{speed:g}rpm-{_settings_hash(grid)[:8]}"   # one campaign per design+grid
-        stored = run_campaign(campaign or default, tasks, _map_row_records, store,
-                              key_fn=key, workers=workers, dask=dask, method="grid", progress=progress,
-                              desc=desc, initializer=init)
+        stored = run_row_campaign(campaign or default, tasks, _map_row_records, store, keys_fn=keys,
+                                  workers=workers, dask=dask, method="grid", progress=progress, desc=desc,
+                                  initializer=init)
         rows = [[PointMetrics(**{**p, "least_stable": tuple(tuple(m) for m in p["least_stable"])}) for p in row]
                 for row in stored]
     families = sorted({f for row in rows for p in row for f in p.family_min_logdec})

@@ -1,4 +1,5 @@
-"""Log-dec maps persisted row by row in the evaluation store: same map, read back, resumed."""
+"""Log-dec maps persisted point by point (the linear point key) in the evaluation store: same map, read
+back, resumed."""
 import json
 
 import numpy as np
@@ -22,28 +23,29 @@ def test_stored_map_equals_the_plain_one_and_reads_back(tmp_path):
     for f in plain.family_min_logdec:
         np.testing.assert_array_equal(first.family_min_logdec[f], plain.family_min_logdec[f])
     with EvaluationStore(db) as st:
-        assert st.count("linear-map-row") == 3
-        created = sorted(r.created_at for r in st.records("linear-map-row"))
+        assert st.count("linear") == 6
+        created = sorted(r.created_at for r in st.records("linear"))
     again = logdec_map(DESIGN, INNER, OUTER, 200_000, store=db)
     np.testing.assert_array_equal(again.min_logdec, plain.min_logdec)
     with EvaluationStore(db) as st:
-        assert sorted(r.created_at for r in st.records("linear-map-row")) == created
+        assert sorted(r.created_at for r in st.records("linear")) == created
 
 
 def test_an_interrupted_map_resumes_computing_only_the_missing_rows(tmp_path):
     db = tmp_path / "m.db"
     logdec_map(DESIGN, INNER[:1], OUTER, 200_000, store=db, campaign="part")     # "killed" after one row
     with EvaluationStore(db) as st:
-        (done,) = st.records("linear-map-row")
+        done = st.records("linear")
+    assert len(done) == 2
     full = logdec_map(DESIGN, INNER, OUTER, 200_000, store=db)
     with EvaluationStore(db) as st:
-        rows = st.records("linear-map-row")
-    assert len(rows) == 3 and [r for r in rows if r.key == done.key][0].created_at == done.created_at
-    assert full.min_logdec[0] == pytest.approx(np.array([p["min_logdec"] for p in done.metrics]))
+        rows = {r.key: r for r in st.records("linear")}
+    assert len(rows) == 6 and all(rows[r.key].created_at == r.created_at for r in done)
+    assert full.min_logdec[0] == pytest.approx(np.array([r.metrics["min_logdec"] for r in done]))
     # another speed is another evaluation
     logdec_map(DESIGN, INNER[:1], OUTER, 180_000, store=db)
     with EvaluationStore(db) as st:
-        assert st.count("linear-map-row") == 4
+        assert st.count("linear") == 8
 
 
 def test_frb_map_store(tmp_path, capsys):
@@ -54,7 +56,7 @@ def test_frb_map_store(tmp_path, capsys):
     assert main(args) == 0
     assert json.loads((tmp_path / "o" / "logdec_map.json").read_text())["best"] == summary["best"]
     with EvaluationStore(db) as st:
-        assert st.count("linear-map-row") == 3
+        assert st.count("linear") == 9
 
 
 @pytest.mark.parametrize("args, message", [(["--grid", "1"], "--grid must be >= 2"),

@@ -1,0 +1,82 @@
+"""Vector environments: linear designs per second, N-env vector env vs N single envs stepped in a loop.
+
+Side by side in one process, for N = 1, 8, 32: ``gym.make_vec("frbenv/ClearanceDesign-v0",
+num_envs=N, vectorization_mode="vector_entry_point", fidelity="linear")`` (one
+Objective.evaluate_batch per step) against N ``gym.make`` environments stepped one after the other.
+Every step is a new random design (each one computed, no cache hits); both reset every environment
+after each step, so every step evaluates N designs. designs/s = N × steps / wall time.
+
+    python benchmarks/bench_vector_env.py [--seconds 3] [--no-record]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+import frbenv.envs  # noqa: E402,F401
+from _common import git_rev, record  # noqa: E402
+
+ENV_ID = "frbenv/ClearanceDesign-v0"
+
+
+def vector_rate(n: int, seconds: float, seed: int = 0) -> float:
+    env = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", fidelity="linear")
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    steps, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        env.step(rng.uniform(-1, 1, size=(n, 2)))
+        env.reset()
+        steps += 1
+    wall = time.perf_counter() - t0
+    assert env.objective.stats["computed"] >= n * steps
+    env.close()
+    return n * steps / wall
+
+
+def loop_rate(n: int, seconds: float, seed: int = 0) -> float:
+    envs = [gym.make(ENV_ID, fidelity="linear") for _ in range(n)]
+    rng = np.random.default_rng(seed)
+    for i, e in enumerate(envs):
+        e.reset(seed=seed + i)
+    steps, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        for e, a in zip(envs, rng.uniform(-1, 1, size=(n, 2))):
+            e.step(a)
+            e.reset()
+        steps += 1
+    wall = time.perf_counter() - t0
+    for e in envs:
+        e.close()
+    return n * steps / wall
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=3.0, help="wall time per configuration, s")
+    ap.add_argument("--no-record", action="store_true", help="print only, do not append to RESULTS.md")
+    args = ap.parse_args()
+    vector_rate(1, 0.2)                       # warm-up: kernels, imports
+    lines = ["| N | vector env (designs/s) | N single envs in a loop (designs/s) | ratio |", "|---|---|---|---|"]
+    for n in (1, 8, 32):
+        v = vector_rate(n, args.seconds)
+        s = loop_rate(n, args.seconds)
+        lines.append(f"| {n} | {v:.0f} | {s:.0f} | {v / s:.2f} |")
+        print(lines[-1], flush=True)
+    lines += ["", f"git {git_rev()}; linear fidelity, baseline design, one BLAS thread, one process; the batch "
+              "is a loop over points today (frbenv.evaluation.batch.compute_linear_points)."]
+    if args.no_record:
+        print("\n".join(lines))
+    else:
+        record("Vector environments: linear designs per second", lines)
+
+
+if __name__ == "__main__":
+    main()

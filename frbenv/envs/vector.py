@@ -1,0 +1,192 @@
+"""Vector versions of the clearance environments: N environments, one batched evaluation per step.
+
+``gym.make_vec("frbenv/ClearanceDesign-v0", num_envs=N, vectorization_mode="vector_entry_point",
+fidelity="linear")`` (and the same for ``ClearanceTuning-v0``) gives a
+:class:`ClearanceDesignVectorEnv` / :class:`ClearanceTuningVectorEnv`. They hold N single
+environments (the classes of :mod:`frbenv.envs.design_env`, :mod:`frbenv.envs.tuning_env`) sharing
+one :class:`~frbenv.evaluation.objective.Objective` (its caches and store), and evaluate the N
+actions of a step with one :meth:`Objective.evaluate_batch` call (frbenv.evaluation.batch).
+
+Semantics (Gymnasium 1.x vector API): observations, rewards, terminations, truncations are
+arrays of N; ``infos`` in Gymnasium's vector layout (each key with its ``_key`` mask).
+``reset(seed=s)`` seeds environment i with ``s + i`` (a list gives one seed each), as
+``SyncVectorEnv`` does, so environment i behaves exactly as ``gym.make(id, ...)`` reset with
+seed ``s + i``. Autoreset: ``AutoresetMode.NEXT_STEP`` (``metadata["autoreset_mode"]``): the step
+after an episode ended resets that environment (its action ignored, reward 0, no termination)
+and returns the reset observation and info. Episodes of the tuning environment are truncated
+after ``max_episode_steps`` (default 20, as ``TimeLimit`` does for the single one).
+
+Bad actions (wrong shape, NaN/±inf, not numbers) raise ``ValueError`` (``TypeError`` for
+non-numbers) naming the environment index, before any environment's state changes: the whole
+batch is refused and can be stepped again with good actions. ``render`` is not supported.
+"""
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from frbenv.envs.design_env import ClearanceDesignEnv
+from frbenv.envs.registration import TUNING_MAX_EPISODE_STEPS
+from frbenv.envs.tuning_env import ClearanceTuningEnv
+
+__all__ = ["ClearanceDesignVectorEnv", "ClearanceTuningVectorEnv"]
+
+
+class _ClearanceVectorEnv(VectorEnv):
+    """N single clearance environments sharing one Objective; one batched evaluation per step."""
+
+    single_cls: type = ClearanceDesignEnv
+    default_max_episode_steps: int | None = None
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, *, max_episode_steps: int | None = None, **kwargs):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if max_episode_steps is None:
+            max_episode_steps = self.default_max_episode_steps
+        if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
+                                              or not isinstance(max_episode_steps, (int, np.integer))
+                                              or max_episode_steps < 1):
+            raise ValueError(f"max_episode_steps must be None or an integer >= 1, got {max_episode_steps!r}")
+        if kwargs.get("render_mode") is not None:
+            raise ValueError("the vector environments do not render; make single environments with render_mode")
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        first = self.single_cls(**kwargs)
+        rest = {**kwargs, "store": None, "warm_up": False}
+        self.envs = [first]
+        for _ in range(self.num_envs - 1):
+            env = self.single_cls(**rest)
+            env.objective.close()
+            env.objective = first.objective          # one Objective: caches, store, stats
+            self.envs.append(env)
+        self.objective = first.objective
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_names = first.observation_names
+        self.render_mode = None
+        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
+        self._autoreset = np.zeros(self.num_envs, dtype=np.bool_)
+        self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, dtype=np.float32)
+        self._started = False
+
+    # ------------------------------------------------------------------ the two primitives
+    def reset_env(self, i: int, *, seed: int | None = None, options: dict | None = None) -> tuple:
+        """Reset environment ``i``: (observation, info)."""
+        obs, info = self.envs[i].reset(seed=seed, options=options)
+        self._elapsed[i] = 0
+        self._autoreset[i] = False
+        self._obs[i] = obs
+        return obs, info
+
+    def step_envs(self, actions, indices: Sequence[int]) -> dict[int, tuple]:
+        """Step the environments ``indices`` with their rows of ``actions`` ((N, d)) in one
+        batched evaluation: {i: (observation, reward, terminated, truncated, info)}. Every
+        action is checked before any state changes (module docstring)."""
+        pending = {}
+        for i in indices:
+            try:
+                pending[i] = self.envs[i]._begin_step(actions[i])
+            except (TypeError, ValueError) as exc:
+                raise type(exc)(f"actions[{i}] (environment {i} of {self.num_envs}): {exc}") from None
+        if not pending:
+            return {}
+        requests = [self.envs[i]._request(p) for i, p in pending.items()]
+        need_linear = any(r[2] for r in requests)
+        evs = self.objective.evaluate_batch([r[0] for r in requests], [r[1] for r in requests],
+                                            need_linear=need_linear)
+        out = {}
+        for (i, p), ev in zip(pending.items(), evs):
+            obs, reward, terminated, truncated, info = self.envs[i]._finish_step(p, ev)
+            self._elapsed[i] += 1
+            if self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps:
+                truncated = True
+            self._obs[i] = obs
+            out[i] = (obs, reward, bool(terminated), bool(truncated), info)
+        return out
+
+    # ------------------------------------------------------------------ Gymnasium API
+    def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
+        """Reset all environments (or those of ``options["reset_mask"]``); seeds as in SyncVectorEnv."""
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be None, an int or a list of {self.num_envs} seeds, got {seed!r}")
+        mask = np.ones(self.num_envs, dtype=np.bool_)
+        if options is not None and "reset_mask" in options:
+            options = dict(options)
+            mask = np.asarray(options.pop("reset_mask"))
+            if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
+                raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},) "
+                                 f"with at least one True, got {mask!r}")
+            if not self._started and not mask.all():
+                raise RuntimeError("the first reset() must reset every environment")
+        infos: dict[str, Any] = {}
+        for i in np.flatnonzero(mask):
+            _, info = self.reset_env(int(i), seed=seeds[i], options=options)
+            infos = self._add_info(infos, info, int(i))
+        self._started = True
+        return self._obs.copy(), infos
+
+    def _check_actions(self, actions) -> np.ndarray:
+        shape = (self.num_envs,) + self.single_action_space.shape
+        if actions is None or isinstance(actions, (str, bytes, dict)):
+            raise TypeError(f"actions must be an array of shape {shape}, got {actions!r}")
+        a = np.asarray(actions)
+        if a.shape != shape:
+            raise ValueError(f"actions must have shape {shape} (one row per environment), got {a.shape}")
+        return a
+
+    def step(self, actions):
+        """One step of every environment; those whose episode ended at the last step are reset instead."""
+        if not self._started:
+            raise RuntimeError("call reset() before step()")
+        a = self._check_actions(actions)
+        stepped = self.step_envs(a, [i for i in range(self.num_envs) if not self._autoreset[i]])
+        rewards = np.zeros(self.num_envs, dtype=np.float64)
+        terminations = np.zeros(self.num_envs, dtype=np.bool_)
+        truncations = np.zeros(self.num_envs, dtype=np.bool_)
+        infos: dict[str, Any] = {}
+        for i in range(self.num_envs):
+            if i in stepped:
+                _, rewards[i], terminations[i], truncations[i], info = stepped[i]
+            else:
+                _, info = self.reset_env(i)
+            infos = self._add_info(infos, info, i)
+        self._autoreset = terminations | truncations
+        return self._obs.copy(), rewards, terminations, truncations, infos
+
+    def close_extras(self, **kwargs):
+        for env in self.envs:
+            env.close()
+
+
+class ClearanceDesignVectorEnv(_ClearanceVectorEnv):
+    """N :class:`~frbenv.envs.design_env.ClearanceDesignEnv` in one batch (module docstring).
+
+    Arguments: ``num_envs`` and those of the single environment (its ``## Arguments`` table;
+    ``render_mode`` excepted); ``max_episode_steps`` (default None: the episode is one step).
+    """
+
+    single_cls = ClearanceDesignEnv
+
+
+class ClearanceTuningVectorEnv(_ClearanceVectorEnv):
+    """N :class:`~frbenv.envs.tuning_env.ClearanceTuningEnv` in one batch (module docstring).
+
+    Arguments: ``num_envs``, ``max_episode_steps`` (default 20, as the registered single env) and
+    those of the single environment (its ``## Arguments`` table; ``render_mode`` excepted).
+    """
+
+    single_cls = ClearanceTuningEnv
+    default_max_episode_steps = TUNING_MAX_EPISODE_STEPS
+

@@ -1,0 +1,174 @@
+"""N evaluations of one :class:`~frbenv.evaluation.objective.Objective` in one call: what the
+vector environments (frbenv.envs.vector) and the SB3 VecEnv (agents.vecenv) call once per step.
+
+:func:`evaluate_batch` first resolves, for the whole batch, the unit evaluations it can gather:
+
+* ``linear``: the distinct linear points (each design at each of ``speeds``, the top speed for
+  the features and power terms, the nominal power reference) through :func:`linear_points`: the
+  in-process cache, then one ``get_many`` round trip to the store, then the misses computed by
+  :func:`compute_linear_points` (today a loop over :func:`frbenv.linear.evaluate_point` on the
+  Objective's frozen rotor; the place where a batched linear screen drops in);
+* ``surrogate``: one ``surrogate.predict`` call for all distinct rows not cached;
+* ``nonlinear``: nothing gathered (one run-up per design, in turn).
+
+It then runs :meth:`Objective.evaluate` per design, which finds its unit evaluations cached, so
+rewards, metrics and ``stats`` mean what they mean for single calls (``computed`` counts each
+point once; the second look-up of a prefetched point counts as a ``cache_hit``). With
+``cache_size=0`` nothing can be kept between the two phases and the batch is a plain loop.
+Tolerance-box corners are evaluated in the loop.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from frbenv.evaluation.runtime import _blas_threads
+from frbenv.evaluation.spaces import CONTEXT_NAMES, nominal_values
+
+__all__ = ["compute_linear_points", "evaluate_batch", "linear_points"]
+
+
+def _rows(objective, values) -> list[dict]:
+    names = objective.space.names
+    if isinstance(values, np.ndarray):
+        arr = np.asarray(values, dtype=float)
+        if arr.ndim != 2 or arr.shape[1] != len(names):
+            raise ValueError(f"values must be an (N, {len(names)}) array of {', '.join(names)}, got shape {arr.shape}")
+        return [dict(zip(names, map(float, row))) for row in arr]
+    rows = [dict(v) for v in values]
+    for i, v in enumerate(rows):
+        missing = [n for n in names if n not in v]
+        if missing:
+            raise ValueError(f"values[{i}] lacks design parameter(s) {missing}")
+    return rows
+
+
+def evaluate_batch(objective, values, contexts: Sequence[Mapping[str, float]], *,
+                   need_linear: bool = False) -> list[dict]:
+    """``[objective.evaluate(values[i], contexts[i], need_linear=...) for i in range(N)]``,
+    computed in one batch (module docstring). Inputs are checked before anything is evaluated."""
+    rows = _rows(objective, values)
+    contexts = [dict(c) for c in contexts]
+    if len(contexts) != len(rows):
+        raise ValueError(f"got {len(rows)} designs but {len(contexts)} contexts")
+    for i, c in enumerate(contexts):
+        missing = [n for n in CONTEXT_NAMES if n not in objective.space.names and n not in c]
+        if missing:
+            raise ValueError(f"contexts[{i}] lacks {missing}")
+    if rows and objective._linear_cache.size > 0:
+        if objective.fidelity == "linear" or need_linear or objective.uses_power():
+            linear_points(objective, _linear_requests(objective, rows, contexts, need_linear))
+        if objective.fidelity == "surrogate":
+            _predict_all(objective, rows, contexts)
+    return [objective.evaluate(v, c, need_linear=need_linear) for v, c in zip(rows, contexts)]
+
+
+def _linear_requests(objective, rows, contexts, need_linear) -> list[tuple[dict, float]]:
+    out = []
+    for v, c in zip(rows, contexts):
+        full = objective._full_values(v, c)
+        top = float(c["speed_rpm"])
+        if objective.fidelity == "linear":
+            out += [(full, f * top) for f in objective.speeds]
+        if need_linear or objective.uses_power():
+            out.append((full, top))
+        if objective.uses_power():
+            out.append((objective._full_values(nominal_values(objective.design, objective.space), c), top))
+    return out
+
+
+def _linear_key(objective, full: Mapping[str, float], speed_rpm: float):
+    """The in-process cache key of Objective.linear_point."""
+    return (tuple(sorted(full.items())), float(speed_rpm), objective.band_hz)
+
+
+def linear_points(objective, requests: Sequence[tuple[Mapping[str, float], float]]) -> None:
+    """Put the linear point metrics of every (full parameter values, speed_rpm) into the
+    objective's cache: cached ones are left, stored ones read in one round trip, the rest
+    computed by :func:`compute_linear_points` and stored."""
+    todo: dict = {}
+    for full, speed in requests:
+        key = _linear_key(objective, full, speed)
+        if key not in todo and objective._linear_cache.get(key) is None:
+            todo[key] = (dict(full), float(speed))
+    if not todo:
+        return
+    t0 = time.perf_counter()
+    specs = {}
+    if objective._store is not None:
+        from frbenv.infra.keys import evaluation_key
+        from frbenv.linear.system import LinearModel
+        from frbenv.model.identity import linear_point_spec
+        model = LinearModel(pressure_torque=objective.pressure_torque)     # as Objective.linear_point's key
+        for key, (full, speed) in todo.items():
+            spec = linear_point_spec(objective.design, full, speed, band_hz=objective.band_hz, model=model)
+            specs[key] = (spec, evaluation_key(*spec))
+        found = objective._store.get_many(k for _, k in specs.values())
+        for key in list(todo):
+            rec = found.get(specs[key][1])
+            if rec is not None:
+                objective._linear_cache.put(key, {**rec.metrics, "cost_s": float(rec.cost_s or 0.0)})
+                objective.stats["store_hits"] += 1
+                del todo[key]
+    if todo:
+        results = compute_linear_points(objective, list(todo.values()))
+        for key, out in zip(todo, results):
+            if objective._store is not None:
+                out = objective._store_put(specs[key][0], out)
+            objective._linear_cache.put(key, out)
+        objective.stats["computed"] += len(todo)
+    objective.stats["wall_s"] += time.perf_counter() - t0
+
+
+def compute_linear_points(objective, points: Sequence[tuple[Mapping[str, float], float]]) -> list[dict]:
+    """Linear point metrics (frbenv.linear.evaluate_point, as plain data with ``cost_s``, s) of
+    each (full parameter values, speed_rpm), on the objective's frozen rotor and BLAS threads.
+
+    One loop in this process today; a batched linear screen replaces this function's body."""
+    from frbenv.evaluation.objective import _point_dict
+    from frbenv.linear import evaluate_point
+    from frbenv.linear.system import LinearModel
+    model = None if objective.pressure_torque else LinearModel(pressure_torque=False)
+    frozen = objective._frozen_rotor()
+    out = []
+    with _blas_threads(objective.blas_threads):
+        for full, speed in points:
+            t0 = time.perf_counter()
+            p = _point_dict(evaluate_point(objective.design, dict(full), float(speed), band_hz=objective.band_hz,
+                                           frozen=frozen, model=model))
+            p["cost_s"] = time.perf_counter() - t0
+            out.append(p)
+    return out
+
+
+def _predict_all(objective, rows, contexts) -> None:
+    """One surrogate.predict call for every distinct input row not in the cache."""
+    todo: dict[tuple, None] = {}
+    for v, c in zip(rows, contexts):
+        full = objective._full_values(v, c)
+        key = tuple(float(full[n]) if n in full else float(c[n]) for n in objective.surrogate_inputs)
+        if objective._predict_cache.get(key) is None:
+            todo[key] = None
+    if not todo:
+        return
+    t0 = time.perf_counter()
+    X = np.asarray(list(todo), dtype=float)
+    out: Any = objective.surrogate.predict(X, return_std=True)
+    try:
+        mean, std = out
+    except (TypeError, ValueError):
+        raise TypeError("surrogate.predict(X, return_std=True) must return (mean, std)") from None
+    mean, std = np.ravel(mean).astype(float), np.ravel(std).astype(float)
+    if mean.shape != (len(X),) or std.shape != (len(X),):
+        raise ValueError(f"surrogate.predict returned {mean.shape}/{std.shape} values for {len(X)} rows")
+    cost = (time.perf_counter() - t0) / len(X)
+    for key, m, s in zip(todo, mean, std):
+        if not (math.isfinite(m) and math.isfinite(s)):
+            raise ValueError(f"the surrogate returned a non-finite prediction at "
+                             f"{dict(zip(objective.surrogate_inputs, key))}: mean {m!r}, std {s!r}")
+        objective._predict_cache.put(key, {"mean": float(m), "std": float(s), "cost_s": cost})
+    objective.stats["computed"] += len(todo)
+    objective.stats["wall_s"] += time.perf_counter() - t0

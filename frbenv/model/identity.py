@@ -1,0 +1,50 @@
+"""What identifies a parameterised design point in the evaluation store (one definition for maps,
+environments and searches): its full parameter values, its design hash, the linear point key.
+
+The key itself is plain data, built by :func:`frbenv.infra.keys.linear_point_spec`.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Mapping
+
+from frbenv.infra.keys import linear_point_spec as _spec
+from frbenv.model.design import Design
+from frbenv.model.parameters import PARAMETERS, apply_parameters
+
+__all__ = ["linear_point_spec", "point_identity", "point_parameters"]
+
+
+def point_parameters(design: Design, values: Mapping[str, float]) -> dict:
+    """Every named parameter (frbenv.model.parameters) at this point, in its units: the given
+    ``values``, the others at the design's own values (multipliers 1, its ring radius ratio,
+    its oil inlet temperature in °C; ring radius ratio None without a floating ring bearing)."""
+    out: dict = {}
+    frbs = design.floating_ring_bearings
+    for name in PARAMETERS:
+        if name in values:
+            out[name] = float(values[name])
+        elif name == "ring_radius_ratio":
+            out[name] = frbs[0].ring_outer_radius_m / frbs[0].journal_radius_m if frbs else None
+        elif name == "inlet_temperature_c":
+            out[name] = float(design.oil.inlet_temperature_c)
+        else:
+            out[name] = 1.0
+    return out
+
+
+def point_identity(design: Design, values: Mapping[str, float]) -> tuple[str, dict]:
+    """(hash of the design with ``values`` applied, :func:`point_parameters`)."""
+    return apply_parameters(design, values).hash, point_parameters(design, values)
+
+
+def linear_point_spec(design: Design, values: Mapping[str, float], speed_rpm: float, *, band_hz=None,
+                      model) -> tuple[dict, str, dict]:
+    """Store key triple of the linear point metrics of ``design`` with ``values`` at ``speed_rpm``
+    (rpm), modes in ``band_hz`` (Hz, None: the default band), ``model`` a
+    :class:`frbenv.linear.system.LinearModel` (pass ``LinearModel()`` for the defaults)."""
+    if not dataclasses.is_dataclass(model) or isinstance(model, type):
+        raise TypeError(f"model must be a LinearModel instance (the defaults: LinearModel()), got {model!r}")
+    point_hash, parameters = point_identity(design, values)
+    return _spec(design_hash=design.hash, point_hash=point_hash, parameters=parameters, speed_rpm=speed_rpm,
+                 band_hz=band_hz, model=dataclasses.asdict(model))

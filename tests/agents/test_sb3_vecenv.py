@@ -1,0 +1,61 @@
+"""agents.vecenv.FrbVecEnv: an SB3 VecEnv on the batched core (one evaluate_batch per step)."""
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from stable_baselines3.common.vec_env import VecCheckNan, VecEnv  # noqa: E402
+
+from agents.vecenv import FrbVecEnv  # noqa: E402
+
+TUNING = "frbenv/ClearanceTuning-v0"
+
+
+@pytest.fixture(scope="module")
+def venv():
+    env = FrbVecEnv(TUNING, num_envs=2, fidelity="linear", context="nominal", max_episode_steps=2)
+    yield env
+    env.close()
+
+
+def test_vecenv_contract(venv):
+    assert isinstance(venv, VecEnv) and venv.num_envs == 2
+    venv.seed(7)
+    obs = venv.reset()
+    assert obs.shape == (2,) + venv.observation_space.shape and venv.observation_space.contains(obs[0])
+    venv.seed(7)
+    np.testing.assert_array_equal(venv.reset(), obs)        # seeds apply at the next reset
+    before = venv.venv.objective.stats["computed"]
+    obs1, rew, done, infos = venv.step(np.full((2, 2), 0.3))
+    assert rew.dtype == np.float32 and done.dtype == bool and len(infos) == 2 and not done.any()
+    assert venv.venv.objective.stats["computed"] > before
+    obs2, rew, done, infos = venv.step(np.full((2, 2), 0.5))
+    assert done.all()                                       # truncated after max_episode_steps, reset at once
+    assert all(i["TimeLimit.truncated"] for i in infos)
+    assert all(venv.observation_space.contains(i["terminal_observation"]) for i in infos)
+    assert not np.array_equal(obs2, np.stack([i["terminal_observation"] for i in infos]))
+    assert venv.get_attr("max_step") == [0.25, 0.25] and venv.env_is_wrapped(object) == [False, False]
+    VecCheckNan(venv, raise_exception=True).step(np.zeros((2, 2)))
+
+
+def test_bad_action_refused(venv):
+    venv.reset()
+    bad = np.zeros((2, 2))
+    bad[0, 1] = np.inf
+    with pytest.raises(ValueError, match="environment 0 of 2"):
+        venv.step(bad)
+    with pytest.raises(ValueError, match="shape"):
+        venv.step(np.zeros((3, 2)))
+    venv.step(np.zeros((2, 2)))                              # still usable
+
+
+def test_sac_trains_on_it():
+    from stable_baselines3 import SAC
+    env = FrbVecEnv("frbenv/ClearanceDesign-v0", num_envs=4, fidelity="linear", context="nominal")
+    model = SAC("MlpPolicy", env, learning_starts=128, batch_size=32, gradient_steps=1, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [16, 16]})
+    model.learn(total_timesteps=200)         # 50 batched steps, 18 gradient steps
+    assert model.num_timesteps >= 200
+    action, _ = model.predict(env.reset(), deterministic=True)
+    assert action.shape == (4, 2)
+    env.close()
