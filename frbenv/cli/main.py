@@ -64,6 +64,34 @@ def cmd_campbell(args) -> int:
     return 0
 
 
+def _nonlinear_map(args, design, x, y, speed_rpm, out) -> int:
+    """``frb map --fidelity nonlinear`` (frbenv.bifurcation.maps)."""
+    from frbenv.bifurcation.maps import nonlinear_map
+    from frbenv.plots import bifurcation as figs
+    if args.film_model == "fdm" or not args.pressure_torque:
+        from frbenv.model.errors import InputError
+        raise InputError("--fidelity nonlinear takes short films with pressure torques (the run-up model "
+                         "defaults); --film-model fdm and --no-pressure-torque apply to the linear map")
+    compile_notice("linear", "runup", quiet=args.quiet)
+    m = nonlinear_map(design, x, y, x_name=args.x, y_name=args.y, speed_rpm=speed_rpm, workers=args.workers,
+                      dask=args.dask, progress=not args.quiet, store=args.store)
+    figs.nonlinear_map(m).savefig(out / "nonlinear_map.png", dpi=120)
+    m.save(out / "nonlinear_map.npz")
+    m.to_csv(out / "nonlinear_map.csv")
+    summary = m.summary()
+    (out / "nonlinear_map.json").write_text(json.dumps(summary, indent=2))
+    b = summary["best_nonlinear"]
+    print(f"{len(x)}x{len(y)} nonlinear map at {m.speed_rpm:g} rpm in {m.wall_s:.1f} s -> {out}/")
+    print(f"nonlinear optimum: {args.x} = {b[args.x]:.3f}, {args.y} = {b[args.y]:.3f}: settled p-p "
+          f"{b['top_pp_um']:.1f} µm at {m.station}")
+    if "best_linear" in summary:
+        bl = summary["best_linear"]
+        print(f"linear optimum: {args.x} = {bl[args.x]:.3f}, {args.y} = {bl[args.y]:.3f} (min log dec "
+              f"{bl['min_logdec']:.3f}): settled p-p {bl['top_pp_um']:.1f} µm; Spearman(log dec, p-p) = "
+              f"{summary['spearman_logdec_vs_top_pp']:+.2f}")
+    return 0
+
+
 def cmd_map(args) -> int:
     from frbenv import plots
     from frbenv.linear import logdec_map
@@ -80,6 +108,8 @@ def cmd_map(args) -> int:
     y_range = args.y_range or PARAMETERS[args.y].default_range
     x = np.linspace(*x_range, args.grid)
     y = np.linspace(*y_range, args.grid)
+    if args.fidelity == "nonlinear":
+        return _nonlinear_map(args, design, x, y, speed_rpm, out)
     from frbenv.linear.system import LinearModel
     from frbenv.films.fdm import FdmGrid
     FdmGrid(*args.fdm_grid)            # bad grid -> ValueError before any work
@@ -201,6 +231,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--y-range", type=float, nargs=2, default=None, metavar=("LO", "HI"))
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: in this process)")
     p.add_argument("--dask", default=None, metavar="ADDRESS", help='"local" or a scheduler address tcp://host:8786')
+    p.add_argument("--fidelity", choices=("linear", "nonlinear"), default="linear",
+                   help="linear: min log dec (default); nonlinear: the settled whirl followed up the speed range "
+                        "(p-p at the top speed, first Hopf speed, max film eccentricity; 1-3 s per point, writes "
+                        "nonlinear_map.png/.npz/.csv/.json beside the linear optimum)")
     add_film_model_arguments(p)
     add_pressure_torque_argument(p)
     p.add_argument("--store", default=None, metavar="FILE.db",

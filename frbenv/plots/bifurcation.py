@@ -115,3 +115,41 @@ def frequencies(b):
     for ax in axes:
         ax.grid(alpha=0.3)
     return fig
+
+
+def nonlinear_map(m):
+    """A nonlinear map (frbenv.bifurcation.maps.NonlinearMap): the top-speed settled p-p as a 3D
+    surface and a contour, and the first Hopf speed; the linear optimum (largest min log dec) and
+    the nonlinear optimum (smallest p-p) marked."""
+    plt = _plt()
+    fig = plt.figure(figsize=(15, 4.8), constrained_layout=True)
+    X, Y = np.meshgrid(m.x, m.y, indexing="ij")
+    z = np.where(np.isfinite(m.top_pp_um), m.top_pp_um, np.nan)
+    ax3 = fig.add_subplot(1, 3, 1, projection="3d")
+    ax3.plot_surface(X, Y, z, cmap="viridis_r", edgecolor="k", linewidth=0.2)
+    ax3.set_xlabel(m.x_name)
+    ax3.set_ylabel(m.y_name)
+    ax3.set_zlabel(f"p-p at {m.station}, µm")
+    ax3.set_title(f"settled whirl at {m.speed_rpm / 1e3:g} krpm (followed up from lower speed)", fontsize=9)
+    ax = fig.add_subplot(1, 3, 2)
+    cs = ax.contourf(X, Y, z, levels=14, cmap="viridis_r")
+    fig.colorbar(cs, ax=ax, label="p-p, µm")
+    b = m.best()
+    ax.plot(b[m.x_name], b[m.y_name], "w*", ms=16, mec="k", label=f"nonlinear optimum {b['top_pp_um']:.0f} µm")
+    s = m.summary()
+    if "best_linear" in s:
+        bl = s["best_linear"]
+        ax.plot(bl[m.x_name], bl[m.y_name], "rX", ms=12, mec="k",
+                label=f"linear optimum (log dec {bl['min_logdec']:.2f}): {bl['top_pp_um']:.0f} µm")
+        ax.set_title(f"Spearman(min log dec, p-p) = {s['spearman_logdec_vs_top_pp']:+.2f}", fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_xlabel(m.x_name)
+    ax.set_ylabel(m.y_name)
+    ax2 = fig.add_subplot(1, 3, 3)
+    h = m.metrics["first_hopf_rpm"] / 1e3
+    cs2 = ax2.contourf(X, Y, h, levels=14, cmap="magma")
+    fig.colorbar(cs2, ax=ax2, label="first Hopf speed, krpm")
+    ax2.set_xlabel(m.x_name)
+    ax2.set_ylabel(m.y_name)
+    ax2.set_title("where the equilibrium loses stability", fontsize=9)
+    return fig

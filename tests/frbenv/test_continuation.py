@@ -124,3 +124,48 @@ def test_bad_inputs_of_the_api():
         sweep(DESIGN, [0.0, 1000.0])
     with pytest.raises(InputError, match="stop_rpm"):
         bifurcation(DESIGN, 60_000, 50_000)
+
+
+# ------------------------------------------------------------------------ nonlinear maps
+@pytest.fixture(scope="module")
+def small_map(tmp_path_factory):
+    from frbenv.bifurcation.maps import nonlinear_map
+    db = tmp_path_factory.mktemp("nm") / "s.db"
+    m = nonlinear_map(DESIGN, [0.9, 1.3], [1.0], fractions=(0.4, 1.0), store=db)
+    return m, db
+
+
+def test_nonlinear_map_points_are_the_sweeps_they_claim(small_map):
+    """Each point is the settled state swept up (0.4, 1.0) × top speed, equal to a sweep of that
+    design computed directly; the first Hopf speed is the linear screen's; the whirl is on above it."""
+    from frbenv.bifurcation.hopf import hopf_points
+    m, _ = small_map
+    for i, inner in enumerate(m.x):
+        d = DESIGN.with_clearances(inner=inner, outer=1.0)
+        s = sweep(d, [88_000.0, 220_000.0]).result
+        assert m.top_pp_um[i, 0] == s.peak_to_peak_m["compressor_nose"][-1] * 1e6
+        assert m.pp_um_at[88_000.0][i, 0] == s.peak_to_peak_m["compressor_nose"][0] * 1e6 > 10.0
+        h = [p for p in hopf_points(d, 22_000, 220_000, criticality=False) if p.direction == "destabilising"]
+        assert m.metrics["first_hopf_rpm"][i, 0] == pytest.approx(h[0].speed_rpm, abs=20)
+        assert m.metrics["whirl_onset_rpm"][i, 0] == 88_000.0
+    s = m.summary()
+    assert s["best_nonlinear"]["top_pp_um"] == pytest.approx(np.min(m.top_pp_um))
+    assert s["best_linear"]["min_logdec"] == pytest.approx(np.max(m.linear_min_logdec))
+
+
+def test_nonlinear_map_reads_back_from_its_store(small_map):
+    from frbenv.bifurcation.maps import nonlinear_map
+    from frbenv.infra.store import EvaluationStore
+    m, db = small_map
+    with EvaluationStore(db) as st:
+        n = st.count()
+    again = nonlinear_map(DESIGN, [0.9, 1.3], [1.0], fractions=(0.4, 1.0), store=db, with_linear=False)
+    with EvaluationStore(db) as st:
+        assert st.count() == n
+    np.testing.assert_array_equal(again.top_pp_um, m.top_pp_um)
+
+
+def test_nonlinear_map_cli_refuses_linear_only_options(tmp_path, capsys):
+    from frbenv.cli import main
+    assert main(["map", "--fidelity", "nonlinear", "--film-model", "fdm", "--out", str(tmp_path)]) == 2
+    assert "--fidelity nonlinear takes short films" in capsys.readouterr().err

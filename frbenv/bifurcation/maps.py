@@ -1,0 +1,196 @@
+"""Nonlinear maps over two design parameters: the settled whirl followed up the speed range at every
+grid point, beside the linear screen's map.
+
+At each point (:func:`steady_point`): the first Hopf point of the linear screen (root-finding,
+criticality optional), and the settled state swept up a speed grid (:func:`~frbenv.bifurcation.
+continuation.sweep`, unbalance-free by default): a state at the top speed reached by following the
+branch up from lower speed, not a cold start at the top (which touches on the baseline's large
+clearances). Metrics: p-p at the station at the top speed and at each sweep speed, the largest film
+eccentricity over the sweep (contact risk), the whirl onset of the sweep (the synchronous-only range
+is below it), the contact speed if a film touched. Cost: 1–3 s per point on one core (about 0.3 s
+per sweep speed); the map's rows run in worker processes (``workers``) or on Dask and persist in
+the evaluation store (``store``) as the linear map's do.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from frbenv.model.checks import real
+from frbenv.model.design import Design
+
+__all__ = ["NonlinearMap", "nonlinear_map", "steady_point", "STEADY_METRICS_VERSION"]
+
+#: version of the steady-point metric definition (part of its store key)
+STEADY_METRICS_VERSION = "steady-sweep-1"
+#: default sweep speeds, fractions of the top speed
+SWEEP_FRACTIONS = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)
+FIELDS = ("top_pp_um", "max_eccentricity", "first_hopf_rpm", "whirl_onset_rpm", "contact_rpm")
+
+
+def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, fractions=SWEEP_FRACTIONS,
+                 unbalance_scale: float = 0.0, criticality: bool = False) -> dict:
+    """Steady metrics of ``design`` with parameter ``values`` (module docstring), a plain dict:
+    top_pp_um, pp_um (per sweep speed), max_eccentricity, first_hopf_rpm (nan if none),
+    criticality, whirl_onset_rpm (nan if none), contact_rpm (nan if none), wall_s."""
+    from frbenv.bifurcation.continuation import sweep
+    from frbenv.bifurcation.hopf import hopf_points
+    from frbenv.model.parameters import apply_parameters
+    t0 = time.perf_counter()
+    d = apply_parameters(design, values)
+    speeds = np.array([f * top_rpm for f in fractions])
+    hp = [h for h in hopf_points(d, 0.1 * top_rpm, top_rpm, step_rpm=0.05 * top_rpm, criticality=criticality)
+          if h.direction == "destabilising"]
+    run = sweep(d, speeds, unbalance_scale=unbalance_scale)
+    s = run.result
+    pp = s.peak_to_peak_m[station] * 1e6
+    floor = 1e-3 * d.floating_ring_bearings[0].inner_clearance_m * 1e6
+    whirl = np.flatnonzero(np.nan_to_num(pp) > max(floor, 0.05))
+    ecc = np.nanmax(s.max_eccentricity) if np.isfinite(s.max_eccentricity).any() else math.nan
+    return {"top_pp_um": float(pp[-1]) if s.contact is None else math.inf,
+            "pp_um": [float(v) for v in pp], "speeds_rpm": [float(v) for v in speeds],
+            "max_eccentricity": float(ecc) if s.contact is None else 1.0,
+            "first_hopf_rpm": hp[0].speed_rpm if hp else math.nan,
+            "criticality": hp[0].criticality if hp else "",
+            "whirl_onset_rpm": float(speeds[whirl[0]]) if whirl.size else math.nan,
+            "contact_rpm": math.nan if s.contact is None else float(s.contact),
+            "wall_s": time.perf_counter() - t0}
+
+
+def _row(task):
+    design, x_name, y_name, xv, ys, top, station, fractions, unb, crit = task
+    return [steady_point(design, {x_name: xv, y_name: float(yv)}, top, station=station, fractions=fractions,
+                         unbalance_scale=unb, criticality=crit) for yv in ys]
+
+
+def _row_record(task) -> dict:
+    """A map row as the store keeps it."""
+    return {"points": _row(task)}
+
+
+@dataclass(frozen=True, eq=False)
+class NonlinearMap:
+    """Steady metrics over a grid (x along axis 0, y along axis 1); ``linear`` the linear screen's
+    min log dec on the same grid when computed (``with_linear``)."""
+
+    x_name: str
+    y_name: str
+    x: np.ndarray
+    y: np.ndarray
+    speed_rpm: float
+    station: str
+    metrics: dict                      # FIELDS name -> (nx, ny)
+    pp_um_at: dict                     # sweep speed (rpm) -> (nx, ny) p-p at the station
+    linear_min_logdec: np.ndarray | None = None
+    wall_s: float = 0.0
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def top_pp_um(self) -> np.ndarray:
+        return self.metrics["top_pp_um"]
+
+    def best(self) -> dict:
+        """The grid point of smallest top-speed p-p without contact."""
+        z = np.where(np.isfinite(self.top_pp_um), self.top_pp_um, np.inf)
+        i, j = np.unravel_index(int(np.argmin(z)), z.shape)
+        return {self.x_name: float(self.x[i]), self.y_name: float(self.y[j]), "top_pp_um": float(z[i, j])}
+
+    def summary(self) -> dict:
+        out = {"speed_rpm": self.speed_rpm, "station": self.station, "grid": [len(self.x), len(self.y)],
+               "x_name": self.x_name, "y_name": self.y_name, "best_nonlinear": self.best(),
+               "contact_fraction": float(np.mean(np.isfinite(self.metrics["contact_rpm"]))),
+               "wall_s": self.wall_s, "settings": self.settings}
+        if self.linear_min_logdec is not None:
+            from scipy.stats import spearmanr
+            z = self.linear_min_logdec
+            i, j = np.unravel_index(int(np.argmax(z)), z.shape)
+            out["best_linear"] = {self.x_name: float(self.x[i]), self.y_name: float(self.y[j]),
+                                  "min_logdec": float(z[i, j]), "top_pp_um": float(self.top_pp_um[i, j])}
+            ok = np.isfinite(self.top_pp_um)
+            rho = spearmanr(z[ok], self.top_pp_um[ok]).correlation if ok.sum() > 2 else math.nan
+            out["spearman_logdec_vs_top_pp"] = float(rho)
+        return out
+
+    def save(self, path) -> None:
+        np.savez(path, x=self.x, y=self.y, x_name=self.x_name, y_name=self.y_name, speed_rpm=self.speed_rpm,
+                 station=self.station, **self.metrics,
+                 **{f"pp_um_at_{int(round(k))}": v for k, v in self.pp_um_at.items()},
+                 **({} if self.linear_min_logdec is None else {"linear_min_logdec": self.linear_min_logdec}))
+
+    def to_csv(self, path) -> None:
+        cols = [self.x_name, self.y_name, *FIELDS] + (["linear_min_logdec"] if self.linear_min_logdec is not None
+                                                      else [])
+        lines = [",".join(cols)]
+        for i, xv in enumerate(self.x):
+            for j, yv in enumerate(self.y):
+                vals = [xv, yv] + [self.metrics[f][i, j] for f in FIELDS]
+                if self.linear_min_logdec is not None:
+                    vals.append(self.linear_min_logdec[i, j])
+                lines.append(",".join(f"{v:.6g}" for v in vals))
+        from pathlib import Path
+        Path(path).write_text("\n".join(lines) + "\n")
+
+
+def nonlinear_map(design: Design, x, y, *, x_name: str = "inner", y_name: str = "outer",
+                  speed_rpm: float | None = None, station: str | None = None, fractions=SWEEP_FRACTIONS,
+                  unbalance_scale: float = 0.0, criticality: bool = False, with_linear: bool = True,
+                  workers: int | None = None, dask=None, progress: bool = False, store=None) -> NonlinearMap:
+    """Nonlinear map of ``design`` over ``x`` × ``y`` of the parameters ``x_name``, ``y_name``
+    (module docstring); top speed ``speed_rpm`` (default the design's), ``fractions`` of it swept.
+    ``store``: rows persist in the evaluation store as they finish (kind "steady-map-row", versioned
+    by :data:`STEADY_METRICS_VERSION`) and are read back."""
+    from frbenv.infra.parallel import run_tasks
+    from frbenv.model.errors import InputError
+    from frbenv.model.parameters import PARAMETERS, apply_parameters
+    from frbenv.nonlinear.result import default_station
+    t0 = time.perf_counter()
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    for name, arr in ((x_name, x), (y_name, y)):
+        if name not in PARAMETERS:
+            raise InputError(f"unknown map axis {name!r} (known: {', '.join(PARAMETERS)})")
+        if arr.ndim != 1 or arr.size < 1 or not np.all(np.isfinite(arr)):
+            raise InputError(f"map axis {name!r} must be a non-empty 1-D array of finite values")
+        for v in (arr.min(), arr.max()):
+            apply_parameters(design, {name: float(v)})
+    if not design.floating_ring_bearings:
+        raise InputError(f"design {design.name!r} has no floating ring bearings: no nonlinear map")
+    top = float(design.max_speed_rpm if speed_rpm is None else real(speed_rpm, "speed_rpm", low=0.0,
+                                                                     low_open=True))
+    station = station or default_station(design.stations)
+    if station not in design.stations:
+        raise InputError(f"station {station!r} is not a station of {design.name!r}")
+    fractions = tuple(real(f, "fractions", low=0.0, low_open=True, high=1.0) for f in fractions)
+    tasks = [(design, x_name, y_name, float(xv), [float(v) for v in y], top, station, fractions,
+              float(unbalance_scale), bool(criticality)) for xv in x]
+    desc = f"nonlinear map {len(x)}x{len(y)}"
+    if store is None:
+        rows = run_tasks(_row, tasks, workers=workers, dask=dask, progress=progress, desc=desc)
+    else:
+        from frbenv.infra.campaign import run_campaign
+        from frbenv.infra.keys import design_hash as settings_hash
+        settings = {"source": STEADY_METRICS_VERSION, "speed_rpm": top, "station": station,
+                    "fractions": list(fractions), "unbalance_scale": float(unbalance_scale),
+                    "criticality": bool(criticality)}
+
+        def key(task):
+            return ({"design": design.hash, x_name: task[3], y_name: task[4]}, "steady-map-row", settings)
+        grid = {"settings": settings, x_name: x.tolist(), y_name: y.tolist()}
+        rows = run_campaign(f"steady-map-{design.hash[:12]}-{settings_hash(grid)[:8]}", tasks,
+                            _row_record, store, key_fn=key, workers=workers, dask=dask,
+                            method="grid", progress=progress, desc=desc)
+        rows = [r["points"] if isinstance(r, dict) and "points" in r else r for r in rows]
+    metrics = {f: np.array([[p[f] for p in row] for row in rows], dtype=float) for f in FIELDS}
+    speeds = rows[0][0]["speeds_rpm"]
+    pp_at = {s: np.array([[p["pp_um"][k] for p in row] for row in rows]) for k, s in enumerate(speeds)}
+    lin = None
+    if with_linear:
+        from frbenv.linear import logdec_map
+        lin = logdec_map(design, speed_rpm=top, x_name=x_name, y_name=y_name, x=x, y=y).min_logdec
+    return NonlinearMap(x_name=x_name, y_name=y_name, x=x, y=y, speed_rpm=top, station=station,
+                        metrics=metrics, pp_um_at=pp_at, linear_min_logdec=lin, wall_s=time.perf_counter() - t0,
+                        settings={"version": STEADY_METRICS_VERSION, "fractions": list(fractions),
+                                  "unbalance_scale": float(unbalance_scale), "criticality": bool(criticality)})
