@@ -70,7 +70,7 @@ def test_secondary_bifurcations_are_classified_by_the_crossing_multiplier(mu_a, 
 
 @pytest.fixture(scope="module")
 def near_hopf():
-    return bifurcation(DESIGN, 50_000.0, 56_000.0, step_rpm=2000.0, min_step_rpm=1000.0, sweeps=False)
+    return bifurcation(DESIGN, 50_000.0, 55_000.0, step_rpm=2000.0, min_step_rpm=1000.0, sweeps=False)
 
 
 def test_branch_from_the_first_hopf_point_grows_stably(near_hopf):
@@ -169,3 +169,24 @@ def test_nonlinear_map_cli_refuses_linear_only_options(tmp_path, capsys):
     from frbenv.cli import main
     assert main(["map", "--fidelity", "nonlinear", "--film-model", "fdm", "--out", str(tmp_path)]) == 2
     assert "--fidelity nonlinear takes short films" in capsys.readouterr().err
+
+
+def test_runup_onsets_move_toward_the_hopf_speed_as_the_ramp_slows():
+    """The ramp rates of 2, 5 and 10 s run-ups 10 → 220 krpm (105, 42, 21 krpm/s), run from 40 to
+    110 krpm with the paper's unbalance (× 0.25): the whirl (nose p-p above 5 µm, against 0.5 µm of
+    synchronous response) sets in later the faster the ramp, and the slowest onset is nearest the
+    Hopf point (52 krpm): the run-up's onset is the Hopf point delayed by the growth time."""
+    from frbenv.runup import simulate
+    onsets = []
+    for ramp_s in (2.0, 5.0, 10.0):
+        rate = 210_000 / ramp_s
+        r = simulate(DESIGN, 40_000, 110_000, 70_000 / rate, unbalance_scale=0.25)
+        x = r.displacement("compressor_nose", "x")
+        n = len(x) // 140                                    # blocks of 0.5 krpm
+        pp = np.array([np.ptp(x[i * n:(i + 1) * n]) for i in range(140)])
+        first = int(np.argmax(pp > 5e-6))
+        assert pp[first] > 5e-6
+        onsets.append(float(r.speed_rpm[first * n]))
+    o2, o5, o10 = onsets
+    assert o2 > o5 > o10 > HOPF
+    assert o10 - HOPF < 0.6 * (o2 - HOPF)
