@@ -56,6 +56,8 @@ class DemoSettings:
     tolerance: float = 0.1            # ± clearance multiplier of the tolerance box
     rtol: float = 1e-6
     seed: int = 0
+    nonlinear_grid: int = 9           # nonlinear map points per axis (step 5)
+    bifurcation_branches: bool = True  # step 5: trace the whirl branch (else Hopf points + sweeps only)
     workers: int | None = None        # worker processes for the map and the run-ups
     dask: str | None = None           # "local" or a scheduler address: map and run-ups on Dask
     quick: bool = False
@@ -74,7 +76,8 @@ class DemoSettings:
 
 
 #: `frb demo --quick`: coarse map, small budgets and short (0.3 s) run-ups: about 20 s instead of 1.5 min.
-QUICK = DemoSettings(grid=9, search_budget=10, robust_budget=10, duration_s=0.3, quick=True)
+QUICK = DemoSettings(grid=9, search_budget=10, robust_budget=10, duration_s=0.3, nonlinear_grid=3,
+                     bifurcation_branches=False, quick=True)
 
 
 class _Log:
@@ -173,12 +176,13 @@ def run_demo(out_dir="frb-demo", design: Design | None = None, settings: DemoSet
         search = _stage_search(demo, lmap, map_summary)
         rows, rank_correlation = _stage_runups(demo, lmap)
         robust, corners = _stage_robust(demo)
+        landscape = _stage_landscape(demo, robust)
     timings = demo.timings
     timings["total_s"] = time.perf_counter() - t_all
     summary = {"design": design.name, "design_hash": design.hash, "speed_rpm": speed,
                "settings": dataclasses.asdict(s), "map": map_summary, "search": search,
                "runups": rows, "rank_correlation": rank_correlation,
-               "robust": robust, "corners": corners, "timings_s": timings,
+               "robust": robust, "corners": corners, "landscape": landscape, "timings_s": timings,
                "figures": [f for f, _ in demo.figures]}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
     md = _report_markdown(summary, demo.figures)
@@ -194,7 +198,7 @@ def _stage_map(demo: _Demo):
     from frbenv import plots
     from frbenv.linear import LogDecMap, logdec_map
     s, t0 = demo.settings, time.perf_counter()
-    demo.log(f"1/4 linear log-dec map {s.grid}x{s.grid} at {demo.speed_rpm / 1000:g} krpm")
+    demo.log(f"1/5 linear log-dec map {s.grid}x{s.grid} at {demo.speed_rpm / 1000:g} krpm")
     inner = np.linspace(*INNER_RANGE, s.grid)
     outer = np.linspace(*OUTER_RANGE, s.grid)
     cached = demo.out / "logdec_map.npz"
@@ -222,7 +226,7 @@ def _stage_search(demo: _Demo, lmap, map_summary: dict) -> dict:
     import surrogate
     from frbenv import plots
     s, t0 = demo.settings, time.perf_counter()
-    demo.log(f"2/4 Bayesian search of the stable region ({s.search_budget} linear evaluations)")
+    demo.log(f"2/5 Bayesian search of the stable region ({s.search_budget} linear evaluations)")
     bounds = np.array([INNER_RANGE, OUTER_RANGE])
     objective = _linear_objective(demo.design, demo.speed_rpm, demo.store, f"demo-bo-{demo.campaign_tag}")
     bo = surrogate.optimize(objective, bounds, method="bo", budget=s.search_budget, seed=s.seed,
@@ -254,7 +258,7 @@ def _stage_runups(demo: _Demo, lmap):
     from frbenv.spectra import displacement_envelope
     s, t0 = demo.settings, time.perf_counter()
     points = _pick_contrasting(lmap, s.n_points)
-    demo.log(f"3/4 {len(points)} run-ups {s.start_rpm / 1000:g}→{demo.stop_rpm / 1000:g} krpm in {s.duration_s:g} s "
+    demo.log(f"3/5 {len(points)} run-ups {s.start_rpm / 1000:g}→{demo.stop_rpm / 1000:g} krpm in {s.duration_s:g} s "
              "at points of contrasting log dec")
     rows, envelopes = [], []
     names = [f"P{k + 1}" for k in range(len(points))]
@@ -288,7 +292,7 @@ def _stage_robust(demo: _Demo):
     from frbenv.plots import runup as plots_runup
     s, t0 = demo.settings, time.perf_counter()
     tol = s.tolerance
-    demo.log(f"4/4 robust design over a ±{tol:g} clearance box ({s.robust_budget} linear evaluations + corners)")
+    demo.log(f"4/5 robust design over a ±{tol:g} clearance box ({s.robust_budget} linear evaluations + corners)")
     bounds = np.array([INNER_RANGE, OUTER_RANGE])
     rob_bounds = bounds + np.array([[tol, -tol], [tol, -tol]])
     robust_obj = _linear_objective(demo.design, demo.speed_rpm, demo.store, f"demo-robust-{demo.campaign_tag}")
@@ -316,6 +320,37 @@ def _stage_robust(demo: _Demo):
               "worst_corner_min_logdec": float(min(c["min_logdec"] for c in corners)),
               "evaluations": rob.n_evaluations}
     return robust, corners
+
+
+def _stage_landscape(demo: _Demo, robust: dict) -> dict:
+    """5. The nonlinear picture beside the linear one: the nonlinear map (settled whirl at top speed
+    followed up from lower speed, frbenv.bifurcation.maps) with the linear optimum on it, and the
+    bifurcation diagram of the robust design (Hopf points, whirl branch, up/down sweeps)."""
+    from frbenv.bifurcation.continuation import bifurcation
+    from frbenv.bifurcation.maps import nonlinear_map
+    from frbenv.plots import bifurcation as figs
+    s, t0 = demo.settings, time.perf_counter()
+    n = s.nonlinear_grid
+    demo.log(f"5/5 nonlinear map {n}x{n} and the bifurcation diagram of the robust design")
+    fractions = (0.4, 0.7, 1.0) if s.quick else (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)
+    m = nonlinear_map(demo.design, np.linspace(*INNER_RANGE, n), np.linspace(*OUTER_RANGE, n),
+                      speed_rpm=demo.speed_rpm, fractions=fractions, workers=s.workers, dask=s.dask,
+                      progress=demo.log.verbose, store=demo.store)
+    m.save(demo.out / "nonlinear_map.npz")
+    demo.save(figs.nonlinear_map(m), "nonlinear_map.png",
+              "Nonlinear map: settled whirl at top speed (followed up from lower speed) and the first Hopf speed, "
+              "with the linear and the nonlinear optimum")
+    c = robust["centre"]
+    chosen = demo.design.with_clearances(inner=c["inner"], outer=c["outer"])
+    b = bifurcation(chosen, demo.settings.start_rpm, demo.speed_rpm, branches=s.bifurcation_branches,
+                    sweep_step_rpm=(demo.speed_rpm - demo.settings.start_rpm) / (5 if s.quick else 20))
+    (demo.out / "bifurcation.json").write_text(json.dumps(b.to_json(), indent=1, default=_json_default))
+    demo.save(figs.diagram(b), "bifurcation.png",
+              f"Bifurcation diagram of the robust design ({c['inner']:.2f}, {c['outer']:.2f})")
+    demo.timings["landscape_s"] = time.perf_counter() - t0
+    return {"nonlinear_map": m.summary(),
+            "bifurcation": {"hopf": b.to_json()["hopf"], "secondary": list(b.secondary), "folds": list(b.folds),
+                            "branches": len(b.branches), "wall_s": b.wall_s}}
 
 
 def _spearman(a, b) -> float:
@@ -367,7 +402,14 @@ def _tables(summary: dict) -> list[tuple[str, list[str], list[list[str]]]]:
           [[c["corner"], _fmt(c["inner"], 2), _fmt(c["outer"], 2), _fmt(c["min_logdec"]),
             _fmt(c["top_speed_pp_um"], 1), "; ".join(c["regimes"]) or "—", "; ".join(c["jumps"]) or "none"]
            for c in summary["corners"]])
-    return [t1, t2, t3]
+    nm = summary["landscape"]["nonlinear_map"]
+    bn, bl = nm["best_nonlinear"], nm.get("best_linear", {})
+    t4 = ("Nonlinear map beside the linear one (settled whirl at top speed)",
+          ["optimum of", "inner", "outer", "min log dec", "settled p-p (µm)"],
+          [["nonlinear map", _fmt(bn["inner"], 2), _fmt(bn["outer"], 2), "—", _fmt(bn["top_pp_um"], 1)],
+           ["linear map (same grid)", _fmt(bl.get("inner"), 2), _fmt(bl.get("outer"), 2),
+            _fmt(bl.get("min_logdec")), _fmt(bl.get("top_pp_um"), 1)]])
+    return [t1, t2, t3, t4]
 
 
 def _report_markdown(summary: dict, figures) -> str:

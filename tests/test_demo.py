@@ -11,7 +11,8 @@ from frbenv.infra.store import EvaluationStore
 
 PROMISED = ["report.md", "report.html", "summary.json", "evaluations.db", "logdec_map.npz", "logdec_map.csv",
             "fig3_logdec_map.png", "logdec_families.png", "search_convergence.png", "search_points.png",
-            "fig4_displacement_overlay.png"]
+            "fig4_displacement_overlay.png", "nonlinear_map.png", "nonlinear_map.npz", "bifurcation.png",
+            "bifurcation.json"]
 CORNER_FILES = ["waterfall_map.png", "waterfall_3d.png", "displacement_vs_speed.png", "orbits.png", "regimes.json"]
 
 
@@ -67,6 +68,14 @@ def test_demo_numbers_are_consistent(demo):
     assert c["MX"]["outer"] == pytest.approx(centre["outer"] + tol)
     assert c["XM"]["inner"] == pytest.approx(centre["inner"] + tol)
     assert s["robust"]["worst_corner_min_logdec"] == pytest.approx(min(k["min_logdec"] for k in c.values()))
+    # step 5: the nonlinear map beside the linear one, and the robust design's bifurcation diagram
+    lm = s["landscape"]["nonlinear_map"]
+    zn = np.load(out / "nonlinear_map.npz")["top_pp_um"]
+    assert lm["grid"] == [3, 3] and zn.shape == (3, 3)
+    assert lm["best_nonlinear"]["top_pp_um"] == pytest.approx(np.min(zn[np.isfinite(zn)]))
+    assert -1.0 <= lm["spearman_logdec_vs_top_pp"] <= 1.0
+    hopf = s["landscape"]["bifurcation"]["hopf"]
+    assert hopf and 20_000 < hopf[0]["speed_rpm"] < 150_000
     for r in s["runups"] + s["corners"]:
         assert r["contact"] is None or r["top_speed_pp_um"] == float("inf")
         assert 0.0 < r["max_pp_um"] < 1e4

@@ -244,9 +244,9 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     hopf = tuple(hopf_points(design, lo, hi, step_rpm=hopf_step_rpm))
     trace = branches
     branches = []
-    first = [h for h in hopf if h.direction == "destabilising"][:None if all_hopf else 1]
+    sources = [h for h in hopf if h.direction == "destabilising"][:None if all_hopf else 1]
     for hp in hopf:
-        if hp not in first or not trace:
+        if hp not in sources or not trace:
             continue
         dirs = ["up"] + (["down"] if hp.criticality == "subcritical" else [])
         for d in dirs:
