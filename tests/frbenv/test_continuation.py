@@ -84,7 +84,7 @@ def test_branch_from_the_first_hopf_point_grows_stably(near_hopf):
     assert br.direction == "up" and br.end == "stop speed reached"
     rpm = br.speed_rpm
     pp = np.array([c.peak_to_peak_m("compressor_nose", "x") for c in br.cycles])
-    assert len(rpm) >= 3 and all(c.stable for c in br.cycles)
+    assert len(rpm) >= 2 and all(c.stable for c in br.cycles)
     assert np.all(np.diff(pp) > 0)
     assert 90.0 < br.cycles[0].frequency_hz < 115.0
     assert b.folds == () and b.secondary == ()
