@@ -57,7 +57,7 @@ class DemoSettings:
     rtol: float = 1e-6
     seed: int = 0
     nonlinear_grid: int = 9           # nonlinear map points per axis (step 5)
-    bifurcation_branches: bool = True  # step 5: trace the whirl branch (else Hopf points + sweeps only)
+    bifurcation_branches: bool = False  # step 5: also trace the whirl branch (minutes; default: Hopf points + sweeps)
     workers: int | None = None        # worker processes for the map and the run-ups
     dask: str | None = None           # "local" or a scheduler address: map and run-ups on Dask
     quick: bool = False

@@ -120,6 +120,18 @@ class NonlinearMap:
                  **{f"pp_um_at_{int(round(k))}": v for k, v in self.pp_um_at.items()},
                  **({} if self.linear_min_logdec is None else {"linear_min_logdec": self.linear_min_logdec}))
 
+    @classmethod
+    def load(cls, path) -> "NonlinearMap":
+        """A map written by :meth:`save` (plain arrays, no pickles)."""
+        from frbenv.model.files import open_npz
+        with open_npz(path) as z:
+            metrics = {f: z[f] for f in FIELDS}
+            pp_at = {float(k[len("pp_um_at_"):]): z[k] for k in z.files if k.startswith("pp_um_at_")}
+            lin = z["linear_min_logdec"] if "linear_min_logdec" in z.files else None
+            return cls(x_name=str(z["x_name"]), y_name=str(z["y_name"]), x=z["x"], y=z["y"],
+                       speed_rpm=float(z["speed_rpm"]), station=str(z["station"]), metrics=metrics,
+                       pp_um_at=pp_at, linear_min_logdec=lin)
+
     def to_csv(self, path) -> None:
         cols = [self.x_name, self.y_name, *FIELDS] + (["linear_min_logdec"] if self.linear_min_logdec is not None
                                                       else [])

@@ -135,14 +135,15 @@ def nonlinear_map(m):
     cs = ax.contourf(X, Y, z, levels=14, cmap="viridis_r")
     fig.colorbar(cs, ax=ax, label="p-p, µm")
     b = m.best()
-    ax.plot(b[m.x_name], b[m.y_name], "w*", ms=16, mec="k", label=f"nonlinear optimum {b['top_pp_um']:.0f} µm")
+    ax.plot(b[m.x_name], b[m.y_name], "w*", ms=18, mec="k", clip_on=False, zorder=5,
+            label=f"nonlinear optimum {b['top_pp_um']:.0f} µm")
     s = m.summary()
     if "best_linear" in s:
         bl = s["best_linear"]
-        ax.plot(bl[m.x_name], bl[m.y_name], "rX", ms=12, mec="k",
+        ax.plot(bl[m.x_name], bl[m.y_name], "rX", ms=14, mec="k", clip_on=False, zorder=5,
                 label=f"linear optimum (log dec {bl['min_logdec']:.2f}): {bl['top_pp_um']:.0f} µm")
         ax.set_title(f"Spearman(min log dec, p-p) = {s['spearman_logdec_vs_top_pp']:+.2f}", fontsize=9)
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=7, loc="center", framealpha=0.85)
     ax.set_xlabel(m.x_name)
     ax.set_ylabel(m.y_name)
     ax2 = fig.add_subplot(1, 3, 3)
