@@ -228,7 +228,7 @@ def fit_default_surrogate(env_kwargs: Mapping | None = None, *, grid: int | None
     varying = [n for n, lo, hi in zip(ctx.names, ctx.low, ctx.high) if hi > lo and n != "unbalance_scale"]
     fixed = {n: lo for n, lo, hi in zip(ctx.names, ctx.low, ctx.high)}
     keep = ("speeds", "family", "band_hz", "power_weight", "power_budget", "power_budget_penalty", "tolerance",
-            "reward_scale", "reward_offset", "blas_threads")
+            "reward_scale", "reward_offset", "blas_threads", "pressure_torque")
     objective = Objective(resolve_design(kw.get("design")), space, fidelity="linear",
                           **{k: kw[k] for k in keep if k in kw})
     warm_up("linear")

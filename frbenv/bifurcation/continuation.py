@@ -79,12 +79,14 @@ class Sweep:
     contact: float | None = None       # speed of a contact that ended the sweep, rpm
     unsettled: int = 0                 # speeds where the settling test was not met (max_windows)
     ring_speed_ratio: np.ndarray | None = None   # (n, n_rings) mean Ω_r/Ω of the record
+    failed: str | None = None          # a numerical stop (not a contact) that ended the sweep
 
     def to_json(self) -> dict:
         return {"direction": self.direction, "speed_rpm": self.speed_rpm.tolist(),
                 "pp_um": {k: (v * 1e6).tolist() for k, v in self.peak_to_peak_m.items()},
                 "frequency_hz": self.frequency_hz.tolist(),
                 "max_eccentricity": self.max_eccentricity.tolist(), "contact_rpm": self.contact,
+                "failed": self.failed,
                 "unsettled": self.unsettled,
                 "ring_speed_ratio": None if self.ring_speed_ratio is None else self.ring_speed_ratio.tolist()}
 
@@ -129,34 +131,39 @@ def _largest_nontrivial(mu) -> tuple[float, complex]:
 
 
 def _events(branch: Branch, index: int) -> tuple[list, list]:
-    """(folds, secondary) of a branch from its Floquet multipliers (module docstring)."""
+    """(folds, secondary) of a branch from its Floquet multipliers (module docstring); a crossing is
+    where the largest non-trivial |μ| passes 1 + FLOQUET_TOL, the threshold of LimitCycle.stable.
+    ``stabilising``: the orbit becomes stable with rising speed."""
+    from frbenv.bifurcation.limit_cycle import FLOQUET_TOL
     folds, secondary = [], []
     cs = branch.cycles
+    edge = math.log(1.0 + FLOQUET_TOL)
     for a, b in zip(cs[:-1], cs[1:]):
         ma, _ = _largest_nontrivial(a.floquet_multipliers)
         mb, mu = _largest_nontrivial(b.floquet_multipliers)
-        if not (np.isfinite(ma) and np.isfinite(mb)) or (ma < 1.0) == (mb < 1.0):
+        if not (np.isfinite(ma) and np.isfinite(mb)) or (math.log(ma) < edge) == (math.log(mb) < edge):
             continue
-        t = (0.0 - math.log(ma)) / (math.log(mb) - math.log(ma))
+        t = (edge - math.log(ma)) / (math.log(mb) - math.log(ma))
         rpm = a.speed_rpm + t * (b.speed_rpm - a.speed_rpm)
-        if ma > 1.0:                            # crossing back inside: take the multiplier of a
+        if math.log(ma) > edge:                 # crossing back inside: take the multiplier of a
             _, mu = _largest_nontrivial(a.floquet_multipliers)
+        gets_stable = (math.log(ma) > edge) == (b.speed_rpm > a.speed_rpm)
         if abs(mu.imag) > 0.05 * abs(mu):
             f2 = abs(math.atan2(mu.imag, mu.real)) / (2 * math.pi * b.period_s)
             secondary.append({"speed_rpm": rpm, "kind": "neimark-sacker", "branch": index,
                               "multiplier": [mu.real, mu.imag], "frequency_hz": f2,
-                              "stabilising": ma > 1.0})
+                              "stabilising": gets_stable})
         elif mu.real < 0:
             secondary.append({"speed_rpm": rpm, "kind": "period-doubling", "branch": index,
                               "multiplier": [mu.real, mu.imag], "frequency_hz": 0.5 / b.period_s,
-                              "stabilising": ma > 1.0})
+                              "stabilising": gets_stable})
         else:
             folds.append({"speed_rpm": rpm, "kind": "cyclic fold (real multiplier through +1)",
                           "branch": index})
-    if branch.end.startswith("turning point"):
+    if branch.end.startswith("continuation stopped"):
         folds.append({"speed_rpm": cs[-1].speed_rpm if cs else branch.hopf.speed_rpm,
-                      "kind": "turning point: the branch cannot be continued past this speed",
-                      "branch": index})
+                      "kind": "possible turning point: the branch could not be continued past this speed "
+                              "(a fold, or a failure of the shooting solver)", "branch": index})
     return folds, secondary
 
 
@@ -184,8 +191,9 @@ def _trace(design, hopf, first, lo, hi, step, min_step, direction, lc_kw) -> Bra
             if h / 2 >= min_step:
                 h /= 2
                 continue
-            end = ("turning point: Newton shooting from the last orbit fails at steps down to "
-                   f"{min_step:g} rpm" if c is None else "the orbit collapsed onto the equilibrium")
+            end = ("continuation stopped: Newton shooting from the last orbit fails at steps down to "
+                   f"{min_step:g} rpm (a turning point, or the solver)" if c is None
+                   else "the orbit collapsed onto the equilibrium")
             break
         if max(e for b in c.max_eccentricity.values() for e in b.values()) >= lc_kw.get("contact_limit", 0.98):
             cycles.append(c)
@@ -312,6 +320,9 @@ def sweep(design: Design, speeds_rpm, *, settle_s: float = 0.04, record_s: float
     from frbenv.nonlinear.flow import Flow
     if not isinstance(design, Design):
         raise InputTypeError(f"design must be a frbenv Design, got {type(design).__name__}")
+    if not design.floating_ring_bearings:
+        raise InputError(f"design {design.name!r} has no floating ring bearings: sweep follows the run-up "
+                         "model's ring whirl")
     speeds = np.asarray(speeds_rpm, dtype=float)
     if speeds.ndim != 1 or speeds.size < 1 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
         raise InputError(f"speeds_rpm must be a 1-D sequence of finite speeds > 0, got {speeds_rpm!r}")
@@ -325,6 +336,7 @@ def sweep(design: Design, speeds_rpm, *, settle_s: float = 0.04, record_s: float
     y = None if start is None else np.asarray(start, dtype=float)
     prev_rpm = speeds[0]
     contact = None
+    failed = None
     unsettled = 0
     floor_m = 1e-3 * design.floating_ring_bearings[0].inner_clearance_m if n_r else 1e-9
     for i, rpm in enumerate(speeds):
@@ -349,7 +361,10 @@ def sweep(design: Design, speeds_rpm, *, settle_s: float = 0.04, record_s: float
                 break
             last = size
         if not rec.completed:
-            contact = float(rpm)
+            if rec.stop_reason == "contact":
+                contact = float(rpm)
+            else:
+                failed = f"{rec.stop_reason} at {rpm:g} rpm"
             break
         unsettled += not settled
         rows = rec.rows
@@ -362,5 +377,7 @@ def sweep(design: Design, speeds_rpm, *, settle_s: float = 0.04, record_s: float
         y = rec.y
         prev_rpm = rpm
     res = Sweep(direction=direction, speed_rpm=speeds, peak_to_peak_m=pp, frequency_hz=freq,
-                max_eccentricity=ecc, contact=contact, unsettled=unsettled, ring_speed_ratio=ratio)
-    return _SweepRun(result=res, state=None if contact is not None else y, speed_rpm=float(prev_rpm))
+                max_eccentricity=ecc, contact=contact, unsettled=unsettled, ring_speed_ratio=ratio,
+                failed=failed)
+    stopped = contact is not None or failed is not None
+    return _SweepRun(result=res, state=None if stopped else y, speed_rpm=float(prev_rpm))

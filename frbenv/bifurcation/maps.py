@@ -50,6 +50,11 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
     floor = 1e-3 * d.floating_ring_bearings[0].inner_clearance_m * 1e6
     whirl = np.flatnonzero(np.nan_to_num(pp) > max(floor, 0.05))
     ecc = np.nanmax(s.max_eccentricity) if np.isfinite(s.max_eccentricity).any() else math.nan
+    if s.failed is not None:           # a numerical stop: no number, and not a contact either
+        return {"top_pp_um": math.nan, "pp_um": [float(v) for v in pp], "speeds_rpm": [float(v) for v in speeds],
+                "max_eccentricity": math.nan, "first_hopf_rpm": hp[0].speed_rpm if hp else math.nan,
+                "criticality": hp[0].criticality if hp else "", "whirl_onset_rpm": math.nan,
+                "contact_rpm": math.nan, "failed": s.failed, "wall_s": time.perf_counter() - t0}
     return {"top_pp_um": float(pp[-1]) if s.contact is None else math.inf,
             "pp_um": [float(v) for v in pp], "speeds_rpm": [float(v) for v in speeds],
             "max_eccentricity": float(ecc) if s.contact is None else 1.0,
@@ -176,6 +181,8 @@ def nonlinear_map(design: Design, x, y, *, x_name: str = "inner", y_name: str = 
     if station not in design.stations:
         raise InputError(f"station {station!r} is not a station of {design.name!r}")
     fractions = tuple(real(f, "fractions", low=0.0, low_open=True, high=1.0) for f in fractions)
+    if not fractions or fractions[-1] != 1.0 or any(b <= a for a, b in zip(fractions, fractions[1:])):
+        raise InputError(f"fractions must rise strictly and end at 1.0 (the top speed), got {fractions!r}")
     tasks = [(design, x_name, y_name, float(xv), [float(v) for v in y], top, station, fractions,
               float(unbalance_scale), bool(criticality)) for xv in x]
     desc = f"nonlinear map {len(x)}x{len(y)}"

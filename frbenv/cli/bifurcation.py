@@ -32,6 +32,8 @@ def register(subparsers) -> None:
     p.add_argument("--speeds", default=None, metavar="LO:HI",
                    help="speed range, rpm (default 10000:the design's max_speed_rpm)")
     p.add_argument("--step-rpm", type=float, default=5000.0, help="continuation step (default 5000)")
+    p.add_argument("--min-step-rpm", type=float, default=None,
+                   help="smallest continuation step before the branch is given up (default min(1250, step/2))")
     p.add_argument("--sweep-step-rpm", type=float, default=5000.0, help="speed step of the sweeps (default 5000)")
     p.add_argument("--no-sweeps", dest="sweeps", action="store_false", help="branches only")
     p.add_argument("--no-branches", dest="branches", action="store_false",
@@ -86,7 +88,11 @@ def cmd_bifurcation(args) -> int:
     out = out_dir(args.out)
     compile_notice("linear", "runup", quiet=args.quiet)
     kw = {} if args.branches else {"branches": False}
-    b = bifurcation(design, lo, hi, step_rpm=args.step_rpm, sweeps=args.sweeps,
+    from frbenv.model.checks import real
+    step = real(args.step_rpm, "--step-rpm", low=0.0, low_open=True)
+    min_step = min(1250.0, step / 2) if args.min_step_rpm is None else real(
+        args.min_step_rpm, "--min-step-rpm", low=0.0, low_open=True, high=step)
+    b = bifurcation(design, lo, hi, step_rpm=step, min_step_rpm=min_step, sweeps=args.sweeps,
                     sweep_step_rpm=args.sweep_step_rpm, progress=not args.quiet, **kw)
     envelope = None
     if runup is not None:

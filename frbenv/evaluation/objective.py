@@ -312,7 +312,8 @@ class Objective:
                 "amplitude_ref_m": self.amplitude_ref_m if self.fidelity == "nonlinear" else None,
                 "surrogate_inputs": list(self.surrogate_inputs) or None,
                 "surrogate_kappa": self.surrogate_kappa if self.fidelity == "surrogate" else None,
-                "reward_scale": self.reward_scale, "reward_offset": self.reward_offset}
+                "reward_scale": self.reward_scale, "reward_offset": self.reward_offset,
+                **self._torque_key()}
 
     # ------------------------------------------------------------------ unit evaluations
     def _full_values(self, values: Mapping[str, float], context: Mapping[str, float]) -> dict[str, float]:

@@ -37,7 +37,8 @@ class FlowResult:
                  "peak_eccentricity")
 
     def __init__(self, y, t_s, rows, status, t_stop_s, steps, rejected, peak_eccentricity):
-        self.y = y                        # state at the end (at the stop for an early stop)
+        self.y = y                        # state at the end; after a contact: at the start of the step
+                                          # in which it occurred (t_stop_s is the contact time)
         self.t_s = t_s                    # output times, s
         self.rows = rows                  # (len(t_s), n_m + 3 n_r) output rows [η, ring x, y, Ω_r]
         self.status = status              # layout status code

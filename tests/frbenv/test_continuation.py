@@ -190,3 +190,16 @@ def test_runup_onsets_move_toward_the_hopf_speed_as_the_ramp_slows():
     o2, o5, o10 = onsets
     assert o2 > o5 > o10 > HOPF
     assert o10 - HOPF < 0.6 * (o2 - HOPF)
+
+
+def test_bad_inputs_of_maps_and_sweeps():
+    from frbenv.bifurcation.maps import nonlinear_map
+    with pytest.raises(InputError, match="fractions must rise strictly and end at 1.0"):
+        nonlinear_map(DESIGN, [1.0], [1.0], fractions=(1.0, 0.5))
+    import tomllib
+    from frbenv.model.design import parse_design
+    data = tomllib.loads(DESIGN.to_toml())
+    data["bearing"] = [{"type": "linear", "name": f"b{k}", "node": n, "stiffness_n_m": [[1e7, 0], [0, 1e7]],
+                        "damping_ns_m": [[100, 0], [0, 100]]} for k, n in enumerate((6, 11))]
+    with pytest.raises(InputError, match="no floating ring bearings"):
+        sweep(parse_design(data), [50_000.0])
