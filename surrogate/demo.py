@@ -75,7 +75,7 @@ class DemoSettings:
             raise ValueError(f"tolerance ±{self.tolerance} does not fit in the clearance domain (width {span:.2f})")
 
 
-#: `frb demo --quick`: coarse map, small budgets and short (0.3 s) run-ups: about 20 s instead of 1.5 min.
+#: `frb demo --quick`: coarse maps, small budgets and short (0.3 s) run-ups: about 1 min instead of 5.
 QUICK = DemoSettings(grid=9, search_budget=10, robust_budget=10, duration_s=0.3, nonlinear_grid=3,
                      bifurcation_branches=False, quick=True)
 
@@ -479,8 +479,8 @@ def register(sub) -> None:
                            "correlation, a robust design with run-ups and waterfalls at its tolerance-box corners "
                            "MM, MX, XM, XX (Figs. 5-6), and report.md + a self-contained report.html. Every "
                            "evaluation is stored in OUT/evaluations.db: a re-run or a resumed run reads back "
-                           "what is done. Full run about 1.5 min on 2 cores (41x41 map, 2 s run-ups); "
-                           "--quick about 20 s."))
+                           "what is done. Full run about 5 min on 2 cores (41x41 linear map, 2 s run-ups, 9x9 "
+                           "nonlinear map); --quick about 1 min."))
     p.add_argument("design", nargs="?", default=None,
                    help="design TOML file (default: the embedded baseline turbocharger)")
     p.add_argument("--out", default="frb-demo", help="output folder (default frb-demo)")
