@@ -22,7 +22,7 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=(
             "Bifurcation diagram of the nonlinear model at constant speeds: the Hopf points of the linear "
-            "screen (with criticality), the periodic whirl orbit traced from each (Newton shooting, Floquet "
+            "screen (with criticality), the periodic whirl orbit traced from the first (--all-hopf: from each; Newton shooting, Floquet "
             "multipliers: stable or not; Neimark-Sacker, period-doubling and fold points), and the settled "
             "state swept up and down the speed range (hysteresis). Writes bifurcation.png, frequencies.png "
             "and bifurcation.json into --out. Costs about 2-7 s per orbit; the sweeps about 0.2 s per speed."))
@@ -38,6 +38,9 @@ def register(subparsers) -> None:
     p.add_argument("--no-sweeps", dest="sweeps", action="store_false", help="branches only")
     p.add_argument("--no-branches", dest="branches", action="store_false",
                    help="Hopf points and sweeps only (the cheap diagram)")
+    p.add_argument("--all-hopf", action="store_true",
+                   help="trace a branch from every destabilising Hopf point (default: the first, where the "
+                        "equilibrium loses stability)")
     p.add_argument("--station", default=None,
                    help="station of the amplitude plot (default compressor_nose, else the first station)")
     p.add_argument("--runup", default=None, metavar="RUN.npz", help="a run-up (frb runup's runup.npz) to overlay")
@@ -87,7 +90,9 @@ def cmd_bifurcation(args) -> int:
         runup = RunUp.load(args.runup)
     out = out_dir(args.out)
     compile_notice("linear", "runup", quiet=args.quiet)
-    kw = {} if args.branches else {"branches": False}
+    kw = {"all_hopf": True} if args.all_hopf else {}
+    if not args.branches:
+        kw["branches"] = False
     from frbenv.model.checks import real
     step = real(args.step_rpm, "--step-rpm", low=0.0, low_open=True)
     min_step = min(1250.0, step / 2) if args.min_step_rpm is None else real(
