@@ -73,8 +73,10 @@ def _nonlinear_map(args, design, x, y, speed_rpm, out) -> int:
         raise InputError("--fidelity nonlinear takes short films with pressure torques (the run-up model "
                          "defaults); --film-model fdm and --no-pressure-torque apply to the linear map")
     compile_notice("linear", "runup", quiet=args.quiet)
+    from frbenv.model.checks import real
+    unbalance = 0.0 if args.unbalance_scale is None else real(args.unbalance_scale, "--unbalance-scale", low=0.0)
     m = nonlinear_map(design, x, y, x_name=args.x, y_name=args.y, speed_rpm=speed_rpm, workers=args.workers,
-                      dask=args.dask, progress=not args.quiet, store=args.store)
+                      dask=args.dask, progress=not args.quiet, store=args.store, unbalance_scale=unbalance)
     figs.nonlinear_map(m).savefig(out / "nonlinear_map.png", dpi=120)
     m.save(out / "nonlinear_map.npz")
     m.to_csv(out / "nonlinear_map.csv")
@@ -110,6 +112,9 @@ def cmd_map(args) -> int:
     y = np.linspace(*y_range, args.grid)
     if args.fidelity == "nonlinear":
         return _nonlinear_map(args, design, x, y, speed_rpm, out)
+    if args.unbalance_scale is not None:
+        from frbenv.model.errors import InputError
+        raise InputError("--unbalance-scale applies to --fidelity nonlinear (the linear screen has no unbalance)")
     from frbenv.linear.system import LinearModel
     from frbenv.films.fdm import FdmGrid
     FdmGrid(*args.fdm_grid)            # bad grid -> ValueError before any work
@@ -235,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="linear: min log dec (default); nonlinear: the settled whirl followed up the speed range "
                         "(p-p at the top speed, first Hopf speed, max film eccentricity; 1-3 s per point, writes "
                         "nonlinear_map.png/.npz/.csv/.json beside the linear optimum)")
+    p.add_argument("--unbalance-scale", type=float, default=None,
+                   help="--fidelity nonlinear: the settled response with the design's unbalance times this "
+                        "(default 0: the unbalance-free whirl)")
     add_film_model_arguments(p)
     add_pressure_torque_argument(p)
     p.add_argument("--store", default=None, metavar="FILE.db",

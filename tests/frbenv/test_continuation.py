@@ -169,6 +169,10 @@ def test_nonlinear_map_cli_refuses_linear_only_options(tmp_path, capsys):
     from frbenv.cli import main
     assert main(["map", "--fidelity", "nonlinear", "--film-model", "fdm", "--out", str(tmp_path)]) == 2
     assert "--fidelity nonlinear takes short films" in capsys.readouterr().err
+    assert main(["map", "--unbalance-scale", "0.25", "--out", str(tmp_path)]) == 2
+    assert "--unbalance-scale applies to --fidelity nonlinear" in capsys.readouterr().err
+    assert main(["map", "--fidelity", "nonlinear", "--unbalance-scale", "-1", "--out", str(tmp_path)]) == 2
+    assert "--unbalance-scale" in capsys.readouterr().err
 
 
 def test_runup_onsets_move_toward_the_hopf_speed_as_the_ramp_slows():
