@@ -24,6 +24,7 @@ order) and evaluates new points one by one with ``store.evaluate(..., campaign=n
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
 import time
@@ -56,6 +57,33 @@ def _spec(key_fn: Callable, index: int, item: Any) -> tuple[dict, str, dict]:
                         f"so the store can record what was evaluated; for item {index} "
                         f"({item!r:.80}) it returned {type(spec).__name__} {spec!r:.80}")
     return spec
+
+
+@contextlib.contextmanager
+def _campaign(name: str, store_path, method: str, settings: dict | None):
+    """The store of campaign ``name``, opened here unless given open, with the campaign's lease held
+    for the block (released at its end unless the caller already held it)."""
+    own = not isinstance(store_path, EvaluationStore)
+    store = EvaluationStore(store_path) if own else store_path
+    held = store.holds_lease(name)          # a caller running the campaign already holds it
+    try:
+        store.start_campaign(name, method=method, settings=settings)
+        yield store
+    finally:
+        if not held:
+            store.release_campaign(name)
+        if own:
+            store.close()
+
+
+def _run_todo(fn, inputs: list, todo: list[int], name: str, what: str, **run_kw) -> None:
+    """run_tasks over ``inputs[todo]``; a TaskError names the campaign and the input's index."""
+    try:
+        run_tasks(_Timed(fn), [inputs[index] for index in todo], **run_kw)
+    except TaskError as exc:
+        index = todo[exc.index]
+        raise TaskError(f"campaign {name!r}, {what} {index} of {len(inputs)}: {exc}", index,
+                        exc.item) from exc.__cause__
 
 
 def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
@@ -116,11 +144,7 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
         raise TypeError("fn and key_fn must be callable")
     specs = [_spec(key_fn, index, item) for index, item in enumerate(items)]
     keys = [evaluation_key(*spec) for spec in specs]
-    own = not isinstance(store_path, EvaluationStore)
-    store = EvaluationStore(store_path) if own else store_path
-    held = store.holds_lease(name)          # a caller running the campaign already holds it
-    try:
-        store.start_campaign(name, method=method, settings=settings)
+    with _campaign(name, store_path, method, settings) as store:
         results: list = [None] * len(items)
         positions: dict[str, list[int]] = {}
         for index, key in enumerate(keys):
@@ -146,21 +170,10 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
 
         label = desc if desc is not None else (
             f"{name} ({len(items) - len(todo)} stored)" if len(todo) < len(items) else name)
-        try:
-            run_tasks(_Timed(fn), [items[index] for index in todo], workers=workers,
-                      dask=dask, progress=progress, desc=label, on_result=persist,
-                      initializer=initializer, chunksize=chunksize,
-                      start_method=start_method)
-        except TaskError as exc:
-            index = todo[exc.index]
-            raise TaskError(f"campaign {name!r}, item {index} of {len(items)}: {exc}", index,
-                            exc.item) from exc.__cause__
+        _run_todo(fn, items, todo, name, "item", workers=workers, dask=dask, progress=progress,
+                  desc=label, on_result=persist, initializer=initializer, chunksize=chunksize,
+                  start_method=start_method)
         return results
-    finally:
-        if not held:
-            store.release_campaign(name)
-        if own:
-            store.close()
 
 
 
@@ -183,11 +196,7 @@ def run_row_campaign(name: str, rows: Iterable, fn: Callable[[Any], list],
         raise TypeError("fn and keys_fn must be callable")
     specs = [[_spec(lambda s: s, index, s) for s in keys_fn(row)] for index, row in enumerate(rows)]
     keys = [[evaluation_key(*spec) for spec in row] for row in specs]
-    own = not isinstance(store_path, EvaluationStore)
-    store = EvaluationStore(store_path) if own else store_path
-    held = store.holds_lease(name)
-    try:
-        store.start_campaign(name, method=method, settings=settings)
+    with _campaign(name, store_path, method, settings) as store:
         stored = store.get_many([k for row in keys for k in row])
         results: list = [None] * len(rows)
         todo = []
@@ -217,16 +226,6 @@ def run_row_campaign(name: str, rows: Iterable, fn: Callable[[Any], list],
             results[index] = row
 
         label = desc if desc is not None else name
-        try:
-            run_tasks(_Timed(fn), [rows[index] for index in todo], workers=workers, dask=dask,
-                      progress=progress, desc=label, on_result=persist, initializer=initializer)
-        except TaskError as exc:
-            index = todo[exc.index]
-            raise TaskError(f"campaign {name!r}, row {index} of {len(rows)}: {exc}", index,
-                            exc.item) from exc.__cause__
+        _run_todo(fn, rows, todo, name, "row", workers=workers, dask=dask, progress=progress,
+                  desc=label, on_result=persist, initializer=initializer)
         return results
-    finally:
-        if not held:
-            store.release_campaign(name)
-        if own:
-            store.close()
