@@ -270,7 +270,8 @@ def _chunk_error(start: int, chunk: list, n: int, exc: BaseException) -> TaskErr
     return error
 
 
-def _progress_bar(total: int, desc: str, enabled: bool):
+def progress_bar(total: int, desc: str, enabled: bool):
+    """A tqdm bar on stderr (redrawn every 5 s on a non-terminal); disabled unless ``enabled``."""
     from tqdm.auto import tqdm
     interactive = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
     return tqdm(total=total, desc=desc or None, disable=not enabled, file=sys.stderr,
@@ -377,7 +378,7 @@ def _run_here(fn, items, initializer, deliver, progress, desc) -> None:
     if initializer is not None:
         initializer()
     n = len(items)
-    with _progress_bar(n, desc, progress) as bar:
+    with progress_bar(n, desc, progress) as bar:
         for index, item in enumerate(items):
             try:
                 result = fn(item)
@@ -417,7 +418,7 @@ def _run_pool(fn, items, workers, method, chunksize, initializer, deliver, progr
         error: TaskError | None = None
         broken: list[int] = []
         broken_exc: BaseException | None = None
-        with _progress_bar(n, desc, progress) as bar:
+        with progress_bar(n, desc, progress) as bar:
             pending = set(futures)
             while pending:
                 done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
@@ -498,7 +499,7 @@ def _run_dask(fn, items, dask, workers, chunksize, initializer, deliver, progres
                    for a, b in _chunks(n, chunksize)}
         error: TaskError | None = None
         remaining = set(futures)
-        with _progress_bar(n, desc, progress) as bar:
+        with progress_bar(n, desc, progress) as bar:
             for future in distributed.as_completed(list(futures)):
                 remaining.discard(future)
                 if future.cancelled():

@@ -60,14 +60,18 @@ def _rows(values, names) -> list[dict]:
 
 
 def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndarray, speed_rpm, *,
-                 names: Sequence[str] | None = None, band_hz=None, model=None, threads: int | None = None) -> list:
+                 names: Sequence[str] | None = None, band_hz=None, model=None, threads: int | None = None,
+                 frozen=None, progress=None) -> list:
     """Linear point metrics (:class:`frbenv.linear.PointMetrics`) of ``design`` with each of
     ``values`` ({parameter: value}, or an (N, d) array with ``names``) applied, at ``speed_rpm``
     (rpm: one speed, or one per point), modes in ``band_hz``; ``model`` a
-    :class:`~frbenv.linear.system.LinearModel` (None: the defaults). Equal to N
-    :func:`~frbenv.linear.evaluate_point` calls, bit for bit."""
-    from frbenv.linear.modes import _check_speed, blas_limit_held, evaluate_point
-    from frbenv.linear.system import prepare
+    :class:`~frbenv.linear.system.LinearModel` (None: the defaults); ``frozen`` the design's
+    prepared rotor (:func:`frbenv.linear.system.prepare`; None: prepared here). Equal to
+    :func:`~frbenv.linear.point_metrics` of :func:`~frbenv.linear.stability` at each point, bit for bit.
+    ``progress(n)`` (optional) is called in this thread as each chunk of ``n`` points is done."""
+    from frbenv.linear.modes import _check_speed, blas_limit_held
+    from frbenv.linear.point_kernel import compiled_covers
+    from frbenv.linear.system import LinearModel, prepare
     from frbenv.model.checks import integer
     from frbenv.model.errors import InputError
     from frbenv.model.parameters import apply_parameters
@@ -81,19 +85,102 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
     n_threads = default_threads() if threads is None else integer(threads, "threads", low=1)
     if not rows:
         return []
-    for r in rows:                     # bad parameters fail here, before any work
-        apply_parameters(design, r)
-    frozen = prepare(design) if model is None else prepare(design, model)
-
-    def chunk(part):
-        return [evaluate_point(design, r, v, band_hz=band_hz, model=model, frozen=frozen) for r, v in part]
+    points = [apply_parameters(design, r) for r in rows]     # bad parameters fail here, before any work
+    if frozen is None:
+        frozen = prepare(design) if model is None else prepare(design, model)
+    lin = LinearModel() if model is None else model
     n_threads = min(n_threads, len(rows))
-    pairs = list(zip(rows, speeds))
+    # chunks of a quarter of a thread's share (at most 32 points): a thread's Python (inputs, metrics)
+    # overlaps the others' compiled work and no thread waits long for the last chunk
+    size = max(1, min(32, -(-len(rows) // (4 * n_threads)))) if n_threads > 1 else len(rows)
+    parts = [(a, min(a + size, len(rows))) for a in range(0, len(rows), size)]
+    positive = all(v > 0 for v in speeds) or not design.fluid_film_bearings   # else stability's own error
+    if positive and all(compiled_covers(p, lin, frozen.n_dof) for p in [design] + points):
+        def chunk(part):
+            inputs = _kernel_inputs(frozen, points[part[0]:part[1]], speeds[part[0]:part[1]], band_hz, lin)
+            return _kernel_chunk(frozen, points[part[0]:part[1]], speeds[part[0]:part[1]], band_hz, lin, inputs)
+    else:
+        from frbenv.linear.modes import stability_point
+
+        def chunk(part):
+            return [stability_point(points[i], speeds[i], band_hz=band_hz, model=model, frozen=frozen)
+                    for i in range(*part)]
+    out = []
     with blas_limit_held():
         if n_threads == 1:
-            return chunk(pairs)
-        bounds = np.linspace(0, len(rows), n_threads + 1).round().astype(int)
-        parts = [pairs[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
-        with ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="frb-linear") as ex:
-            out = list(ex.map(chunk, parts))
+            for part in parts:
+                out.append(chunk(part))
+                if progress is not None:
+                    progress(part[1] - part[0])
+        else:
+            with ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="frb-linear") as ex:
+                for part, res in zip(parts, ex.map(chunk, parts)):
+                    out.append(res)
+                    if progress is not None:
+                        progress(part[1] - part[0])
     return [p for part in out for p in part]
+
+
+def _kernel_inputs(frozen, points, speeds, band_hz, model) -> dict:
+    """The arrays of :func:`frbenv.linear.point_kernel.points_kernel` for these points: each ring's
+    inputs as :func:`frbenv.films.state.ring_inputs` gives them to the ring equilibrium, the bands, the
+    frozen shaft matrices and the labels' geometry."""
+    from frbenv.films.state import fixed_ring_speed_ratio, ring_inputs
+    from frbenv.linear.point_kernel import N_IN
+    from frbenv.model.units import GRAVITY_M_S2, RPM_TO_RAD_S
+    n_r = len(frozen.design.fluid_film_bearings)
+    film_in = np.empty((len(points), n_r, N_IN))
+    visc = {}                           # the film viscosities once per oil object (ring_inputs' own call)
+    for p, (point, speed) in enumerate(zip(points, speeds)):
+        for b, (bearing, load) in enumerate(zip(point.fluid_film_bearings, frozen.loads_n)):
+            ri, ci, li, ro, co, lo, _, wx, wy, mui, muo, wr_y = ring_inputs(
+                "ring_equilibrium", bearing, speed, load, point.oil, visc.get(id(point.oil)), GRAVITY_M_S2)
+            visc[id(point.oil)] = (mui, muo)
+            film_in[p, b] = (ri, ci, li, ro, co, lo, mui, muo, wx, wy, wr_y, bearing.ring_mass)
+    omega = np.array([s * RPM_TO_RAD_S for s in speeds])
+    band = np.array([band_hz if band_hz is not None else (1.0, max(s / 60.0, 1.0)) for s in speeds], dtype=float)
+    lam = fixed_ring_speed_ratio(model.ring_speed_ratio)
+    node_z = frozen.rotor.node_z_m
+    Z = np.column_stack([np.ones_like(node_z), node_z - node_z.mean()])
+    Q, _ = np.linalg.qr(Z)
+    bearing_nodes = sorted(b.node for b in frozen.design.bearings)
+    n1, n2 = (bearing_nodes[0], bearing_nodes[-1]) if len(bearing_nodes) >= 2 else (0, len(node_z) - 1)
+    jrows = np.array([frozen.journal_rows[b.node] for b in frozen.design.fluid_film_bearings], dtype=np.int64)
+    return {"film_in": film_in, "omega": omega, "band": band, "pt": 1.0 if model.pressure_torque else 0.0,
+            "lam_fixed": 0.0 if lam is None else lam, "jrows": jrows, "Q": np.ascontiguousarray(Q),
+            "n1": int(n1), "n2": int(n2)}
+
+
+def _kernel_chunk(frozen, points, speeds, band_hz, model, inputs) -> list:
+    """The points through the compiled kernel (GIL released), then the one metrics definition;
+    a point the kernel refuses goes the Python way, which raises its error."""
+    from frbenv.films.short_ring import _N_OUT
+    from frbenv.linear.modes import SHAPES, logdec, metrics_of_modes, stability_point
+    from frbenv.linear.point_kernel import points_kernel
+    from frbenv.model.units import RAD_S_TO_HZ
+    n = len(points)
+    n_r = inputs["film_in"].shape[1]
+    m = 2 * frozen.n_dof
+    eq = np.empty((n, n_r, _N_OUT))
+    lam_re, lam_im = np.empty((n, m)), np.empty((n, m))
+    shape = np.empty((n, m), dtype=np.int64)
+    n_modes, status = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    points_kernel(inputs["film_in"], inputs["omega"], inputs["band"], inputs["pt"],
+                  inputs["lam_fixed"], frozen.M, frozen.K, frozen.C, frozen.G, inputs["jrows"],
+                  np.ascontiguousarray(frozen.T), inputs["Q"], inputs["n1"], inputs["n2"], False,
+                  eq, lam_re, lam_im, shape, n_modes, status)
+    names = np.array(SHAPES + ("",), dtype=object)
+    out = []
+    for k in range(n):
+        if status[k] != 0:
+            out.append(stability_point(points[k], speeds[k], band_hz=band_hz, model=model, frozen=frozen))
+            continue
+        q = int(n_modes[k])
+        lam = np.empty(q, dtype=complex)
+        lam.real, lam.imag = lam_re[k, :q], lam_im[k, :q]
+        power = 0
+        for r in range(n_r):
+            power = power + (float(eq[k, r, 3 + 14]) + float(eq[k, r, 3 + 15 + 14]))
+        out.append(metrics_of_modes(speeds[k], inputs["band"][k], lam.imag * RAD_S_TO_HZ, logdec(lam),
+                                    names[shape[k, :q]], float(power) if n_r else 0.0))
+    return out

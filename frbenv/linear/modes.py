@@ -490,26 +490,50 @@ class PointMetrics:
 
 def point_metrics(result: Stability) -> PointMetrics:
     """Reduce a :class:`Stability` to the metrics of maps and environments."""
-    inside = np.flatnonzero(result.in_band())
-    j = result.least_stable
-    order = inside[np.argsort(result.logdec[inside])][:3]
     power = float(sum(eq.power_loss_w for eq in result.equilibria)) if result.equilibria else 0.0
+    return metrics_of_modes(result.speed_rpm, result.band, result.frequency_hz, result.logdec, result.shape, power)
+
+
+def metrics_of_modes(speed_rpm: float, band: tuple[float, float], frequency_hz: np.ndarray, logdec: np.ndarray,
+                     shape: np.ndarray, power_loss_w: float) -> PointMetrics:
+    """The one definition of the point metrics: modes sorted by frequency (Hz), their log decs and
+    families, the band (lo, hi] Hz that counts, the films' power (W) at ``speed_rpm``."""
+    lo, hi = band
+    inside = np.flatnonzero((frequency_hz > lo) & (frequency_hz <= hi))
+    if inside.size:
+        j = int(inside[np.argmin(logdec[inside])])
+        families = {}
+        for family in SHAPES:
+            sel = inside[shape[inside] == family]
+            if sel.size:
+                families[family] = float(logdec[sel].min())
+    else:
+        j, families = -1, {}
+    order = inside[np.argsort(logdec[inside])][:3]
+    speed_hz = speed_rpm / 60.0
     return PointMetrics(
-        min_logdec=result.min_logdec, family_min_logdec=result.min_logdec_by_family(),
-        limiting_family=str(result.shape[j]) if j >= 0 else "",
-        limiting_frequency_hz=float(result.frequency_hz[j]) if j >= 0 else 0.0, power_loss_w=power,
-        least_stable=tuple((float(result.frequency_hz[k] / max(result.speed_hz, 1e-12)), float(result.logdec[k]),
-                            str(result.shape[k])) for k in order))
+        min_logdec=float(logdec[inside].min()) if inside.size else math.inf, family_min_logdec=families,
+        limiting_family=str(shape[j]) if j >= 0 else "",
+        limiting_frequency_hz=float(frequency_hz[j]) if j >= 0 else 0.0, power_loss_w=power_loss_w,
+        least_stable=tuple((float(frequency_hz[k] / max(speed_hz, 1e-12)), float(logdec[k]), str(shape[k]))
+                           for k in order))
 
 
 def evaluate_point(design: Design, values: dict, speed_rpm: float, *, band_hz=None, model=None,
                    frozen=None) -> PointMetrics:
-    """Linear metrics of ``design`` with the named parameters ``values`` applied (frbenv.model.parameters)."""
+    """Linear metrics of ``design`` with the named parameters ``values`` applied (frbenv.model.parameters):
+    :func:`point_metrics` of :func:`stability`, computed by the compiled kernel of
+    :mod:`frbenv.linear.point_kernel` where it covers the design (same numbers, bit for bit)."""
+    from frbenv.linear.batch import screen_batch
+    return screen_batch(design, [values], speed_rpm, band_hz=band_hz, model=model, threads=1, frozen=frozen)[0]
+
+
+def stability_point(point: Design, speed_rpm: float, *, band_hz=None, model=None, frozen=None) -> PointMetrics:
+    """:func:`point_metrics` of :func:`stability` of the design ``point`` (the Python path of
+    :func:`evaluate_point`; ``frozen`` the prepared rotor of ``point``, any films)."""
     import dataclasses as _dc
 
     from frbenv.linear.system import prepare
-    from frbenv.model.parameters import apply_parameters
-    point = apply_parameters(design, values)
     if frozen is None:
         frozen = prepare(point, model) if model is not None else prepare(point)
     else:
@@ -523,6 +547,18 @@ def _map_row(task) -> list[PointMetrics]:
     from frbenv.linear.batch import screen_batch
     return screen_batch(design, [{x_name: xv, y_name: float(yv)} for yv in ys], speed_rpm, band_hz=band_hz,
                         model=model, threads=threads)
+
+
+def _map_in_process(design, x_name, y_name, x, ys, speed_rpm, band_hz, model, threads, progress, desc):
+    """The map's rows from one :func:`frbenv.linear.batch.screen_batch` of all its points (no
+    barrier at the end of each row)."""
+    from frbenv.linear.batch import screen_batch
+    values = [{x_name: float(xv), y_name: float(yv)} for xv in x for yv in ys]
+    from frbenv.infra.parallel import progress_bar
+    with progress_bar(len(values), desc, bool(progress)) as bar:
+        flat = screen_batch(design, values, speed_rpm, band_hz=band_hz, model=model, threads=threads,
+                            progress=bar.update)
+    return [flat[i * len(ys):(i + 1) * len(ys)] for i in range(len(x))]
 
 
 def _map_row_records(task) -> list[dict]:
@@ -585,7 +621,9 @@ def logdec_map(design: Design, inner: ArrayLike | None = None, outer: ArrayLike 
     tasks = [(design, x_name, y_name, float(xv), ys, speed, band_hz, model, threads) for xv in x]
     desc = f"log-dec map {len(x)}x{len(y)}"
     init = warm_up if (workers or dask) else None
-    if store is None:
+    if store is None and not (workers or dask):     # in this process: the whole grid as one batch on threads
+        rows = _map_in_process(design, x_name, y_name, x, ys, speed, band_hz, model, threads, progress, desc)
+    elif store is None:
         rows = run_tasks(_map_row, tasks, workers=workers, dask=dask, progress=progress, desc=desc, initializer=init)
     else:
         import dataclasses as _dc
