@@ -1,8 +1,9 @@
 """Hopf points of the linear screen: speeds where a mode family's least damped eigenvalue crosses
 the imaginary axis, with their criticality.
 
-Location: :func:`frbenv.linear.stability` on a speed grid (``step_rpm``), for each family of the
-screen's labels (``Stability.shape``) the smallest log dec; each sign change is refined by Brent's
+Location: the linear screen on a speed grid (``step_rpm``), for each family of the screen's labels
+(``Stability.shape``) the smallest log dec (the point metrics' ``family_min_logdec`` of the band
+(1 Hz, ``max_frequency_hz``], computed by the compiled screen where it covers the design); each sign change is refined by Brent's
 method to ``xtol_rpm`` (default 10 rpm ≪ the 0.1 krpm asked); a change across which the labels
 jump (the family's log dec far from 0 at the root) is dropped. Criticality: the sign of the first
 Lyapunov coefficient (:mod:`frbenv.bifurcation.lyapunov`) of the nonlinear vector field at the Hopf
@@ -41,6 +42,17 @@ class HopfPoint:
     direction: str
     criticality: str
     lyapunov: float = math.nan      # first Lyapunov coefficient (scaled units; its sign matters)
+
+
+def _family_table(design, speeds_rpm, max_frequency_hz) -> list[dict]:
+    """Smallest log dec of each mode family (modes in (1 Hz, ``max_frequency_hz``]) at each speed:
+    the linear point metrics of that band (frbenv.linear.batch.screen_batch, the compiled screen
+    where it covers the design; +inf where a family has no mode)."""
+    from frbenv.linear.batch import screen_batch
+    from frbenv.linear.modes import SHAPES
+    points = screen_batch(design, [{}] * len(speeds_rpm), [float(v) for v in speeds_rpm],
+                          band_hz=(1.0, max_frequency_hz), threads=1)
+    return [{fam: p.family_min_logdec.get(fam, math.inf) for fam in SHAPES} for p in points]
 
 
 def _family_logdec(design, rpm, family, max_frequency_hz):
@@ -83,22 +95,14 @@ def hopf_points(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     step = real(step_rpm, "step_rpm", low=0.0, low_open=True)
     xtol = real(xtol_rpm, "xtol_rpm", low=0.0, low_open=True, high=100.0)
     speeds = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / step) + 1))
-    from frbenv.linear import stability
-    table = []
-    for rpm in speeds:
-        s = stability(design, float(rpm))
-        row = {}
-        for fam in SHAPES:
-            sel = (s.shape == fam) & (s.frequency_hz > 1.0) & (s.frequency_hz <= max_frequency_hz)
-            row[fam] = float(s.logdec[sel].min()) if sel.any() else math.inf
-        table.append(row)
+    table = _family_table(design, speeds, max_frequency_hz)
     out = []
     for fam in SHAPES:
         g = np.array([r[fam] for r in table])
         for i in range(len(g) - 1):
             if not (np.isfinite(g[i]) and np.isfinite(g[i + 1])) or (g[i] > 0) == (g[i + 1] > 0):
                 continue
-            root = scipy.optimize.brentq(lambda r: _family_logdec(design, r, fam, max_frequency_hz)[0],
+            root = scipy.optimize.brentq(lambda r: _family_table(design, [r], max_frequency_hz)[0][fam],
                                          speeds[i], speeds[i + 1], xtol=xtol)
             ld, f_hz = _family_logdec(design, root, fam, max_frequency_hz)
             if not abs(ld) < ROOT_LOGDEC_TOL:

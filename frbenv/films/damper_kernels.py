@@ -16,7 +16,7 @@ import math
 
 from numba import njit
 
-from frbenv.films.short import EPS_MAX, short_bearing_force_jacobian
+from frbenv.films.short import EPS_MAX, clamp_chain_rule, short_bearing_force_jacobian
 
 __all__ = ["sfd_force", "sfd_force_jacobian"]
 
@@ -62,15 +62,7 @@ def sfd_force_jacobian(x, y, vx, vy, mu, radius, length, clearance, full, seal):
     dxy = kc * (3.0 * Y * w52 * vx + 15.0 * Y * w72 * X * rv + 3.0 * w52 * (X * vy))
     dyx = kc * (3.0 * X * w52 * vy + 15.0 * X * w72 * Y * rv + 3.0 * w52 * (Y * vx))
     dyy = kc * (3.0 * Y * w52 * vy + 15.0 * Y * w72 * Y * rv + 3.0 * w52 * (rv + Y * vy))
-    if f != 1.0:
-        ie = 1.0 / EPS_MAX
-        ux = X * ie
-        uy = Y * ie
-        pxx = f * (1.0 - ux * ux)
-        pxy = -f * ux * uy
-        pyy = f * (1.0 - uy * uy)
-        dxx, dxy = dxx * pxx + dxy * pxy, dxx * pxy + dxy * pyy
-        dyx, dyy = dyx * pxx + dyy * pxy, dyx * pxy + dyy * pyy
+    dxx, dxy, dyx, dyy = clamp_chain_rule(dxx, dxy, dyx, dyy, X, Y, f)
     return fx, fy, dxx, dxy, dyx, dyy, -k3 * mxx, -k3 * mxy, -k3 * mxy, -k3 * myy
 
 

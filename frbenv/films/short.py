@@ -89,6 +89,23 @@ def _clamped(X, Y):
 
 
 @njit(cache=True, nogil=True)
+def clamp_chain_rule(dxx, dxy, dyx, dyy, X, Y, f):
+    """A position Jacobian [[dxx, dxy], [dyx, dyy]] taken at the clamped position (X, Y) (|r| =
+    EPS_MAX, scale ``f`` = EPS_MAX/|r|, see :func:`_clamped`) through the chain rule of the radial
+    clamp, ∂r_c/∂r = f (I − r̂ r̂ᵀ); unchanged when f = 1 (no clamp)."""
+    if f != 1.0:
+        ie = 1.0 / EPS_MAX
+        ux = X * ie
+        uy = Y * ie
+        pxx = f * (1.0 - ux * ux)
+        pxy = -f * ux * uy
+        pyy = f * (1.0 - uy * uy)
+        dxx, dxy = dxx * pxx + dxy * pxy, dxx * pxy + dxy * pyy
+        dyx, dyy = dyx * pxx + dyy * pxy, dyx * pxy + dyy * pyy
+    return dxx, dxy, dyx, dyy
+
+
+@njit(cache=True, nogil=True)
 def short_bearing_force(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance):
     """Short-bearing (Ocvirk) π-film force on the journal.
 
@@ -219,16 +236,7 @@ def short_bearing_force_jacobian(x, y, vx, vy, omega_journal, omega_bearing,
     dxy = -kc * (wb * jxx + ha * mxy)
     dyx = -kc * (-wb * jyy + ha * mxy)
     dyy = -kc * (wb * jxy + ha * myy)
-    if f != 1.0:
-        # chain rule through the radial clamp: ∂r_c/∂r = f (I − r̂ r̂ᵀ)
-        ie = 1.0 / EPS_MAX
-        ux = X * ie
-        uy = Y * ie
-        pxx = f * (1.0 - ux * ux)
-        pxy = -f * ux * uy
-        pyy = f * (1.0 - uy * uy)
-        dxx, dxy = dxx * pxx + dxy * pxy, dxx * pxy + dxy * pyy
-        dyx, dyy = dyx * pxx + dyy * pxy, dyx * pxy + dyy * pyy
+    dxx, dxy, dyx, dyy = clamp_chain_rule(dxx, dxy, dyx, dyy, X, Y, f)
     kv = 2.0 * kc
     return (fx, fy, dxx, dxy, dyx, dyy,
             -kv * jxx, -kv * jxy, -kv * jxy, -kv * jyy,
