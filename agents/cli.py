@@ -89,7 +89,8 @@ def cmd_evaluate(args) -> int:
     if args.per_context and not args.json:
         raise ValueError("--per-context adds one row per context to the JSON output: use it with --json")
     rep = evaluate(args.model, args.contexts, fidelity=args.fidelity, context_seed=args.context_seed,
-                   grid=args.grid, polish=not args.no_polish, progress=not args.quiet, trust_file=args.trust_file)
+                   grid=args.grid, polish=not args.no_polish, progress=not args.quiet, trust_file=args.trust_file,
+                   regret=args.regret)
     if args.json:
         d = rep.as_dict()
         if not args.per_context:
@@ -99,7 +100,7 @@ def cmd_evaluate(args) -> int:
     r = rep.regret
     print(f"{rep.algo.upper()} {rep.env_id} (trained {rep.trained_fidelity}, evaluated {rep.fidelity}) on "
           f"{rep.n_contexts} held-out contexts")
-    print(f"regret vs dense optimum: median {r['median']:.4g} (IQR {r['q1']:.4g}-{r['q3']:.4g}), "
+    print(f"{rep.regret_fidelity} regret vs the per-context optimum: median {r['median']:.4g} (IQR {r['q1']:.4g}-{r['q3']:.4g}), "
           f"mean {r['mean']:.4g}, max {r['max']:.4g}")
     if rep.best_regret is not None:
         b = rep.best_regret
@@ -154,14 +155,20 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "evaluate", help="regret of a trained policy on held-out contexts",
         description=("One episode per held-out context (drawn by the environment from --context-seed), "
-                     "regret = per-context dense optimum (grid + L-BFGS-B polish, linear fidelity) minus the "
-                     "policy's reward, with reward statistics and a random-design baseline."))
+                     "regret = per-context optimum minus the policy's reward, with reward statistics and a "
+                     "random-design baseline. Linear regret: dense optimum (grid + L-BFGS-B polish) of the "
+                     "linear reward; nonlinear regret (default for policies trained with --fidelity nonlinear): "
+                     "the optimum of a grid of the steady nonlinear reward, evaluated in one batch."))
     p.add_argument("model", metavar="MODEL.zip", help="model.zip or best_model.zip of a `frb train` run (or its folder)")
     p.add_argument("--contexts", type=_positive_int, default=20, help="held-out contexts (default 20)")
-    p.add_argument("--fidelity", choices=("linear", "surrogate"), default="linear",
-                   help="fidelity the policy acts at (regret is always linear; default linear)")
-    p.add_argument("--grid", type=int, default=21, help="dense-optimum grid points per axis (default 21)")
-    p.add_argument("--no-polish", action="store_true", help="dense optimum without the L-BFGS-B polish")
+    p.add_argument("--fidelity", choices=("linear", "surrogate", "nonlinear"), default="linear",
+                   help="fidelity the policy acts at (default linear; nonlinear = the steady environment)")
+    p.add_argument("--regret", choices=("linear", "nonlinear"), default=None,
+                   help="objective of the regret (default: nonlinear for a policy trained with --fidelity "
+                        "nonlinear, else linear)")
+    p.add_argument("--grid", type=int, default=None,
+                   help="optimum grid points per axis (default 21 linear, 7 nonlinear)")
+    p.add_argument("--no-polish", action="store_true", help="linear dense optimum without the L-BFGS-B polish")
     p.add_argument("--context-seed", type=int, default=123_456, help="seed base of the held-out contexts")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--per-context", action="store_true", help="with --json: one row per context")

@@ -3,9 +3,12 @@
 Held-out contexts are drawn by the environment itself (``reset(seed=context_seed + i)``), with a
 seed base (default 123_456) that training never uses (training envs are seeded from ``seed``,
 evaluation envs from ``seed + 10_000``; contexts are continuous, so no context repeats).
-The regret of a design at a context is ``dense optimum − reward`` at the *linear* fidelity by
-default (the truth of a surrogate-trained policy), with the optimum from
-:func:`agents.search.dense_optimum` (21 × 21 grid plus L-BFGS-B polish by default).
+The regret of a design at a context is ``optimum − reward`` on the regret's objective: the
+*linear* one (the truth of a linear- or surrogate-trained policy), with the optimum from
+:func:`agents.search.dense_optimum` (21 × 21 grid plus L-BFGS-B polish by default), or, for a
+policy trained at the nonlinear fidelity (``regret="nonlinear"``, its default), the steady
+nonlinear reward (:mod:`frbenv.evaluation.steady`, the training's steady settings) with the
+optimum of a 7 × 7 grid evaluated in one batch (:func:`agents.search.grid_optimum`).
 
 * Design env: one action per context (one linear evaluation).
 * Tuning env: one episode of ``max_episode_steps`` moves (each one evaluation, plus the start
@@ -41,16 +44,20 @@ def contexts(env_kwargs: Mapping | None, n: int, seed: int = CONTEXT_SEED, env: 
 
 
 def optima(env_kwargs: Mapping | None, ctxs: Sequence[Mapping], *, grid: int = 21, polish: bool = True,
-           progress: bool = False) -> list:
-    """:func:`agents.search.dense_optimum` at each context (linear fidelity), as SearchResults."""
-    from .search import ContextProblem, dense_optimum
+           progress: bool = False, fidelity: str = "linear") -> list:
+    """The reference optimum at each context, as SearchResults: :func:`agents.search.dense_optimum`
+    of the linear objective, or (``fidelity="steady"``) :func:`agents.search.grid_optimum` of the
+    steady nonlinear objective."""
+    from .search import ContextProblem, dense_optimum, grid_optimum
     kw = {k: v for k, v in dict(env_kwargs or {}).items() if k not in ("surrogate", "fidelity")}
-    base = ContextProblem.from_env_kwargs(ctxs[0], kw)
+    base = ContextProblem.from_env_kwargs(ctxs[0], {**kw, "fidelity": fidelity})
     it = ctxs
     if progress:
         from tqdm.auto import tqdm
-        it = tqdm(ctxs, desc="dense optimum", unit="context")
-    return [dense_optimum(ContextProblem(base.objective, dict(c)), grid=grid, polish=polish) for c in it]
+        it = tqdm(ctxs, desc="dense optimum" if fidelity == "linear" else f"{fidelity} grid optimum", unit="context")
+    if fidelity == "linear":
+        return [dense_optimum(ContextProblem(base.objective, dict(c)), grid=grid, polish=polish) for c in it]
+    return [grid_optimum(ContextProblem(base.objective, dict(c)), grid=grid) for c in it]
 
 
 def regret_stats(regret) -> dict:
@@ -70,6 +77,7 @@ class EvaluationReport:
     trained_fidelity: str
     fidelity: str
     n_contexts: int
+    regret_fidelity: str         # "linear" or "nonlinear": the objective regret is measured on
     regret: dict                 # stats of optimum − policy reward (final design for tuning)
     reward: dict                 # mean, std, min, max of the policy's reward
     random_reward: dict          # the same for uniform random designs at the same contexts
@@ -89,36 +97,47 @@ def _stats(x) -> dict:
 
 
 def evaluate(model, n_contexts: int = 20, *, fidelity: str = "linear", context_seed: int = CONTEXT_SEED,
-             grid: int = 21, polish: bool = True, optimum_results: Sequence | None = None,
+             grid: int | None = None, polish: bool = True, optimum_results: Sequence | None = None,
              ctxs: Sequence[Mapping] | None = None, deterministic: bool = True,
-             progress: bool = False, trust_file: bool = False) -> EvaluationReport:
+             progress: bool = False, trust_file: bool = False, regret: str | None = None) -> EvaluationReport:
     """Evaluate a saved policy (path, run directory or :class:`agents.train.Agent`).
 
     A path is read with :func:`agents.train.load_agent` (nothing unpickled; ``trust_file`` as there).
+    ``fidelity``: what the policy acts on ("linear", "surrogate" or "nonlinear", the steady env);
+    ``regret``: the objective regret is measured on, "linear" or "nonlinear" (default: "nonlinear"
+    for a policy trained at the nonlinear fidelity, else "linear"); ``grid``: the optimum's grid
+    (default 21 linear, 7 nonlinear).
 
     ``optimum_results``/``ctxs`` reuse precomputed optima and contexts (a benchmark compares
     several methods on the same ones); otherwise ``n_contexts`` contexts are drawn from
-    ``context_seed`` and their optima computed with ``grid`` (and ``polish``).
+    ``context_seed`` and their optima computed with ``grid`` (and ``polish``, linear only).
     """
-    from .train import Agent, load_agent
+    from .search import ContextProblem
+    from .train import ENV_FIDELITY, Agent, load_agent
     import frbenv.envs as fe
     agent = model if isinstance(model, Agent) else load_agent(model, trust_file=trust_file)
-    if fidelity not in ("linear", "surrogate"):
-        raise ValueError(f"fidelity must be 'linear' or 'surrogate', got {fidelity!r}")
+    if fidelity not in ("linear", "surrogate", "nonlinear"):
+        raise ValueError(f"fidelity must be 'linear', 'surrogate' or 'nonlinear', got {fidelity!r}")
+    if regret is None:
+        regret = "nonlinear" if agent.config["fidelity"] == "nonlinear" else "linear"
+    if regret not in ("linear", "nonlinear"):
+        raise ValueError(f"regret must be 'linear' or 'nonlinear', got {regret!r}")
+    truth_fidelity = ENV_FIDELITY[regret]
+    if grid is None:
+        grid = 21 if regret == "linear" else 7
     base_kw = dict(agent.config.get("env_kwargs") or {})
     env_name = agent.config["env"]
     if ctxs is None:
         ctxs = contexts(base_kw, n_contexts, context_seed, env_name)
     ctxs = [dict(c) for c in ctxs]
     if optimum_results is None:
-        optimum_results = optima(base_kw, ctxs, grid=grid, polish=polish, progress=progress)
+        optimum_results = optima(base_kw, ctxs, grid=grid, polish=polish, progress=progress, fidelity=truth_fidelity)
     if len(optimum_results) != len(ctxs):
         raise ValueError("optimum_results and ctxs differ in length")
     env = fe.make_env(agent.env_id, **agent.env_kwargs(fidelity))
     truth = None
-    if fidelity != "linear":        # regret is always measured on the linear objective
-        from .search import ContextProblem
-        truth = ContextProblem.from_env_kwargs(ctxs[0], base_kw)
+    if ENV_FIDELITY[fidelity] != truth_fidelity:     # the policy acts on one objective, regret on another
+        truth = ContextProblem.from_env_kwargs(ctxs[0], {**base_kw, "fidelity": truth_fidelity})
     rng = np.random.default_rng(int(context_seed))
     rows, rewards, regrets, best_regrets, random_rewards = [], [], [], [], []
     evals, wall = 0, 0.0
@@ -152,7 +171,7 @@ def evaluate(model, n_contexts: int = 20, *, fidelity: str = "linear", context_s
     tuning = env_name == "tuning"
     return EvaluationReport(
         model=agent.path, algo=agent.config["algo"], env_id=agent.env_id, trained_fidelity=agent.config["fidelity"],
-        fidelity=fidelity, n_contexts=len(ctxs), regret=regret_stats(regrets), reward=_stats(rewards),
+        fidelity=fidelity, n_contexts=len(ctxs), regret_fidelity=regret, regret=regret_stats(regrets), reward=_stats(rewards),
         random_reward=_stats(random_rewards),
         optimum={"mean": float(np.mean([o.value for o in optimum_results])),
                  "evaluations_per_context": float(np.mean([o.n_evaluations for o in optimum_results])),

@@ -227,4 +227,24 @@ def dense_optimum(problem: ContextProblem, grid: int = 21, *, polish: bool = Tru
     return _result(f"grid{grid}+polish" if polish else f"grid{grid}", problem, X, y, t0)
 
 
+def grid_optimum(problem: ContextProblem, grid: int = 7) -> SearchResult:
+    """Per-context reference optimum over a ``grid``-per-axis full grid, evaluated in one batch
+    (:meth:`frbenv.evaluation.objective.Objective.evaluate_batch`: linear points in one compiled
+    screen, nonlinear ones on threads). The nonlinear regret's optimum: no polish, whose finite
+    differences of a settled response would cost hundreds of limit cycles per context."""
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
+        raise ValueError(f"grid must be an integer >= 2, got {grid!r}")
+    problem = problem.fork()
+    t0 = time.perf_counter()
+    b = problem.bounds
+    axes = [np.linspace(lo, hi, int(grid)) for lo, hi in b]
+    X = list(np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(b), -1).T)
+    evs = problem.objective.evaluate_batch([problem.values(x) for x in X], [problem.context] * len(X))
+    y = [float(e["reward"]) for e in evs]
+    problem.eval_wall_s += time.perf_counter() - t0
+    problem.n_evaluations += len(y)
+    problem.history.extend(y)
+    return _result(f"grid{grid}", problem, X, y, t0)
+
+
 SEARCHES: dict[str, Callable[..., SearchResult]] = {"bo": bo_search, "random": random_search, "grid": grid_search}

@@ -85,7 +85,6 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
     n_threads = default_threads() if threads is None else integer(threads, "threads", low=1)
     if not rows:
         return []
-    points = [apply_parameters(design, r) for r in rows]     # bad parameters fail here, before any work
     if frozen is None:
         frozen = prepare(design) if model is None else prepare(design, model)
     lin = LinearModel() if model is None else model
@@ -95,16 +94,18 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
     size = max(1, min(32, -(-len(rows) // (4 * n_threads)))) if n_threads > 1 else len(rows)
     parts = [(a, min(a + size, len(rows))) for a in range(0, len(rows), size)]
     positive = all(v > 0 for v in speeds) or not design.fluid_film_bearings   # else stability's own error
-    if positive and all(compiled_covers(p, lin, frozen.n_dof) for p in [design] + points):
-        def chunk(part):
-            inputs = _kernel_inputs(frozen, points[part[0]:part[1]], speeds[part[0]:part[1]], band_hz, lin)
-            return _kernel_chunk(frozen, points[part[0]:part[1]], speeds[part[0]:part[1]], band_hz, lin, inputs)
+    # the parameters change no bearing type, film model or thermal option: the design tells the path
+    if positive and compiled_covers(design, lin, frozen.n_dof):
+        def chunk(part):            # parameters applied in the threads: one thread's Python overlaps the others' kernels
+            points = [apply_parameters(design, r) for r in rows[part[0]:part[1]]]
+            inputs = _kernel_inputs(frozen, points, speeds[part[0]:part[1]], band_hz, lin)
+            return _kernel_chunk(frozen, points, speeds[part[0]:part[1]], band_hz, lin, inputs)
     else:
         from frbenv.linear.modes import stability_point
 
         def chunk(part):
-            return [stability_point(points[i], speeds[i], band_hz=band_hz, model=model, frozen=frozen)
-                    for i in range(*part)]
+            return [stability_point(apply_parameters(design, rows[i]), speeds[i], band_hz=band_hz, model=model,
+                                    frozen=frozen) for i in range(*part)]
     out = []
     with blas_limit_held():
         if n_threads == 1:

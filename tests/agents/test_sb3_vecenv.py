@@ -74,3 +74,16 @@ def test_frb_train_nonlinear_runs_on_the_steady_vector_env(tmp_path, capsys):
     cfg = json.loads((tmp_path / "config.json").read_text())
     assert cfg["objective_stats"]["computed"] >= 4          # steady points actually computed
     assert -10.0 <= s["best_mean_reward"] < 0.0              # −A/ref, or the contact penalty
+
+    # `frb evaluate` of that policy: nonlinear regret by default, against a grid optimum of the steady reward
+    assert main(["evaluate", str(tmp_path), "--contexts", "1", "--grid", "3", "--json", "--per-context",
+                 "--quiet"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["regret_fidelity"] == "nonlinear" and rep["optimum"]["evaluations_per_context"] == 9
+    row = rep["per_context"][0]
+    from agents.search import ContextProblem
+    problem = ContextProblem.from_env_kwargs(row["context"], {**cfg["env_kwargs"], "fidelity": "steady"})
+    grid = [problem([a, b]) for a in (0.78, 1.215, 1.65) for b in (0.84, 1.12, 1.40)]   # one by one, not batched
+    assert row["optimum"] == pytest.approx(max(grid), abs=1e-12)
+    assert row["regret"] == pytest.approx(row["optimum"] - row["reward"], abs=1e-12)
+    assert row["reward"] == pytest.approx(problem(list(row["design"].values())), abs=1e-12)
