@@ -1,12 +1,14 @@
-"""The baseline run-up before and after a change, side by side: fresh processes, interleaved.
+"""The baseline run-up, or the 41 x 41 linear map, before and after a change, side by side: fresh
+processes, interleaved.
 
     git worktree add /tmp/before <rev>
-    python benchmarks/bench_before_after.py /tmp/before [--repeat 3] [--label "what changed"]
+    python benchmarks/bench_before_after.py /tmp/before [--repeat 3] [--label "what changed"] [--map]
 
-Runs bench_runup's default row (baseline 10 → 220 krpm over 2 s, unbalance × 1, default solver)
+Runs bench_runup's default row (baseline 10 → 220 krpm over 2 s, unbalance × 1, default solver) —
+or with ``--map`` the baseline's 41 x 41 inner x outer ``logdec_map`` at 220 krpm on 2 threads —
 with ``PYTHONPATH`` set to the old checkout and to this one, alternately, each in a fresh process
-after a compile run (numba caches warm), and records the best integration time of each, their
-ratio and whether the step counts and the nose displacement are identical.
+after a compile run (numba caches warm), and records the best time of each, their ratio and
+whether the results are bit-identical (step counts and nose displacement; the map's arrays).
 """
 from __future__ import annotations
 
@@ -33,9 +35,26 @@ print(json.dumps({"integration_s": r.settings["integration_wall_s"], "steps": r.
 """
 
 
-def run(path: Path) -> dict:
+CHILD_MAP = r"""
+import json, time, hashlib
+import numpy as np
+import frbenv
+from frbenv.linear import logdec_map
+d = frbenv.load_design()
+gi, go = np.linspace(0.78, 1.65, 41), np.linspace(0.84, 1.40, 41)
+logdec_map(d, gi[:2], go[:2], 220_000.0, threads=2)
+t0 = time.perf_counter()
+m = logdec_map(d, gi, go, 220_000.0, threads=2)
+wall = time.perf_counter() - t0
+h = hashlib.sha256(np.ascontiguousarray(m.min_logdec).tobytes() + np.ascontiguousarray(m.power_loss_w).tobytes()
+                   + "".join(m.limiting_family.ravel().astype(str)).encode()).hexdigest()[:16]
+print(json.dumps({"integration_s": wall, "steps": 1681, "digest": h, "file": frbenv.__file__}))
+"""
+
+
+def run(path: Path, child: str = CHILD) -> dict:
     env = dict(os.environ, PYTHONPATH=str(path), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", CHILD], env=env, cwd="/tmp", capture_output=True, text=True,
+    out = subprocess.run([sys.executable, "-c", child], env=env, cwd="/tmp", capture_output=True, text=True,
                          check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -44,19 +63,29 @@ def main(argv):
     before = Path(argv[0]).resolve()
     repeat = int(argv[argv.index("--repeat") + 1]) if "--repeat" in argv else 3
     label = argv[argv.index("--label") + 1] if "--label" in argv else ""
+    child = CHILD_MAP if "--map" in argv else CHILD
     for p in (before, ROOT):              # compile runs (fill each checkout's numba cache)
-        got = run(p)
+        got = run(p, child)
         assert Path(got["file"]).resolve().is_relative_to(p), (got["file"], p)
     res = {"before": [], "after": []}
     for _ in range(repeat):
-        res["before"].append(run(before))
-        res["after"].append(run(ROOT))
+        res["before"].append(run(before, child))
+        res["after"].append(run(ROOT, child))
     tb = [r["integration_s"] for r in res["before"]]
     ta = [r["integration_s"] for r in res["after"]]
     same_steps = len({r["steps"] for r in res["before"] + res["after"]}) == 1
     same_x = len({r["digest"] for r in res["before"] + res["after"]}) == 1
     rev = subprocess.run(["git", "-C", str(before), "rev-parse", "--short", "HEAD"], capture_output=True,
                          text=True).stdout.strip() or str(before)
+    if "--map" in argv:
+        lines = [f"Baseline 41 x 41 linear map (inner x outer, 220 krpm, 2 threads, in-process), before (git {rev}) "
+                 f"and after{': ' + label if label else ''}; fresh processes, interleaved, wall time:", "",
+                 "| | map wall s |", "|---|---|",
+                 f"| before | {', '.join(f'{t:.2f}' for t in tb)} |", f"| after | {', '.join(f'{t:.2f}' for t in ta)} |",
+                 "", f"After / before (best): **{min(ta) / min(tb):.3f}** ({min(tb) / min(ta):.2f}x faster); "
+                 f"bit-identical map (min log dec, power, limiting family): {same_x}."]
+        record("Baseline 41x41 linear map before/after", lines)
+        return
     lines = [f"Baseline 10 → 220 krpm, 2 s, unbalance × 1 (bench_runup's default row), before (git {rev}) and "
              f"after{': ' + label if label else ''}; fresh processes, interleaved, integration wall time:", "",
              "| | integration s | steps |", "|---|---|---|",

@@ -1,6 +1,6 @@
 """Vector environments: designs per second, N-env vector env vs N single envs stepped in a loop.
 
-Side by side in one process, for N = 1, 8, 32: ``gym.make_vec("frbenv/ClearanceDesign-v0",
+Side by side in one process, for N = 1, 8, 32, 128: ``gym.make_vec("frbenv/ClearanceDesign-v0",
 num_envs=N, vectorization_mode="vector_entry_point", fidelity="linear")`` (one
 Objective.evaluate_batch per step) against N ``gym.make`` environments stepped one after the other.
 Every step is a new random design (each one computed, no cache hits); both reset every environment
@@ -25,6 +25,9 @@ from _common import git_rev, record  # noqa: E402
 from frbenv.linear.batch import default_threads  # noqa: E402
 
 ENV_ID = "frbenv/ClearanceDesign-v0"
+#: a three-speed steady sweep: on the baseline's 7 x 7 grid Spearman 0.98 with the default six-speed
+#: one's top-speed whirl, 75 % of the cells within 5 %, the same optimum (docs/rl.md), at half the cost
+SHORT_SWEEP = (0.55, 0.85, 1.0)
 
 
 def vector_rate(n: int, seconds: float, seed: int = 0, fidelity: str = "linear", **kw) -> float:
@@ -66,23 +69,25 @@ def main() -> None:
     args = ap.parse_args()
     vector_rate(1, 0.2)                       # warm-up: kernels, imports
     lines = ["| N | vector env (designs/s) | N single envs in a loop (designs/s) | ratio |", "|---|---|---|---|"]
-    for n in (1, 8, 32):
+    for n in (1, 8, 32, 128):
         v = vector_rate(n, args.seconds)
         s = loop_rate(n, args.seconds)
         lines.append(f"| {n} | {v:.0f} | {s:.0f} | {v / s:.2f} |")
         print(lines[-1], flush=True)
     lines += ["", "| N | steady fidelity, vector env (designs/s) | N single envs in a loop (designs/s) | ratio |",
               "|---|---|---|---|"]
-    for n in (2, 4):
-        v = vector_rate(n, 4 * args.seconds, fidelity="steady")
-        s = loop_rate(n, 4 * args.seconds, fidelity="steady")
-        lines.append(f"| {n} | {v:.2f} | {s:.2f} | {v / s:.2f} |")
+    for n, sweep in ((2, None), (4, None), (4, SHORT_SWEEP)):
+        kw = {} if sweep is None else {"steady": {"fractions": list(sweep)}}
+        v = vector_rate(n, 4 * args.seconds, fidelity="steady", **kw)
+        s = loop_rate(n, 4 * args.seconds, fidelity="steady", **kw)
+        what = f"{n}" if sweep is None else f"{n}, sweep {', '.join(f'{f:g}' for f in sweep)}"
+        lines.append(f"| {what} | {v:.2f} | {s:.2f} | {v / s:.2f} |")
         print(lines[-1], flush=True)
     lines += ["", f"git {git_rev()}; baseline design, one BLAS thread per analysis, one process; the vector env "
               "evaluates a step's N designs in one Objective.evaluate_batch: linear points on threads "
               "(frbenv.linear.batch), steady points one design per thread (frbenv.evaluation.batch.nonlinear_points); "
               f"threads: {default_threads()} (NUMBA_NUM_THREADS or the cores). Steady: the default sweep "
-              "(6 speeds to the top), every step a new random design and context."]
+              "(6 speeds to the top) or the three-speed sweep, every step a new random design and context."]
     if args.no_record:
         print("\n".join(lines))
     else:

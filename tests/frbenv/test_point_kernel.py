@@ -113,3 +113,14 @@ def test_what_the_kernel_does_not_cover_goes_the_python_way():
 def test_speed_zero_keeps_the_python_error():
     with pytest.raises(ValueError, match="speed_rpm must be > 0"):
         screen_batch(BASE, [{"inner": 1.0}], 0.0)
+
+
+def test_a_rotor_on_linear_bearings_only():
+    """No ring at all (the ROSS comparison rotor): the kernel's assembly is the frozen rotor's."""
+    ross = frbenv.load_design(Path(__file__).parent / "data" / "ross_linear_rotor.toml")
+    frozen = prepare(ross)
+    assert pk.compiled_covers(ross, LinearModel(), frozen.n_dof)
+    speeds = [0.0, 3000.0, 9000.0]
+    got = screen_batch(ross, [{}] * 3, speeds, threads=2)
+    assert got == [stability_point(ross, s, frozen=frozen) for s in speeds]
+    assert got[2].limiting_family and np.isfinite(got[2].min_logdec)
