@@ -30,7 +30,7 @@ import frbenv  # noqa: E402
 from _common import record  # noqa: E402
 from frbenv.linear import evaluate_point, logdec_map  # noqa: E402
 from frbenv.linear.batch import screen_batch  # noqa: E402
-from frbenv.linear.modes import stability_point  # noqa: E402
+from frbenv.linear.points import stability_point  # noqa: E402
 from frbenv.linear.system import prepare  # noqa: E402
 from frbenv.model.parameters import apply_parameters  # noqa: E402
 

@@ -13,7 +13,8 @@ with A the p-p orbit width at the station at the top speed (``over="top"``) or t
 sweep speeds (``over="range"``), amplitude_ref_m as the nonlinear fidelity's (default 2 (c_i + c_o)
 of the first FRB at nominal clearances). A film contact anywhere on the sweep, or a numerical stop
 of the sweep, is infeasible: ``value`` None, the reward ``contact_penalty`` and ``terminated``.
-Cost: 1–3 s per design on one core (about 0.3 s per sweep speed).
+Cost: about 1 s per design on one core (2026-12-17, a slow day): the Hopf scan on the compiled
+linear screen ≈ 0.25 s, then ≈ 0.15 s per sweep speed (docs/rl.md: shorter sweeps).
 """
 from __future__ import annotations
 

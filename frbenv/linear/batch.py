@@ -101,7 +101,7 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
             inputs = _kernel_inputs(frozen, points, speeds[part[0]:part[1]], band_hz, lin)
             return _kernel_chunk(frozen, points, speeds[part[0]:part[1]], band_hz, lin, inputs)
     else:
-        from frbenv.linear.modes import stability_point
+        from frbenv.linear.points import stability_point
 
         def chunk(part):
             return [stability_point(apply_parameters(design, rows[i]), speeds[i], band_hz=band_hz, model=model,
@@ -156,7 +156,8 @@ def _kernel_chunk(frozen, points, speeds, band_hz, model, inputs) -> list:
     """The points through the compiled kernel (GIL released), then the one metrics definition;
     a point the kernel refuses goes the Python way, which raises its error."""
     from frbenv.films.short_ring import _N_OUT
-    from frbenv.linear.modes import SHAPES, logdec, metrics_of_modes, stability_point
+    from frbenv.linear.modes import SHAPES, logdec
+    from frbenv.linear.points import metrics_of_modes, stability_point
     from frbenv.linear.point_kernel import points_kernel
     from frbenv.model.units import RAD_S_TO_HZ
     n = len(points)

@@ -13,7 +13,7 @@ from frbenv.films.short_ring import _N_OUT
 from frbenv.linear import BENDING_RESIDUAL, RING_ENERGY_SHARE, SHAPES, evaluate_point
 from frbenv.linear import point_kernel as pk
 from frbenv.linear.batch import _kernel_inputs, screen_batch
-from frbenv.linear.modes import stability_point
+from frbenv.linear.points import stability_point
 from frbenv.linear.system import LinearModel, prepare
 from frbenv.model.parameters import apply_parameters
 from frbenv.model.variants import with_bearing_options
