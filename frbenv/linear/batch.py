@@ -14,6 +14,7 @@ this process may use. Speed side by side: benchmarks/bench_linear_batch.py.
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from typing import Mapping, Sequence
 
@@ -22,6 +23,8 @@ import numpy as np
 from frbenv.model.design import Design
 
 __all__ = ["default_threads", "screen_batch"]
+
+_POOL_PREFIX = "frb-linear-"
 
 
 def default_threads() -> int:
@@ -89,6 +92,8 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
         frozen = prepare(design) if model is None else prepare(design, model)
     lin = LinearModel() if model is None else model
     n_threads = min(n_threads, len(rows))
+    if threading.current_thread().name.startswith(_POOL_PREFIX):
+        n_threads = 1                    # called from a batch's own thread: no pool waits on itself
     # chunks of a quarter of a thread's share (at most 32 points): a thread's Python (inputs, metrics)
     # overlaps the others' compiled work and no thread waits long for the last chunk
     size = max(1, min(32, -(-len(rows) // (4 * n_threads)))) if n_threads > 1 else len(rows)
@@ -114,12 +119,26 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
                 if progress is not None:
                     progress(part[1] - part[0])
         else:
-            with ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="frb-linear") as ex:
-                for part, res in zip(parts, ex.map(chunk, parts)):
-                    out.append(res)
-                    if progress is not None:
-                        progress(part[1] - part[0])
+            for part, res in zip(parts, _pool(n_threads).map(chunk, parts)):
+                out.append(res)
+                if progress is not None:
+                    progress(part[1] - part[0])
     return [p for part in out for p in part]
+
+
+_POOLS: dict = {}
+_POOLS_LOCK = threading.Lock()
+
+
+def _pool(n_threads: int) -> ThreadPoolExecutor:
+    """The process's pool of ``n_threads`` threads for batches (starting threads costs milliseconds
+    a batch; the pool lives as long as the process, its threads idle between batches)."""
+    with _POOLS_LOCK:
+        pool = _POOLS.get(n_threads)
+        if pool is None:
+            pool = _POOLS[n_threads] = ThreadPoolExecutor(max_workers=n_threads,
+                                                          thread_name_prefix=f"{_POOL_PREFIX}{n_threads}")
+        return pool
 
 
 def _kernel_inputs(frozen, points, speeds, band_hz, model) -> dict:
