@@ -130,6 +130,17 @@ _POOLS: dict = {}
 _POOLS_LOCK = threading.Lock()
 
 
+def _after_fork_in_child() -> None:
+    """A forked child has none of the pools' threads (and maybe a held lock): it makes its own."""
+    global _POOLS_LOCK
+    _POOLS.clear()
+    _POOLS_LOCK = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
+
+
 def _pool(n_threads: int) -> ThreadPoolExecutor:
     """The process's pool of ``n_threads`` threads for batches (starting threads costs milliseconds
     a batch; the pool lives as long as the process, its threads idle between batches)."""

@@ -97,3 +97,24 @@ def test_one_speed_per_point():
     assert screen_batch(DESIGN, X, speeds, names=("inner", "outer"), threads=2) == ref
     with pytest.raises(FrbError, match="one per point"):
         screen_batch(DESIGN, X, speeds[:3], names=("inner", "outer"))
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs fork")
+def test_a_forked_child_makes_its_own_thread_pool():
+    """The batch's persistent pool does not outlive a fork (its threads would not exist in the child)."""
+    import os
+    rows = [{"inner": 1.0}, {"inner": 1.2}, {"inner": 1.4}]
+    ref = screen_batch(DESIGN, rows, 200_000.0, threads=2)          # the parent's pool exists now
+    pid = os.fork()
+    if pid == 0:                                                    # pragma: no cover (the child)
+        os._exit(0 if screen_batch(DESIGN, rows, 200_000.0, threads=2) == ref else 3)
+    import signal
+    import time
+    deadline = time.monotonic() + 120.0
+    while (done := os.waitpid(pid, os.WNOHANG))[0] == 0:           # a hung child fails, never hangs the run
+        if time.monotonic() > deadline:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            pytest.fail("the forked child's batch hung (a pool without threads)")
+        time.sleep(0.05)
+    assert os.waitstatus_to_exitcode(done[1]) == 0
