@@ -161,14 +161,17 @@ def register(subparsers) -> None:
                      "the optimum of a grid of the steady nonlinear reward, evaluated in one batch."))
     p.add_argument("model", metavar="MODEL.zip", help="model.zip or best_model.zip of a `frb train` run (or its folder)")
     p.add_argument("--contexts", type=_positive_int, default=20, help="held-out contexts (default 20)")
-    p.add_argument("--fidelity", choices=("linear", "surrogate", "nonlinear"), default="linear",
-                   help="fidelity the policy acts at (default linear; nonlinear = the steady environment)")
+    p.add_argument("--fidelity", choices=("linear", "surrogate", "nonlinear"), default=None,
+                   help="fidelity the policy acts at (default: nonlinear, the steady environment, for a policy "
+                        "trained there, else linear)")
     p.add_argument("--regret", choices=("linear", "nonlinear"), default=None,
                    help="objective of the regret (default: nonlinear for a policy trained with --fidelity "
                         "nonlinear, else linear)")
     p.add_argument("--grid", type=int, default=None,
-                   help="optimum grid points per axis (default 21 linear, 7 nonlinear)")
-    p.add_argument("--no-polish", action="store_true", help="linear dense optimum without the L-BFGS-B polish")
+                   help="optimum grid points per axis (default 21 linear; nonlinear about 50 points in all: "
+                        "7 per axis in 2-D, 4 in 3-D, 3 in 4-D)")
+    p.add_argument("--no-polish", action="store_true",
+                   help="linear dense optimum without the L-BFGS-B polish (the nonlinear optimum is a grid)")
     p.add_argument("--context-seed", type=int, default=123_456, help="seed base of the held-out contexts")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--per-context", action="store_true", help="with --json: one row per context")

@@ -49,6 +49,8 @@ def optima(env_kwargs: Mapping | None, ctxs: Sequence[Mapping], *, grid: int = 2
     of the linear objective, or (``fidelity="steady"``) :func:`agents.search.grid_optimum` of the
     steady nonlinear objective."""
     from .search import ContextProblem, dense_optimum, grid_optimum
+    if fidelity not in ("linear", "steady"):
+        raise ValueError(f"optima: fidelity must be 'linear' or 'steady', got {fidelity!r}")
     kw = {k: v for k, v in dict(env_kwargs or {}).items() if k not in ("surrogate", "fidelity")}
     base = ContextProblem.from_env_kwargs(ctxs[0], {**kw, "fidelity": fidelity})
     it = ctxs
@@ -96,17 +98,18 @@ def _stats(x) -> dict:
     return {"mean": float(x.mean()), "std": float(x.std()), "min": float(x.min()), "max": float(x.max())}
 
 
-def evaluate(model, n_contexts: int = 20, *, fidelity: str = "linear", context_seed: int = CONTEXT_SEED,
+def evaluate(model, n_contexts: int = 20, *, fidelity: str | None = None, context_seed: int = CONTEXT_SEED,
              grid: int | None = None, polish: bool = True, optimum_results: Sequence | None = None,
              ctxs: Sequence[Mapping] | None = None, deterministic: bool = True,
              progress: bool = False, trust_file: bool = False, regret: str | None = None) -> EvaluationReport:
     """Evaluate a saved policy (path, run directory or :class:`agents.train.Agent`).
 
     A path is read with :func:`agents.train.load_agent` (nothing unpickled; ``trust_file`` as there).
-    ``fidelity``: what the policy acts on ("linear", "surrogate" or "nonlinear", the steady env);
-    ``regret``: the objective regret is measured on, "linear" or "nonlinear" (default: "nonlinear"
-    for a policy trained at the nonlinear fidelity, else "linear"); ``grid``: the optimum's grid
-    (default 21 linear, 7 nonlinear).
+    ``fidelity``: what the policy acts on ("linear", "surrogate" or "nonlinear", the steady env;
+    default: "nonlinear" for a policy trained there, else "linear"); ``regret``: the objective regret
+    is measured on, "linear" or "nonlinear" (default: "nonlinear" for a policy trained at the
+    nonlinear fidelity, else "linear"); ``grid``: the optimum's grid points per axis (default 21
+    linear; nonlinear about 50 points in all: 7 per axis in 2-D, 4 in 3-D, 3 in 4-D).
 
     ``optimum_results``/``ctxs`` reuse precomputed optima and contexts (a benchmark compares
     several methods on the same ones); otherwise ``n_contexts`` contexts are drawn from
@@ -116,16 +119,21 @@ def evaluate(model, n_contexts: int = 20, *, fidelity: str = "linear", context_s
     from .train import ENV_FIDELITY, Agent, load_agent
     import frbenv.envs as fe
     agent = model if isinstance(model, Agent) else load_agent(model, trust_file=trust_file)
+    trained_nonlinear = agent.config["fidelity"] == "nonlinear"
+    if fidelity is None:
+        fidelity = "nonlinear" if trained_nonlinear else "linear"
     if fidelity not in ("linear", "surrogate", "nonlinear"):
         raise ValueError(f"fidelity must be 'linear', 'surrogate' or 'nonlinear', got {fidelity!r}")
     if regret is None:
-        regret = "nonlinear" if agent.config["fidelity"] == "nonlinear" else "linear"
+        regret = "nonlinear" if trained_nonlinear else "linear"
     if regret not in ("linear", "nonlinear"):
         raise ValueError(f"regret must be 'linear' or 'nonlinear', got {regret!r}")
     truth_fidelity = ENV_FIDELITY[regret]
-    if grid is None:
-        grid = 21 if regret == "linear" else 7
     base_kw = dict(agent.config.get("env_kwargs") or {})
+    if grid is None:
+        from frbenv.evaluation.objective import design_space
+        dim = design_space(base_kw.get("design_space")).dim
+        grid = 21 if regret == "linear" else max(3, round(49 ** (1.0 / dim)))
     env_name = agent.config["env"]
     if ctxs is None:
         ctxs = contexts(base_kw, n_contexts, context_seed, env_name)

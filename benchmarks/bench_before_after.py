@@ -46,7 +46,8 @@ logdec_map(d, gi[:2], go[:2], 220_000.0, threads=2)
 t0 = time.perf_counter()
 m = logdec_map(d, gi, go, 220_000.0, threads=2)
 wall = time.perf_counter() - t0
-h = hashlib.sha256(np.ascontiguousarray(m.min_logdec).tobytes() + np.ascontiguousarray(m.power_loss_w).tobytes()
+parts = [m.min_logdec, m.power_loss_w, m.limiting_frequency_hz] + [m.family_min_logdec[k] for k in sorted(m.family_min_logdec)]
+h = hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in parts)
                    + "".join(m.limiting_family.ravel().astype(str)).encode()).hexdigest()[:16]
 print(json.dumps({"integration_s": wall, "steps": 1681, "digest": h, "file": frbenv.__file__}))
 """
@@ -83,7 +84,7 @@ def main(argv):
                  "| | map wall s |", "|---|---|",
                  f"| before | {', '.join(f'{t:.2f}' for t in tb)} |", f"| after | {', '.join(f'{t:.2f}' for t in ta)} |",
                  "", f"After / before (best): **{min(ta) / min(tb):.3f}** ({min(tb) / min(ta):.2f}x faster); "
-                 f"bit-identical map (min log dec, power, limiting family): {same_x}."]
+                 f"bit-identical map (min log dec per family and overall, limiting family and frequency, power): {same_x}."]
         record("Baseline 41x41 linear map before/after", lines)
         return
     lines = [f"Baseline 10 → 220 krpm, 2 s, unbalance × 1 (bench_runup's default row), before (git {rev}) and "

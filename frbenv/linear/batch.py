@@ -77,7 +77,7 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
     from frbenv.linear.system import LinearModel, prepare
     from frbenv.model.checks import integer
     from frbenv.model.errors import InputError
-    from frbenv.model.parameters import apply_parameters
+    from frbenv.model.parameters import apply_parameters, check_values
     rows = _rows(values, names)
     if np.ndim(speed_rpm) == 0:
         speeds = [_check_speed(speed_rpm)] * len(rows)
@@ -88,6 +88,8 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
     n_threads = default_threads() if threads is None else integer(threads, "threads", low=1)
     if not rows:
         return []
+    for r in rows:                     # bad parameters fail here, before any work (applied in the threads)
+        check_values(r)
     if frozen is None:
         frozen = prepare(design) if model is None else prepare(design, model)
     lin = LinearModel() if model is None else model
@@ -96,7 +98,9 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
         n_threads = 1                    # called from a batch's own thread: no pool waits on itself
     # chunks of a quarter of a thread's share (at most 32 points): a thread's Python (inputs, metrics)
     # overlaps the others' compiled work and no thread waits long for the last chunk
-    size = max(1, min(32, -(-len(rows) // (4 * n_threads)))) if n_threads > 1 else len(rows)
+    size = max(1, min(32, -(-len(rows) // (4 * n_threads))))
+    if n_threads == 1 and progress is None:
+        size = len(rows)
     parts = [(a, min(a + size, len(rows))) for a in range(0, len(rows), size)]
     positive = all(v > 0 for v in speeds) or not design.fluid_film_bearings   # else stability's own error
     # the parameters change no bearing type, film model or thermal option: the design tells the path

@@ -558,7 +558,11 @@ def logdec_map(design: Design, inner: ArrayLike | None = None, outer: ArrayLike 
     desc = f"log-dec map {len(x)}x{len(y)}"
     init = warm_up if (workers or dask) else None
     if store is None and not (workers or dask):     # in this process: the whole grid as one batch on threads
-        rows = _map_in_process(design, x_name, y_name, x, ys, speed, band_hz, model, threads, progress, desc)
+        try:
+            rows = _map_in_process(design, x_name, y_name, x, ys, speed, band_hz, model, threads, progress, desc)
+        except Exception as exc:       # row by row again, for run_tasks' TaskError naming the failing row
+            run_tasks(_map_row, tasks, progress=False, desc=desc)
+            raise exc
     elif store is None:
         rows = run_tasks(_map_row, tasks, workers=workers, dask=dask, progress=progress, desc=desc, initializer=init)
     else:

@@ -16,6 +16,13 @@ signs, independent of the vector's complex scale. Where that vector is not clean
 above ``_RESIDUAL_MAX`` or an eigenvalue closer than ``_GAP_MIN`` relative to another), the point is
 solved again with ``dgeev``'s own eigenvectors (``vectors="all"``, the Python path's exact vectors).
 
+"Bit for bit" rests on two things the tests check on the installed wheels (they would catch a
+change): NumPy's and SciPy's OpenBLAS builds rounding ``dgeev`` alike, and the labels' thresholds
+(ring energy share 0.5, rigid-line residual 0.35, the phase sign) not being met within rounding by
+any mode, where two accurate vectors could fall on either side. The kernel is cached with numba's
+``cache=True``, which watches this file only: after editing the ring kernel it calls
+(:mod:`frbenv.films.short_ring`), delete ``frbenv/linear/__pycache__/*.nb*``.
+
 Covered: floating ring bearings with short films, fixed film temperature rises, ring speed from the
 torque balance or fixed, plus linear bearings in the rotor; systems of up to 37 DOFs (first-order
 size ≤ ``_STATE_MAX``, the baseline's reduced model has 36). Up to that size ``dhseqr`` runs the
@@ -345,7 +352,7 @@ def _modes(M, C, K, band_lo, band_hi, all_vectors, T, Q, n1, n2, n_rings, lam_re
             for j in range(m):
                 if j != i:
                     gap = min(gap, abs(complex(wr[j], wi[j]) - lam))
-            if gap < _GAP_MIN * abs(lam) or _pencil_vector(lam, M, C, K, u) > _RESIDUAL_MAX:
+            if gap < _GAP_MIN * abs(lam) or not (_pencil_vector(lam, M, C, K, u) <= _RESIDUAL_MAX):   # NaN too
                 return -2
         shape[k] = _label(u, M, T, Q, n1, n2, n_rings)
     return nk

@@ -71,14 +71,23 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
 )}
 
 
-def apply_parameters(design: Design, values: Mapping[str, float]) -> Design:
-    """The design with each named parameter set (see the module table); values must be finite."""
+def check_values(values: Mapping[str, float]) -> dict[str, float]:
+    """``values`` checked without a design: known names, finite numbers, multipliers > 0 (the
+    checks of :func:`apply_parameters`, which a batch runs on every point before any work)."""
+    out = {}
     for name, value in values.items():
         if name not in PARAMETERS:
             raise ValueError(f"unknown design parameter {name!r} (known: {', '.join(PARAMETERS)})")
         value = real(value, f"design parameter {name!r}")
         if PARAMETERS[name].unit == "-" and value <= 0:
             raise ValueError(f"design parameter {name!r} must be > 0, got {value!r}")
+        out[name] = value
+    return out
+
+
+def apply_parameters(design: Design, values: Mapping[str, float]) -> Design:
+    """The design with each named parameter set (see the module table); values must be finite."""
+    for name, value in check_values(values).items():
         design = PARAMETERS[name].apply(design, value)
     if "ring_radius_ratio" in values:
         for b in design.floating_ring_bearings:

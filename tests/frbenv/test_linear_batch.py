@@ -118,3 +118,23 @@ def test_a_forked_child_makes_its_own_thread_pool():
             pytest.fail("the forked child's batch hung (a pool without threads)")
         time.sleep(0.05)
     assert os.waitstatus_to_exitcode(done[1]) == 0
+
+
+def test_progress_per_chunk_and_bad_parameters_before_any_work():
+    rows = [{"inner": float(a), "outer": float(b)} for a, b in X]
+    for threads in (1, 2):
+        calls = []
+        screen_batch(DESIGN, rows, 200_000.0, threads=threads, progress=calls.append)
+        assert sum(calls) == len(rows) and len(calls) > 1, (threads, calls)
+    calls = []
+    with pytest.raises(ValueError, match="unknown design parameter 'bogus'"):
+        screen_batch(DESIGN, rows + [{"bogus": 1.0}], 200_000.0, threads=2, progress=calls.append)
+    assert calls == []                                            # nothing computed before the error
+
+
+def test_a_failing_map_point_names_its_row():
+    """In-process maps run as one batch; a failure still raises run_tasks' TaskError with the row."""
+    from frbenv.infra.parallel import TaskError
+    from frbenv.linear.system import LinearModel
+    with pytest.raises(TaskError, match=r"task 1 \(of 2\).*ConvergenceError"):
+        logdec_map(DESIGN, np.array([0.8, 1.6]), np.array([0.9, 1.3]), 220_000.0, model=LinearModel(load_scale=2000.0))
