@@ -99,13 +99,13 @@ def check_speed(speed_rpm: float | None, design: Design, *, force: bool, option:
 
 #: Kernel modules (numba, cache=True) each kind of work compiles on first use.
 KERNELS = {
-    "linear": ("frbenv.films.short", "frbenv.films.short_ring"),
+    "linear": ("frbenv.films.short", "frbenv.films.short_ring", "frbenv.linear.point_kernel"),
     "runup": ("frbenv.films.short", "frbenv.films.short_ring", "frbenv.nonlinear.film_kernels",
               "frbenv.nonlinear.rhs_kernels", "frbenv.nonlinear.stepper_kernels"),
     "fdm": ("frbenv.films.fdm_kernels", "frbenv.films.fdm_solve_kernels", "frbenv.films.fdm_integral_kernels"),
 }
 #: Measured first-use compile time of each kind on this project's machines (2 cores), s.
-COMPILE_S = {"linear": 5, "runup": 25, "fdm": 40}
+COMPILE_S = {"linear": 35, "runup": 25, "fdm": 40}
 
 
 def kernels_compiled(kind: str) -> bool:

@@ -151,7 +151,7 @@ def cmd_warmup(args) -> int:
     from frbenv.model.design import load_design
     from frbenv.runup import simulate
     design = load_design()
-    stages = [("linear", "linear screen: films and ring equilibria", warm_up),
+    stages = [("linear", "linear screen: films, ring equilibria and the compiled point", warm_up),
               ("runup", "run-up: film forces, right-hand side, IMEX stepper",
                lambda: simulate(design, 60_000, 60_000, 0.002, unbalance_scale=0.0))]
     if args.fdm:
@@ -287,8 +287,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("warmup", help="compile the numerical kernels ahead of the first map or run-up",
                        description="Compile (numba, cached on disk) the kernels of the linear screen and the run-up "
-                                   "once after an install, so the first real command starts at once. About 30 s on "
-                                   "2 cores; later runs load them from the cache in about a second.")
+                                   "once after an install, so the first real command starts at once. About 1 min on "
+                                   "2 cores; later runs load them from the cache in a few seconds.")
     p.add_argument("--fdm", action="store_true", help="also the finite-difference film kernels (about 40 s more)")
     p.set_defaults(func=cmd_warmup)
 

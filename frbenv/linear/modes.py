@@ -504,10 +504,13 @@ def _map_row_records(task) -> list[dict]:
 
 
 def warm_up() -> None:
-    """Compile (or load from cache) the numba film kernels once in this process."""
+    """Compile (or load from cache) the numba kernels of the linear screen once in this process:
+    the film kernels and the compiled point (frbenv.linear.point_kernel)."""
+    from frbenv.linear.points import evaluate_point
     from frbenv.model.design import load_design
     d = load_design()
     stability(d, 0.5 * d.max_speed_rpm)
+    evaluate_point(d, {}, 0.5 * d.max_speed_rpm)
 
 
 def logdec_map(design: Design, inner: ArrayLike | None = None, outer: ArrayLike | None = None,
