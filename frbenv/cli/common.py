@@ -108,6 +108,21 @@ KERNELS = {
 COMPILE_S = {"linear": 35, "runup": 25, "fdm": 40}
 
 
+def _cache_dir(name: str, src: Path) -> Path:
+    """Where numba caches the kernels of module ``name``: asked of one of its cached kernels (so
+    ``NUMBA_CACHE_DIR`` counts), else the module's ``__pycache__``."""
+    import importlib
+    import sys
+    module = sys.modules.get(name) or importlib.import_module(name)
+    for value in vars(module).values():
+        if getattr(getattr(value, "py_func", None), "__module__", None) != name:
+            continue                   # a kernel imported from another module caches there
+        path = getattr(getattr(value, "_cache", None), "_cache_path", None)
+        if isinstance(path, str):
+            return Path(path)
+    return src.parent / "__pycache__"
+
+
 def kernels_compiled(kind: str) -> bool:
     """True when every kernel module of ``kind`` has a numba cache index newer than its source."""
     import importlib.util
@@ -116,7 +131,7 @@ def kernels_compiled(kind: str) -> bool:
         if spec is None or spec.origin is None:
             return False
         src = Path(spec.origin)
-        index = list((src.parent / "__pycache__").glob(f"{src.stem}.*.nbi"))
+        index = list(_cache_dir(name, src).glob(f"{src.stem}.*.nbi"))
         if not index or max(p.stat().st_mtime for p in index) < src.stat().st_mtime:
             return False
     return True

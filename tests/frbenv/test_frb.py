@@ -329,3 +329,17 @@ def test_film_models_load_nothing_of_each_other(module, forbidden):
     code = f"import sys, {module}; print(sorted(m for m in sys.modules if m.startswith({forbidden!r})))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == "[]"
+
+
+def test_compile_check_follows_numba_cache_dir(tmp_path):
+    """With NUMBA_CACHE_DIR set, the kernels are looked for there (an empty one: not compiled)."""
+    import os
+    import subprocess
+    import sys
+    code = ("from pathlib import Path; from frbenv.cli.common import _cache_dir, kernels_compiled; "
+            "import frbenv.linear.point_kernel as m; "
+            "print(kernels_compiled('linear'), Path(_cache_dir(m.__name__, Path(m.__file__))).is_relative_to(Path(%r)))"
+            % str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path)),
+                         capture_output=True, text=True, check=True, timeout=120)
+    assert out.stdout.split() == ["False", "True"]
