@@ -161,6 +161,7 @@ def _kernel_inputs(frozen, points, speeds, band_hz, model) -> dict:
     inputs as :func:`frbenv.films.state.ring_inputs` gives them to the ring equilibrium, the bands, the
     frozen shaft matrices and the labels' geometry."""
     from frbenv.films.state import fixed_ring_speed_ratio, ring_inputs
+    from frbenv.linear.modes import label_geometry
     from frbenv.linear.point_kernel import N_IN
     from frbenv.model.units import GRAVITY_M_S2, RPM_TO_RAD_S
     n_r = len(frozen.design.fluid_film_bearings)
@@ -175,11 +176,7 @@ def _kernel_inputs(frozen, points, speeds, band_hz, model) -> dict:
     omega = np.array([s * RPM_TO_RAD_S for s in speeds])
     band = np.array([band_hz if band_hz is not None else (1.0, max(s / 60.0, 1.0)) for s in speeds], dtype=float)
     lam = fixed_ring_speed_ratio(model.ring_speed_ratio)
-    node_z = frozen.rotor.node_z_m
-    Z = np.column_stack([np.ones_like(node_z), node_z - node_z.mean()])
-    Q, _ = np.linalg.qr(Z)
-    bearing_nodes = sorted(b.node for b in frozen.design.bearings)
-    n1, n2 = (bearing_nodes[0], bearing_nodes[-1]) if len(bearing_nodes) >= 2 else (0, len(node_z) - 1)
+    Q, n1, n2 = label_geometry(frozen.design, frozen.rotor.node_z_m)
     jrows = np.array([frozen.journal_rows[b.node] for b in frozen.design.fluid_film_bearings], dtype=np.int64)
     return {"film_in": film_in, "omega": omega, "band": band, "pt": 1.0 if model.pressure_torque else 0.0,
             "lam_fixed": 0.0 if lam is None else lam, "jrows": jrows, "Q": np.ascontiguousarray(Q),

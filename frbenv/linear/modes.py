@@ -210,6 +210,16 @@ def _whirl_component(vectors: np.ndarray, whirl: np.ndarray, rows_x: np.ndarray)
     return (x + 1j * sign[None, :] * y) / 2.0
 
 
+def label_geometry(design: Design, node_z_m: np.ndarray) -> tuple[np.ndarray, int, int]:
+    """What the mode labels need of the rotor: Q, an orthonormal basis of span{1, z} over the nodes
+    (the rigid-line fit a + b z of the shaft amplitudes), and the outermost bearing nodes n1, n2."""
+    Z = np.column_stack([np.ones_like(node_z_m), node_z_m - node_z_m.mean()])
+    Q, _ = np.linalg.qr(Z)
+    bearing_nodes = sorted(b.node for b in design.bearings)
+    n1, n2 = (bearing_nodes[0], bearing_nodes[-1]) if len(bearing_nodes) >= 2 else (0, len(node_z_m) - 1)
+    return Q, n1, n2
+
+
 def label_modes(vectors: np.ndarray, whirl: np.ndarray, design: Design, node_z_m: np.ndarray,
                 system_vectors: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mode family of each mode: ring, bending, cylindrical or conical (and the ring's bearing).
@@ -228,12 +238,8 @@ def label_modes(vectors: np.ndarray, whirl: np.ndarray, design: Design, node_z_m
     n_sys = M.shape[0] - 2 * len(frbs)
     rows_x = np.arange(0, n_shaft, DOF_PER_NODE)
     amp = _whirl_component(vectors, whirl, rows_x)      # (n_nodes, n_modes)
-    # rigid-line fit a + b z of the shaft amplitudes (projection onto span{1, z})
-    Z = np.column_stack([np.ones_like(node_z_m), node_z_m - node_z_m.mean()])
-    Q, _ = np.linalg.qr(Z)
+    Q, n1, n2 = label_geometry(design, node_z_m)
     residual = np.linalg.norm(amp - Q @ (Q.T @ amp), axis=0) / np.maximum(np.linalg.norm(amp, axis=0), 1e-300)
-    bearing_nodes = sorted(b.node for b in design.bearings)
-    n1, n2 = (bearing_nodes[0], bearing_nodes[-1]) if len(bearing_nodes) >= 2 else (0, len(node_z_m) - 1)
     conical = np.real(amp[n1] * np.conj(amp[n2])) < 0.0
     shapes = np.where(residual > BENDING_RESIDUAL, "bending", np.where(conical, "conical", "cylindrical")).astype(object)
     rings = np.full(vectors.shape[1], "", dtype=object)

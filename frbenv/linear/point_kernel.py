@@ -41,7 +41,7 @@ import llvmlite.binding as llvm
 from numba import njit, types
 from numba.extending import get_cython_function_address
 
-from frbenv.films.short_ring import OK, _N_FILM, _N_OUT, _ring_kernel
+from frbenv.films.short_ring import OK, _N_FILM, _ring_kernel
 from frbenv.model.units import RAD_S_TO_HZ
 
 __all__ = ["compiled_covers", "points_kernel", "N_IN", "SHAPE_CODES"]
@@ -397,5 +397,3 @@ def points_kernel(film_in, omega, band, pt, lam_fixed, Ms, Ks, Cs, Gs, jrows, T,
             continue
         n_modes[p] = k
 
-
-_ = _N_OUT   # the equilibrium layout the callers allocate (frbenv.linear.batch)
