@@ -416,21 +416,21 @@ def test_bad_input_is_rejected(kwargs, match):
 
 # ---------------------------------------------------------------------------------------------
 # finite-difference Reynolds films (film_model "fdm")
-def test_short_films_bit_identical_to_the_short_only_kernels():
-    """Adding the fdm path left the short-film run-up untouched: a 50 → 56 krpm run with
-    unbalance gives bit for bit the output of the kernels before fdm films existed (commit
-    c663b03: SHA-256 of station_xy_m and ring_speed_ratio, 89 steps, 1249 Newton iterations), also
-    when a bearing is marked fdm in the design and the call overrides it with film_model="short"."""
-    import hashlib
+def test_short_films_override_is_bit_identical_to_the_plain_short_run():
+    """A bearing marked fdm in the design and overridden with film_model="short" runs the very
+    short-film kernels: a 50 → 56 krpm run with unbalance is bit for bit the plain design's run on
+    this machine (two code paths, one machine). Against the kernels before fdm films existed
+    (c663b03), the same run is a stored reference (``runup_unbalance_*`` in tests/test_references.py,
+    within a tolerance, since another CPU rounds differently)."""
     b = DESIGN.floating_ring_bearings[0]
-    for d, fm in ((DESIGN, None), (DESIGN.replace_bearing(b.name, film_model="fdm"), "short")):
-        r = simulate(d, 50_000, 56_000, 0.003, unbalance_scale=1.0, film_model=fm)
-        assert (r.settings["steps"], r.settings["newton_iterations"]) == (89, 1249)
+    runs = [simulate(d, 50_000, 56_000, 0.003, unbalance_scale=1.0, film_model=fm)
+            for d, fm in ((DESIGN, None), (DESIGN.replace_bearing(b.name, film_model="fdm"), "short"))]
+    for r in runs:
         assert r.settings["film_models"] == ["short", "short"] and "fdm_solves" not in r.settings
-        assert hashlib.sha256(np.ascontiguousarray(r.station_xy_m).tobytes()).hexdigest() == \
-            "e8efc6c9c5c39d8d1eecdc9b31cc1ca607a20358190c2499293f1c9e80db52d6"
-        assert hashlib.sha256(np.ascontiguousarray(r.ring_speed_ratio).tobytes()).hexdigest() == \
-            "cc89fd84a8e617bd2febab6e85a2282d23975db2591c92aa33cfad8a255595a0"
+    assert runs[0].settings["steps"] == runs[1].settings["steps"]
+    assert runs[0].settings["newton_iterations"] == runs[1].settings["newton_iterations"]
+    np.testing.assert_array_equal(runs[0].station_xy_m, runs[1].station_xy_m)
+    np.testing.assert_array_equal(runs[0].ring_speed_ratio, runs[1].ring_speed_ratio)
 
 
 def test_fdm_runup_stays_at_fdm_equilibrium():
