@@ -9,6 +9,14 @@ or with ``--map`` the baseline's 41 x 41 inner x outer ``logdec_map`` at 220 krp
 with ``PYTHONPATH`` set to the old checkout and to this one, alternately, each in a fresh process
 after a compile run (numba caches warm), and records the best time of each, their ratio and
 whether the results are bit-identical (step counts and nose displacement; the map's arrays).
+
+    python benchmarks/bench_before_after.py --write-references REV
+
+checks a refactor bit for bit on this machine: it checks out REV in a temporary git worktree,
+writes the outputs of ``tests/data/make_references.py`` (this checkout's script, run on REV's code)
+to ``benchmarks/.cache/references-REV.npz``, computes the same outputs with this checkout and
+compares every array for equality (exit status 1 if any differs). The committed
+``tests/data/references.npz`` is for the cross-machine tolerance tests only.
 """
 from __future__ import annotations
 
@@ -60,7 +68,72 @@ def run(path: Path, child: str = CHILD) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+CHILD_REFS = r"""
+import importlib.util, json, sys
+import numpy as np
+import frbenv
+spec = importlib.util.spec_from_file_location("make_references", sys.argv[1])
+mod = importlib.util.module_from_spec(spec); spec.loader.exec_module(mod)
+np.savez(sys.argv[2], **mod.compute())
+print(json.dumps({"file": frbenv.__file__}))
+"""
+
+
+def write_references(rev: str) -> int:
+    """Outputs of make_references.py from REV and from this checkout, on this machine, compared
+    for equality; 0 when every array is bit-identical."""
+    import numpy as np
+    cache = ROOT / "benchmarks" / ".cache"
+    cache.mkdir(parents=True, exist_ok=True)
+    sha = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], capture_output=True, text=True)
+    if sha.returncode:
+        raise SystemExit(f"--write-references: {rev!r} is no git revision of {ROOT}")
+    sha = sha.stdout.strip()
+    tree, out = cache / f"worktree-{sha}", cache / f"references-{sha}.npz"
+    script = ROOT / "tests" / "data" / "make_references.py"
+    if not tree.exists():
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), sha], check=True,
+                       capture_output=True)
+    try:
+        for path, dest in ((tree, out), (ROOT, cache / "references-now.npz")):
+            env = dict(os.environ, PYTHONPATH=str(path))
+            got = subprocess.run([sys.executable, "-c", CHILD_REFS, str(script), str(dest)], env=env, cwd="/tmp",
+                                 capture_output=True, text=True)
+            if got.returncode:
+                raise SystemExit(f"make_references on {path} failed:\n{got.stderr[-3000:]}")
+            assert Path(json.loads(got.stdout.strip().splitlines()[-1])["file"]).resolve().is_relative_to(path)
+    finally:
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], capture_output=True)
+    before, after = np.load(out), np.load(cache / "references-now.npz")
+    lines = [f"tests/data/make_references.py outputs of git {sha} and of this checkout, one machine, fresh processes:",
+             "", "| array | bit-identical | max abs difference |", "|---|---|---|"]
+    differ = 0
+    for name in sorted(set(before.files) | set(after.files)):
+        if name not in before.files or name not in after.files:
+            lines.append(f"| {name} | only in {'this checkout' if name in after.files else sha} | – |")
+            differ += 1
+            continue
+        a, b = before[name], after[name]
+        same = a.shape == b.shape and a.tobytes() == b.tobytes()
+        diff = float(np.abs(a - b).max()) if a.shape == b.shape else float("inf")
+        differ += not same
+        lines.append(f"| {name} | {same} | {diff:.3g} |")
+    lines += ["", f"**{'bit-identical' if not differ else f'{differ} array(s) differ'}** (before: {out.name})."]
+    record(f"References before/after (git {sha})", lines)
+    return 1 if differ else 0
+
+
 def main(argv):
+    if "-h" in argv or "--help" in argv:
+        print(__doc__)
+        return
+    if "--write-references" in argv:
+        i = argv.index("--write-references")
+        if i + 1 >= len(argv):
+            raise SystemExit("--write-references needs a git revision (e.g. HEAD~1)")
+        raise SystemExit(write_references(argv[i + 1]))
+    if not argv or argv[0].startswith("-"):
+        raise SystemExit(__doc__)
     before = Path(argv[0]).resolve()
     repeat = int(argv[argv.index("--repeat") + 1]) if "--repeat" in argv else 3
     label = argv[argv.index("--label") + 1] if "--label" in argv else ""
