@@ -3,9 +3,16 @@ polled by the page (``dcc.Interval``); nothing is ever unpickled from a file.
 
 :class:`JobManager` owns a :class:`concurrent.futures.ProcessPoolExecutor` (spawn start method:
 the server's threads are never forked) and any subprocess it launches. A job has an id, a kind, a
-label, a state (``queued``, ``running``, ``done``, ``failed``), its elapsed time (s), an optional
-progress fraction (a function polled in the server process, e.g. results found in the store) and,
-once done, its JSON-able result or its error message.
+label, a state (``queued``, ``running``, ``done``, ``failed``, ``cancelled``), its elapsed time (s),
+an optional progress fraction (a function polled in the server process, e.g. results found in the
+store) and, once done, its JSON-able result or its error message.
+
+Jobs wait in the manager's own queue and go to the pool only when a worker is free, so a queued job
+is really waiting (and can be cancelled) and a running one is really running. A worker process that
+dies (killed, out of memory) breaks a ``ProcessPoolExecutor`` for good: the jobs it was running are
+reported failed ("the worker process died"), a fresh pool replaces it and the queued jobs run there.
+:meth:`JobManager.cancel` cancels a queued job or terminates a child command; a computation already
+running in a worker runs to its end.
 """
 from __future__ import annotations
 
@@ -16,12 +23,19 @@ import threading
 import time
 from collections import deque
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 __all__ = ["Job", "JobManager"]
 
-STATES = ("queued", "running", "done", "failed")
+STATES = ("queued", "running", "done", "failed", "cancelled")
+#: States of a job that has ended.
+ENDED = ("done", "failed", "cancelled")
+
+#: What a job lost with its worker process reports.
+LOST = ("the worker process died (killed or out of memory) and this job was lost; "
+        "later jobs run in a fresh worker")
 
 
 @dataclass
@@ -38,6 +52,7 @@ class Job:
     log: deque = field(default_factory=lambda: deque(maxlen=40))
     finished: float | None = None
     meta: dict = field(default_factory=dict)
+    cancel_requested: bool = False
 
     @property
     def state(self) -> str:
@@ -45,23 +60,35 @@ class Job:
             code = self.process.poll()
             if code is None:
                 return "running"
-            return "done" if code == 0 else "failed"
+            if code == 0:
+                return "done"
+            return "cancelled" if self.cancel_requested else "failed"
         if self.future is None:
-            return "queued"
+            return "cancelled" if self.cancel_requested else "queued"
         if not self.future.done():
             return "running" if self.future.running() else "queued"
-        return "failed" if self.future.cancelled() or self.future.exception() is not None else "done"
+        if self.future.cancelled():
+            return "cancelled"
+        return "failed" if self.future.exception() is not None else "done"
 
     @property
     def error(self) -> str | None:
         if self.process is not None:
             code = self.process.poll()
-            return None if code in (None, 0) else f"exit code {code}: " + " | ".join(list(self.log)[-3:])
-        if self.future is None or not self.future.done():
+            if code in (None, 0):
+                return None
+            if self.cancel_requested:
+                return "cancelled"
+            return f"exit code {code}: " + " | ".join(list(self.log)[-3:])
+        if self.future is None:
+            return "cancelled" if self.cancel_requested else None
+        if not self.future.done():
             return None
         if self.future.cancelled():
             return "cancelled"
         exc = self.future.exception()
+        if isinstance(exc, BrokenProcessPool):
+            return LOST
         return None if exc is None else f"{type(exc).__name__}: {exc}"
 
     @property
@@ -84,7 +111,7 @@ class Job:
         return None if value is None else min(max(float(value), 0.0), 1.0)
 
     def elapsed_s(self) -> float:
-        if self.state in ("done", "failed"):
+        if self.state in ENDED:
             if self.finished is None:
                 self.finished = time.monotonic()
             return self.finished - self.started
@@ -102,12 +129,31 @@ class JobManager:
     def __init__(self, workers: int = 2, *, initializer: Callable[[], Any] | None = None):
         if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
             raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=initializer)
+        self._workers, self._initializer = workers, initializer
+        self._pool = self._new_pool()
         self._jobs: dict[str, Job] = {}
         self._lock = threading.Lock()
+        self._pool_lock = threading.Lock()
+        self._queue_cv = threading.Condition()
+        self._waiting: deque = deque()          # (job, fn, args, kwargs) not yet in the pool
+        self._inflight = 0                      # jobs in the pool (at most ``workers``)
         self._ids = itertools.count(1)
         self._closed = False
+        self.restarts = 0                       # pools replaced after a worker died
+        threading.Thread(target=self._dispatch, name="frb-ui-jobs", daemon=True).start()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=self._workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=self._initializer)
+
+    def _restart_pool(self, broken: ProcessPoolExecutor) -> None:
+        """Replace ``broken`` (if it is still the pool) by a fresh one; its jobs already failed."""
+        with self._pool_lock:
+            if self._pool is not broken or self._closed:
+                return
+            self._pool = self._new_pool()
+            self.restarts += 1
+        broken.shutdown(wait=False, cancel_futures=True)
 
     def _new(self, kind: str, label: str, **kw) -> Job:
         if self._closed:
@@ -119,17 +165,62 @@ class JobManager:
 
     def submit(self, kind: str, label: str, fn: Callable, *args, progress: Callable[[], float | None] | None = None,
                meta: dict | None = None, **kwargs) -> str:
-        """Run ``fn(*args, **kwargs)`` (a module-level function) in a worker process; returns the job id."""
+        """Queue ``fn(*args, **kwargs)`` (a module-level function) for a worker process; returns the job id."""
         job = self._new(kind, label, progress_fn=progress, meta=dict(meta or {}))
-        job.future = self._pool.submit(fn, *args, **kwargs)
+        with self._queue_cv:
+            self._waiting.append((job, fn, args, kwargs))
+            self._queue_cv.notify_all()
         return job.id
+
+    def _dispatch(self) -> None:
+        """Move queued jobs into the pool while a worker is free (one thread)."""
+        while True:
+            with self._queue_cv:
+                while not self._closed and (not self._waiting or self._inflight >= self._workers):
+                    self._queue_cv.wait()
+                if self._closed:
+                    return
+                job, fn, args, kwargs = self._waiting.popleft()
+                self._inflight += 1
+            self._start(job, fn, args, kwargs)
+
+    def _start(self, job: Job, fn: Callable, args: tuple, kwargs: dict) -> None:
+        for _attempt in range(3):
+            pool = self._pool
+            try:
+                future = pool.submit(fn, *args, **kwargs)
+            except BrokenProcessPool:            # a worker died: its jobs failed; a fresh pool for the rest
+                self._restart_pool(pool)
+                continue
+            except RuntimeError:                 # the pool was shut down (replaced, or the manager stops)
+                if self._closed:
+                    break
+                continue
+            job.future = future
+            future.add_done_callback(self._finished)
+            return
+        failed: Future = Future()
+        failed.set_exception(RuntimeError("the job manager is shut down") if self._closed
+                             else BrokenProcessPool("the worker processes keep dying"))
+        job.future = failed
+        self._finished(failed)
+
+    def _finished(self, _future: Future) -> None:
+        with self._queue_cv:
+            self._inflight -= 1
+            self._queue_cv.notify_all()
 
     def launch(self, kind: str, label: str, argv: list[str], *, cwd: str | None = None,
                meta: dict | None = None) -> str:
         """Run the command ``argv`` (no shell) as a child process; its output lines go to the job's log."""
         job = self._new(kind, label, meta=dict(meta or {}))
-        job.process = subprocess.Popen(argv, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                       stdin=subprocess.DEVNULL)
+        try:
+            job.process = subprocess.Popen(argv, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                           text=True, stdin=subprocess.DEVNULL)
+        except BaseException:
+            with self._lock:
+                self._jobs.pop(job.id, None)
+            raise
 
         def pump():
             for line in job.process.stdout:
@@ -156,16 +247,56 @@ class JobManager:
             time.sleep(0.05)
         return job
 
+    def cancel(self, job_id: str) -> str:
+        """Cancel a queued job or terminate a child command; returns what happened (for the page).
+
+        A computation already running in a worker process is not stopped (stopping the worker would
+        lose the other jobs of the pool): it runs to its end and its result is kept."""
+        job = self.get(job_id)
+        if job is None:
+            return f"no job {job_id!r}"
+        with self._queue_cv:
+            for item in self._waiting:
+                if item[0] is job:
+                    self._waiting.remove(item)
+                    job.cancel_requested = True
+                    return f"{job.label}: cancelled"
+        state = job.state
+        if state in ENDED:
+            return f"{job.label}: already {state}"
+        if job.process is not None:
+            job.cancel_requested = True
+            job.process.terminate()
+
+            def reap():
+                try:
+                    job.process.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    job.process.kill()
+            threading.Thread(target=reap, daemon=True).start()
+            return f"{job.label}: stopping the command"
+        if job.future is not None and job.future.cancel():
+            return f"{job.label}: cancelled"
+        return (f"{job.label}: already running in a worker process, it cannot be stopped there; it runs to its "
+                "end (stopping frb ui stops it)")
+
     def shutdown(self) -> None:
         """Cancel queued jobs, stop the worker processes and child commands (idempotent)."""
         if self._closed:
             return
-        self._closed = True
+        with self._queue_cv:
+            self._closed = True
+            for item in self._waiting:
+                item[0].cancel_requested = True
+            self._waiting.clear()
+            self._queue_cv.notify_all()
         for job in self.jobs():
             if job.process is not None and job.process.poll() is None:
                 job.process.terminate()
-        procs = list(getattr(self._pool, "_processes", {}).values())
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        with self._pool_lock:
+            pool = self._pool
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
         for p in procs:                      # our own workers: a running map or run-up is stopped
             if p.is_alive():
                 p.terminate()
