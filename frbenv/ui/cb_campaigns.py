@@ -1,6 +1,6 @@
-"""Campaigns tab and the job list: browse the store by design and campaign, convergence plots,
+"""Campaigns tab: browse the store by design and campaign, convergence plots,
 resume a campaign (a map in a worker; an optimisation through the ``frb optimize --resume``
-command in a child process), export CSV/NPZ; the header's list of background jobs."""
+command in a child process), export CSV/NPZ."""
 from __future__ import annotations
 
 import csv
@@ -13,7 +13,7 @@ from dash import Input, Output, State, ctx, dcc, html, no_update
 
 from frbenv.model.errors import FrbError, InputError
 from frbenv.ui import figures, tasks
-from frbenv.ui.cb_linear import state_store, status_text
+from frbenv.ui.cb_linear import status_text
 
 __all__ = ["register", "record_rows", "metric_of", "infer_map_grid", "optimize_argv", "OPTIMIZE_METHODS"]
 
@@ -128,7 +128,7 @@ def optimize_argv(info, store: str, budget: int, design_file: str | None, out: s
 
 
 def _table(state, design_filter):
-    st = state_store(state)
+    st = state.reader()
     rows = [html.Tr([html.Th(h) for h in ("campaign", "method", "evaluations", "fidelities", "design", "started")])]
     options, designs = [], {}
     for c in st.campaigns():
@@ -149,11 +149,6 @@ def _table(state, design_filter):
 
 
 def register(app, state) -> None:
-    @app.callback(Output("jobs-table", "children"), Input("tick", "n_intervals"))
-    def jobs(_n):
-        items = state.jobs.jobs()[:8]
-        return [html.Div(status_text(j), className=f"job job-{j.state}") for j in items if j.kind != "warmup"]
-
     @app.callback(Output("camp-table", "children"), Output("camp-select", "options"), Output("camp-design", "options"),
                   Output("camp-error", "children"), Output("camp-select", "value"), Input("camp-refresh", "n_clicks"),
                   Input("tabs", "value"), Input("camp-design", "value"), State("camp-select", "value"))
@@ -172,7 +167,7 @@ def register(app, state) -> None:
     def converge(name):
         if not name:
             return no_update
-        recs = state_store(state).records(campaign=name)
+        recs = state.reader().records(campaign=name)
         if not recs:
             return figures.empty("no evaluations")
         metric, _v, maximise = metric_of(recs[0])
@@ -185,7 +180,7 @@ def register(app, state) -> None:
     def export(_a, _b, name):
         if not name:
             return no_update, "choose a campaign"
-        rows = record_rows(state_store(state).records(campaign=name))
+        rows = record_rows(state.reader().records(campaign=name))
         safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
         if ctx.triggered_id == "camp-export-csv":
             return dcc.send_string(to_csv(rows), f"{safe}.csv"), ""
@@ -195,7 +190,7 @@ def register(app, state) -> None:
                   Output("camp-error", "children", allow_duplicate=True), Input("camp-resume", "n_clicks"),
                   State("camp-select", "value"), State("camp-budget", "value"), prevent_initial_call=True)
     def resume(_n, name, budget):
-        st = state_store(state)
+        st = state.reader()
         info = st.campaign(name) if name else None
         if info is None:
             return no_update, "choose a campaign"
@@ -249,7 +244,7 @@ def register(app, state) -> None:
 
     @app.callback(Output("camp-status", "children"), Output("camp-log", "children"), Input("tick", "n_intervals"))
     def poll(_n):
-        job_id = getattr(state, "resume_job", None)
+        job_id = state.resume_job
         if job_id is None:
             return no_update, no_update
         job = state.jobs.get(job_id)

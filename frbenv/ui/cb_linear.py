@@ -9,7 +9,7 @@ from frbenv.model.errors import FrbError
 from frbenv.ui import figures, tasks
 from frbenv.ui.validate import check_grid, check_speed_rpm
 
-__all__ = ["register", "map_keys", "status_text", "modes_table"]
+__all__ = ["register", "map_keys", "status_text", "modes_table", "store_progress"]
 
 
 def map_keys(design, x_name, y_name, x, y, speed_rpm) -> list[str]:
@@ -25,24 +25,17 @@ def map_keys(design, x_name, y_name, x, y, speed_rpm) -> list[str]:
 def store_progress(state, keys: list[str]):
     """A progress probe: the share of ``keys`` already in the store."""
     def probe():
-        return len(state_store(state).get_many(keys)) / max(len(keys), 1)
+        return len(state.reader().get_many(keys)) / max(len(keys), 1)
     return probe
 
 
-def state_store(state):
-    """The server's reading connection to the store (opened once)."""
-    with state.lock:
-        if getattr(state, "_store", None) is None:
-            from frbenv.infra.store import EvaluationStore
-            state._store = EvaluationStore(state.store_path)
-        return state._store
-
-
 def status_text(job) -> str:
-    """'running 40 % (3.2 s)' / 'done in 4.1 s' / 'failed: ...'."""
+    """'running 40 % (3.2 s)' / 'done in 4.1 s' / 'failed: ...' / 'cancelled'."""
     s = job.summary()
     if s["state"] == "failed":
         return f"{job.label}: failed: {s['error']}"
+    if s["state"] == "cancelled":
+        return f"{job.label}: cancelled"
     if s["state"] == "done":
         return f"{job.label}: done in {s['elapsed_s']:.1f} s"
     pct = "" if s["progress"] is None else f" {100 * s['progress']:.0f} %"
@@ -82,14 +75,12 @@ def register(app, state) -> None:
     @app.callback(Output("campbell-status", "children"), Output("campbell-figure", "figure"),
                   Output("logdec-figure", "figure"), Input("tick", "n_intervals"))
     def poll_campbell(_n):
-        job_id = getattr(state, "campbell_job", None)
+        job_id = state.campbell_job
         if job_id is None:
             return no_update, (figures.empty("press 'Compute'") if _n is None else no_update), no_update
         job = state.jobs.get(job_id)
         taken = state.take(job_id)
-        if taken is None:
-            return status_text(job), no_update, no_update
-        if job.state == "failed":
+        if taken is None or job.state != "done":
             return status_text(job), no_update, no_update
         camp, ld = figures.campbell_figures(job.result)
         return status_text(job), camp, ld
@@ -120,12 +111,12 @@ def register(app, state) -> None:
     @app.callback(Output("map-status", "children"), Output("map-heatmap", "figure"), Output("map-surface", "figure"),
                   Input("tick", "n_intervals"))
     def poll_map(_n):
-        job_id = getattr(state, "map_job", None)
+        job_id = state.map_job
         if job_id is None:
             blank = figures.empty("run a map") if _n is None else no_update
             return no_update, blank, blank
         job = state.jobs.get(job_id)
-        if state.take(job_id) is None or job.state == "failed":
+        if state.take(job_id) is None or job.state != "done":
             return status_text(job), no_update, no_update
         state.map = job.result
         b = state.map["best"]

@@ -1,5 +1,6 @@
 """Nonlinear tab: a bifurcation diagram (``frb bifurcation``'s JSON) and a nonlinear map
-(``frb map --fidelity nonlinear``'s NPZ) opened from a file, or started in the background."""
+(``frb map --fidelity nonlinear``'s NPZ) opened from an upload or a file inside the work folder or the
+store's folder, or started in the background."""
 from __future__ import annotations
 
 import json
@@ -11,6 +12,7 @@ from dash import Input, Output, State, ctx, no_update
 from frbenv.model.errors import FrbError
 from frbenv.ui import figures, tasks
 from frbenv.ui.cb_linear import status_text
+from frbenv.ui.paths import read_roots, resolve_inside
 from frbenv.ui.validate import check_grid, check_positive, check_speed_rpm, decode_upload, safe_name
 
 __all__ = ["register", "open_result", "nonlinear_map_from_records", "STEADY_METRIC"]
@@ -94,7 +96,7 @@ def register(app, state) -> None:
                 path = state.folder("uploads") / name
                 path.write_bytes(decode_upload(contents, name))
             else:
-                path = Path(str(path_text or "")).expanduser()
+                path = resolve_inside(path_text, read_roots(state), what="open", base=state.work)
                 if not path.is_file():
                     raise FileNotFoundError(f"no such file: {path_text!r}")
             kind, data = open_result(path)
@@ -107,8 +109,7 @@ def register(app, state) -> None:
     def stored(tab, _n):
         if tab != "nonlinear":
             return no_update
-        from frbenv.ui.cb_linear import state_store
-        st = state_store(state)
+        st = state.reader()
         return [{"label": f"{c.name} ({st.count(campaign=c.name)} points)", "value": c.name} for c in st.campaigns()
                 if c.name.startswith("steady-map-")]
 
@@ -117,11 +118,10 @@ def register(app, state) -> None:
                   Output("nl-error", "children", allow_duplicate=True), Input("nl-store-open", "n_clicks"),
                   State("nl-store-select", "value"), prevent_initial_call=True)
     def open_stored(_n, name):
-        from frbenv.ui.cb_linear import state_store
         if not name:
             return no_update, no_update, "choose a stored nonlinear map"
         try:
-            data = nonlinear_map_from_records(state_store(state).records(campaign=name))
+            data = nonlinear_map_from_records(state.reader().records(campaign=name))
         except (FrbError, ValueError, KeyError) as exc:
             return no_update, no_update, str(exc)
         a, _b, text = shown("nonlinear_map", data)
@@ -158,12 +158,12 @@ def register(app, state) -> None:
                   Output("nl-summary", "children", allow_duplicate=True), Input("tick", "n_intervals"),
                   prevent_initial_call="initial_duplicate")
     def poll(_n):
-        job_id = getattr(state, "nl_job", None)
+        job_id = state.nl_job
         if job_id is None:
             blank = figures.empty("open a file or start a computation") if _n is None else no_update
             return no_update, blank, blank, no_update
         job = state.jobs.get(job_id)
-        if state.take(job_id) is None or job.state == "failed":
+        if state.take(job_id) is None or job.state != "done":
             return status_text(job), no_update, no_update, no_update
         if job.kind == "bifurcation":
             a, b, text = shown("bifurcation", job.result["json"])

@@ -52,8 +52,6 @@ def _metrics(view: dict) -> html.Div:
 
 
 def register(app, state) -> None:
-    state.run_jobs = []
-
     def submit_runup(name, inner, outer, duration, unbalance):
         label = f"run-up {name} (inner {inner:.3f}, outer {outer:.3f}, {duration:g} s)"
         out = str(state.folder("runups"))
@@ -113,7 +111,7 @@ def register(app, state) -> None:
         for job in jobs:
             if state.take(job.id) is None:
                 continue
-            if job.state == "failed":
+            if job.state != "done":
                 errors.append(status_text(job))
                 continue
             view = job.result
@@ -156,11 +154,11 @@ def register(app, state) -> None:
                   Output("compare-displacement", "figure"), Output("compare-score", "children"),
                   Input("tick", "n_intervals"))
     def poll_compare(_n):
-        job_id = getattr(state, "compare_job", None)
+        job_id = state.compare_job
         if job_id is None:
             return no_update, no_update, no_update, no_update
         job = state.jobs.get(job_id)
-        if state.take(job_id) is None or job.state == "failed":
+        if state.take(job_id) is None or job.state != "done":
             return status_text(job), no_update, no_update, no_update
         view = job.result
         a, b = state.runs[job.meta["a"]], state.runs[job.meta["b"]]

@@ -19,8 +19,9 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=(
             "Serve the frbenv web interface (Dash) and open it in a browser. It serves on 127.0.0.1 only "
-            "(this machine) unless --host says otherwise: another host address makes it reachable from the "
-            "network, without authentication (a warning is printed). Long jobs (maps, run-ups, nonlinear "
+            "(this machine) unless --host says otherwise (another address makes it reachable from the network; "
+            "a warning is printed). Every request needs the random token of this launch: open the printed URL "
+            "(http://127.0.0.1:PORT/?token=...); the page keeps it in a cookie. Long jobs (maps, run-ups, nonlinear "
             "maps, bifurcation diagrams) run in background worker processes; every result goes into the "
             "evaluation store (--store) as it arrives. Stop it with Ctrl-C or SIGTERM (exit code 0). "
             "Needs the [ui] extra: pip install -e '.[ui]'. Details: docs/ui.md."))
@@ -30,8 +31,8 @@ def register(subparsers) -> None:
                    help="evaluation store (SQLite; created if absent; default frb-ui.db)")
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"TCP port (default {DEFAULT_PORT}; 0: any free port)")
     p.add_argument("--host", default="127.0.0.1",
-                   help="address to bind (default 127.0.0.1, localhost only; anything else is reachable from "
-                        "the network without authentication and prints a warning)")
+                   help="address to bind (default 127.0.0.1, localhost only; anything else, e.g. 0.0.0.0, is "
+                        "reachable from the network, still behind the token, over plain HTTP; prints a warning)")
     p.add_argument("--no-browser", dest="browser", action="store_false", help="do not open a browser")
     p.add_argument("--workers", type=int, default=2, help="background worker processes (default 2)")
     p.add_argument("--work-dir", default=None,
@@ -77,8 +78,9 @@ def cmd_ui(args) -> int:
     if importlib.util.find_spec("dash") is None:
         raise InputError("frb ui needs the [ui] extra (Dash): pip install -e '.[ui]'") from None
     if not cfg["local"]:
-        print(f"WARNING: frb ui binds {cfg['host']}: anyone who can reach this address can use the interface, "
-              "run jobs and write files (no authentication). Use the default 127.0.0.1 unless you mean it.",
-              file=sys.stderr, flush=True)
+        print(f"WARNING: frb ui binds {cfg['host']}: it is reachable from the network. Anyone who has the "
+              "printed URL's token can use the interface, run jobs and write files in its folders, and the "
+              "connection is plain HTTP (not encrypted: the token can be read on the way). Use the default "
+              "127.0.0.1 unless you mean it.", file=sys.stderr, flush=True)
     from frbenv.ui.server import serve
     return serve(**cfg)

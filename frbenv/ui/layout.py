@@ -29,6 +29,7 @@ def _design_tab(toml_text: str, save_path: str):
             html.Button("Apply the text", id="design-apply"),
             html.Label(["save as ", dcc.Input(id="design-save-path", value=save_path, style={"width": "320px"})]),
             html.Button("Save", id="design-save"),
+            dcc.ConfirmDialog(id="design-overwrite", message=""),
         ]),
         html.Div(id="design-status"),
         html.Div(id="design-error", style=_ERR),
@@ -157,6 +158,10 @@ def build_layout(*, toml_text: str, save_path: str, store_path: str, max_speed_r
             html.H2("frbenv", style={"margin": "0 12px 0 0"}), html.Span(id="design-name"),
             html.Span(f"store: {store_path}", style={"color": "#666"})]),
         html.Div(id="jobs-table", style={"fontSize": "12px"}),
+        html.Div(style=_ROW, children=[
+            html.Label(["job ", dcc.Dropdown(id="job-cancel-select", options=[], placeholder="a queued or running job",
+                                             style={"width": "420px", "fontSize": "12px"})]),
+            html.Button("Cancel the job", id="job-cancel"), html.Span(id="job-cancel-status")]),
         dcc.Interval(id="tick", interval=TICK_MS),
         dcc.Store(id="design-version", data=0),
         dcc.Tabs(id="tabs", value="design", children=[

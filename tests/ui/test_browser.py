@@ -30,11 +30,11 @@ from selenium.webdriver.support.ui import WebDriverWait  # noqa: E402
 @pytest.fixture(scope="module")
 def server(tmp_path_factory, ui_tools):
     tmp = tmp_path_factory.mktemp("ui")
-    proc, port, store = ui_tools.start_ui(tmp)
-    yield {"proc": proc, "port": port, "store": store, "tmp": tmp}
-    if proc.poll() is None:
-        proc.kill()
-        proc.wait(10)
+    ui = ui_tools.start_ui(tmp)
+    yield {"proc": ui.proc, "port": ui.port, "store": ui.store, "tmp": tmp, "url": ui.url}
+    if ui.proc.poll() is None:
+        ui.proc.kill()
+        ui.proc.wait(10)
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def browser(server):
     for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu", "--window-size=1400,1500" if SHOTS else "--window-size=1400,1100"):
         opts.add_argument(arg)
     driver = webdriver.Chrome(service=webdriver.ChromeService(executable_path=str(DRIVER)), options=opts)
-    driver.get(f"http://127.0.0.1:{server['port']}/")
+    driver.get(server["url"])               # the printed URL carries the token; the page keeps it in a cookie
     yield driver
     driver.quit()
 
@@ -163,6 +163,42 @@ def test_bad_uploads_show_the_error_in_the_page(server, browser):
     by_id(d, "tab-runups").click()
     d.find_element(By.CSS_SELECTOR, "#probe-upload input[type=file]").send_keys(str(csv))
     wait(d, lambda d: "probe_bad.csv" in text_of(d, "probe-error"), timeout=60, what="probe error")
+
+
+def test_save_asks_before_overwriting_and_the_cookie_keeps_the_token(server, browser):
+    d = browser
+    d.get(f"http://127.0.0.1:{server['port']}/")      # no ?token= now: the cookie carries it
+    wait(d, lambda d: d.find_elements(By.CSS_SELECTOR, "#rotor-figure .scatterlayer .trace"), what="page again")
+    target = server["tmp"] / "ui-files" / "saved.toml"
+    set_value(d, "design-save-path", target)
+    by_id(d, "design-save").click()
+    wait(d, lambda d: "saved" in text_of(d, "design-status"), what="first save")
+    first = target.read_text()
+    text = by_id(d, "design-text")
+    text.send_keys(Keys.CONTROL, Keys.END)
+    text.send_keys("\n# edited in the page\n")
+    by_id(d, "design-save").click()
+    alert = wait(d, lambda d: _alert(d), what="the overwrite question")
+    assert "exists" in alert.text
+    alert.dismiss()                                   # no: the file stays as it was
+    wait(d, lambda d: "confirm to overwrite" in text_of(d, "design-status"), what="asked")
+    assert target.read_text() == first
+    by_id(d, "design-save").click()
+    wait(d, lambda d: _alert(d), what="the overwrite question again").accept()
+    wait(d, lambda d: "saved" in text_of(d, "design-status"), what="confirmed save")
+    assert target.read_text().endswith("# edited in the page\n")
+    set_value(d, "design-save-path", "/etc/frb-ui-test.toml")
+    by_id(d, "design-save").click()
+    wait(d, lambda d: "outside the folders" in text_of(d, "design-error"), what="refused save")
+    by_id(d, "job-cancel").click()
+    wait(d, lambda d: "choose a queued or running job" in text_of(d, "job-cancel-status"), what="cancel answer")
+
+
+def _alert(d):
+    try:
+        return d.switch_to.alert
+    except Exception:
+        return False
 
 
 def test_sigterm_stops_cleanly_and_frees_the_port(server, ui_tools):

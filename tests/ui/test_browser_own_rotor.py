@@ -25,14 +25,15 @@ def test_every_linear_step_works_on_an_own_toml_rotor(tmp_path, ui_tools):
     import frbenv
     from frbenv.infra.store import EvaluationStore
     design = frbenv.load_design(OWN)
-    proc, port, store = ui_tools.start_ui(tmp_path, str(OWN))
+    ui = ui_tools.start_ui(tmp_path, str(OWN))
+    proc, store = ui.proc, ui.store
     opts = webdriver.ChromeOptions()
     opts.binary_location = str(CHROMIUM)
     for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu", "--window-size=1400,1100"):
         opts.add_argument(arg)
     d = webdriver.Chrome(service=webdriver.ChromeService(executable_path=str(DRIVER)), options=opts)
     try:
-        d.get(f"http://127.0.0.1:{port}/")
+        d.get(ui.url)
         wait = WebDriverWait(d, 180, poll_frequency=0.2).until
         wait(lambda d: d.find_elements(By.CSS_SELECTOR, "#rotor-figure .scatterlayer .trace"))
         assert design.name in d.find_element(By.ID, "design-name").text

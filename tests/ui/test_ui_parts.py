@@ -210,7 +210,8 @@ def test_a_stored_nonlinear_map_reads_back(tmp_path):
 
 def test_frb_ui_stops_cleanly_on_sigint(tmp_path, ui_tools):
     """A real server (no browser): Ctrl-C ends it with exit code 0 and frees the port."""
-    proc, port, _ = ui_tools.start_ui(tmp_path)
+    ui = ui_tools.start_ui(tmp_path)
+    proc, port = ui.proc, ui.port
     proc.send_signal(signal.SIGINT)
     assert proc.wait(30) == 0
     assert not ui_tools.port_open(port)
