@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from frbenv.infra.jsonout import emit
 
 
 def _positive_int(text: str) -> int:
@@ -74,7 +75,7 @@ def cmd_train(args) -> int:
     summary.update(model=result.model_path, best_model=result.best_model_path,
                    vecnormalize=result.vecnormalize_path)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        emit(summary)
     else:
         print(f"trained {result.algo.upper()} on {result.env_id} ({result.fidelity}) for {result.timesteps} steps "
               f"in {result.wall_s:.1f} s; {result.linear_evaluations} linear evaluations")
@@ -95,7 +96,7 @@ def cmd_evaluate(args) -> int:
         d = rep.as_dict()
         if not args.per_context:
             d.pop("per_context")
-        print(json.dumps(d, indent=2))
+        emit(d)
         return 0
     r = rep.regret
     print(f"{rep.algo.upper()} {rep.env_id} (trained {rep.trained_fidelity}, evaluated {rep.fidelity}) on "

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import argparse
 import collections
-import json
 import sys
 from pathlib import Path
+from frbenv.infra.jsonout import dumps_strict, emit
 
 __all__ = ["register"]
 
@@ -149,6 +149,16 @@ def _bounds(args):
     return list(zip(args.bounds[0::2], args.bounds[1::2]))
 
 
+def _store_path(text: str) -> Path:
+    """``--store`` as a path whose folder exists (created if missing), or a one-line error naming it."""
+    store = Path(text)
+    try:
+        store.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OSError(f"--store {text}: cannot create its folder {str(store.parent)!r} ({exc.strerror})") from None
+    return store
+
+
 def cmd_optimize_nonlinear(args) -> int:
 
     from .nonlinear_loop import NONLINEAR_METHODS, SteadyProblem, run_nonlinear_campaign
@@ -164,14 +174,13 @@ def cmd_optimize_nonlinear(args) -> int:
     tol = args.tolerance
     if tol is not None and len(tol) not in (1, len(args.params)):
         raise ValueError(f"--tolerance needs one value or one per parameter ({len(args.params)}), got {len(tol)}")
-    store = Path(args.store)
-    store.parent.mkdir(parents=True, exist_ok=True)
+    store = _store_path(args.store)
     s = run_nonlinear_campaign(problem, method=args.method, budget=args.budget, store=str(store),
                                campaign=args.campaign, resume=args.resume, seed=args.seed, levels=args.levels,
                                tolerance=(tol[0] if tol and len(tol) == 1 else tol) or 0.0, out=args.out,
                                progress=not args.quiet)
     if args.json:
-        print(json.dumps(s, indent=2, default=float))
+        emit(s)
         return 0
     print(f"nonlinear {args.method}: {s['evaluations']} evaluations ({s['resumed_from']} resumed, "
           f"{s['n_contact']} contact) in {s['wall_s']:.1f} s -> {args.out}/")
@@ -214,9 +223,7 @@ def cmd_optimize(args) -> int:
             raise ValueError(f"--power-budget must be 'nominal' or a power in W, got {power!r}") from None
     if args.runups < 3 and args.method == "multifidelity":
         raise ValueError(f"--runups must be >= 3 (rank correlation and co-kriging), got {args.runups}")
-    store = Path(args.store)
-    if store.parent and not store.parent.exists():
-        store.parent.mkdir(parents=True, exist_ok=True)
+    store = _store_path(args.store)
     summary = run_design_campaign(problem, method=args.method, budget=args.budget, store=str(store),
                                   campaign=args.campaign, resume=args.resume, seed=args.seed, workers=args.workers,
                                   dask=args.dask,
@@ -224,7 +231,7 @@ def cmd_optimize(args) -> int:
                                   runup_duration_s=args.runup_duration, runup_unbalance=args.unbalance_scale,
                                   reference_points=args.reference_grid, out=args.out, progress=not args.quiet)
     if args.json:
-        print(json.dumps(summary, indent=2, default=float))
+        emit(summary)
         return 0
     b = summary["best"]
     names = args.params
@@ -365,7 +372,7 @@ def cmd_surrogate_fit(args) -> int:
     info = {"model": str(out), "inputs": list(model.input_names_), "n_samples": int(len(model.y_train_)),
             "length_scales": model.length_scales_.tolist(), "cross_validation": report.as_dict() if report else None}
     if args.json:
-        print(json.dumps(info, indent=2))
+        emit(info)
     else:
         print(f"GP on {info['n_samples']} samples, inputs {', '.join(info['inputs'])} -> {out}")
         if report is not None:
@@ -404,9 +411,9 @@ def cmd_surrogate_check(args) -> int:
     plt.close(fig)
     info = {"model": str(args.model), "inputs": list(model.input_names_), "metadata": model.metadata_,
             **rep.as_dict()}
-    (out / "check.json").write_text(json.dumps(info, indent=2, default=str))
+    (out / "check.json").write_text(dumps_strict(info, indent=2, default=str))
     if args.json:
-        print(json.dumps(info, indent=2, default=str))
+        emit(info)
     else:
         print(f"{args.model}: {rep}")
         print(f"wrote {out / 'parity.png'}, {out / 'check.json'}")

@@ -28,6 +28,7 @@ import numpy as np
 
 from frbenv.model.design import Design, load_design
 from frbenv.model.parameters import PARAMETERS
+from frbenv.infra.jsonout import dumps_strict
 
 __all__ = ["DemoSettings", "QUICK", "run_demo"]
 
@@ -184,7 +185,7 @@ def run_demo(out_dir="frb-demo", design: Design | None = None, settings: DemoSet
                "runups": rows, "rank_correlation": rank_correlation,
                "robust": robust, "corners": corners, "landscape": landscape, "timings_s": timings,
                "figures": [f for f, _ in demo.figures]}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    (out / "summary.json").write_text(dumps_strict(summary, indent=2, default=_json_default))
     md = _report_markdown(summary, demo.figures)
     (out / "report.md").write_text(md)
     (out / "report.html").write_text(_report_html(summary, demo.figures, out))
@@ -344,7 +345,7 @@ def _stage_landscape(demo: _Demo, robust: dict) -> dict:
     chosen = demo.design.with_clearances(inner=c["inner"], outer=c["outer"])
     b = bifurcation(chosen, demo.settings.start_rpm, demo.speed_rpm, branches=s.bifurcation_branches,
                     sweep_step_rpm=(demo.speed_rpm - demo.settings.start_rpm) / (5 if s.quick else 20))
-    (demo.out / "bifurcation.json").write_text(json.dumps(b.to_json(), indent=1, default=_json_default))
+    (demo.out / "bifurcation.json").write_text(dumps_strict(b.to_json(), indent=1, default=_json_default))
     demo.save(figs.diagram(b), "bifurcation.png",
               f"Bifurcation diagram of the robust design ({c['inner']:.2f}, {c['outer']:.2f})")
     demo.timings["landscape_s"] = time.perf_counter() - t0
@@ -403,10 +404,10 @@ def _tables(summary: dict) -> list[tuple[str, list[str], list[list[str]]]]:
             _fmt(c["top_speed_pp_um"], 1), "; ".join(c["regimes"]) or "—", "; ".join(c["jumps"]) or "none"]
            for c in summary["corners"]])
     nm = summary["landscape"]["nonlinear_map"]
-    bn, bl = nm["best_nonlinear"], nm.get("best_linear", {})
+    bn, bl = nm["best_nonlinear"] or {}, nm.get("best_linear", {})
     t4 = ("Nonlinear map beside the linear one (settled whirl at top speed)",
           ["optimum of", "inner", "outer", "min log dec", "settled p-p (µm)"],
-          [["nonlinear map", _fmt(bn["inner"], 2), _fmt(bn["outer"], 2), "—", _fmt(bn["top_pp_um"], 1)],
+          [["nonlinear map", _fmt(bn.get("inner"), 2), _fmt(bn.get("outer"), 2), "—", _fmt(bn.get("top_pp_um"), 1)],
            ["linear map (same grid)", _fmt(bl.get("inner"), 2), _fmt(bl.get("outer"), 2),
             _fmt(bl.get("min_logdec")), _fmt(bl.get("top_pp_um"), 1)]])
     return [t1, t2, t3, t4]

@@ -30,6 +30,7 @@ Method
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -265,7 +266,7 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
             if progress:
                 b = branches[-1]
                 print(f"branch from {hp.speed_rpm:.0f} rpm ({hp.family}, {d}): {len(b.cycles)} orbits, "
-                      f"{b.end}", flush=True)
+                      f"{b.end}", file=sys.stderr, flush=True)
     folds, secondary = [], []
     for i, b in enumerate(branches):
         f, s = _events(b, i)

@@ -9,7 +9,7 @@ over Ω and over Ω_ring) and ``bifurcation.json`` (``Bifurcation.to_json()``; `
 from __future__ import annotations
 
 import argparse
-import json
+from frbenv.infra.jsonout import dumps_strict, emit
 
 __all__ = ["register"]
 
@@ -110,9 +110,9 @@ def cmd_bifurcation(args) -> int:
     figs.diagram(b, station=station, envelope=envelope).savefig(out / "bifurcation.png", dpi=120)
     figs.frequencies(b).savefig(out / "frequencies.png", dpi=120)
     data = b.to_json()
-    (out / "bifurcation.json").write_text(json.dumps(data, indent=1))
+    (out / "bifurcation.json").write_text(dumps_strict(data, indent=1))
     if args.json:
-        print(json.dumps(data, indent=1))
+        emit(data, indent=1)
         return 0
     for h in b.hopf:
         print(f"Hopf {h.speed_rpm:9.0f} rpm  {h.family:<12} {h.frequency_hz:7.1f} Hz  {h.direction}, {h.criticality}")

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 import numpy as np
@@ -10,6 +9,7 @@ import numpy as np
 from frbenv.cli.common import (float_list, add_design_argument, add_film_model_arguments, add_force_argument,
                                add_pressure_torque_argument, check_grid,
                                check_speed, compile_notice, design_from_args, out_dir)
+from frbenv.infra.jsonout import dumps_strict, emit
 
 
 def cmd_modal(args) -> int:
@@ -20,7 +20,7 @@ def cmd_modal(args) -> int:
     max_frequency_hz = real(args.max_frequency_hz, "--max-frequency-hz", low=0.0, low_open=True, finite=False)
     result = modal(design, speed_rpm, max_frequency_hz=max_frequency_hz, pressure_torque=args.pressure_torque)
     if args.json:
-        print(json.dumps(result.to_json_dict(), indent=2))
+        emit(result.to_json_dict())
         return 0
     print(f"{'mode':>4} {'freq (Hz)':>11} {'log dec':>9} {'whirl':>9} {'shape':>12}   at {args.speed_rpm:g} rpm")
     for j, d in enumerate(result.to_json_dict()["modes"]):
@@ -54,7 +54,7 @@ def cmd_campbell(args) -> int:
     result.to_csv(out / "campbell.csv")
     summary = {"design": design.name, "speeds_rpm": [float(speeds[0]), float(speeds[-1]), len(speeds)],
                "critical_speeds": result.critical_speeds(), "onset_speed_rpm": result.onset_speeds()}
-    (out / "campbell.json").write_text(json.dumps(summary, indent=2))
+    (out / "campbell.json").write_text(dumps_strict(summary, indent=2))
     print(f"wrote {out / 'campbell.png'}, logdec_vs_speed.png, campbell.csv, campbell.json")
     for c in summary["critical_speeds"]:
         print(f"critical speed {c['speed_rpm']:9.0f} rpm  ({c['frequency_hz']:7.1f} Hz, {c['shape']} {c['whirl']}, "
@@ -84,11 +84,14 @@ def _nonlinear_map(args, design, x, y, speed_rpm, out) -> int:
     m.save(out / "nonlinear_map.npz")
     m.to_csv(out / "nonlinear_map.csv")
     summary = m.summary()
-    (out / "nonlinear_map.json").write_text(json.dumps(summary, indent=2))
+    (out / "nonlinear_map.json").write_text(dumps_strict(summary, indent=2))
     b = summary["best_nonlinear"]
     print(f"{len(x)}x{len(y)} nonlinear map at {m.speed_rpm:g} rpm in {m.wall_s:.1f} s -> {out}/")
-    print(f"nonlinear optimum: {args.x} = {b[args.x]:.3f}, {args.y} = {b[args.y]:.3f}: settled p-p "
-          f"{b['top_pp_um']:.1f} µm at {m.station}")
+    if b is None:
+        print("nonlinear optimum: none (every grid point touched a film or failed)")
+    else:
+        print(f"nonlinear optimum: {args.x} = {b[args.x]:.3f}, {args.y} = {b[args.y]:.3f}: settled p-p "
+              f"{b['top_pp_um']:.1f} µm at {m.station}")
     if "best_linear" in summary:
         bl = summary["best_linear"]
         print(f"linear optimum: {args.x} = {bl[args.x]:.3f}, {args.y} = {bl[args.y]:.3f} (min log dec "
@@ -134,7 +137,7 @@ def cmd_map(args) -> int:
     result.save(out / "logdec_map.npz")
     result.to_csv(out / "logdec_map.csv")
     summary = result.summary()
-    (out / "logdec_map.json").write_text(json.dumps(summary, indent=2))
+    (out / "logdec_map.json").write_text(dumps_strict(summary, indent=2))
     b = summary["best"]
     print(f"{len(x)}x{len(y)} map at {result.speed_rpm:g} rpm in {result.wall_s:.1f} s -> {out}/")
     print(f"best: {args.x} = {b[args.x]:.3f}, {args.y} = {b[args.y]:.3f}: min log dec {b['value']:.4f} "
@@ -300,12 +303,16 @@ def main(argv: list[str] | None = None) -> int:
     """Run ``frb`` with ``argv``; user-data and domain errors (:class:`~frbenv.model.errors.FrbError`,
     ``OSError`` and, until every check raises an FrbError, ``ValueError``) print
     ``frb CMD: error: ...`` and return 2; anything else is a bug and keeps its traceback."""
+    from frbenv.infra.jsonout import json_stdout
     from frbenv.infra.parallel import TaskError
     from frbenv.model.errors import FrbError
     parser = build_parser()
     args = parser.parse_args(argv)
     user_errors = (FrbError, OSError, ValueError)
     try:
+        if getattr(args, "json", False):
+            with json_stdout():            # stdout carries the JSON document alone; notes go to stderr
+                return int(args.func(args) or 0)
         return int(args.func(args) or 0)
     except user_errors as exc:
         print(f"frb {args.command}: error: {exc}", file=sys.stderr)

@@ -20,8 +20,8 @@ bearing; what was integrated up to there is written first).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+from frbenv.infra.jsonout import dumps_strict
 
 #: exit code of a run-up that stopped at a film contact (results written)
 EXIT_CONTACT = 3
@@ -105,17 +105,6 @@ def _bearing_selection(design, choice: str):
     if len(hits) != 1:
         raise ValueError(f"--bearing must be compressor, turbine, both or one of {names}, got {choice!r}")
     return hits[0]
-
-
-def _json_ready(obj):
-    import math
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_ready(v) for v in obj]
-    return obj
 
 
 def cmd_runup(args) -> int:
@@ -202,7 +191,7 @@ def cmd_runup(args) -> int:
         "simulation_wall_s": r.wall_s, "wall_s": wall,
         "files": files + ["runup.json"],
     }
-    (out / "runup.json").write_text(json.dumps(_json_ready(summary), indent=2))
+    (out / "runup.json").write_text(dumps_strict(summary, indent=2))
 
     print(f"run-up of {design.name!r} (inner x{args.inner:g}, outer x{args.outer:g}, "
           f"{'both bearings' if which is None else which}), {args.start_rpm:.0f} -> {stop:.0f} rpm in "

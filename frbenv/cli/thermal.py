@@ -8,7 +8,7 @@ and ``thermal.json``; ``--json`` prints ``{"speeds_rpm": [...], "bearings": {nam
 from __future__ import annotations
 
 import argparse
-import json
+from frbenv.infra.jsonout import dumps_strict, emit
 
 __all__ = ["register"]
 
@@ -95,9 +95,9 @@ def cmd_thermal(args) -> int:
     from frbenv.plots.thermal import thermal_figure
     thermal_figure(curve, reference=reference, title=design.name).savefig(out / "thermal.png", dpi=120)
     data = curve.to_json()
-    (out / "thermal.json").write_text(json.dumps(data, indent=1))
+    (out / "thermal.json").write_text(dumps_strict(data, indent=1))
     if args.json:
-        print(json.dumps(data))
+        emit(data, indent=None)
         return 0
     for name, d in curve.bearings.items():
         print(f"{name} (thermal {curve.models[name]})")
