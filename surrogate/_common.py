@@ -133,3 +133,28 @@ def to_unit(X: np.ndarray, bounds: np.ndarray) -> np.ndarray:
 def from_unit(U: np.ndarray, bounds: np.ndarray) -> np.ndarray:
     """Map points from the unit cube to ``bounds``."""
     return bounds[:, 0] + U * (bounds[:, 1] - bounds[:, 0])
+
+
+def campaign_name(st, given: str | None, prefix: str, design) -> str:
+    """The campaign a run writes to: ``given``, else ``PREFIX-HASH12`` with the design's hash, so that
+    two designs in one store run under campaigns of their own. A store written before the hash was
+    part of the default keeps its campaign ``PREFIX`` for the design that it holds."""
+    if given:
+        return given
+    info = st.campaign(prefix)
+    if info is not None and info.settings.get("design_hash") == design.hash:
+        return prefix
+    return f"{prefix}-{design.hash[:12]}"
+
+
+def check_campaign_design(st, campaign: str, design, store) -> None:
+    """Refuse to add ``design``'s evaluations to a campaign of another design, naming both."""
+    from frbenv.model.errors import InputError
+    info = st.campaign(campaign)
+    theirs = info.settings.get("design_hash") if info is not None else None
+    if not theirs or theirs == design.hash:
+        return
+    raise InputError(
+        f"campaign {campaign!r} in {store} is of another design (hash {theirs[:12]}, "
+        f"{st.count(campaign=campaign)} evaluation(s)); this run's design {design.name!r} has hash "
+        f"{design.hash[:12]}: drop --campaign to run it under its own default campaign, or name another")

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._common import campaign_name, check_campaign_design
 from .problems import LinearProblem, RunupProblem, _json_ecc, linear_view
 
 __all__ = ["METHODS", "run_design_campaign", "reference_grid"]
@@ -151,9 +152,9 @@ def run_design_campaign(problem: LinearProblem, *, method="bo", budget=30, store
     from frbenv.infra.store import EvaluationStore
 
     _check_campaign_args(method, budget, workers, seed)
-    campaign = campaign or f"optimize-{method}-s{seed}"
     t_start = time.perf_counter()
     with warnings.catch_warnings(), EvaluationStore(store) as st:
+        campaign = campaign_name(st, campaign, f"optimize-{method}-s{seed}", problem.design)
         warnings.simplefilter("ignore", ConvergenceWarning)   # hyperparameters at bounds on tiny data sets
         power_budget_w = _power_budget_w(st, problem, method, power_budget)
         settings = {"names": list(problem.names), "bounds": [list(b) for b in problem.bounds],
@@ -215,6 +216,7 @@ def _power_budget_w(st, problem, method, power_budget) -> float | None:
 def _open_campaign(st, store, campaign, method, settings, problem, resume, power_budget_w) -> list[dict]:
     """Start (or, with ``resume``, continue) the campaign; its stored evaluations as optimiser history."""
     from frbenv.model.errors import InputError
+    check_campaign_design(st, campaign, problem.design, store)
     info = st.campaign(campaign)
     existing = st.count(campaign=campaign) if info is not None else 0
     if existing and not resume:

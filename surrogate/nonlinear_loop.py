@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._common import campaign_name, check_campaign_design
+
 __all__ = ["NONLINEAR_METHODS", "SteadyProblem", "run_nonlinear_campaign"]
 
 NONLINEAR_METHODS = ("bo", "mfbo", "random", "grid")
@@ -204,10 +206,11 @@ def run_nonlinear_campaign(problem: SteadyProblem, *, method="bo", budget=20, st
         raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
     if isinstance(levels, bool) or not isinstance(levels, (int, np.integer)) or levels < 0 or levels == 1:
         raise ValueError(f"levels must be 0 (continuous) or an integer >= 2, got {levels!r}")
-    campaign = campaign or f"optimize-nonlinear-{method}-s{seed}"
     grid = _grid(problem, levels) if levels else None
     t0 = time.perf_counter()
     with warnings.catch_warnings(), EvaluationStore(store) as st:
+        campaign = campaign_name(st, campaign, f"optimize-nonlinear-{method}-s{seed}", problem.design)
+        check_campaign_design(st, campaign, problem.design, store)
         warnings.simplefilter("ignore", ConvergenceWarning)
         settings = {"fidelity": "nonlinear", "names": list(problem.names), "bounds": [list(b) for b in problem.bounds],
                     "evaluation": problem.store_key(np.mean(problem.bounds, axis=1))[2],
@@ -293,7 +296,7 @@ def _summary(problem, X, V, records, method) -> dict:
     if feas:
         i = min(feas, key=lambda k: V[k]["amplitude_um"])
         m = records[i].metrics
-        out["best"] = {**problem.values(X[i]), "amplitude_um": V[i]["amplitude_um"],
+        out["best"] = {**problem.values(X[i]), "value": V[i]["y"], "amplitude_um": V[i]["amplitude_um"],
                        "top_pp_um": float(m["top_pp_um"]), "max_eccentricity": V[i]["eccentricity"],
                        "first_hopf_rpm": V[i]["first_hopf_rpm"], "index": int(i)}
     else:

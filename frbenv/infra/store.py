@@ -141,6 +141,9 @@ class EvaluationStore:
             if not parent.is_dir():
                 raise FileNotFoundError(f"store path {self._path!r}: directory {str(parent)!r} "
                                         "does not exist")
+            if os.path.exists(self._path) and not os.path.isfile(self._path):
+                raise StoreError(f"store {self._path!r} is not a regular file (a directory, device or other "
+                                 "special file): give the path of an SQLite store file", path=self._path)
         self._timeout_s = float(timeout_s)
         self._lease_timeout_s = float(lease_timeout_s)
         self._lock = threading.RLock()
@@ -176,8 +179,12 @@ class EvaluationStore:
             self._db = None
         if not self._checked and self._path != ":memory:":
             _schema.check_file(self._path, timeout_s=self._timeout_s, retry=self._retry)
-        db = sqlite3.connect(self._path, timeout=min(self._timeout_s, 10.0),
-                             isolation_level=None, check_same_thread=False)
+        try:
+            db = sqlite3.connect(self._path, timeout=min(self._timeout_s, 10.0),
+                                 isolation_level=None, check_same_thread=False)
+        except sqlite3.DatabaseError as exc:         # e.g. /sys/x.db: the folder takes no new file
+            raise StoreError(f"store {self._path!r} cannot be opened or created ({exc}): give a writable "
+                             "path to a file in an existing folder", path=self._path) from exc
         try:
             self.journal_mode = self._retry(
                 lambda: db.execute("PRAGMA journal_mode=WAL").fetchone()[0])
