@@ -13,12 +13,14 @@ the evaluation store (``store``) as the linear map's do.
 """
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from frbenv.infra.jsonout import dumps_strict
 from frbenv.infra.keys import STEADY_POINT_VERSION
 from frbenv.model.checks import real
 from frbenv.model.design import Design
@@ -89,6 +91,15 @@ def _row(task):
                          unbalance_scale=unb, criticality=crit) for yv in ys]
 
 
+def best_cell(x_name: str, y_name: str, x, y, top_pp_um) -> dict | None:
+    """``{x_name, y_name, "top_pp_um"}`` of the smallest finite ``top_pp_um`` (nx, ny), or None if none is."""
+    z = np.asarray(top_pp_um, dtype=float)
+    if not np.isfinite(z).any():
+        return None
+    i, j = np.unravel_index(int(np.nanargmin(np.where(np.isfinite(z), z, np.nan))), z.shape)
+    return {x_name: float(x[i]), y_name: float(y[j]), "top_pp_um": float(z[i, j])}
+
+
 @dataclass(frozen=True, eq=False)
 class NonlinearMap:
     """Steady metrics over a grid (x along axis 0, y along axis 1); ``linear`` the linear screen's
@@ -110,11 +121,10 @@ class NonlinearMap:
     def top_pp_um(self) -> np.ndarray:
         return self.metrics["top_pp_um"]
 
-    def best(self) -> dict:
-        """The grid point of smallest top-speed p-p without contact."""
-        z = np.where(np.isfinite(self.top_pp_um), self.top_pp_um, np.inf)
-        i, j = np.unravel_index(int(np.argmin(z)), z.shape)
-        return {self.x_name: float(self.x[i]), self.y_name: float(self.y[j]), "top_pp_um": float(z[i, j])}
+    def best(self) -> dict | None:
+        """The grid point of smallest top-speed p-p without contact, or None when every point
+        touched or failed."""
+        return best_cell(self.x_name, self.y_name, self.x, self.y, self.top_pp_um)
 
     def summary(self) -> dict:
         out = {"speed_rpm": self.speed_rpm, "station": self.station, "grid": [len(self.x), len(self.y)],
@@ -134,7 +144,7 @@ class NonlinearMap:
 
     def save(self, path) -> None:
         np.savez(path, x=self.x, y=self.y, x_name=self.x_name, y_name=self.y_name, speed_rpm=self.speed_rpm,
-                 station=self.station, **self.metrics,
+                 station=self.station, wall_s=self.wall_s, settings_json=dumps_strict(self.settings), **self.metrics,
                  **{f"pp_um_at_{int(round(k))}": v for k, v in self.pp_um_at.items()},
                  **({} if self.linear_min_logdec is None else {"linear_min_logdec": self.linear_min_logdec}))
 
@@ -146,9 +156,11 @@ class NonlinearMap:
             metrics = {f: z[f] for f in FIELDS}
             pp_at = {float(k[len("pp_um_at_"):]): z[k] for k in z.files if k.startswith("pp_um_at_")}
             lin = z["linear_min_logdec"] if "linear_min_logdec" in z.files else None
+            settings = json.loads(str(z["settings_json"])) if "settings_json" in z.files else {}
+            wall = float(z["wall_s"]) if "wall_s" in z.files else 0.0
             return cls(x_name=str(z["x_name"]), y_name=str(z["y_name"]), x=z["x"], y=z["y"],
                        speed_rpm=float(z["speed_rpm"]), station=str(z["station"]), metrics=metrics,
-                       pp_um_at=pp_at, linear_min_logdec=lin)
+                       pp_um_at=pp_at, linear_min_logdec=lin, wall_s=wall, settings=settings)
 
     def to_csv(self, path) -> None:
         cols = [self.x_name, self.y_name, *FIELDS] + (["linear_min_logdec"] if self.linear_min_logdec is not None

@@ -138,8 +138,9 @@ def nonlinear_map(m):
     cs = ax.contourf(X, Y, z, levels=14, cmap="viridis_r")
     fig.colorbar(cs, ax=ax, label="p-p, µm")
     b = m.best()
-    ax.plot(b[m.x_name], b[m.y_name], "w*", ms=18, mec="k", clip_on=False, zorder=5,
-            label=f"nonlinear optimum {b['top_pp_um']:.0f} µm")
+    if b is not None:
+        ax.plot(b[m.x_name], b[m.y_name], "w*", ms=18, mec="k", clip_on=False, zorder=5,
+                label=f"nonlinear optimum {b['top_pp_um']:.0f} µm")
     s = m.summary()
     if "best_linear" in s:
         bl = s["best_linear"]

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 from dash import Input, Output, State, ctx, no_update
 
+from frbenv.bifurcation.maps import best_cell
 from frbenv.model.errors import FrbError
 from frbenv.ui import figures, tasks
 from frbenv.ui.cb_linear import status_text
@@ -43,12 +44,10 @@ def nonlinear_map_from_records(records) -> dict:
         for f in FIELDS:
             v = r.metrics.get(f) if isinstance(r.metrics, dict) else None
             grid[f][i, j] = v if isinstance(v, (int, float)) else np.nan
-    top = np.where(np.isfinite(grid["top_pp_um"]), grid["top_pp_um"], np.inf)
-    i, j = np.unravel_index(int(np.argmin(top)), top.shape)
     s = pts[0].settings
     return {"x_name": x_name, "y_name": y_name, "x": x, "y": y, "speed_rpm": float(s.get("top_rpm", 0.0)),
             "station": str(s.get("station", "")), "metrics": {f: tasks.finite(v) for f, v in grid.items()},
-            "linear_min_logdec": None, "best": {x_name: x[i], y_name: y[j], "top_pp_um": float(top[i, j])}}
+            "linear_min_logdec": None, "best": best_cell(x_name, y_name, x, y, grid["top_pp_um"])}
 
 
 def open_result(path: Path) -> tuple[str, dict]:
@@ -82,6 +81,7 @@ def register(app, state) -> None:
         state.nonlinear_map = data
         b = data["best"]
         return (figures.nonlinear_map_figure(data), no_update,
+                "no grid point without contact" if b is None else
                 f"nonlinear optimum {data['x_name']} {b[data['x_name']]:.3f}, {data['y_name']} "
                 f"{b[data['y_name']]:.3f}: settled p-p {b['top_pp_um']:.1f} µm")
 

@@ -139,8 +139,10 @@ def nonlinear_map_figure(m: dict, metric: str = "top_pp_um") -> go.Figure:
     z = [list(col) for col in zip(*_clip(m["metrics"][metric]))]
     fig = go.Figure(go.Heatmap(x=m["x"], y=m["y"], z=z, colorscale="Viridis", colorbar=dict(title=metric)))
     b = m["best"]
-    fig.add_trace(go.Scatter(x=[b[m["x_name"]]], y=[b[m["y_name"]]], mode="markers", name="nonlinear optimum",
-                             marker=dict(symbol="star", size=14, color="white", line=dict(color="black", width=1))))
+    if b is not None:
+        fig.add_trace(go.Scatter(x=[b[m["x_name"]]], y=[b[m["y_name"]]], mode="markers", name="nonlinear optimum",
+                                 marker=dict(symbol="star", size=14, color="white",
+                                             line=dict(color="black", width=1))))
     fig.update_layout(template="plotly_white", height=420, xaxis_title=m["x_name"], yaxis_title=m["y_name"],
                       title=f"nonlinear map: {metric} at {m['speed_rpm'] / 1000:g} krpm ({m['station']})")
     return fig
