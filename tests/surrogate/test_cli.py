@@ -10,9 +10,12 @@ import time
 import numpy as np
 import pytest
 
+import frbenv
 from frbenv.cli import main
 from frbenv.infra.store import EvaluationStore
 from surrogate.problems import LinearProblem
+
+CAMPAIGN = f"optimize-bo-s0-{frbenv.load_design().hash[:12]}"   # the default: method, seed, design hash
 
 pytestmark = pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 
@@ -44,7 +47,7 @@ def test_optimize_bo_finds_the_stable_region(tmp_path, capsys, problem):
     direct = problem([s["best"]["inner"], s["best"]["outer"]])["min_logdec"]
     assert s["best"]["value"] == pytest.approx(direct, abs=1e-9)
     with EvaluationStore(db) as st:
-        assert st.count(campaign="optimize-bo-s0") == 15
+        assert st.count(campaign=CAMPAIGN) == 15
         grid = [c.name for c in st.campaigns() if c.name.startswith("reference-grid-9-inner-outer-60000-")]
         assert len(grid) == 1 and problem.design.hash[:12] in grid[0]      # one grid, named by its design
         assert st.count(campaign=grid[0]) == 81
@@ -141,7 +144,7 @@ def test_kill_and_resume_with_a_real_subprocess(tmp_path):
     proc = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     t0 = time.monotonic()
     try:
-        while _count(db, "optimize-bo-s0") < 5:
+        while _count(db, CAMPAIGN) < 5:
             assert proc.poll() is None, proc.stderr.read().decode()
             assert time.monotonic() - t0 < 120
             time.sleep(0.05)
@@ -152,14 +155,14 @@ def test_kill_and_resume_with_a_real_subprocess(tmp_path):
             proc.kill()
     assert proc.returncode == -signal.SIGKILL
     with EvaluationStore(db) as st:
-        before = [(r.key, r.metrics) for r in st.records(campaign="optimize-bo-s0")]
+        before = [(r.key, r.metrics) for r in st.records(campaign=CAMPAIGN)]
     assert 5 <= len(before) < 16
     done = subprocess.run(argv + ["--resume", "--json"], env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     s = json.loads(done.stdout)
     assert s["evaluations"] == 16 and s["resumed_from"] == len(before)
     with EvaluationStore(db) as st:
-        after = [(r.key, r.metrics) for r in st.records(campaign="optimize-bo-s0")]
+        after = [(r.key, r.metrics) for r in st.records(campaign=CAMPAIGN)]
     assert len(after) == 16 and after[:len(before)] == before
     assert len({k for k, _ in after}) == 16
 
@@ -172,7 +175,7 @@ def test_optimize_with_worker_processes(tmp_path, capsys, problem):
              "--out", str(tmp_path / "w"), "--reference-grid", "0", "--json", "--quiet")
     assert s["evaluations"] == 9
     with EvaluationStore(db) as st:
-        recs = st.records(campaign="optimize-bo-s0")
+        recs = st.records(campaign=CAMPAIGN)
     assert len({r.key for r in recs}) == 9
     r = recs[-1]
     assert r.metrics["min_logdec"] == pytest.approx(problem([r.design["inner"], r.design["outer"]])["min_logdec"],
@@ -189,7 +192,7 @@ def test_optimize_on_a_dask_local_cluster(tmp_path, capsys, problem):
              "--store", str(db), "--out", str(tmp_path / "d"), "--reference-grid", "0", "--json", "--quiet")
     assert s["evaluations"] == 6
     with EvaluationStore(db) as st:
-        recs = st.records(campaign="optimize-bo-s0")
+        recs = st.records(campaign=CAMPAIGN)
     assert len({r.key for r in recs}) == 6 and os.getpid() not in {r.pid for r in recs}
     r = recs[-1]
     assert r.metrics["min_logdec"] == pytest.approx(problem([r.design["inner"], r.design["outer"]])["min_logdec"],

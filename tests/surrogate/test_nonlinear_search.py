@@ -90,6 +90,6 @@ def test_multifidelity_bo_spends_the_linear_screen_first(grid_map, capsys):
     s = json.loads(capsys.readouterr().out)
     assert s["evaluations"] == 5 and s["linear_evaluations"] == 81
     with EvaluationStore(grid_map["db"]) as st:
-        assert len(st.records("linear", campaign="optimize-nonlinear-mfbo-s0:linear")) == 81
+        assert len(st.records("linear", campaign=f"optimize-nonlinear-mfbo-s0-{DESIGN.hash[:12]}:linear")) == 81
     pp = np.where(np.isfinite(grid_map["top_pp_um"]) & (grid_map["ecc"] <= 0.95), grid_map["top_pp_um"], np.inf)
     assert s["best"]["amplitude_um"] <= np.sort(pp.ravel())[2]       # among the grid's three best cells
