@@ -28,13 +28,13 @@ from _common import git_rev, record  # noqa: E402
 def bare_linear_ms(design, n: int, seed: int = 0) -> tuple[float, float]:
     """(median wall ms, mean CPU ms) of evaluate_point at random designs of the paper's domain
     (prepared rotor and one BLAS thread, as in the env)."""
-    from frbenv.evaluation.runtime import _blas_threads
+    from frbenv.infra.threads import blas_limit
     from frbenv.linear import evaluate_point
     from frbenv.linear.system import prepare
     rng = np.random.default_rng(seed)
     frozen = prepare(design)
     times, c0 = [], time.process_time()
-    with _blas_threads(1):
+    with blas_limit(1):
         for a, b in rng.uniform([0.78, 0.84], [1.65, 1.40], size=(n, 2)):
             t0 = time.perf_counter()
             evaluate_point(design, {"inner": a, "outer": b}, design.max_speed_rpm, frozen=frozen)

@@ -27,7 +27,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from frbenv.evaluation.runtime import _blas_threads
+from frbenv.infra.threads import batch_thread, blas_limit, in_batch_thread
 from frbenv.evaluation.spaces import CONTEXT_NAMES, nominal_values
 
 __all__ = ["compute_linear_points", "evaluate_batch", "linear_points", "nonlinear_points"]
@@ -136,7 +136,7 @@ def compute_linear_points(objective, points: Sequence[tuple[Mapping[str, float],
     from frbenv.linear.batch import screen_batch
     from frbenv.linear.system import LinearModel
     model = None if objective.pressure_torque else LinearModel(pressure_torque=False)
-    with _blas_threads(objective.blas_threads):
+    with blas_limit(objective.blas_threads):
         t0 = time.perf_counter()
         res = screen_batch(objective.design, [dict(p[0]) for p in points], [float(p[1]) for p in points],
                            band_hz=objective.band_hz, model=model)
@@ -152,7 +152,6 @@ def nonlinear_points(objective, rows, contexts, *, threads: int | None = None) -
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
     from frbenv.linear.batch import default_threads
-    from frbenv.linear.modes import blas_limit_held
     steady = objective.fidelity == "steady"
     cache = objective._steady_cache if steady else objective._runup_cache
     todo: dict = {}
@@ -179,13 +178,14 @@ def nonlinear_points(objective, rows, contexts, *, threads: int | None = None) -
 
     def timed(fn):
         t1 = time.perf_counter()
-        out = fn()
+        with batch_thread():            # a linear batch inside runs in this thread alone: no N x N threads
+            out = fn()
         out["cost_s"] = time.perf_counter() - t1
         return out
-    n = min(threads or default_threads(), max(len(todo), 1))
+    n = 1 if in_batch_thread() else min(threads or default_threads(), max(len(todo), 1))
     first_error = None
     try:
-        with _blas_threads(objective.blas_threads), blas_limit_held(), ThreadPoolExecutor(n) as ex:
+        with blas_limit(1), ThreadPoolExecutor(n) as ex:      # the one process-wide limit
             futures = {ex.submit(timed, fn): key for key, (fn, _) in todo.items()}
             for f in as_completed(futures):     # every success stored and cached, also when one fails
                 key = futures[f]

@@ -25,16 +25,20 @@ __all__ = ["limit_cycle_batch", "map_designs", "simulate_batch", "steady_batch"]
 
 def _on_threads(fn: Callable, items: list, threads: int | None) -> list:
     """``[fn(item) for item in items]`` on threads, in order; the first failure raised after all finished."""
+    from frbenv.infra.threads import batch_thread, blas_limit, in_batch_thread
     from frbenv.linear.batch import default_threads
-    from frbenv.linear.modes import blas_limit_held
     from frbenv.model.checks import integer
     n = default_threads() if threads is None else integer(threads, "threads", low=1)
-    n = max(1, min(n, len(items)))
-    with blas_limit_held():
+    n = 1 if in_batch_thread() else max(1, min(n, len(items)))
+
+    def marked(item):                   # a batch started inside (screen_batch) runs in this thread alone
+        with batch_thread():
+            return fn(item)
+    with blas_limit(1):
         if n == 1:
-            return [fn(item) for item in items]
+            return [marked(item) for item in items]
         with ThreadPoolExecutor(max_workers=n, thread_name_prefix="frb-nonlinear") as ex:
-            futures = [ex.submit(fn, item) for item in items]
+            futures = [ex.submit(marked, item) for item in items]
             errors = [f.exception() for f in futures]
     first = next((e for e in errors if e is not None), None)
     if first is not None:

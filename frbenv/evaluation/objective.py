@@ -64,7 +64,8 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from frbenv.evaluation.runtime import _LRU, _blas_threads, warm_up
+from frbenv.evaluation.runtime import _LRU, warm_up
+from frbenv.infra.threads import blas_limit
 from frbenv.evaluation.spaces import (CONTEXT_NAMES, FAMILIES, FIDELITIES, LOGDEC_CAP, Box, _finite, _range,
                                       context_space, design_space, nominal_values, resolve_design,
                                       settings_from_any)
@@ -344,7 +345,7 @@ class Objective:
 
         def timed():
             t0 = time.perf_counter()
-            with _blas_threads(self.blas_threads):
+            with blas_limit(self.blas_threads):
                 out = compute()
             out["cost_s"] = time.perf_counter() - t0
             computed.append(out["cost_s"])

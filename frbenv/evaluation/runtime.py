@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import collections
-import contextlib
 
 import numpy as np
 
@@ -15,7 +14,6 @@ __all__ = ["warm_up"]
 # process-level helpers: warm-up, BLAS threads
 # --------------------------------------------------------------------------------------------
 _WARM: set = set()
-_CONTROLLER = None
 
 
 def warm_up(fidelity: str = "linear") -> None:
@@ -40,24 +38,6 @@ def warm_up(fidelity: str = "linear") -> None:
         t = np.arange(512) / 1e4                  # the spectra's first call imports scipy.signal (~1-2 s)
         waterfall(t, np.full(512, 6e4), np.exp(2j * np.pi * 1e3 * t))
         _WARM.add("nonlinear")
-
-
-@contextlib.contextmanager
-def _blas_threads(n: int | None):
-    """At most ``n`` BLAS threads inside the block (None: leave them alone).
-
-    The linear systems are ~60×60: on a shared machine a second OpenBLAS thread makes one
-    evaluation several times slower, not faster (measured 2 ms vs 23 ms on 2 busy cores).
-    """
-    global _CONTROLLER
-    if n is None:
-        yield
-        return
-    if _CONTROLLER is None:
-        from threadpoolctl import ThreadpoolController
-        _CONTROLLER = ThreadpoolController()
-    with _CONTROLLER.limit(limits=n, user_api="blas"):
-        yield
 
 
 class _LRU:

@@ -5,7 +5,7 @@ values]``, bit for bit (tests/frbenv/test_linear_batch.py), computed on ``thread
 over contiguous chunks of the batch. What makes threads pay: the speed-independent rotor is
 assembled once for the batch (:func:`frbenv.linear.system.prepare`), the film equilibria are numba
 kernels that release the GIL, and the eigen-solution is NumPy's LAPACK driver, which releases it
-too; one BLAS thread per analysis for the whole batch (:func:`frbenv.linear.modes.blas_limit_held`).
+too; one BLAS thread per analysis for the whole batch (:func:`frbenv.infra.threads.blas_limit`).
 The Python between them (parameters, assembly, labels) still takes turns.
 
 Thread count: ``threads``, else the ``NUMBA_NUM_THREADS`` environment variable, else the cores
@@ -14,17 +14,14 @@ this process may use. Speed side by side: benchmarks/bench_linear_batch.py.
 from __future__ import annotations
 
 import os
-import threading
-from concurrent.futures import ThreadPoolExecutor
 from typing import Mapping, Sequence
 
 import numpy as np
 
+from frbenv.infra.threads import blas_limit, in_batch_thread, run_chunks
 from frbenv.model.design import Design
 
 __all__ = ["default_threads", "screen_batch"]
-
-_POOL_PREFIX = "frb-linear-"
 
 
 def default_threads() -> int:
@@ -72,7 +69,7 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
     prepared rotor (:func:`frbenv.linear.system.prepare`; None: prepared here). Equal to
     :func:`~frbenv.linear.point_metrics` of :func:`~frbenv.linear.stability` at each point, bit for bit.
     ``progress(n)`` (optional) is called in this thread as each chunk of ``n`` points is done."""
-    from frbenv.linear.modes import _check_speed, blas_limit_held
+    from frbenv.linear.modes import _check_speed
     from frbenv.linear.point_kernel import compiled_covers
     from frbenv.linear.system import LinearModel, prepare
     from frbenv.model.checks import integer
@@ -94,8 +91,8 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
         frozen = prepare(design) if model is None else prepare(design, model)
     lin = LinearModel() if model is None else model
     n_threads = min(n_threads, len(rows))
-    if threading.current_thread().name.startswith(_POOL_PREFIX):
-        n_threads = 1                    # called from a batch's own thread: no pool waits on itself
+    if in_batch_thread():
+        n_threads = 1                    # inside a batch's thread: this thread alone (no N x N, no pool waiting on itself)
     # chunks of a quarter of a thread's share (at most 32 points): a thread's Python (inputs, metrics)
     # overlaps the others' compiled work and no thread waits long for the last chunk
     size = max(1, min(32, -(-len(rows) // (4 * n_threads))))
@@ -115,45 +112,10 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
         def chunk(part):
             return [stability_point(apply_parameters(design, rows[i]), speeds[i], band_hz=band_hz, model=model,
                                     frozen=frozen) for i in range(*part)]
-    out = []
-    with blas_limit_held():
-        if n_threads == 1:
-            for part in parts:
-                out.append(chunk(part))
-                if progress is not None:
-                    progress(part[1] - part[0])
-        else:
-            for part, res in zip(parts, _pool(n_threads).map(chunk, parts)):
-                out.append(res)
-                if progress is not None:
-                    progress(part[1] - part[0])
+    with blas_limit(1):
+        out = run_chunks(chunk, parts, n_threads,
+                         None if progress is None else (lambda part: progress(part[1] - part[0])))
     return [p for part in out for p in part]
-
-
-_POOLS: dict = {}
-_POOLS_LOCK = threading.Lock()
-
-
-def _after_fork_in_child() -> None:
-    """A forked child has none of the pools' threads (and maybe a held lock): it makes its own."""
-    global _POOLS_LOCK
-    _POOLS.clear()
-    _POOLS_LOCK = threading.Lock()
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=_after_fork_in_child)
-
-
-def _pool(n_threads: int) -> ThreadPoolExecutor:
-    """The process's pool of ``n_threads`` threads for batches (starting threads costs milliseconds
-    a batch; the pool lives as long as the process, its threads idle between batches)."""
-    with _POOLS_LOCK:
-        pool = _POOLS.get(n_threads)
-        if pool is None:
-            pool = _POOLS[n_threads] = ThreadPoolExecutor(max_workers=n_threads,
-                                                          thread_name_prefix=f"{_POOL_PREFIX}{n_threads}")
-        return pool
 
 
 def _kernel_inputs(frozen, points, speeds, band_hz, model) -> dict:

@@ -6,9 +6,7 @@ sense of the eigenvector (forward = the sense of rotation, +x toward +y).
 """
 from __future__ import annotations
 
-import contextlib
 import functools
-import threading
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -17,6 +15,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
+from frbenv.infra.threads import blas_limit
 from frbenv.model.checks import integer, real
 from frbenv.model.design import Design, FloatingRingBearing
 from frbenv.rotor import DOF_PER_NODE
@@ -100,61 +99,17 @@ class Stability:
 # --------------------------------------------------------------------------------------------
 # eigen-solution
 # --------------------------------------------------------------------------------------------
-_BLAS = None
-
-
-def _one_blas_thread():
-    """Context: one BLAS/LAPACK thread for the small dense algebra of one linear analysis.
+def _single_blas_thread(fn):
+    """Run ``fn`` with one BLAS/LAPACK thread (:func:`frbenv.infra.threads.blas_limit`).
 
     Threaded BLAS gains nothing on matrices this small (≤ a few hundred rows) and loses badly
     when the cores are busy (measured per baseline FRB point under a load of 7 on 2 cores:
-    155 ms with two OpenBLAS threads, 14 ms with one); the limit costs about 50 µs per call.
+    155 ms with two OpenBLAS threads, 14 ms with one); the limit costs about 50 µs per call, and
+    nothing inside a batch, which holds it for the whole batch.
     """
-    global _BLAS
-    if _HELD:                             # a batch holds the limit for the whole process
-        return contextlib.nullcontext()
-    if _BLAS is None:
-        try:
-            from threadpoolctl import ThreadpoolController
-            _BLAS = ThreadpoolController()
-        except ImportError:               # threadpoolctl absent: leave the threads as they are
-            _BLAS = False
-    return _BLAS.limit(limits=1, user_api="blas") if _BLAS else contextlib.nullcontext()
-
-
-_HELD = 0
-_HELD_LOCK = threading.Lock()
-_HELD_LIMIT = None
-
-
-@contextlib.contextmanager
-def blas_limit_held():
-    """One BLAS thread for the whole block, the per-analysis limits inside it skipped: what a batch
-    of analyses on several Python threads needs (threadpoolctl's limit is process-wide, so nested
-    limits entered and left by concurrent threads would undo each other). Re-entrant and safe when
-    several threads hold it: the limit is entered by the first holder and left by the last."""
-    global _HELD, _HELD_LIMIT
-    with _HELD_LOCK:
-        if _HELD == 0:
-            limit = _one_blas_thread()
-            limit.__enter__()
-            _HELD_LIMIT = limit
-        _HELD += 1
-    try:
-        yield
-    finally:
-        with _HELD_LOCK:
-            _HELD -= 1
-            if _HELD == 0:
-                limit, _HELD_LIMIT = _HELD_LIMIT, None
-                limit.__exit__(None, None, None)
-
-
-def _single_blas_thread(fn):
-    """Run ``fn`` under :func:`_one_blas_thread` (analyses of small dense systems)."""
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        with _one_blas_thread():
+        with blas_limit(1):
             return fn(*args, **kwargs)
     return wrapper
 

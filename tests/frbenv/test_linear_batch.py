@@ -74,7 +74,7 @@ def test_nonlinear_batches_on_threads_equal_single_calls(fidelity, kw):
 def test_simulate_and_limit_cycle_batches_equal_single_calls():
     from frbenv.bifurcation import limit_cycle
     from frbenv.evaluation.nonlinear_batch import limit_cycle_batch, simulate_batch
-    from frbenv.linear.modes import blas_limit_held
+    from frbenv.infra.threads import blas_limit
     from frbenv.model.parameters import apply_parameters
     from frbenv.runup import simulate
     pts = np.array([[1.0, 1.0], [1.3, 0.9], [0.9, 1.2]])
@@ -85,7 +85,7 @@ def test_simulate_and_limit_cycle_batches_equal_single_calls():
         np.testing.assert_array_equal(r.ring_speed_ratio, ref.ring_speed_ratio)
     cycles = limit_cycle_batch(DESIGN, pts[:2], 120_000.0, names=("inner", "outer"), threads=2)
     for (a, b), c in zip(pts[:2], cycles):
-        with blas_limit_held():       # the batch's one BLAS thread (a threaded BLAS sums in another order)
+        with blas_limit(1):       # the batch's one BLAS thread (a threaded BLAS sums in another order)
             ref = limit_cycle(apply_parameters(DESIGN, {"inner": a, "outer": b}), 120_000.0)
         assert c.exists == ref.exists and c.period_s == ref.period_s
         assert c.floquet_multipliers == ref.floquet_multipliers
