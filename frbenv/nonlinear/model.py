@@ -1,6 +1,6 @@
 """The run-up model packed for the kernels: a design, its modal basis and its films as the arrays of
-:mod:`frbenv.nonlinear.layout`; the speed profile; the static equilibrium the run starts from; the
-initial perturbation.
+:mod:`frbenv.nonlinear.layout`; the speed profile; the initial perturbation (the static equilibrium
+the run starts from: :mod:`frbenv.nonlinear.equilibrium`).
 
 The model (paper Eq. 6) is described in :mod:`frbenv.nonlinear.runup` and docs/runup.md; DOF order
 and sign conventions in docs/architecture.md.
@@ -19,8 +19,8 @@ from frbenv.model.units import RPM_TO_RAD_S
 from frbenv.nonlinear import layout as lay
 from frbenv.nonlinear.layout import FdmArrays, ModelArrays, Profile, ShortFilms
 from frbenv.nonlinear.modal_basis import ModalBasis
-from frbenv.nonlinear.rhs_kernels import rhs, speed_at
-from frbenv.rotor import DOF_PER_NODE, Rotor, static_deflection
+from frbenv.nonlinear.rhs_kernels import speed_at
+from frbenv.rotor import DOF_PER_NODE, Rotor
 
 __all__ = ["FdmOptions", "FDM_JACOBIANS"]
 
@@ -262,117 +262,6 @@ def _speed_angle(t: np.ndarray, tp, wp, php) -> tuple[np.ndarray, np.ndarray]:
     p0 = np.where(t < tp[0], php[0], np.where(t > tp[-1], php[-1], php[i]))
     return w0 + a * dt_h, p0 + w0 * dt_h + 0.5 * a * dt_h**2
 
-
-
-# ---------------------------------------------------------------------------------------------
-# static equilibrium of the model
-def _equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: float | None,
-                 film_models: tuple | None = None, fdm_opts: "FdmOptions | None" = None,
-                 pressure_torque: bool = True):
-    """State y0 (velocities zero) in static equilibrium at ``speed_rpm`` (no unbalance).
-
-    Initial guess of every ring from the ring equilibrium of its film model (fdm: the same grid
-    and cavitation); the Newton on the whole model then uses the run-up's own films."""
-    from frbenv.films.ring import ring_equilibrium
-    nm, nr = model.nm, model.nr
-    n = model.n_state
-    rotor = model.rotor
-    omega = speed_rpm * RPM_TO_RAD_S
-    tp = np.array([0.0, 1.0])
-    wp = np.array([omega, omega])
-    php = np.array([0.0, omega])
-    args = model.args(tp, wp, php, unbalance=False)
-    # initial guess: FRB equilibria + static deflection (pinned at the bearings) + rigid motion
-    static = static_deflection(design, rotor)
-    q = static.displacement_m.copy()
-    y0 = np.zeros(n)
-    eqs = []
-    if nr:
-        for k, b in enumerate(model.frbs):
-            mu = (float(model.bpar[k, lay.B_MU_I]), float(model.bpar[k, lay.B_MU_O]))   # thermal: as packed
-            extra = {}
-            if film_models and film_models[k] == "fdm":
-                from frbenv.films.fdm import FdmGrid
-                extra = dict(film_model="fdm", grid=FdmGrid(*fdm_opts.grid),
-                             cavitation=fdm_opts.cavitation, oil=design.oil)
-            eq = ring_equilibrium(b, extra.pop("oil", None), speed_rpm,
-                                  static.load_on_bearing_n(b.name),
-                                  ring_speed_ratio=None if ring_ratio is None else ring_ratio[k],
-                                  pressure_torque=pressure_torque, viscosities_pa_s=mu,
-                                  gravity_m_s2=float(model.fpar[lay.FP_GRAVITY]), **extra)
-            eqs.append(eq)
-            j = 2 * nm + 4 * k
-            y0[j:j + 2] = eq.ring_position_m
-            y0[2 * nm + 4 * nr + k] = eq.ring_speed_rad_s
-        # rigid-body motion putting the journals at their equilibrium positions
-        zc = rotor.node_z_m
-        for c in range(2):
-            A = np.array([[1.0, zc[b.node]] for b in model.frbs])
-            target = np.array([eq.journal_position_m[c] for eq in eqs])
-            coef, *_ = np.linalg.lstsq(A, target, rcond=None)
-            q[c::DOF_PER_NODE] += coef[0] + coef[1] * zc
-            # rotations: θy = dx/dz, θx = −dy/dz
-            q[(3 if c == 0 else 2)::DOF_PER_NODE] += coef[1] if c == 0 else -coef[1]
-    y0[:nm] = model.basis.phi.T @ (rotor.M @ q)
-    # unknowns: η, ring positions, ring speeds (torque balance only)
-    spin = nr and ring_ratio is None
-    # semi-floating rings: centred at rest, spin 0 (no static equilibrium of a squeeze film)
-    free = [k for k, b in enumerate(model.frbs) if not is_semi_floating(b)]
-    iu = list(range(nm)) + [2 * nm + 4 * k + c for k in free for c in (0, 1)]
-    ir = list(range(nm, 2 * nm)) + [2 * nm + 4 * k + c for k in free for c in (2, 3)]
-    if spin:
-        iu += [2 * nm + 4 * nr + k for k in free]
-        ir += [2 * nm + 4 * nr + k for k in free]
-    iu = np.array(iu)
-    ir = np.array(ir)
-    phimax = np.abs(model.basis.phi[np.r_[0:rotor.n_dof:4, 1:rotor.n_dof:4]]).max(axis=0)
-    cref = min([b.inner_clearance_m for b in model.frbs] or [1e-5])
-    scale = np.concatenate([cref / np.maximum(phimax, 1e-300), np.full(2 * len(free), cref),
-                            np.full(len(free) if spin else 0, omega)])
-    work = np.zeros(3 * n + 2 * nm)
-    dy = np.zeros(n)
-
-    def resid(u):
-        y = y0.copy()
-        y[iu] = u * scale
-        rhs(0.0, y, dy, *args, work)
-        return dy[ir].copy()
-
-    u = y0[iu] / scale
-    r = resid(u)
-    for it in range(60):
-        J = np.empty((len(u), len(u)))
-        for i in range(len(u)):
-            du = 1e-7 * max(1.0, abs(u[i]))
-            up = u.copy()
-            up[i] += du
-            um = u.copy()
-            um[i] -= du
-            J[:, i] = (resid(up) - resid(um)) / (2 * du)
-        rowscale = np.maximum(np.abs(J).max(axis=1), 1e-300)
-        step = np.linalg.solve(J, -r)
-        lam_ = 1.0
-        f0 = np.linalg.norm(r / rowscale)
-        while True:
-            un = u + lam_ * step
-            rn = resid(un)
-            if np.all(np.isfinite(rn)) and np.linalg.norm(rn / rowscale) <= (1 - 1e-4 * lam_) * f0 + 1e-300:
-                break
-            lam_ *= 0.5
-            if lam_ < 1e-6:
-                break
-        u, r = un, rn
-        if np.max(np.abs(lam_ * step)) < 1e-11:
-            break
-    else:
-        from frbenv.model.errors import ConvergenceError
-        raise ConvergenceError(f"static equilibrium of the run-up model at {speed_rpm:g} rpm did not "
-                               "converge", last=u * scale)
-    y = y0.copy()
-    y[iu] = u * scale
-    if ring_ratio is not None and nr:
-        y[2 * nm + 4 * nr:] = np.asarray(ring_ratio) * omega
-    return y, eqs
 
 
 def _perturbation(model: _Model, perturbation, seed) -> np.ndarray:

@@ -18,8 +18,8 @@ from frbenv.model.units import RAD_S_TO_RPM, RPM_TO_RAD_S
 from frbenv.nonlinear import layout as lay
 from frbenv.nonlinear.bearing_options import ThermalTable, check_semi_floating, thermal_table
 from frbenv.nonlinear.modal_basis import modal_basis
-from frbenv.nonlinear.model import (FdmOptions, _equilibrium, _Model, _pack, _perturbation, _profile, _rows,
-                                    _speed_angle)
+from frbenv.nonlinear.equilibrium import static_equilibrium
+from frbenv.nonlinear.model import FdmOptions, _Model, _pack, _perturbation, _profile, _rows, _speed_angle
 from frbenv.nonlinear.result import FILMS, Contact, RunUp
 from frbenv.nonlinear.rhs_kernels import speed_at
 from frbenv.nonlinear.settings import JOURNAL_STIFF_1_S, SolverSettings
@@ -151,7 +151,7 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
         thermal.apply(model.bpar, w_start * RAD_S_TO_RPM)
 
     def equilibrium(rpm):
-        return _equilibrium(model, design, rpm, ring_ratio, film_models, fdm_opts, pressure_torque)[0]
+        return static_equilibrium(model, design, rpm, ring_ratio, film_models, fdm_opts, pressure_torque)
 
     y = _start_state(equilibrium, model, design, w_start * RAD_S_TO_RPM, w_top * RAD_S_TO_RPM,
                      contact_limit)
