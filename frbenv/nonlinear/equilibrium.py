@@ -8,13 +8,26 @@ fluid-film bearing pinned (:func:`frbenv.rotor.static_deflection`, the loads of
 under that reaction (as ``frbenv.linear.system.film_equilibria``), the journals moved there by a
 rigid-body motion (:func:`_guess`).
 
-Three or more floating ring bearings are refused before (prepare._check_bearings).
+* One or two floating ring bearings (plus any linear bearings): one Newton at the full weight
+  from that guess (:func:`_equilibrium`; two film bearings share the weight as a statically
+  determinate beam, so the guess is close).
+* Three or more: the pinned reactions are those of infinitely stiff supports; on its films the
+  rotor shares its weight otherwise (the shaft is stiffer than the films) and no rigid line puts
+  three journals at their rings' equilibria, so a Newton at the full weight from there fails
+  (singular once a film clamps). :func:`_equilibrium_continued` takes the same guess at a small
+  fraction ``S0`` of the weight (films nearly centred and nearly linear, the guess close), then
+  follows the equilibrium in the load fraction s → 1 (gravity of the shaft and of the rings
+  scaled together; secant predictor, the same Newton as corrector, the step halved when it
+  fails). The last Newton is at the full weight with the model as packed.
 
 An equilibrium that cannot be found raises :class:`~frbenv.model.errors.ConvergenceError` (a
 message, never a traceback, at the CLI; a singular Newton matrix too); prepare._start_state then
 tries other start speeds.
 """
 from __future__ import annotations
+
+import dataclasses
+import math
 
 import numpy as np
 
@@ -27,11 +40,21 @@ from frbenv.nonlinear.rhs_kernels import rhs
 from frbenv.rotor import DOF_PER_NODE, static_deflection
 
 
+#: first load fraction of the continuation (three or more floating ring bearings), and the
+#: smallest one tried (÷1000 each time its Newton fails: a heavy rotor, a strong gravity_m_s2)
+S0, S_MIN = 1e-3, 1e-9
+#: smallest continuation step, as a factor on the load fraction
+MIN_STEP_FACTOR = 1.01
+
+
 def static_equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: tuple | None,
                        film_models: tuple | None = None, fdm_opts: FdmOptions | None = None,
                        pressure_torque: bool = True) -> np.ndarray:
-    """State y in static equilibrium at ``speed_rpm`` (module docstring)."""
-    return _equilibrium(model, design, speed_rpm, ring_ratio, film_models, fdm_opts, pressure_torque)[0]
+    """State y in static equilibrium at ``speed_rpm``: one Newton for up to two floating ring
+    bearings, the load continuation for three or more (module docstring)."""
+    if model.nr <= 2:
+        return _equilibrium(model, design, speed_rpm, ring_ratio, film_models, fdm_opts, pressure_torque)[0]
+    return _equilibrium_continued(model, design, speed_rpm, ring_ratio, film_models, fdm_opts, pressure_torque)
 
 
 def _equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: tuple | None,
@@ -46,6 +69,59 @@ def _equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: tu
     iu, ir, scale = _unknowns(model, ring_ratio, omega)
     y = _newton(model, y0, iu, ir, scale, speed_rpm)
     return _fixed_ratio(model, y, ring_ratio, omega), eqs
+
+
+def _equilibrium_continued(model: _Model, design: Design, speed_rpm: float, ring_ratio: tuple | None,
+                           film_models: tuple | None = None, fdm_opts: FdmOptions | None = None,
+                           pressure_torque: bool = True) -> np.ndarray:
+    """y at the full weight by continuation in the load fraction s from ``S0`` (module docstring)."""
+    omega = speed_rpm * RPM_TO_RAD_S
+    g = float(model.fpar[lay.FP_GRAVITY])
+    iu, ir, scale = _unknowns(model, ring_ratio, omega)
+    s = S0
+    while True:                                  # the first fraction: smaller until the Newton converges
+        first = _loaded(model, s)
+        y0, _ = _guess(first, design, speed_rpm, ring_ratio, film_models, fdm_opts, pressure_torque,
+                       g_static=s * g)
+        try:
+            y = _newton(first, y0, iu, ir, scale, speed_rpm)
+            break
+        except ConvergenceError as exc:
+            if s <= S_MIN:
+                raise ConvergenceError(
+                    f"static equilibrium of the run-up model at {speed_rpm:g} rpm: no equilibrium on its "
+                    f"{model.nr} floating ring bearings even at {s:g} of the rotor weight (the start of "
+                    f"the load continuation)", last=exc.last) from None
+            s /= 1000.0
+    prev = None
+    max_log_step = -math.log10(s) / 3            # three steps to the full weight if all goes well
+    log_step = max_log_step
+    while s < 1.0:
+        s_new = min(1.0, s * 10.0 ** log_step)
+        guess = y if prev is None else y + (y - prev[1]) * ((s_new - s) / (s - prev[0]))
+        try:
+            y_new = _newton(model if s_new == 1.0 else _loaded(model, s_new), guess, iu, ir, scale,
+                            speed_rpm, max_iter=30)
+        except ConvergenceError:
+            log_step /= 2
+            if 10.0 ** log_step < MIN_STEP_FACTOR:
+                raise ConvergenceError(
+                    f"static equilibrium of the run-up model at {speed_rpm:g} rpm: the load "
+                    f"continuation on its {model.nr} floating ring bearings stopped at {s:.4g} of "
+                    f"the rotor weight (a load {MIN_STEP_FACTOR - 1:.0%} higher gives no converged "
+                    f"Newton: a film near contact, or no equilibrium at this speed)",
+                    last=y[iu]) from None
+            continue
+        prev, s, y = (s, y), s_new, y_new
+        log_step = min(1.5 * log_step, max_log_step)
+    return _fixed_ratio(model, y, ring_ratio, omega)
+
+
+def _loaded(model: _Model, s: float) -> _Model:
+    """The model under the fraction s of its weight (shaft and rings)."""
+    fpar = model.fpar.copy()
+    fpar[lay.FP_GRAVITY] *= s
+    return dataclasses.replace(model, fg=np.ascontiguousarray(model.fg * s), fpar=fpar)
 
 
 def _guess(model: _Model, design: Design, speed_rpm: float, ring_ratio: tuple | None,

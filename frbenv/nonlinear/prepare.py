@@ -121,7 +121,6 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
     tp, wp, php, kind = _profile(start_rpm, stop_rpm, duration_s, profile)
     w_top = float(wp.max())
     w_start = float(speed_at(0.0, tp, wp, php)[0])
-    _check_bearings(design)
     # output grid and its memory, before any work
     dt_out = 2 * math.pi / (samples_per_rev * w_top)
     n_out = int(math.floor(duration_s / dt_out + 1e-9)) + 1
@@ -248,18 +247,6 @@ def _finish(S: _Run, out: np.ndarray, peak: np.ndarray, contact: Contact | None,
                  station_xy_m=station_xy, bearing_names=names, journal_xy_m=journal, ring_xy_m=ring,
                  ring_speed_ratio=ratio, eccentricity=ecc, contact=contact, settings=settings,
                  wall_s=time.perf_counter() - t_wall, angle_rad=angle, peak_eccentricity=peak, **stop)
-
-
-def _check_bearings(design: Design) -> None:
-    """Refuse, before any work, a bearing layout the run-up model cannot start from."""
-    frbs = design.floating_ring_bearings
-    if len(frbs) > 2:
-        raise InputError(
-            f"design {design.name!r} has {len(frbs)} floating ring bearings; run-ups support at most two "
-            f"(plus any linear bearings): the start equilibrium's initial guess pins the rotor at every "
-            f"fluid-film bearing (frbenv.rotor.static_deflection), statically indeterminate beyond two "
-            f"(a middle ring is given an upward reaction), and its Newton on the ring films does not "
-            f"converge from there (singular Jacobian once the films clamp)")
 
 
 def _journal_film_eigenvalue(model, y, omega) -> float:

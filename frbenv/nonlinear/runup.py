@@ -23,7 +23,8 @@ Model (paper Eq. 6; conventions and DOF order in docs/architecture.md)
   F = U (φ̇² cos(φ+φ₀) + φ̈ sin(φ+φ₀), φ̇² sin(φ+φ₀) − φ̈ cos(φ+φ₀)) (docs/validation.md §6), scaled by
   ``unbalance_scale``; linear bearings of the design as −K q − C q̇ at their node.
 * Start: the static equilibrium of this model at the start speed (Newton on the modal coordinates,
-  ring positions and ring speeds, from :func:`frbenv.films.ring.ring_equilibrium` as initial guess).
+  ring positions and ring speeds, from :func:`frbenv.films.ring.ring_equilibrium` as initial guess;
+  three or more floating ring bearings: by continuation in the weight, :mod:`~frbenv.nonlinear.equilibrium`).
 
 Integrator and why
 ------------------
@@ -190,8 +191,9 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
     frbenv.model.errors.InputError, frbenv.model.errors.InputTypeError
         A bad argument (subclasses of ValueError and TypeError); the message names it. Also: a
         start speed whose static equilibrium is at the contact limit (with the lowest workable start
-        speed), more than two floating ring bearings, an output above ``solver.max_output_bytes``,
-        a ``resume`` run of other arguments.
+        speed), an output above ``solver.max_output_bytes``, a ``resume`` run of other arguments.
+    frbenv.model.errors.ConvergenceError
+        No static equilibrium to start from at any start speed up to the top one.
     """
     t_wall = time.perf_counter()
     S = _setup(design, start_rpm, stop_rpm, duration_s, solver=solver, profile=profile,
