@@ -257,9 +257,11 @@ def _three(kind):
     return parse_design(data)
 
 
-def test_three_floating_rings_are_refused_up_front():
-    with pytest.raises(InputError, match="3 floating ring bearings; run-ups support at most two"):
-        simulate(_three("frb"), 50_000, 50_000, 1e-4)
+def test_three_floating_rings_start_from_their_equilibrium():
+    """Three floating rings (once refused up front): the start state comes from continuation in the
+    weight (tests/frbenv/test_runup_three_rings.py checks its balance) and a short run completes."""
+    r = simulate(_three("frb"), 50_000, 50_000, 1e-4)
+    assert r.completed and len(r.settings["film_models"]) == 3
 
 
 def test_two_rings_and_a_linear_bearing_balance_the_weight():
