@@ -102,6 +102,7 @@ class Flow:
         fE = np.zeros(self.n)
         fI = np.zeros(self.n)
         w = self._work
+        w.have[:] = 0                     # no film force cached by an earlier call (e.g. a failed ring Newton)
         derivs(float(t0), y, fE, fI, *self._args, w.fm, w.have, w.fcache)
         return fE + fI
 
