@@ -76,9 +76,12 @@ def main(argv):
         row = [n, f"{tol:.0e}"] + [f"{cols[c][n]:.1e}" for c in cols]
         lines.append("| " + " | ".join(row) + " |")
         worst_ok = max(worst_ok, max(cols[c][n] / tol for c in SETTINGS))
-        least_wrong = min(least_wrong, cols["wrong model: inner clearance x1.0001"][n] / tol)
+        wrong = cols["wrong model: inner clearance x1.0001"][n]
+        if wrong > 0:               # the output grid, speed schedule and step counts do not depend on it
+            least_wrong = min(least_wrong, wrong / tol)
     lines += ["", f"Largest cross-setting difference / tolerance: **{worst_ok:.2g}** (must be < 1); "
-              f"smallest wrong-model difference / tolerance: **{least_wrong:.3g}** (must be > 1)."]
+              f"smallest wrong-model difference / tolerance: **{least_wrong:.3g}** (must be > 1; over the arrays "
+              "that the clearance moves: not the output grid, the speed schedule or the step counts)."]
     if "--no-record" in argv:
         print("\n".join(lines))
     else:
