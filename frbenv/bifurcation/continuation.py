@@ -23,12 +23,13 @@ Method
   positive → cyclic fold.
 * **Sweeps**: the settled state followed up and then down the speed grid: at each speed a
   constant-speed integration (:class:`~frbenv.nonlinear.flow.Flow`) from the previous speed's end
-  state, ``settle_s`` to settle and ``record_s`` recorded; p-p at every station, the largest film
+  state, settled and measured (:mod:`frbenv.bifurcation.settled`); the orbit size at every station, the largest film
   eccentricities and the dominant frequency of the first journal's x (FFT of the record). Where
   the two sweeps differ, the state depends on its history (hysteresis, jumps).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -39,6 +40,7 @@ import numpy as np
 from frbenv.model.checks import real
 from frbenv.model.design import Design
 from frbenv.model.errors import ConvergenceError, InputError, InputTypeError
+from frbenv.signal.orbit import orbit_size
 
 __all__ = ["Branch", "Sweep", "Bifurcation", "bifurcation", "sweep"]
 
@@ -61,7 +63,7 @@ class Branch:
         return {"hopf_speed_rpm": self.hopf.speed_rpm, "family": self.hopf.family,
                 "direction": self.direction, "end": self.end,
                 "speed_rpm": [c.speed_rpm for c in cs],
-                "pp_um": {s: [c.peak_to_peak_m(s, "x") * 1e6 for c in cs] for s in stations},
+                "orbit_um": {s: [c.orbit_size_m(s) * 1e6 for c in cs] for s in stations},
                 "frequency_hz": [c.frequency_hz for c in cs], "stable": [bool(c.stable) for c in cs],
                 "max_eccentricity": [c.max_eccentricity for c in cs],
                 "ring_speed_ratio": [list(c.ring_speed_ratio) for c in cs],
@@ -70,21 +72,38 @@ class Branch:
 
 @dataclass(frozen=True, eq=False)
 class Sweep:
-    """The settled state followed along the speed grid in one direction ("up" or "down")."""
+    """The settled state followed along the speed grid in one direction ("up" or "down").
+
+    ``orbit_size_m`` is the one orbit size (:func:`frbenv.signal.orbit.orbit_size`) at every station;
+    at the ``measured_station`` the reported speeds carry a converged measurement
+    (:mod:`frbenv.bifurcation.settled`): ``uncertainty_m``, ``settled``, ``converged``, ``record_s``,
+    ``slow_hz`` (the others: one chunk after settling, ``converged`` False)."""
 
     direction: str
     speed_rpm: np.ndarray
-    peak_to_peak_m: dict               # station -> (n,) p-p of x, m
+    orbit_size_m: dict                 # station -> (n,) orbit size, m (NaN where unsettled)
     frequency_hz: np.ndarray           # dominant frequency of the first journal's x (0: no whirl)
     max_eccentricity: np.ndarray       # (n, n_rings, 2) inner/outer
     contact: float | None = None       # speed of a contact that ended the sweep, rpm
-    unsettled: int = 0                 # speeds where the settling test was not met (max_windows)
+    unsettled: int = 0                 # reported speeds whose record still drifted at the cap
     ring_speed_ratio: np.ndarray | None = None   # (n, n_rings) mean Ω_r/Ω of the record
     failed: str | None = None          # a numerical stop (not a contact) that ended the sweep
+    measured_station: str = ""
+    uncertainty_m: np.ndarray | None = None      # (n,) at the measured station
+    settled: np.ndarray | None = None            # (n,) bool
+    converged: np.ndarray | None = None          # (n,) bool
+    record_s: np.ndarray | None = None           # (n,) recorded time of the value, s
+    slow_hz: np.ndarray | None = None            # (n,) modulation frequency (NaN: periodic or at rest)
 
     def to_json(self) -> dict:
+        def lst(a):
+            return None if a is None else np.asarray(a).tolist()
         return {"direction": self.direction, "speed_rpm": self.speed_rpm.tolist(),
-                "pp_um": {k: (v * 1e6).tolist() for k, v in self.peak_to_peak_m.items()},
+                "orbit_um": {k: (v * 1e6).tolist() for k, v in self.orbit_size_m.items()},
+                "measured_station": self.measured_station,
+                "orbit_uncertainty_um": None if self.uncertainty_m is None else (self.uncertainty_m * 1e6).tolist(),
+                "settled": lst(self.settled), "converged": lst(self.converged), "record_s": lst(self.record_s),
+                "slow_hz": lst(self.slow_hz),
                 "frequency_hz": self.frequency_hz.tolist(),
                 "max_eccentricity": self.max_eccentricity.tolist(), "contact_rpm": self.contact,
                 "failed": self.failed,
@@ -228,14 +247,13 @@ def _first_cycle(design, hopf, lo, hi, step, direction, lc_kw):
 
 def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: float = 5000.0,
                 min_step_rpm: float = 1250.0, sweeps: bool = True, sweep_step_rpm: float = 5000.0,
-                settle_s: float = 0.04, record_s: float = 0.02, contact_limit: float = 0.98,
-                hopf_step_rpm: float = 2000.0, branches: bool = True, all_hopf: bool = False,
+                settled=None, contact_limit: float = 0.98, hopf_step_rpm: float = 2000.0, branches: bool = True, all_hopf: bool = False,
                 progress: bool = False) -> Bifurcation:
     """Bifurcation diagram of ``design`` between ``start_rpm`` and ``stop_rpm`` (module docstring).
 
     ``step_rpm``/``min_step_rpm``: continuation steps; ``sweeps``: add the up/down sweeps of the
-    settled state on a grid of ``sweep_step_rpm``, each speed settled ``settle_s`` and recorded
-    ``record_s`` (s); ``branches=False``: Hopf points and sweeps only; ``all_hopf``: a branch from
+    settled state on a grid of ``sweep_step_rpm``, each speed a converged measurement with the
+    :class:`~frbenv.bifurcation.settled.SettledSettings` ``settled`` (default: a cap of 0.16 s per speed); ``branches=False``: Hopf points and sweeps only; ``all_hopf``: a branch from
     every destabilising Hopf point (default: from the first, where the equilibrium loses
     stability; the later ones start from an already unstable equilibrium). Raises InputError for bad inputs or a design without floating rings.
     """
@@ -247,8 +265,8 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     hi = real(stop_rpm, "stop_rpm", low=lo, low_open=True)
     step = real(step_rpm, "step_rpm", low=0.0, low_open=True)
     min_step = real(min_step_rpm, "min_step_rpm", low=0.0, low_open=True, high=step)
-    real(settle_s, "settle_s", low=0.0, low_open=True)
-    real(record_s, "record_s", low=0.0, low_open=True)
+    from frbenv.bifurcation.settled import SettledSettings
+    settled = SettledSettings(max_record_s=0.16) if settled is None else settled
     lc_kw = {"contact_limit": real(contact_limit, "contact_limit", low=0.0, low_open=True, high=0.99)}
     hopf = tuple(hopf_points(design, lo, hi, step_rpm=hopf_step_rpm))
     trace = branches
@@ -276,16 +294,16 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     if sweeps:
         grid = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / real(sweep_step_rpm, "sweep_step_rpm", low=0.0,
                                                                             low_open=True)) + 1))
-        up = sweep(design, grid, settle_s=settle_s, record_s=record_s, contact_limit=contact_limit)
-        down = sweep(design, grid[::-1], settle_s=settle_s, record_s=record_s, contact_limit=contact_limit,
+        up = sweep(design, grid, settings=settled, contact_limit=contact_limit)
+        down = sweep(design, grid[::-1], settings=settled, contact_limit=contact_limit, t0_s=up.t_s,
                      start=up.state)
         done = (up.result, down.result)
     return Bifurcation(design=design.name, stations=tuple(design.stations),
                        bearings=tuple(b.name for b in design.floating_ring_bearings), start_rpm=lo,
                        stop_rpm=hi, hopf=hopf, branches=tuple(branches), folds=tuple(folds),
                        secondary=tuple(secondary), sweeps=done, wall_s=time.perf_counter() - t0,
-                       settings={"step_rpm": step, "min_step_rpm": min_step, "settle_s": settle_s,
-                                 "record_s": record_s, "contact_limit": contact_limit,
+                       settings={"step_rpm": step, "min_step_rpm": min_step, "settled": settled.as_dict(),
+                                 "contact_limit": contact_limit,
                                  "continuation": "natural-parameter, Newton shooting"})
 
 
@@ -307,78 +325,102 @@ class _SweepRun:
     result: Sweep
     state: np.ndarray | None       # the kernel state at the last speed
     speed_rpm: float
+    t_s: float = 0.0               # its time (the forcing phase is Ω t)
 
 
-def sweep(design: Design, speeds_rpm, *, settle_s: float = 0.04, record_s: float = 0.02,
-          contact_limit: float = 0.98, unbalance_scale: float = 0.0, start=None,
-          kick_m: float = 1e-6, settle_rtol: float = 0.02, max_windows: int = 12) -> _SweepRun:
-    """The settled state along ``speeds_rpm`` (in the given order), each speed integrated at
-    constant speed from the previous one's end state (module docstring): ``settle_s``, then windows
-    of ``record_s`` until the first journal's p-p changes by less than ``settle_rtol`` between two
-    windows (at most ``max_windows``; the last window is the record). ``start``: kernel state
-    at the first speed (default: its equilibrium + a ``kick_m`` ring kick). Returns the Sweep in
-    ``.result`` and the last state in ``.state`` (to sweep back)."""
+def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: str | None = None,
+          contact_limit: float = 0.98, unbalance_scale: float = 0.0, start=None, t0_s: float = 0.0) -> _SweepRun:
+    """The settled state along ``speeds_rpm`` (in the given order), each speed integrated at constant
+    speed from the previous one's end state, the ring spins scaled with the speed and the forcing
+    phase Ω t carried on (phase-continuous unbalance: the time restarts at t = φ/Ω of the new speed).
+
+    At the ``report`` speeds ("all", "last", or indices) the orbit size at ``station`` (default: the
+    compressor nose, else the first station) is a converged measurement
+    (:func:`frbenv.bifurcation.settled.measure` with ``settings``, a
+    :class:`~frbenv.bifurcation.settled.SettledSettings`); elsewhere the state is carried on for
+    ``carry_s`` and one ``chunk_s`` read. ``start``: kernel state at the first speed (default: its
+    equilibrium + a ``kick_m`` ring kick) at time ``t0_s``. Returns the Sweep in ``.result`` and the
+    last state in ``.state`` (to sweep back), ``.t_s`` its time."""
+    from frbenv.bifurcation.settled import SettledSettings, measure
     from frbenv.nonlinear.flow import Flow
+    from frbenv.nonlinear.result import default_station
     if not isinstance(design, Design):
         raise InputTypeError(f"design must be a frbenv Design, got {type(design).__name__}")
     if not design.floating_ring_bearings:
         raise InputError(f"design {design.name!r} has no floating ring bearings: sweep follows the run-up "
                          "model's ring whirl")
+    settings = SettledSettings() if settings is None else settings
+    if not isinstance(settings, SettledSettings):
+        raise InputTypeError(f"settings must be a SettledSettings, got {type(settings).__name__}")
     speeds = np.asarray(speeds_rpm, dtype=float)
     if speeds.ndim != 1 or speeds.size < 1 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
         raise InputError(f"speeds_rpm must be a 1-D sequence of finite speeds > 0, got {speeds_rpm!r}")
-    direction = "up" if speeds.size < 2 or speeds[-1] >= speeds[0] else "down"
+    if isinstance(report, str):
+        if report not in ("all", "last"):
+            raise InputError(f"report must be 'all', 'last' or speed indices, got {report!r}")
+        reported = set(range(speeds.size)) if report == "all" else {speeds.size - 1}
+    else:
+        reported = {int(i) % speeds.size for i in report}
     stations = dict(design.stations)
-    pp = {s: np.full(speeds.size, np.nan) for s in stations}
-    freq = np.full(speeds.size, np.nan)
+    station = default_station(stations) if station is None else station
+    if station not in stations:
+        raise InputError(f"station {station!r} is not a station of {design.name!r} ({', '.join(stations)})")
+    quick = dataclasses.replace(settings, settle_s=settings.carry_s, min_record_s=settings.chunk_s,
+                                max_record_s=settings.carry_s + settings.chunk_s, trend_rtol=1e9)
+    direction = "up" if speeds.size < 2 or speeds[-1] >= speeds[0] else "down"
+    nan = np.full(speeds.size, np.nan)
+    size = {s: nan.copy() for s in stations}
+    unc, rec_s, slow, freq = nan.copy(), nan.copy(), nan.copy(), nan.copy()
+    settled = np.zeros(speeds.size, dtype=bool)
+    converged = np.zeros(speeds.size, dtype=bool)
     n_r = len(design.floating_ring_bearings)
     ecc = np.full((speeds.size, n_r, 2), np.nan)
     ratio = np.full((speeds.size, n_r), np.nan)
     y = None if start is None else np.asarray(start, dtype=float)
+    t = float(t0_s)
     prev_rpm = speeds[0]
     contact = None
     failed = None
     unsettled = 0
-    floor_m = 1e-3 * design.floating_ring_bearings[0].inner_clearance_m if n_r else 1e-9
+    # below 1 % of the inner clearance the rotor is at rest (a whirl orbit is tens of %; what is left
+    # there is a kick in a local mode that no film damps, e.g. the baseline's 3 kHz compressor-nose
+    # mode, which grows by a few % per 0.1 s at 45 krpm from 0.1 µm)
+    floor_m = 1e-2 * design.floating_ring_bearings[0].inner_clearance_m if n_r else 1e-9
     for i, rpm in enumerate(speeds):
         flow = Flow(design, float(rpm), unbalance_scale=unbalance_scale, contact_limit=contact_limit)
         if y is None:
             y = flow.y_eq.copy()
-            y[2 * flow.nm] += kick_m
+            y[2 * flow.nm] += settings.kick_m
         else:
             y = y.copy()
             y[2 * flow.nm + 4 * flow.nr:] *= rpm / prev_rpm       # ring spins scale with the speed
-        r = flow.integrate(y, settle_s)
-        rec, settled = r, False
-        n = max(64, int(record_s * flow.omega / (2 * math.pi) * 24))
-        last = None
-        for _ in range(max_windows if r.completed else 0):
-            rec = flow.integrate(rec.y, record_s, t0=rec.t_stop_s, n_samples=n)
-            if not rec.completed:
-                break
-            size = float(np.ptp(rec.rows[:, :flow.nm] @ flow.model.phib[0, 0]))
-            if last is not None and abs(size - last) <= settle_rtol * max(size, floor_m):
-                settled = True
-                break
-            last = size
-        if not rec.completed:
-            if rec.stop_reason == "contact":
+            t *= prev_rpm / rpm                                   # the same forcing phase Ω t
+        m = measure(flow, y, t, flow.station_rows(stations[station]),
+                    settings if i in reported else quick, floor_m)
+        if m.stop_reason != "completed":
+            if m.stop_reason == "contact":
                 contact = float(rpm)
             else:
-                failed = f"{rec.stop_reason} at {rpm:g} rpm"
+                failed = f"{m.stop_reason} at {rpm:g} rpm"
             break
-        unsettled += not settled
-        rows = rec.rows
-        for s, node in stations.items():
-            pp[s][i] = float(np.ptp(rows[:, :flow.nm] @ flow.station_rows(node)[0]))
+        st = m.settled
+        rows = m.rows
+        for name, node in stations.items():
+            size[name][i] = orbit_size(rows[:, :flow.nm] @ flow.station_rows(node).T @ np.array([1.0, 1j]))
+        size[station][i] = st.size_m
+        unc[i] = st.uncertainty_m if i in reported else math.nan
+        rec_s[i], slow[i] = st.record_s, st.slow_hz
+        settled[i], converged[i] = st.settled, st.converged and i in reported
+        unsettled += i in reported and not st.settled
         ecc[i] = flow.eccentricities(rows).max(axis=0)
         ratio[i] = flow.ring_speed_ratio(rows).mean(axis=0)
         xj = rows[:, :flow.nm] @ flow.model.phib[0, 0]
-        freq[i] = _dominant_hz(xj, rec.t_s[1] - rec.t_s[0]) if np.ptp(xj) > floor_m else 0.0
-        y = rec.y
+        freq[i] = _dominant_hz(xj, m.dt_s) if np.ptp(xj) > floor_m else 0.0
+        y, t = m.y, m.t_s
         prev_rpm = rpm
-    res = Sweep(direction=direction, speed_rpm=speeds, peak_to_peak_m=pp, frequency_hz=freq,
+    res = Sweep(direction=direction, speed_rpm=speeds, orbit_size_m=size, frequency_hz=freq,
                 max_eccentricity=ecc, contact=contact, unsettled=unsettled, ring_speed_ratio=ratio,
-                failed=failed)
+                failed=failed, measured_station=station, uncertainty_m=unc, settled=settled,
+                converged=converged, record_s=rec_s, slow_hz=slow)
     stopped = contact is not None or failed is not None
-    return _SweepRun(result=res, state=None if stopped else y, speed_rpm=float(prev_rpm))
+    return _SweepRun(result=res, state=None if stopped else y, speed_rpm=float(prev_rpm), t_s=t)

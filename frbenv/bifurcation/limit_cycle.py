@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from frbenv.signal.orbit import orbit_size
 from frbenv.model.checks import integer, real
 from frbenv.model.design import Design, PlainJournalBearing
 from frbenv.model.errors import ConvergenceError, InputError, InputTypeError
@@ -70,7 +71,7 @@ class LimitCycle:
     stable: bool | None
     period_s: float
     frequency_hz: float
-    peak_to_peak: dict                 # station name -> (p-p x, p-p y), m
+    peak_to_peak: dict                 # station name -> (p-p x, p-p y, orbit size), m (frbenv.signal.orbit)
     station_nodes: dict                # station name -> node
     max_eccentricity: dict             # bearing -> {"inner": ε, "outer": ε}, max over the orbit
     ring_speed_ratio: tuple            # mean Ω_r/Ω per floating ring
@@ -97,11 +98,19 @@ class LimitCycle:
             raise InputError(f"unknown station {station!r}; stations: {sorted(self.peak_to_peak)}")
         return self.peak_to_peak[name][0 if direction == "x" else 1] if self.exists else 0.0
 
+    def orbit_size_m(self, station) -> float:
+        """The orbit size (frbenv.signal.orbit.orbit_size, the one definition; m) at a station
+        (name or node); 0 where no orbit exists."""
+        self.peak_to_peak_m(station)                       # the same checks of the station
+        name = station if isinstance(station, str) else {v: k for k, v in self.station_nodes.items()}[station]
+        return self.peak_to_peak[name][2] if self.exists else 0.0
+
     def to_json(self) -> dict:
         """A JSON-ready dict (µm for the amplitudes, multipliers as [re, im])."""
         return {"speed_rpm": self.speed_rpm, "exists": self.exists, "kind": self.kind,
                 "stable": self.stable, "period_s": self.period_s, "frequency_hz": self.frequency_hz,
                 "peak_to_peak_um": {k: [v[0] * 1e6, v[1] * 1e6] for k, v in self.peak_to_peak.items()},
+                "orbit_um": {k: v[2] * 1e6 for k, v in self.peak_to_peak.items()},
                 "max_eccentricity": self.max_eccentricity,
                 "ring_speed_ratio": list(self.ring_speed_ratio),
                 "floquet_multipliers": [[float(m.real), float(m.imag)] for m in self.floquet_multipliers],
@@ -176,7 +185,7 @@ def _orbit_metrics(flow, rows, design):
     for name, node in design.stations.items():
         R = flow.station_rows(node)
         xy = rows[:, :flow.nm] @ R.T
-        pp[name] = (float(np.ptp(xy[:, 0])), float(np.ptp(xy[:, 1])))
+        pp[name] = (float(np.ptp(xy[:, 0])), float(np.ptp(xy[:, 1])), orbit_size(xy[:, 0] + 1j * xy[:, 1]))
     ecc = flow.eccentricities(rows).max(axis=0)
     emax = {b.name: {"inner": float(ecc[k, 0]), "outer": float(ecc[k, 1])}
             for k, b in enumerate(design.floating_ring_bearings)}
@@ -224,7 +233,7 @@ def limit_cycle(design: Design, speed_rpm: float, *, unbalance_scale: float = 0.
                                    contact_limit=contact_limit, window_periods=window_periods,
                                    settle_rtol=settle_rtol, max_windows=max_windows, t_wall=t_wall)
         return LimitCycle(exists=False, kind="none", stable=None, period_s=math.nan,
-                          frequency_hz=math.nan, peak_to_peak={k: (0.0, 0.0) for k in design.stations},
+                          frequency_hz=math.nan, peak_to_peak={k: (0.0, 0.0, 0.0) for k in design.stations},
                           max_eccentricity={}, ring_speed_ratio=(), floquet_multipliers=(),
                           residual=math.nan, wall_s=time.perf_counter() - t_wall, iterations=it,
                           message=msg, state=None, **base)

@@ -21,30 +21,64 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from frbenv.infra.jsonout import dumps_strict
-from frbenv.infra.keys import STEADY_POINT_VERSION
 from frbenv.model.checks import real
 from frbenv.model.design import Design
 
-__all__ = ["NonlinearMap", "nonlinear_map", "steady_point", "STEADY_METRICS_VERSION"]
+__all__ = ["NonlinearMap", "nonlinear_map", "steady_point", "steady_point_key", "STEADY_METRICS_VERSION",
+           "STEADY_POINT_VERSION"]
 
-#: version of the steady-point metric definition (its store key carries
-#: frbenv.infra.keys.STEADY_POINT_VERSION; bump both together)
+#: version of the steady point metric (:func:`steady_point`, its key :func:`steady_point_key`): bump it
+#: whenever its numbers or layout change, and the store recomputes every point under the new key.
+#: 2: the top-speed value is the converged orbit size (frbenv.bifurcation.settled), with its uncertainty.
+STEADY_POINT_VERSION = 2
 STEADY_METRICS_VERSION = f"steady-sweep-{STEADY_POINT_VERSION}"
 #: default sweep speeds, fractions of the top speed
 SWEEP_FRACTIONS = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)
-FIELDS = ("top_pp_um", "max_eccentricity", "first_hopf_rpm", "whirl_onset_rpm", "contact_rpm")
+FIELDS = ("top_pp_um", "top_uncertainty_um", "max_eccentricity", "first_hopf_rpm", "whirl_onset_rpm", "contact_rpm")
+
+
+def steady_point_key(design: Design, values: dict, top_rpm: float, *, station: str, fractions=SWEEP_FRACTIONS,
+                     unbalance_scale: float = 0.0, criticality: bool = False, settled=None,
+                     report: str = "last") -> tuple[dict, str, dict]:
+    """The store key triple of :func:`steady_point` with these arguments: every one of its numbers
+    (the settled measurement's settings included) and :data:`STEADY_POINT_VERSION`."""
+    from frbenv.bifurcation.settled import SettledSettings
+    from frbenv.model.identity import steady_point_spec
+    settled = SettledSettings() if settled is None else settled
+    return steady_point_spec(design, values, top_rpm, station=station, fractions=_fractions(fractions),
+                             unbalance_scale=float(unbalance_scale), criticality=bool(criticality),
+                             measurement={"settled": settled.as_dict(), "report": _report(report)},
+                             version=STEADY_POINT_VERSION)
+
+
+def _report(report: str) -> str:
+    from frbenv.model.errors import InputError
+    if report not in ("last", "all"):
+        raise InputError(f"report must be 'last' (the top speed) or 'all' (every sweep speed), got {report!r}")
+    return report
 
 
 def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, fractions=SWEEP_FRACTIONS,
-                 unbalance_scale: float = 0.0, criticality: bool = False) -> dict:
+                 unbalance_scale: float = 0.0, criticality: bool = False, settled=None,
+                 report: str = "last") -> dict:
     """Steady metrics of ``design`` with parameter ``values`` (module docstring), a plain dict:
-    top_pp_um, pp_um (per sweep speed), max_eccentricity, first_hopf_rpm (nan if none),
-    criticality, whirl_onset_rpm (nan if none), contact_rpm (nan if none), wall_s."""
+
+    * ``top_pp_um``: the orbit size (:func:`frbenv.signal.orbit.orbit_size`) at ``station`` at the top
+      speed, a converged measurement (:mod:`frbenv.bifurcation.settled`, ``settled`` its
+      SettledSettings); NaN when unsettled, inf after a contact; ``top_uncertainty_um`` (twice the
+      standard error over windows), ``top_settled``, ``top_converged``, ``top_record_s``, ``top_slow_hz``;
+    * ``pp_um`` per sweep speed, ``pp_uncertainty_um`` and ``pp_converged``: converged measurements at
+      every speed with ``report="all"``; with ``"last"`` (the default) below the top speed the state is
+      carried on and one chunk read (indicative, uncertainty NaN); ``speeds_rpm``;
+    * max_eccentricity, first_hopf_rpm (nan if none), criticality, whirl_onset_rpm (nan if none),
+      contact_rpm (nan if none), wall_s."""
     from frbenv.bifurcation.continuation import sweep
     from frbenv.bifurcation.hopf import hopf_points
+    from frbenv.bifurcation.settled import SettledSettings
     from frbenv.model.errors import InputError
     from frbenv.model.parameters import apply_parameters
     t0 = time.perf_counter()
+    settled = SettledSettings() if settled is None else settled
     d = apply_parameters(design, values)
     if station not in d.stations:        # checked before the work, not after the sweep
         raise InputError(f"station {station!r} is not a station of {d.name!r} ({', '.join(d.stations)})")
@@ -52,22 +86,25 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
     speeds = np.array([f * top_rpm for f in fractions])
     hp = [h for h in hopf_points(d, 0.1 * top_rpm, top_rpm, step_rpm=0.05 * top_rpm, criticality=criticality)
           if h.direction == "destabilising"]
-    run = sweep(d, speeds, unbalance_scale=unbalance_scale)
+    run = sweep(d, speeds, settings=settled, report=_report(report), station=station,
+                unbalance_scale=unbalance_scale)
     s = run.result
-    pp = s.peak_to_peak_m[station] * 1e6
+    pp = s.orbit_size_m[station] * 1e6
     floor = 1e-3 * d.floating_ring_bearings[0].inner_clearance_m * 1e6
     whirl = np.flatnonzero(np.nan_to_num(pp) > max(floor, 0.05))
     ecc = np.nanmax(s.max_eccentricity) if np.isfinite(s.max_eccentricity).any() else math.nan
+    top = {"top_uncertainty_um": float(s.uncertainty_m[-1] * 1e6), "top_settled": bool(s.settled[-1]),
+           "top_converged": bool(s.converged[-1]), "top_record_s": float(s.record_s[-1]),
+           "top_slow_hz": float(s.slow_hz[-1])}
+    common = {"pp_um": [float(v) for v in pp], "speeds_rpm": [float(v) for v in speeds],
+              "pp_uncertainty_um": [float(v) * 1e6 for v in s.uncertainty_m],
+              "pp_converged": [bool(v) for v in s.converged],
+              "first_hopf_rpm": hp[0].speed_rpm if hp else math.nan, "criticality": hp[0].criticality if hp else ""}
     if s.failed is not None:           # a numerical stop: no number, and not a contact either
-        return {"top_pp_um": math.nan, "pp_um": [float(v) for v in pp], "speeds_rpm": [float(v) for v in speeds],
-                "max_eccentricity": math.nan, "first_hopf_rpm": hp[0].speed_rpm if hp else math.nan,
-                "criticality": hp[0].criticality if hp else "", "whirl_onset_rpm": math.nan,
+        return {"top_pp_um": math.nan, **top, **common, "max_eccentricity": math.nan, "whirl_onset_rpm": math.nan,
                 "contact_rpm": math.nan, "failed": s.failed, "wall_s": time.perf_counter() - t0}
-    return {"top_pp_um": float(pp[-1]) if s.contact is None else math.inf,
-            "pp_um": [float(v) for v in pp], "speeds_rpm": [float(v) for v in speeds],
+    return {"top_pp_um": float(pp[-1]) if s.contact is None else math.inf, **top, **common,
             "max_eccentricity": float(ecc) if s.contact is None else 1.0,
-            "first_hopf_rpm": hp[0].speed_rpm if hp else math.nan,
-            "criticality": hp[0].criticality if hp else "",
             "whirl_onset_rpm": float(speeds[whirl[0]]) if whirl.size else math.nan,
             "contact_rpm": math.nan if s.contact is None else float(s.contact),
             "wall_s": time.perf_counter() - t0}
@@ -86,8 +123,9 @@ def _fractions(fractions) -> tuple:
 
 
 def _row(task):
-    design, x_name, y_name, xv, ys, top, station, fractions, unb, crit = task
+    design, x_name, y_name, xv, ys, top, station, fractions, unb, crit, settled, report = task
     return [steady_point(design, {x_name: xv, y_name: float(yv)}, top, station=station, fractions=fractions,
+                         settled=settled, report=report,
                          unbalance_scale=unb, criticality=crit) for yv in ys]
 
 
@@ -153,7 +191,8 @@ class NonlinearMap:
         """A map written by :meth:`save` (plain arrays, no pickles)."""
         from frbenv.model.files import open_npz
         with open_npz(path) as z:
-            metrics = {f: z[f] for f in FIELDS}
+            shape = (len(z["x"]), len(z["y"]))
+            metrics = {f: z[f] if f in z.files else np.full(shape, np.nan) for f in FIELDS}   # older files
             pp_at = {float(k[len("pp_um_at_"):]): z[k] for k in z.files if k.startswith("pp_um_at_")}
             lin = z["linear_min_logdec"] if "linear_min_logdec" in z.files else None
             settings = json.loads(str(z["settings_json"])) if "settings_json" in z.files else {}
@@ -179,9 +218,11 @@ class NonlinearMap:
 def nonlinear_map(design: Design, x, y, *, x_name: str = "inner", y_name: str = "outer",
                   speed_rpm: float | None = None, station: str | None = None, fractions=SWEEP_FRACTIONS,
                   unbalance_scale: float = 0.0, criticality: bool = False, with_linear: bool = True,
-                  workers: int | None = None, dask=None, progress: bool = False, store=None) -> NonlinearMap:
+                  workers: int | None = None, dask=None, progress: bool = False, store=None, settled=None,
+                  report: str = "last") -> NonlinearMap:
     """Nonlinear map of ``design`` over ``x`` × ``y`` of the parameters ``x_name``, ``y_name``
-    (module docstring); top speed ``speed_rpm`` (default the design's), ``fractions`` of it swept.
+    (module docstring); top speed ``speed_rpm`` (default the design's), ``fractions`` of it swept;
+    ``settled`` (SettledSettings) and ``report`` as :func:`steady_point`'s.
     ``store``: every point persists in the evaluation store as its row finishes, under the steady
     point metrics' one key (frbenv.model.identity.steady_point_spec, shared with the environments'
     "steady" fidelity and ``frb optimize --fidelity nonlinear``), and stored points are read back."""
@@ -207,23 +248,26 @@ def nonlinear_map(design: Design, x, y, *, x_name: str = "inner", y_name: str = 
     if station not in design.stations:
         raise InputError(f"station {station!r} is not a station of {design.name!r}")
     fractions = _fractions(fractions)
+    from frbenv.bifurcation.settled import SettledSettings
+    settled = SettledSettings() if settled is None else settled
+    report = _report(report)
     tasks = [(design, x_name, y_name, float(xv), [float(v) for v in y], top, station, fractions,
-              float(unbalance_scale), bool(criticality)) for xv in x]
+              float(unbalance_scale), bool(criticality), settled, report) for xv in x]
     desc = f"nonlinear map {len(x)}x{len(y)}"
     if store is None:
         rows = run_tasks(_row, tasks, workers=workers, dask=dask, progress=progress, desc=desc)
     else:
         from frbenv.infra.campaign import run_row_campaign
         from frbenv.infra.keys import design_hash as settings_hash
-        from frbenv.model.identity import steady_point_spec
         settings = {"source": STEADY_METRICS_VERSION, "speed_rpm": top, "station": station,
                     "fractions": list(fractions), "unbalance_scale": float(unbalance_scale),
-                    "criticality": bool(criticality)}
+                    "criticality": bool(criticality), "settled": settled.as_dict(), "report": report}
 
         def keys(task):    # one key per point: the steady point metrics' own (envs, frb optimize)
-            return [steady_point_spec(design, {x_name: task[3], y_name: yv}, top, station=station,
-                                      fractions=fractions, unbalance_scale=float(unbalance_scale),
-                                      criticality=bool(criticality)) for yv in task[4]]
+            return [steady_point_key(design, {x_name: task[3], y_name: yv}, top, station=station,
+                                     fractions=fractions, unbalance_scale=float(unbalance_scale),
+                                     criticality=bool(criticality), settled=settled, report=report)
+                    for yv in task[4]]
         grid = {"settings": settings, x_name: x.tolist(), y_name: y.tolist()}
         rows = run_row_campaign(f"steady-map-{design.hash[:12]}-{settings_hash(grid)[:8]}", tasks, _row, store,
                                 keys_fn=keys, workers=workers, dask=dask, method="grid", settings=settings,
@@ -238,4 +282,5 @@ def nonlinear_map(design: Design, x, y, *, x_name: str = "inner", y_name: str = 
     return NonlinearMap(x_name=x_name, y_name=y_name, x=x, y=y, speed_rpm=top, station=station,
                         metrics=metrics, pp_um_at=pp_at, linear_min_logdec=lin, wall_s=time.perf_counter() - t0,
                         settings={"version": STEADY_METRICS_VERSION, "fractions": list(fractions),
-                                  "unbalance_scale": float(unbalance_scale), "criticality": bool(criticality)})
+                                  "unbalance_scale": float(unbalance_scale), "criticality": bool(criticality),
+                                  "settled": settled.as_dict(), "report": report})

@@ -22,8 +22,9 @@ Objective (``raw``; the reward is ``reward_scale · raw + reward_offset``, defau
   Negative = linearly unstable; on the baseline at 220 krpm every design is (about −2 to −3).
 * ``nonlinear``: a short run-up (:class:`NonlinearSettings`, default 0.3 s from 0.9 × to 1 × the
   top speed, at the context's unbalance scale); after discarding the first third, with A the orbit
-  width (largest peak-to-peak over 36 directions, :func:`frbenv.signal.spectra.displacement_envelope`) at
-  the station and S the sub-synchronous share of the whirl energy (:func:`frbenv.signal.spectra.waterfall`
+  size (:func:`frbenv.signal.orbit.orbit_size`, the one definition: the largest over 36 directions of
+  the 99 % range, about the drifting centre :func:`frbenv.signal.envelope.quasi_static`) at the
+  station and S the sub-synchronous share of the whirl energy (:func:`frbenv.signal.spectra.waterfall`
   of x + iy, both whirl directions; S = energy with floor·f_rot < |f| ≤ 0.9 f_rot over energy with
   |f| > floor·f_rot, floor = 0.05)::
 
@@ -441,20 +442,16 @@ class Objective:
 
     def steady_request(self, full: Mapping[str, float], top_rpm: float, unbalance_scale: float) -> tuple:
         """(cache key, compute function, store key or None) of :meth:`steady_point`."""
-        from frbenv.model.identity import steady_point_spec
+        from frbenv.bifurcation.maps import steady_point, steady_point_key
         full = dict(full)
         s = self.steady
         key = (tuple(sorted(full.items())), float(top_rpm), float(unbalance_scale))
+        kw = dict(station=s.station, fractions=s.fractions, unbalance_scale=float(unbalance_scale),
+                  criticality=s.criticality, settled=s.settled, report=s.report)
 
         def compute():
-            from frbenv.bifurcation.maps import steady_point
-            return steady_point(self.design, full, float(top_rpm), station=s.station, fractions=s.fractions,
-                                unbalance_scale=float(unbalance_scale), criticality=s.criticality)
-        store_args = None
-        if self._store is not None:
-            store_args = steady_point_spec(self.design, full, float(top_rpm), station=s.station,
-                                           fractions=s.fractions, unbalance_scale=float(unbalance_scale),
-                                           criticality=s.criticality)
+            return steady_point(self.design, full, float(top_rpm), **kw)
+        store_args = None if self._store is None else steady_point_key(self.design, full, float(top_rpm), **kw)
         return key, compute, store_args
 
     def _torque_key(self) -> dict:

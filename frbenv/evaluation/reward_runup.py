@@ -15,7 +15,8 @@ def runup_reward(point: Design, s, start_rpm: float, stop_rpm: float, unbalance_
                  amplitude_ref_m: float, pressure_torque: bool) -> dict:
     """Run-up metrics and value of the ``nonlinear`` fidelity (frbenv.evaluation.objective docstring):
     ``s`` the NonlinearSettings, speeds in rpm, ``amplitude_ref_m`` in m; ``value`` None on contact."""
-    from frbenv.signal.envelope import displacement_envelope
+    from frbenv.signal.envelope import quasi_static
+    from frbenv.signal.orbit import orbit_size
     from frbenv.signal.series import UM_TO_M
     from frbenv.signal.waterfall import waterfall
     from frbenv.nonlinear.runup import SimulationError, SolverSettings, simulate
@@ -41,8 +42,7 @@ def runup_reward(point: Design, s, start_rpm: float, stop_rpm: float, unbalance_
     k = int(len(r.t_s) * s.settle_fraction)
     t, speed = r.t_s[k:], r.speed_rpm[k:]
     z = r.displacement(s.station, "x")[k:] + 1j * r.displacement(s.station, "y")[k:]
-    envelope = displacement_envelope(t, speed, z, n_bins=1, detrend=True)
-    amplitude_m = float(envelope.peak_to_peak_um[0]) * UM_TO_M
+    amplitude_m = orbit_size(z - quasi_static(t, speed, z))     # the one orbit size, about the drifting centre
     wf = waterfall(t, speed, z)
     e_sub = e_all = 0.0
     peak_f, peak_a = 0.0, -1.0

@@ -5,14 +5,17 @@ One definition, :func:`frbenv.bifurcation.maps.steady_point` (the settled state 
 eccentricity and contact speed), stored under its one key
 (:func:`frbenv.model.identity.steady_point_spec`), so nonlinear maps (``frb map --fidelity
 nonlinear --store``), ``frb optimize --fidelity nonlinear`` and the environments read each other's
-points. The value::
+points. The value (:func:`steady_amplitude` is its one definition, :func:`steady_value` what an optimiser
+or an environment is told)::
 
     value = −A / amplitude_ref_m
 
-with A the p-p orbit width at the station at the top speed (``over="top"``) or the largest over the
-sweep speeds (``over="range"``), amplitude_ref_m as the nonlinear fidelity's (default 2 (c_i + c_o)
-of the first FRB at nominal clearances). A film contact anywhere on the sweep, or a numerical stop
-of the sweep, is infeasible: ``value`` None, the reward ``contact_penalty`` and ``terminated``.
+with A the orbit size (frbenv.signal.orbit) at the station at the top speed (``over="top"``) or the
+largest over the sweep speeds (``over="range"``, every speed then a converged measurement), each a
+converged measurement with its uncertainty (frbenv.bifurcation.settled, ``settled`` its settings);
+amplitude_ref_m as the nonlinear fidelity's (default 2 (c_i + c_o) of the first FRB at nominal
+clearances). A film contact anywhere on the sweep, a numerical stop of the sweep, or a whirl that has
+not settled is infeasible: ``value`` None, the reward ``contact_penalty`` and ``terminated``.
 Cost: about 1 s per design on one core (2026-12-17, a slow day): the Hopf scan on the compiled
 linear screen ≈ 0.25 s, then ≈ 0.15 s per sweep speed (docs/rl.md: shorter sweeps).
 """
@@ -23,9 +26,10 @@ import math
 from dataclasses import dataclass
 from typing import Mapping
 
+from frbenv.bifurcation.settled import SettledSettings
 from frbenv.evaluation.spaces import _finite, settings_from_any
 
-__all__ = ["SteadySettings", "steady_value"]
+__all__ = ["SteadySettings", "steady_amplitude", "steady_value"]
 
 
 @dataclass(frozen=True)
@@ -40,8 +44,13 @@ class SteadySettings:
     over: str = "top"                 # "top": p-p at the top speed; "range": the largest over the sweep
     criticality: bool = False
     contact_penalty: float = -10.0
+    settled: SettledSettings = SettledSettings()
 
     def __post_init__(self):
+        if isinstance(self.settled, Mapping):
+            object.__setattr__(self, "settled", SettledSettings(**self.settled))
+        if not isinstance(self.settled, SettledSettings):
+            raise TypeError(f"steady settled must be a SettledSettings or a dict of its fields, got {self.settled!r}")
         fr = tuple(_finite("steady fractions", f) for f in self.fractions)
         if not fr or fr[-1] != 1.0 or any(not 0 < f <= 1 for f in fr) or any(b <= a for a, b in zip(fr, fr[1:])):
             raise ValueError(f"steady fractions must rise strictly in (0, 1] and end at 1.0, got {self.fractions!r}")
@@ -63,23 +72,41 @@ class SteadySettings:
     def as_dict(self) -> dict:
         d = dataclasses.asdict(self)
         d["fractions"] = list(self.fractions)
+        d["settled"] = self.settled.as_dict()
         return d
+
+    @property
+    def report(self) -> str:
+        """The sweep speeds measured to convergence: the top one (``over="top"``) or every one."""
+        return "last" if self.over == "top" else "all"
 
     def scale(self, context: Mapping[str, float]) -> float:
         """The unbalance scale of the sweep at ``context``."""
         return float(context["unbalance_scale"]) if self.unbalance_scale is None else float(self.unbalance_scale)
 
 
-def steady_value(metrics: Mapping, settings: SteadySettings, amplitude_ref_m: float) -> float | None:
-    """The ``steady`` value of stored steady point metrics; None when infeasible (contact or a
-    numerical stop)."""
+def steady_amplitude(metrics: Mapping, over: str) -> tuple[float, float] | None:
+    """The steady whirl A and its uncertainty (µm) of stored steady point metrics, at the top speed
+    (``over="top"``) or the largest over the sweep (``"range"``); None when infeasible (a contact, a
+    numerical stop, an unsettled whirl). The one definition of the steady value."""
     if metrics.get("failed") or math.isfinite(float(metrics.get("contact_rpm", math.nan))):
         return None
-    if settings.over == "top":
-        a_um = float(metrics["top_pp_um"])
+    if over == "top":
+        a, u = float(metrics["top_pp_um"]), float(metrics.get("top_uncertainty_um", math.nan))
     else:
-        pp = [float(v) for v in metrics["pp_um"] if math.isfinite(float(v))]
-        a_um = max(pp) if pp else math.nan
-    if not math.isfinite(a_um):
+        pp = [float(v) for v in metrics["pp_um"]]
+        if not pp or not all(math.isfinite(v) for v in pp):       # an unsettled speed: no value
+            return None
+        k = max(range(len(pp)), key=pp.__getitem__)
+        unc = metrics.get("pp_uncertainty_um") or [math.nan] * len(pp)
+        a, u = pp[k], float(unc[k])
+    if not math.isfinite(a):
         return None
-    return -a_um * 1e-6 / amplitude_ref_m
+    return a, u
+
+
+def steady_value(metrics: Mapping, settings: SteadySettings, amplitude_ref_m: float) -> float | None:
+    """The ``steady`` value of stored steady point metrics, −A / amplitude_ref_m
+    (:func:`steady_amplitude`); None when infeasible."""
+    got = steady_amplitude(metrics, settings.over)
+    return None if got is None else -got[0] * 1e-6 / amplitude_ref_m

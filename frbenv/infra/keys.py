@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["LINEAR_POINT_METRIC", "LINEAR_POINT_VERSION", "STEADY_POINT_METRIC", "STEADY_POINT_VERSION",
+__all__ = ["LINEAR_POINT_METRIC", "LINEAR_POINT_VERSION", "STEADY_POINT_METRIC",
            "code_version", "design_hash", "evaluation_key", "linear_point_spec", "steady_point_spec", "to_jsonable"]
 
 #: The linear point metrics (min log dec, per-family minima, limiting mode, friction power, least
@@ -30,11 +30,11 @@ __all__ = ["LINEAR_POINT_METRIC", "LINEAR_POINT_VERSION", "STEADY_POINT_METRIC",
 LINEAR_POINT_METRIC = "linear_point"
 LINEAR_POINT_VERSION = 1
 #: The steady point metrics (frbenv.bifurcation.maps.steady_point: the settled whirl swept up the
-#: speed range, its top-speed p-p, the first Hopf speed, the largest film eccentricity, contact) of
-#: one parameterised design: one key (:func:`steady_point_spec`) for nonlinear maps, the
-#: environments' "steady" fidelity and ``frb optimize --fidelity nonlinear``; versioned likewise.
+#: speed range, its top-speed orbit size, the first Hopf speed, the largest film eccentricity,
+#: contact) of one parameterised design: one key (:func:`steady_point_spec`) for nonlinear maps, the
+#: environments' "steady" fidelity and ``frb optimize --fidelity nonlinear``; its version is kept
+#: beside its definition (frbenv.bifurcation.maps.STEADY_POINT_VERSION) and passed in.
 STEADY_POINT_METRIC = "steady_point"
-STEADY_POINT_VERSION = 1
 
 
 def to_jsonable(obj: Any, *, name: str = "value", finite: bool = False) -> Any:
@@ -248,7 +248,7 @@ def linear_point_spec(*, design_hash: str, point_hash: str, parameters: dict, sp
 
 
 def steady_point_spec(*, design_hash: str, point_hash: str, parameters: dict, top_rpm: float,
-                      settings: dict) -> tuple[dict, str, dict]:
+                      settings: dict, metric_version: int) -> tuple[dict, str, dict]:
     """``(design, fidelity, settings)`` of the steady point metrics (:data:`STEADY_POINT_METRIC`).
 
     Plain data as :func:`linear_point_spec`: ``top_rpm`` the top speed (rpm), ``settings`` the
@@ -256,5 +256,5 @@ def steady_point_spec(*, design_hash: str, point_hash: str, parameters: dict, to
     if not isinstance(settings, dict):
         raise TypeError(f"settings must be the steady metric's switches as a dict, got {type(settings).__name__}")
     design = {**parameters, "design_hash": str(design_hash), "point_hash": str(point_hash)}
-    return design, "nonlinear", {"metric": STEADY_POINT_METRIC, "metric_version": STEADY_POINT_VERSION,
+    return design, "nonlinear", {"metric": STEADY_POINT_METRIC, "metric_version": int(metric_version),
                                  "top_rpm": float(top_rpm), **settings}

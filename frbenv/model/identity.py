@@ -52,11 +52,15 @@ def linear_point_spec(design: Design, values: Mapping[str, float], speed_rpm: fl
 
 
 def steady_point_spec(design: Design, values: Mapping[str, float], top_rpm: float, *, station: str,
-                      fractions, unbalance_scale: float = 0.0, criticality: bool = False) -> tuple[dict, str, dict]:
-    """Store key triple of the steady point metrics (frbenv.bifurcation.maps.steady_point) of
-    ``design`` with ``values``, swept to ``top_rpm`` (rpm) at the ``fractions`` of it."""
+                      fractions, unbalance_scale: float = 0.0, criticality: bool = False, measurement: dict,
+                      version: int) -> tuple[dict, str, dict]:
+    """Store key triple of the steady point metrics (frbenv.bifurcation.maps.steady_point, whose
+    ``steady_point_key`` calls this with its ``version``) of ``design`` with ``values``, swept to
+    ``top_rpm`` (rpm) at the ``fractions`` of it; ``measurement`` every other number of the metric
+    (the settled measurement's settings, the reported speeds) as plain data."""
     point_hash, parameters = point_identity(design, values)
     settings = {"station": str(station), "fractions": [float(f) for f in fractions],
-                "unbalance_scale": float(unbalance_scale), "criticality": bool(criticality)}
+                "unbalance_scale": float(unbalance_scale), "criticality": bool(criticality),
+                "measurement": dict(measurement)}
     return _steady_spec(design_hash=design.hash, point_hash=point_hash, parameters=parameters, top_rpm=top_rpm,
-                        settings=settings)
+                        settings=settings, metric_version=version)

@@ -22,7 +22,7 @@ def _segments(x, y, stable):
 
 
 def diagram(b, *, station: str = "compressor_nose", envelope=None):
-    """p-p at ``station`` (top) and the largest film eccentricities (bottom) against speed:
+    """Orbit size (frbenv.signal.orbit) at ``station`` (top) and the largest film eccentricities (bottom) against speed:
     branches stable solid, unstable dashed; sweeps up ▲ / down ▼; Hopf points ×, folds ◆,
     secondary bifurcations ○ (Neimark–Sacker) / □ (period doubling); a run-up's envelope
     (frbenv.signal.envelope.Envelope) overlaid when given."""
@@ -33,7 +33,7 @@ def diagram(b, *, station: str = "compressor_nose", envelope=None):
     for i, br in enumerate(b.branches):
         c = colours[i % len(colours)]
         x = br.speed_rpm / 1e3
-        pp = np.array([cy.peak_to_peak_m(station, "x") * 1e6 for cy in br.cycles])
+        pp = np.array([cy.orbit_size_m(station) * 1e6 for cy in br.cycles])
         st = [bool(cy.stable) for cy in br.cycles]
         eo = np.array([max(v["outer"] for v in cy.max_eccentricity.values()) for cy in br.cycles])
         ei = np.array([max(v["inner"] for v in cy.max_eccentricity.values()) for cy in br.cycles])
@@ -46,7 +46,7 @@ def diagram(b, *, station: str = "compressor_nose", envelope=None):
         for xs, ys, s in _segments(x, ei, st):
             ae.plot(xs, ys, "-" if s else "--", color=c, lw=1, alpha=0.6)
     for sw, marker in zip(b.sweeps, ("^", "v")):
-        ax.plot(sw.speed_rpm / 1e3, sw.peak_to_peak_m[station] * 1e6, marker, color="0.3", ms=5, ls="none",
+        ax.plot(sw.speed_rpm / 1e3, sw.orbit_size_m[station] * 1e6, marker, color="0.3", ms=5, ls="none",
                 mfc="none" if sw.direction == "down" else "0.3", label=f"settled state, sweep {sw.direction}")
         ae.plot(sw.speed_rpm / 1e3, np.nanmax(sw.max_eccentricity[:, :, 1], axis=1), marker, color="0.3", ms=4,
                 ls="none", mfc="none" if sw.direction == "down" else "0.3")
@@ -66,7 +66,7 @@ def diagram(b, *, station: str = "compressor_nose", envelope=None):
                 ms=7, mfc="none", mew=2)
         ax.annotate(s["kind"], (s["speed_rpm"] / 1e3, 0.0), textcoords="offset points", xytext=(4, 22),
                     fontsize=7, color="tab:purple", rotation=90)
-    ax.set_ylabel(f"p-p at {station}, µm")
+    ax.set_ylabel(f"orbit size (99 % p-p) at {station}, µm")
     ax.set_title(f"{b.design}: periodic whirl branches (solid stable, dashed unstable)")
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(alpha=0.3)
@@ -132,11 +132,11 @@ def nonlinear_map(m):
     ax3.plot_surface(X, Y, z, cmap="viridis_r", edgecolor="k", linewidth=0.2)
     ax3.set_xlabel(m.x_name)
     ax3.set_ylabel(m.y_name)
-    ax3.set_zlabel(f"p-p at {m.station}, µm")
+    ax3.set_zlabel(f"orbit size at {m.station}, µm")
     ax3.set_title(f"settled whirl at {m.speed_rpm / 1e3:g} krpm (followed up from lower speed)", fontsize=9)
     ax = fig.add_subplot(1, 3, 2)
     cs = ax.contourf(X, Y, z, levels=14, cmap="viridis_r")
-    fig.colorbar(cs, ax=ax, label="p-p, µm")
+    fig.colorbar(cs, ax=ax, label="orbit size (99 % p-p), µm")
     b = m.best()
     if b is not None:
         ax.plot(b[m.x_name], b[m.y_name], "w*", ms=18, mec="k", clip_on=False, zorder=5,

@@ -149,18 +149,21 @@ def nonlinear_map_figure(m: dict, metric: str = "top_pp_um") -> go.Figure:
 
 
 def bifurcation_figure(data: dict, station: str = "compressor_nose") -> go.Figure:
-    """p-p at ``station`` vs speed from ``frb bifurcation`` JSON: branches (stable solid, unstable
-    dotted), sweeps up/down, Hopf points."""
+    """Orbit size (frbenv.signal.orbit) at ``station`` vs speed from ``frb bifurcation`` JSON: branches
+    (stable solid, unstable dotted), sweeps up/down, Hopf points. Files written before the orbit size
+    (key ``pp_um``) are read too."""
     fig = go.Figure()
     for k, br in enumerate(data.get("branches", [])):
-        pp = br["pp_um"].get(station) or next(iter(br["pp_um"].values()), [])
+        sizes = br.get("orbit_um") or br.get("pp_um", {})
+        pp = sizes.get(station) or next(iter(sizes.values()), [])
         for stable in (True, False):
             y = [p if s == stable else None for p, s in zip(pp, br["stable"])]
             fig.add_trace(go.Scatter(x=[s / 1000 for s in br["speed_rpm"]], y=y, mode="lines+markers",
                                      line=dict(dash="solid" if stable else "dot"),
                                      name=f"branch {k} ({'stable' if stable else 'unstable'})"))
     for sw in data.get("sweeps", []):
-        pp = sw["pp_um"].get(station) or next(iter(sw["pp_um"].values()), [])
+        sizes = sw.get("orbit_um") or sw.get("pp_um", {})
+        pp = sizes.get(station) or next(iter(sizes.values()), [])
         fig.add_trace(go.Scatter(x=[s / 1000 for s in sw["speed_rpm"]], y=pp, mode="markers",
                                  name=f"sweep {sw['direction']}", marker=dict(symbol="triangle-up" if sw["direction"]
                                                                               == "up" else "triangle-down")))

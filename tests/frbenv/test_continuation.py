@@ -28,21 +28,21 @@ def test_sweeps_across_a_supercritical_hopf_point_have_no_hysteresis(sweeps):
     about the cylindrical mode's frequency (97 Hz at the Hopf point); sweeping back down, the whirl
     dies out again (no coexisting large orbit below Ω_H: no hysteresis)."""
     up, down = sweeps
-    nose_up = up.peak_to_peak_m["compressor_nose"]
+    nose_up = up.orbit_size_m["compressor_nose"]
     assert nose_up[0] < 0.05e-6                      # 45 krpm: equilibrium (unbalance-free)
     assert nose_up[1] > 10e-6                        # 60 krpm: a whirl orbit
     assert 90.0 < up.frequency_hz[1] < 130.0
     assert up.frequency_hz[0] == 0.0
     assert down.direction == "down" and down.speed_rpm[0] == 60_000.0
-    assert down.peak_to_peak_m["compressor_nose"][0] == pytest.approx(nose_up[1], rel=0.1)
-    assert down.peak_to_peak_m["compressor_nose"][1] < 0.01 * nose_up[1]     # decaying to the equilibrium
+    assert down.orbit_size_m["compressor_nose"][0] == pytest.approx(nose_up[1], rel=0.1)
+    assert down.orbit_size_m["compressor_nose"][1] < 0.01 * nose_up[1]     # decaying to the equilibrium
     assert 0.2 < float(np.nanmean(up.ring_speed_ratio[1])) < 0.35
     assert up.contact is None and down.contact is None
 
 
 def _cycle(rpm, mu, period=0.01):
     return LimitCycle(speed_rpm=rpm, exists=True, kind="periodic", stable=max(abs(m) for m in mu[1:]) < 1,
-                      period_s=period, frequency_hz=1 / period, peak_to_peak={"n": (1e-6, 1e-6)},
+                      period_s=period, frequency_hz=1 / period, peak_to_peak={"n": (1e-6, 1e-6, 1e-6)},
                       station_nodes={"n": 0}, max_eccentricity={"b": {"inner": 0.3, "outer": 0.8}},
                       ring_speed_ratio=(0.2,), floquet_multipliers=tuple(complex(m) for m in mu),
                       residual=0.0, min_logdec=-1.0, wall_s=0.0)
@@ -91,8 +91,13 @@ def test_branch_from_the_first_hopf_point_grows_stably(near_hopf):
     j = b.to_json()
     assert set(j) >= {"hopf", "branches", "folds", "secondary", "wall_s"}
     assert set(j["hopf"][0]) >= {"speed_rpm", "family", "frequency_hz", "criticality"}
-    assert set(j["branches"][0]) >= {"speed_rpm", "pp_um", "frequency_hz", "stable"}
-    assert j["branches"][0]["pp_um"]["compressor_nose"][-1] == pytest.approx(pp[-1] * 1e6)
+    assert set(j["branches"][0]) >= {"speed_rpm", "orbit_um", "frequency_hz", "stable"}
+    orbit = br.cycles[-1].orbit_size_m("compressor_nose")
+    assert j["branches"][0]["orbit_um"]["compressor_nose"][-1] == pytest.approx(orbit * 1e6)
+    ppx, ppy = (br.cycles[-1].peak_to_peak_m("compressor_nose", a) for a in "xy")
+    # the widest direction of a periodic orbit: at least its x and y p-p (to the 99 % range's 1e-3),
+    # at most their diagonal
+    assert max(ppx, ppy) * (1 - 1e-3) <= orbit <= np.hypot(ppx, ppy)
 
 
 def test_cli_writes_figures_and_json(tmp_path, capsys):
@@ -142,9 +147,10 @@ def test_nonlinear_map_points_are_the_sweeps_they_claim(small_map):
     m, _ = small_map
     for i, inner in enumerate(m.x):
         d = DESIGN.with_clearances(inner=inner, outer=1.0)
-        s = sweep(d, [88_000.0, 220_000.0]).result
-        assert m.top_pp_um[i, 0] == s.peak_to_peak_m["compressor_nose"][-1] * 1e6
-        assert m.pp_um_at[88_000.0][i, 0] == s.peak_to_peak_m["compressor_nose"][0] * 1e6 > 10.0
+        s = sweep(d, [88_000.0, 220_000.0], report="last").result
+        assert m.top_pp_um[i, 0] == s.orbit_size_m["compressor_nose"][-1] * 1e6
+        assert m.metrics["top_uncertainty_um"][i, 0] == s.uncertainty_m[-1] * 1e6
+        assert m.pp_um_at[88_000.0][i, 0] == s.orbit_size_m["compressor_nose"][0] * 1e6 > 10.0
         h = [p for p in hopf_points(d, 22_000, 220_000, criticality=False) if p.direction == "destabilising"]
         assert m.metrics["first_hopf_rpm"][i, 0] == pytest.approx(h[0].speed_rpm, abs=20)
         assert m.metrics["whirl_onset_rpm"][i, 0] == 88_000.0

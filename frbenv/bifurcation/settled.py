@@ -1,0 +1,261 @@
+"""The settled whirl at one speed as a measurement: converged, with its uncertainty.
+
+:func:`measure` takes a state of the constant-speed model (:class:`~frbenv.nonlinear.flow.Flow`),
+lets it settle and records it until the orbit size (:func:`frbenv.signal.orbit.orbit_size`, the
+one definition) at a station is a measurement:
+
+1. **settle** ``settle_s`` from the given state (in a sweep: the previous speed's end state; at the
+   sweep's speeds that are not reported the state is only carried on, ``carry_s``, and one chunk read);
+2. **record** ``chunk_s`` at a time to ``min_record_s``, then keep doubling the record;
+3. **periodic orbit**: the orbit sizes of the record's whirl cycles (the dominant whirl frequency's
+   periods) agree to ``periodic_rtol`` and do not drift: the orbit repeats itself, and this record
+   is the value (one chunk, a few tens of whirl periods);
+4. **quasi-periodic or irregular whirl**: the value is the orbit size of the whole record, its
+   uncertainty twice the standard error of the sizes of ``windows`` equal, consecutive windows of it
+   (each window at least one period of the slow modulation, read from the spectrum of the whirl
+   cycles' sizes); the record doubles until the value and the uncertainty each change by less than
+   ``rtol`` × value on the last doubling and its two halves agree to ``rtol`` × value (or the
+   uncertainty), up to ``max_record_s``;
+5. **unsettled**: a record whose window sizes drift (a growing or decaying envelope: the fitted
+   change over the record above ``trend_rtol`` × value and three standard errors) is counted as
+   settling and recorded anew; if it still drifts at the cap, the result is unsettled and its value
+   NaN, never a number — unless the whirl cycles' sizes decay exponentially (the whirl of a stable
+   equilibrium dying out): then the settled state is the equilibrium, size 0.
+
+A result reports the value, its uncertainty, whether it settled, whether it is periodic or converged,
+the recorded time, the whirl frequency and the slow (modulation) frequency of the record.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from frbenv.model.errors import InputError
+from frbenv.signal.orbit import orbit_size
+
+__all__ = ["SettledSettings", "Settled", "measure"]
+
+
+@dataclass(frozen=True)
+class SettledSettings:
+    """Every number that changes a settled measurement (module docstring); times in s."""
+
+    settle_s: float = 0.2
+    carry_s: float = 0.04
+    chunk_s: float = 0.02
+    min_record_s: float = 0.08
+    rtol: float = 0.01
+    periodic_rtol: float = 2e-3
+    trend_rtol: float = 0.01
+    max_record_s: float = 0.64
+    windows: int = 4
+    samples_per_rev: int = 24
+    kick_m: float = 1e-6
+
+    def __post_init__(self):
+        for name in ("settle_s", "carry_s", "chunk_s", "min_record_s", "rtol", "periodic_rtol", "trend_rtol", "max_record_s",
+                     "kick_m"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise InputError(f"settled {name} must be a finite number >= 0, got {v!r}")
+        if not self.chunk_s > 0 or self.max_record_s < self.chunk_s:
+            raise InputError(f"settled chunk_s must be > 0 and at most max_record_s, got {self.chunk_s!r}, "
+                             f"{self.max_record_s!r}")
+        for name, low in (("windows", 2), ("samples_per_rev", 8)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+                raise InputError(f"settled {name} must be an integer >= {low}, got {v!r}")
+
+    def as_dict(self) -> dict:
+        return {k: (int(v) if isinstance(v, (int, np.integer)) else float(v))
+                for k, v in dataclasses.asdict(self).items()}
+
+
+@dataclass(frozen=True)
+class Settled:
+    """One settled measurement (module docstring): orbit size and uncertainty in m, times in s."""
+
+    size_m: float                # NaN when unsettled (or stopped)
+    uncertainty_m: float         # twice the standard error over windows (0 for a periodic orbit's spread)
+    settled: bool                # no drift left in the record
+    periodic: bool               # the orbit repeats itself within periodic_rtol
+    converged: bool              # periodic, or value and uncertainty changed < rtol on the last doubling
+    record_s: float              # recorded time the value is taken over
+    settle_s: float              # time spent settling at this speed (the drifting records included)
+    whirl_hz: float              # dominant whirl frequency of the record (signed: > 0 forward), 0 at rest
+    slow_hz: float               # dominant modulation frequency of the whirl cycles' sizes (NaN if periodic)
+
+    def to_json(self) -> dict:
+        return {k: (float(v) if isinstance(v, float) else v) for k, v in dataclasses.asdict(self).items()}
+
+
+@dataclass(frozen=True, eq=False)
+class Measured:
+    """A measurement with what the sweep needs from the same record."""
+
+    settled: Settled
+    y: np.ndarray                 # state at the end
+    t_s: float                    # time at the end (the forcing phase is Ω t)
+    rows: np.ndarray              # the recorded output rows (all stations can be read from them)
+    stop_reason: str              # "completed", "contact", ...
+
+    @property
+    def dt_s(self) -> float:
+        """Mean spacing of the recorded rows, s."""
+        return self.settled.record_s / max(len(self.rows) - 1, 1)
+
+
+def _whirl_hz(z: np.ndarray, dt: float) -> float:
+    """Signed frequency (Hz) of the largest line of the complex record (Hann window, parabolic peak)."""
+    spec = np.abs(np.fft.fft((z - z.mean()) * np.hanning(len(z)))) + 1e-300
+    spec[0] = 1e-300
+    k = int(np.argmax(spec))
+    n = len(z)
+    shift = 0.0
+    a, b, c = np.log(spec[(k - 1) % n]), np.log(spec[k]), np.log(spec[(k + 1) % n])
+    den = a - 2 * b + c
+    if den != 0 and np.isfinite(den):
+        shift = 0.5 * (a - c) / den
+    f = (k + shift) / (n * dt)
+    return float(f if k <= n // 2 else f - 1.0 / dt)
+
+
+_UNIT = np.exp(-1j * np.linspace(0.0, np.pi, 36, endpoint=False))
+
+
+def _cycle_sizes(z: np.ndarray, dt: float, whirl_hz: float) -> np.ndarray:
+    """The largest p-p over 36 directions of each of the record's consecutive whirl periods (rounded
+    to whole samples): a cheap size per cycle for the periodicity, drift and modulation tests."""
+    per = int(round(1.0 / abs(whirl_hz) / dt))
+    n = len(z) // per if per >= 2 else 0
+    if n < 2:
+        return np.zeros(0)
+    p = (z[:n * per, None] * _UNIT[None, :]).real.reshape(n, per, -1)
+    return (p.max(axis=1) - p.min(axis=1)).max(axis=1)
+
+
+def _slow_hz(sizes: np.ndarray, whirl_hz: float) -> float:
+    """Dominant frequency (Hz) of the whirl cycles' sizes (their modulation), NaN if too few cycles."""
+    if len(sizes) < 8:
+        return math.nan
+    s = sizes - sizes.mean()
+    spec = np.abs(np.fft.rfft(s * np.hanning(len(s))))
+    if len(spec) < 3:
+        return math.nan
+    k = int(np.argmax(spec[1:])) + 1
+    return float(k * abs(whirl_hz) / len(s))
+
+
+def _drift(values: np.ndarray) -> tuple[float, float]:
+    """Fitted change (least squares line) of ``values`` over their span, and its standard error."""
+    i = np.arange(len(values), dtype=float)
+    slope, icpt = np.polyfit(i, values, 1)
+    span = len(values) - 1
+    if len(values) < 3:
+        return float(slope * span), math.inf
+    res = values - (slope * i + icpt)
+    se = math.sqrt(float(res @ res) / (len(values) - 2) / float(((i - i.mean()) ** 2).sum()))
+    return float(slope * span), se * span
+
+
+def _statistic(z: np.ndarray, windows: int) -> tuple[float, float, np.ndarray]:
+    """Orbit size of the record, twice its standard error over ``windows`` equal consecutive windows,
+    and the windows' sizes."""
+    v = np.array([orbit_size(part) for part in np.array_split(z, windows)])
+    return orbit_size(z), 2.0 * float(np.std(v, ddof=1)) / math.sqrt(len(v)), v
+
+
+def _decays_to_rest(sizes: np.ndarray) -> bool:
+    """Whether the cycles' sizes decay exponentially (log sizes on a falling line to 5 %): the
+    whirl of a stable equilibrium dying out, whose settled size is 0."""
+    if len(sizes) < 8 or np.any(sizes <= 0):
+        return False
+    i = np.arange(len(sizes), dtype=float)
+    slope, icpt = np.polyfit(i, np.log(sizes), 1)
+    res = np.log(sizes) - (slope * i + icpt)
+    return bool(slope < 0 and slope * (len(sizes) - 1) < -0.1 and np.std(res) < 0.05)
+
+
+def _drifts(values: np.ndarray, rtol: float, scale: float) -> bool:
+    """Whether ``values`` drift: a fitted change above ``rtol`` × ``scale`` and three standard errors."""
+    change, se = _drift(values)
+    return abs(change) > rtol * scale and abs(change) > 3.0 * se
+
+
+def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings: SettledSettings,
+            floor_m: float) -> Measured:
+    """The settled orbit size (module docstring) at the station whose (2, n_m) modal rows are
+    ``station_rows``, from state ``y0`` at time ``t0`` (s); ``floor_m`` an orbit size below which the
+    rotor counts as at rest (its equilibrium)."""
+    s = settings
+    r = flow.integrate(y0, s.settle_s, t0=t0) if s.settle_s > 0 else None
+    nan = math.nan
+    if r is not None and not r.completed:
+        return Measured(Settled(nan, nan, False, False, False, 0.0, s.settle_s, nan, nan), r.y, r.t_stop_s,
+                        np.zeros((0, flow.nm + 3 * flow.nr)), r.stop_reason)
+    y, t = (r.y, t0 + s.settle_s) if r is not None else (np.asarray(y0, dtype=float), t0)
+    settling = s.settle_s
+    per_s = flow.omega / (2 * math.pi) * s.samples_per_rev        # samples per second
+    parts: list[np.ndarray] = []
+    recorded = 0.0
+    length = s.chunk_s
+    previous = None
+    while True:
+        n = max(16, int(round(length * per_s)) + 1)
+        rec = flow.integrate(y, length, t0=t, n_samples=n)
+        if not rec.completed:
+            rows = np.concatenate(parts + [rec.rows]) if parts else rec.rows
+            return Measured(Settled(nan, nan, False, False, False, recorded, settling, nan, nan), rec.y,
+                            rec.t_stop_s, rows, rec.stop_reason)
+        parts.append(rec.rows if not parts else rec.rows[1:])
+        y, t = rec.y, t + length
+        recorded += length
+        rows = np.concatenate(parts)
+        if len(parts) > 1 and recorded < s.min_record_s - 1e-12:    # only the first chunk's periodic test
+            length = min(s.chunk_s, s.min_record_s - recorded)
+            continue
+        xy = rows[:, :flow.nm] @ station_rows.T
+        z = xy[:, 0] + 1j * xy[:, 1]
+        dt = recorded / (len(z) - 1)
+        value = orbit_size(z)
+        if value <= floor_m:                      # at rest (the equilibrium): nothing to converge
+            out = Settled(value, 0.0, True, True, True, recorded, settling, 0.0, nan)
+            return Measured(out, y, t, rows, "completed")
+        whirl = _whirl_hz(z, dt)
+        cycles = _cycle_sizes(z, dt, whirl)
+        if len(cycles) >= 4:
+            spread = float(np.ptp(cycles)) / float(cycles.mean())
+            if spread <= s.periodic_rtol and abs(_drift(cycles)[0]) <= s.periodic_rtol * cycles.mean():
+                out = Settled(value, float(np.ptp(cycles)) / 2, True, True, True, recorded, settling, whirl, nan)
+                return Measured(out, y, t, rows, "completed")
+        if recorded < s.min_record_s - 1e-12:
+            length = min(s.chunk_s, s.min_record_s - recorded)
+            continue
+        value, unc, v = _statistic(z, s.windows)
+        slow = _slow_hz(cycles, whirl)
+        total = settling + recorded
+        if _drifts(cycles if len(cycles) >= 8 else v, s.trend_rtol, value):   # still settling: record anew
+            if total + recorded > s.max_record_s:
+                if _decays_to_rest(cycles):     # an exponential decay: the stable equilibrium, at rest
+                    out = Settled(0.0, 0.0, True, True, True, recorded, settling, whirl, nan)
+                else:
+                    out = Settled(nan, nan, False, False, False, recorded, settling, whirl, slow)
+                return Measured(out, y, t, rows, "completed")
+            settling += recorded
+            length, recorded, parts, previous = s.chunk_s, 0.0, [], None
+            continue
+        first, second = np.array_split(z, 2)
+        spans = not math.isfinite(slow) or recorded >= s.windows / slow     # each window spans a slow period
+        if previous is not None and spans and abs(value - previous[0]) <= s.rtol * value \
+                and abs(unc - previous[1]) <= s.rtol * value \
+                and abs(orbit_size(first) - orbit_size(second)) <= max(s.rtol * value, unc):
+            out = Settled(value, unc, True, False, True, recorded, settling, whirl, slow)
+            return Measured(out, y, t, rows, "completed")
+        previous = (value, unc)                              # the record before it doubled
+        if total + recorded > s.max_record_s:                # the cap: a value, flagged not converged
+            out = Settled(value, unc, True, False, False, recorded, settling, whirl, slow)
+            return Measured(out, y, t, rows, "completed")
+        length = recorded                                    # double the record
