@@ -31,7 +31,7 @@ def _free_mask(kernel):
     return np.array([not c.fixed] + [not ls.fixed] * d + [not noise.fixed]), d
 
 
-def log_marginal_likelihood(theta_full, U, y, nu, free, eval_gradient=True):
+def log_marginal_likelihood(theta_full, U, y, nu, free, eval_gradient=True, alpha=0.0):
     """log p(y | U, θ) and its gradient in the free log-parameters.
 
     Parameters
@@ -46,6 +46,8 @@ def log_marginal_likelihood(theta_full, U, y, nu, free, eval_gradient=True):
         Matérn smoothness, one of 1/2, 3/2, 5/2.
     free : ndarray of bool (d + 2,)
         Entries of θ that are optimised (gradient returned for these only).
+    alpha : float or ndarray (n,)
+        Known noise variance of each target (standardised units), added to the diagonal.
 
     Returns
     -------
@@ -74,7 +76,7 @@ def log_marginal_likelihood(theta_full, U, y, nu, free, eval_gradient=True):
         M = np.exp(-r)
         G = np.divide(M, r, out=np.zeros_like(r), where=r > 0)
     K = c * M
-    K[np.diag_indices_from(K)] += noise + JITTER
+    K[np.diag_indices_from(K)] += noise + JITTER + alpha
     try:
         L = cholesky(K, lower=True, check_finite=False)
     except np.linalg.LinAlgError:
@@ -91,13 +93,14 @@ def log_marginal_likelihood(theta_full, U, y, nu, free, eval_gradient=True):
     return lml, g[free]
 
 
-def fit_hyperparameters(kernel, U, y, nu, n_restarts, rng):
+def fit_hyperparameters(kernel, U, y, nu, n_restarts, rng, alpha=0.0):
     """Maximum-likelihood θ of ``kernel`` (C · Matérn + White) on (U, y).
 
     Starts from the kernel's initial θ and from ``n_restarts`` log-uniform draws inside the bounds
     (as GaussianProcessRegressor does); returns the kernel with the best θ and its LML.
     Warns (ConvergenceWarning) when a hyperparameter ends at a bound, except the white noise at its
-    lower bound, which is a jitter floor.
+    lower bound, which is a jitter floor. ``alpha``: known per-target noise variances (see
+    :func:`log_marginal_likelihood`).
     """
     free, d = _free_mask(kernel)
     full0 = np.concatenate([[math.log(kernel.k1.k1.constant_value)],
@@ -105,12 +108,12 @@ def fit_hyperparameters(kernel, U, y, nu, n_restarts, rng):
                             [math.log(kernel.k2.noise_level)]])
     bounds = kernel.bounds  # log-space bounds of the free entries, same order
     if not free.any():
-        return kernel, log_marginal_likelihood(full0, U, y, nu, free, eval_gradient=False)
+        return kernel, log_marginal_likelihood(full0, U, y, nu, free, eval_gradient=False, alpha=alpha)
 
     def obj(t):
         full = full0.copy()
         full[free] = t
-        lml, g = log_marginal_likelihood(full, U, y, nu, free)
+        lml, g = log_marginal_likelihood(full, U, y, nu, free, alpha=alpha)
         if not np.isfinite(lml):
             return 1e25, np.zeros_like(t)
         return -lml, -g

@@ -34,18 +34,23 @@ STOP_REASONS = ("budget", "target", "stagnation")
 
 @dataclass(frozen=True)
 class Evaluation:
-    """One told evaluation: inputs ``x`` (box units), objective ``y`` (as told), constraints ``g``."""
+    """One told evaluation: inputs ``x`` (box units), objective ``y`` (as told), constraints ``g``,
+    ``sd`` the standard deviation of y's observation noise when it was told (a measurement's
+    reported uncertainty; 0: a noise-free evaluation)."""
 
     index: int
     x: tuple[float, ...]
     y: float | tuple[float, ...]
     g: tuple[float, ...] | None = None
+    sd: float = 0.0
 
     def as_record(self, names=None) -> dict:
-        """``{"x": [...], "y": ..., ["g": [...]], ["names": [...]]}``, the store's record shape."""
+        """``{"x": [...], "y": ..., ["g": [...]], ["sd": ...], ["names": [...]]}``, the store's record shape."""
         rec = {"x": list(self.x), "y": self.y if np.isscalar(self.y) else list(self.y)}
         if self.g is not None:
             rec["g"] = list(self.g)
+        if self.sd:
+            rec["sd"] = float(self.sd)
         if names is not None:
             rec["names"] = list(names)
         return rec
@@ -79,20 +84,33 @@ class OptimizationResult:
 
 
 def _parse_history(history, d, names):
-    """Pairs ``(x, y)``, ``(x, y, g)`` or dicts ``{"x", "y"[, "g"]}`` → list of (x, y, g)."""
+    """Pairs ``(x, y)``, ``(x, y, g)`` or dicts ``{"x", "y"[, "g"][, "sd"]}`` → list of (x, y, g, sd)."""
     out = []
     for i, h in enumerate(history):
         if isinstance(h, Mapping):
             if "x" not in h or "y" not in h:
                 raise ValueError(f"history[{i}] must have keys 'x' and 'y', got {sorted(h)}")
-            x, y, g = h["x"], h["y"], h.get("g")
+            x, y, g, sd = h["x"], h["y"], h.get("g"), h.get("sd", 0.0)
         elif isinstance(h, Sequence) and len(h) in (2, 3) and not isinstance(h, str):
             x, y = h[0], h[1]
             g = h[2] if len(h) == 3 else None
+            sd = 0.0
         else:
             raise TypeError(f"history[{i}] must be (x, y), (x, y, g) or a dict with 'x' and 'y', got {h!r}")
-        out.append((as_point(x, d, names, f"history[{i}].x"), y, g))
+        out.append((as_point(x, d, names, f"history[{i}].x"), y, g, _noise_sd(sd, f"history[{i}].sd")))
     return out
+
+
+def _noise_sd(sd, name: str = "sd") -> float:
+    """A noise standard deviation: finite and >= 0 (NaN, an unknown uncertainty, counts as 0)."""
+    if isinstance(sd, bool) or not isinstance(sd, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number >= 0, got {sd!r}")
+    sd = float(sd)
+    if math.isnan(sd):
+        return 0.0
+    if not math.isfinite(sd) or sd < 0:
+        raise ValueError(f"{name} must be finite and >= 0, got {sd!r}")
+    return sd
 
 
 class SequentialDesign:
@@ -168,8 +186,8 @@ class SequentialDesign:
         self._pending: list[np.ndarray] = []
         self._model_cache: dict = {}
         if history is not None:
-            for x, y, g in _parse_history(history, self.d, self.names):
-                self._tell_parsed(x, y, g)
+            for x, y, g, sd in _parse_history(history, self.d, self.names):
+                self._tell_parsed(x, y, g, sd)
 
     # ------------------------------------------------------------------ state
     @property
@@ -288,13 +306,13 @@ class SequentialDesign:
         dist = np.min(np.max(np.abs(U[:, None, :] - known[None, :, :]), axis=2), axis=1)
         return self.bounds[:, 0] + U[int(np.argmax(dist))] * width
 
-    def _tell_parsed(self, x, y, g):
+    def _tell_parsed(self, x, y, g, sd=0.0):
         y, g = self._check_told(y, g)
         for i, p in enumerate(self._pending):
             if np.allclose(p, x, rtol=0.0, atol=1e-12 * float(np.max(self.bounds[:, 1] - self.bounds[:, 0]))):
                 del self._pending[i]
                 break
-        e = Evaluation(index=len(self._evals), x=tuple(float(v) for v in x), y=y, g=g)
+        e = Evaluation(index=len(self._evals), x=tuple(float(v) for v in x), y=y, g=g, sd=_noise_sd(sd))
         self._evals.append(e)
         return e
 
@@ -303,9 +321,10 @@ class SequentialDesign:
             raise ValueError("this optimiser takes no constraint values g")
         return as_value(y), None
 
-    def tell(self, x, y) -> Evaluation:
-        """Record the value ``y`` observed at ``x`` (sequence, or mapping name → value)."""
-        return self._tell_parsed(as_point(x, self.d, self.names), y, None)
+    def tell(self, x, y, sd: float = 0.0) -> Evaluation:
+        """Record the value ``y`` observed at ``x`` (sequence, or mapping name → value); ``sd`` the
+        standard deviation of its observation noise (the GP takes it as that point's own noise)."""
+        return self._tell_parsed(as_point(x, self.d, self.names), y, None, sd)
 
     def _tell_value(self, x, value) -> Evaluation:
         """Tell what the objective returned (`run` calls this; subclasses unpack tuples)."""
@@ -317,14 +336,30 @@ class SequentialDesign:
 
     # --------------------------------------------------------------- modelling
     def _fit(self, key, X, y) -> GPSurrogate:
-        """GP on (X, y), cached per (key, number of evaluations); random_state from the seed."""
+        """GP on (X, y), cached per (key, number of evaluations); random_state from the seed. The
+        objective's model (``key`` "f") takes each evaluation's told noise ``sd`` as its own noise."""
         ck = (key, len(self._evals))
         if ck not in self._model_cache:
             self._model_cache = {k: v for k, v in self._model_cache.items() if k[1] == len(self._evals)}
             rs = derived_seed(self.seed_, 2, len(self._evals), zlib.crc32(str(key).encode()))
+            sd = np.array([e.sd for e in self._evals], dtype=float)
+            noise = sd ** 2 if key == "f" and len(sd) == len(y) and sd.any() else None
             self._model_cache[ck] = GPSurrogate(bounds=self.bounds, input_names=self.names, random_state=rs,
-                                                **self.gp_params).fit(X, y)
+                                                **self.gp_params).fit(X, y, noise_var=noise)
         return self._model_cache[ck]
+
+    def recommend(self) -> Evaluation:
+        """The evaluated point to recommend: the best posterior mean of the objective's GP among the
+        evaluated (feasible) points, not the luckiest sample; ``best`` until a model can be fitted
+        (fewer than three evaluations) or when every told noise is 0 (then the two agree up to the
+        GP's small white noise, and ``best`` is exact)."""
+        cands = [e for e in self._evals if self._score(e) is not None]
+        if len(self._evals) < 3 or not cands or not any(e.sd for e in self._evals):
+            return self.best
+        y = np.array([float(np.asarray(e.y).reshape(-1)[0]) for e in self._evals])
+        model = self._fit("f", self.X, self.sign * y)
+        mean = model.predict(np.array([e.x for e in cands], dtype=float))
+        return cands[int(np.argmax(mean))]
 
     def _propose(self, q, pending, seed):
         raise NotImplementedError

@@ -131,9 +131,10 @@ class ConstrainedOptimizer(SequentialDesign):
             raise ValueError(f"g must be finite, got {g.tolist()}")
         return as_value(y), tuple(float(v) for v in g)
 
-    def tell(self, x, y, g) -> Evaluation:
-        """Record objective ``y`` and constraint values ``g`` observed at ``x``."""
-        return self._tell_parsed(as_point(x, self.d, self.names), y, g)
+    def tell(self, x, y, g, sd: float = 0.0) -> Evaluation:
+        """Record objective ``y`` and constraint values ``g`` observed at ``x``; ``sd`` the standard
+        deviation of y's observation noise (the objective's GP takes it as that point's own noise)."""
+        return self._tell_parsed(as_point(x, self.d, self.names), y, g, sd)
 
     def _tell_value(self, x, value):
         try:

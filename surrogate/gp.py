@@ -26,7 +26,7 @@ from threadpoolctl import threadpool_limits
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ._common import check_bounds, check_names, library_versions, utc_now
-from ._hyper import FAST_NU, fit_hyperparameters
+from ._hyper import FAST_NU, JITTER, fit_hyperparameters
 
 __all__ = ["GPSurrogate", "CrossValidationReport", "load", "map_training_data", "records_training_data",
            "space_filling_subset"]
@@ -208,8 +208,11 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         if not np.isscalar(self.noise) or not float(self.noise) > 0:
             raise ValueError(f"noise must be a positive variance, got {self.noise!r}")
 
-    def fit(self, X, y):
-        """Fit the GP to inputs ``X`` (n_samples, n_features) and targets ``y`` (n_samples,).
+    def fit(self, X, y, noise_var=None):
+        """Fit the GP to inputs ``X`` (n_samples, n_features) and targets ``y`` (n_samples,);
+        ``noise_var`` (n_samples,), optional: the known observation-noise variance of each target
+        (units of y²), a fixed per-point noise beside the fitted white noise (a measurement's
+        reported uncertainty).
 
         Returns
         -------
@@ -239,10 +242,16 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
             offset, scale = 0.0, 1.0
         U = (X - bounds[:, 0]) / (bounds[:, 1] - bounds[:, 0])
         yn = (y - offset) / scale
+        alpha = 0.0
+        if noise_var is not None:
+            nv = np.asarray(noise_var, dtype=float).reshape(-1)
+            if nv.shape != (n,) or not np.all(np.isfinite(nv)) or np.any(nv < 0):
+                raise ValueError(f"noise_var must be {n} finite variances >= 0, got {noise_var!r}")
+            alpha = nv / scale**2
         # below a few hundred samples BLAS threads cost more than they give
         limit = threadpool_limits(limits=1, user_api="blas") if n < 500 else contextlib.nullcontext()
         with limit:
-            gp = self._fit_gp(U, yn, d)
+            gp = self._fit_gp(U, yn, d, alpha)
         self.gp_ = gp
         self.bounds_ = bounds
         self.input_names_ = names
@@ -265,16 +274,17 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         }
         return self
 
-    def _fit_gp(self, U, yn, d):
+    def _fit_gp(self, U, yn, d, alpha=0.0):
+        extra = {} if np.isscalar(alpha) and alpha == 0.0 else {"alpha": JITTER + alpha}
         if float(self.nu) in FAST_NU:
             # closed-form likelihood and gradient (surrogate/_hyper.py), then one Cholesky
             kernel, _ = fit_hyperparameters(self._kernel(d), U, yn, float(self.nu), int(self.n_restarts),
-                                            check_random_state(self.random_state))
-            gp = GaussianProcessRegressor(kernel=kernel, optimizer=None, normalize_y=False).fit(U, yn)
+                                            check_random_state(self.random_state), alpha=alpha)
+            gp = GaussianProcessRegressor(kernel=kernel, optimizer=None, normalize_y=False, **extra).fit(U, yn)
         else:
             gp = GaussianProcessRegressor(
                 kernel=self._kernel(d),
-                normalize_y=False,
+                normalize_y=False, **extra,
                 n_restarts_optimizer=int(self.n_restarts),
                 random_state=self.random_state,
             )

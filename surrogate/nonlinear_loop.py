@@ -48,30 +48,37 @@ ECCENTRICITY_LIMIT = 0.95
 
 @dataclass(frozen=True)
 class SteadyProblem:
-    """The steady point metrics of ``design`` with the named parameters set, swept to ``top_rpm``."""
+    """The steady point metrics of ``design`` with the named parameters set, swept to ``top_rpm``;
+    ``settings`` the one steady metric's (frbenv.evaluation.steady.SteadySettings: station, sweep
+    fractions, unbalance, over, the settled measurement), so this is the metric of the environments'
+    steady fidelity and of ``frb map --fidelity nonlinear``, under the same store key."""
 
     design: object
     names: tuple
     bounds: tuple
     top_rpm: float
-    station: str = "compressor_nose"
-    fractions: tuple = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)
-    unbalance_scale: float = 0.0
-    over: str = "top"
+    settings: object = None
 
     @classmethod
     def make(cls, design, names=("inner", "outer"), bounds=None, top_rpm=None, **kw) -> "SteadyProblem":
+        """``kw``: the fields of frbenv.evaluation.steady.SteadySettings (station, fractions,
+        unbalance_scale, over, settled, ...)."""
+        from frbenv.evaluation.steady import SteadySettings
+
         from .problems import LinearProblem
         lp = LinearProblem.make(design, names, bounds, top_rpm)     # the same checks and defaults
-        if kw.get("over", "top") not in ("top", "range"):
-            raise ValueError(f"over must be 'top' or 'range', got {kw['over']!r}")
-        station = kw.get("station", "compressor_nose")
-        if station not in lp.design.stations:
-            raise ValueError(f"station {station!r} is not a station of {lp.design.name!r} "
+        settings = SteadySettings(**kw)
+        if settings.station not in lp.design.stations:
+            raise ValueError(f"station {settings.station!r} is not a station of {lp.design.name!r} "
                              f"({', '.join(lp.design.stations)})")
         if not lp.design.floating_ring_bearings:
             raise ValueError(f"design {lp.design.name!r} has no floating ring bearing: no steady whirl metric")
-        return cls(lp.design, lp.names, lp.bounds, lp.speed_rpm, **kw)
+        return cls(lp.design, lp.names, lp.bounds, lp.speed_rpm, settings)
+
+    station = property(lambda self: self.settings.station)
+    fractions = property(lambda self: self.settings.fractions)
+    unbalance_scale = property(lambda self: self.settings.unbalance_scale)
+    over = property(lambda self: self.settings.over)
 
     @property
     def speed_rpm(self) -> float:
@@ -85,27 +92,31 @@ class SteadyProblem:
     def values(self, x) -> dict:
         return {n: float(v) for n, v in zip(self.names, np.asarray(x, dtype=float).reshape(-1))}
 
+    def _kw(self) -> dict:
+        s = self.settings
+        return dict(station=s.station, fractions=s.fractions, unbalance_scale=float(s.unbalance_scale or 0.0),
+                    criticality=s.criticality, settled=s.settled, report=s.report)
+
     def store_key(self, x) -> tuple[dict, str, dict]:
-        """The steady point metrics' one key (frbenv.model.identity.steady_point_spec)."""
-        from frbenv.model.identity import steady_point_spec
-        return steady_point_spec(self.design, self.values(x), self.top_rpm, station=self.station,
-                                 fractions=self.fractions, unbalance_scale=self.unbalance_scale)
+        """The steady point metrics' one key (frbenv.bifurcation.maps.steady_point_key)."""
+        from frbenv.bifurcation.maps import steady_point_key
+        return steady_point_key(self.design, self.values(x), self.top_rpm, **self._kw())
 
     def record(self, x) -> dict:
         from frbenv.bifurcation.maps import steady_point
-        return steady_point(self.design, self.values(x), self.top_rpm, station=self.station,
-                            fractions=self.fractions, unbalance_scale=self.unbalance_scale)
+        return steady_point(self.design, self.values(x), self.top_rpm, **self._kw())
 
     def view(self, metrics: dict) -> dict:
-        """``amplitude_um`` (None when infeasible), ``feasible``, ``eccentricity`` (1.0 at contact),
-        ``y`` what the optimiser is told (−A, or −penalty_um), ``first_hopf_rpm``."""
-        contact = math.isfinite(float(metrics.get("contact_rpm", math.nan))) or bool(metrics.get("failed"))
-        pp = [float(v) for v in metrics["pp_um"] if math.isfinite(float(v))]
-        a = float(metrics["top_pp_um"]) if self.over == "top" else (max(pp) if pp else math.nan)
-        ok = not contact and math.isfinite(a)
+        """``amplitude_um`` (None when infeasible) and its ``uncertainty_um``, ``feasible``,
+        ``eccentricity`` (1.0 at contact), ``y`` what the optimiser is told (−A, or −penalty_um),
+        ``first_hopf_rpm``; A from frbenv.evaluation.steady.steady_amplitude (the one definition)."""
+        from frbenv.evaluation.steady import steady_amplitude
+        got = steady_amplitude(metrics, self.over)
+        ok = got is not None
         ecc = float(metrics.get("max_eccentricity", math.nan)) if ok else 1.0
         ecc = ecc if math.isfinite(ecc) else 1.0
-        return {"amplitude_um": a if ok else None, "feasible": ok and ecc <= ECCENTRICITY_LIMIT,
+        a, u = got if ok else (None, math.nan)
+        return {"amplitude_um": a, "uncertainty_um": u, "feasible": ok and ecc <= ECCENTRICITY_LIMIT,
                 "eccentricity": ecc, "y": -a if ok else -self.penalty_um,
                 "first_hopf_rpm": float(metrics.get("first_hopf_rpm", math.nan))}
 
@@ -227,7 +238,7 @@ def run_nonlinear_campaign(problem: SteadyProblem, *, method="bo", budget=20, st
         for rec in st.records(campaign=campaign):
             x = [rec.design[n] for n in problem.names]
             v = problem.view(rec.metrics)
-            history.append({"x": x, "y": v["y"], "g": [v["eccentricity"]]} if method == "bo" else
+            history.append({"x": x, "y": v["y"], "g": [v["eccentricity"]], "sd": _sd(v)} if method == "bo" else
                            {"x": x, "y": v["y"] if v["feasible"] else -problem.penalty_um})
             taken.add(tuple(np.round(x, 12)))
         n_resumed = n = len(history)
@@ -257,8 +268,8 @@ def run_nonlinear_campaign(problem: SteadyProblem, *, method="bo", budget=20, st
                     m = problem.record(x)
                     st.put(*spec, m, cost_s=time.perf_counter() - t1, campaign=campaign)
                 v = problem.view(m)
-                if method == "bo":
-                    opt.tell(x, v["y"], [v["eccentricity"]])
+                if method == "bo":    # each point's uncertainty is its own observation noise in the GP
+                    opt.tell(x, v["y"], [v["eccentricity"]], _sd(v))
                 else:          # no constraint model: an infeasible point is told at the penalty
                     opt.tell(x, v["y"] if v["feasible"] else -problem.penalty_um)
                 taken.add(tuple(np.round(x, 12)))
@@ -272,7 +283,11 @@ def run_nonlinear_campaign(problem: SteadyProblem, *, method="bo", budget=20, st
         X = np.array([[r.design[nm] for nm in problem.names] for r in records], dtype=float)
         V = [problem.view(r.metrics) for r in records]
         costs = [float(r.cost_s or 0.0) for r in records]
-        summary = _summary(problem, X, V, records, method)
+        pick = None
+        if method == "bo" and len(records):       # the best posterior mean among evaluated points
+            rec = opt.recommend()
+            pick = int(np.argmin(np.abs(X - np.array(rec.x)).sum(axis=1)))
+        summary = _summary(problem, X, V, records, method, pick)
         summary.update(evaluations=len(records), resumed_from=n_resumed, campaign=campaign, store=str(store),
                        seed=int(seed), design=problem.design.name, top_rpm=problem.top_rpm, over=problem.over,
                        fractions=list(problem.fractions), levels=int(levels), evaluation_cost_s=float(sum(costs)),
@@ -289,18 +304,33 @@ def run_nonlinear_campaign(problem: SteadyProblem, *, method="bo", budget=20, st
     return summary
 
 
-def _summary(problem, X, V, records, method) -> dict:
+def _sd(view: dict) -> float:
+    """1σ observation noise of a told value: half the reported uncertainty (twice the standard
+    error), 0 where none was reported."""
+    u = view.get("uncertainty_um", math.nan)
+    return 0.5 * float(u) if view["feasible"] and u is not None and math.isfinite(u) else 0.0
+
+
+def _summary(problem, X, V, records, method, pick=None) -> dict:
+    """``best``: the recommended design (``pick``: the optimiser's best posterior mean among the
+    evaluated points, for BO; else the smallest measured whirl), ``best_sample`` the smallest
+    measured whirl; each with the whirl's uncertainty."""
     feas = [i for i, v in enumerate(V) if v["feasible"]]
     out = {"method": method, "fidelity": "nonlinear", "n_feasible": len(feas), "n_contact": sum(
         1 for v in V if v["amplitude_um"] is None)}
+
+    def entry(i, how):
+        m = records[i].metrics
+        return {**problem.values(X[i]), "value": V[i]["y"], "amplitude_um": V[i]["amplitude_um"],
+                "uncertainty_um": V[i]["uncertainty_um"], "top_pp_um": float(m["top_pp_um"]),
+                "max_eccentricity": V[i]["eccentricity"], "first_hopf_rpm": V[i]["first_hopf_rpm"],
+                "index": int(i), "chosen_by": how}
     if feas:
         i = min(feas, key=lambda k: V[k]["amplitude_um"])
-        m = records[i].metrics
-        out["best"] = {**problem.values(X[i]), "value": V[i]["y"], "amplitude_um": V[i]["amplitude_um"],
-                       "top_pp_um": float(m["top_pp_um"]), "max_eccentricity": V[i]["eccentricity"],
-                       "first_hopf_rpm": V[i]["first_hopf_rpm"], "index": int(i)}
+        out["best_sample"] = entry(i, "smallest measured whirl")
+        out["best"] = entry(pick, "best posterior mean") if pick is not None and pick in feas else out["best_sample"]
     else:
-        out["best"] = None
+        out["best"] = out["best_sample"] = None
     return out
 
 
