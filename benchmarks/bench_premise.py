@@ -62,7 +62,7 @@ def score(design, values, store) -> dict:
     """The steady metrics of a chosen design (default sweep), from the store when there."""
     from frbenv.evaluation.objective import Objective, design_space
     obj = Objective(design, design_space(None), fidelity="steady", store=store)
-    m = obj.steady_point(obj._full_values(values, {"inlet_temperature_c": design.oil.inlet_temperature_c}),
+    m = obj.steady_point(obj.full_values(values, {"inlet_temperature_c": design.oil.inlet_temperature_c}),
                          design.max_speed_rpm, 0.0)
     obj.close()
     contact = math.isfinite(float(m["contact_rpm"])) or bool(m.get("failed"))   # a numerical stop: no number

@@ -60,7 +60,7 @@ def evaluate_batch(objective, values, contexts: Sequence[Mapping[str, float]], *
         missing = [n for n in CONTEXT_NAMES if n not in objective.space.names and n not in c]
         if missing:
             raise ValueError(f"contexts[{i}] lacks {missing}")
-    if rows and objective._linear_cache.size > 0:
+    if rows and objective.cache("linear").size > 0:
         if objective.fidelity == "linear" or need_linear or objective.uses_power():
             linear_points(objective, _linear_requests(objective, rows, contexts, need_linear))
         if objective.fidelity == "surrogate":
@@ -73,14 +73,14 @@ def evaluate_batch(objective, values, contexts: Sequence[Mapping[str, float]], *
 def _linear_requests(objective, rows, contexts, need_linear) -> list[tuple[dict, float]]:
     out = []
     for v, c in zip(rows, contexts):
-        full = objective._full_values(v, c)
+        full = objective.full_values(v, c)
         top = float(c["speed_rpm"])
         if objective.fidelity == "linear":
             out += [(full, f * top) for f in objective.speeds]
         if need_linear or objective.uses_power():
             out.append((full, top))
         if objective.uses_power():
-            out.append((objective._full_values(nominal_values(objective.design, objective.space), c), top))
+            out.append((objective.full_values(nominal_values(objective.design, objective.space), c), top))
     return out
 
 
@@ -96,13 +96,13 @@ def linear_points(objective, requests: Sequence[tuple[Mapping[str, float], float
     todo: dict = {}
     for full, speed in requests:
         key = _linear_key(objective, full, speed)
-        if key not in todo and objective._linear_cache.get(key) is None:
+        if key not in todo and objective.cache("linear").get(key) is None:
             todo[key] = (dict(full), float(speed))
     if not todo:
         return
     t0 = time.perf_counter()
     specs = {}
-    if objective._store is not None:
+    if objective.store is not None:
         from frbenv.infra.keys import evaluation_key
         from frbenv.linear.system import LinearModel
         from frbenv.model.identity import linear_point_spec
@@ -110,19 +110,19 @@ def linear_points(objective, requests: Sequence[tuple[Mapping[str, float], float
         for key, (full, speed) in todo.items():
             spec = linear_point_spec(objective.design, full, speed, band_hz=objective.band_hz, model=model)
             specs[key] = (spec, evaluation_key(*spec))
-        found = objective._store.get_many(k for _, k in specs.values())
+        found = objective.store.get_many(k for _, k in specs.values())
         for key in list(todo):
             rec = found.get(specs[key][1])
             if rec is not None:
-                objective._linear_cache.put(key, {**rec.metrics, "cost_s": float(rec.cost_s or 0.0)})
+                objective.cache("linear").put(key, {**rec.metrics, "cost_s": float(rec.cost_s or 0.0)})
                 objective.stats["store_hits"] += 1
                 del todo[key]
     if todo:
         results = compute_linear_points(objective, list(todo.values()))
         for key, out in zip(todo, results):
-            if objective._store is not None:
-                out = objective._store_put(specs[key][0], out)
-            objective._linear_cache.put(key, out)
+            if objective.store is not None:
+                out = objective.store_put(specs[key][0], out)
+            objective.cache("linear").put(key, out)
         objective.stats["computed"] += len(todo)
     objective.stats["wall_s"] += time.perf_counter() - t0
 
@@ -153,22 +153,22 @@ def nonlinear_points(objective, rows, contexts, *, threads: int | None = None) -
 
     from frbenv.linear.batch import default_threads
     steady = objective.fidelity == "steady"
-    cache = objective._steady_cache if steady else objective._runup_cache
+    cache = objective.cache("steady" if steady else "nonlinear")
     todo: dict = {}
     for v, c in zip(rows, contexts):
         top = float(c["speed_rpm"])
         unb = objective.steady.scale(c) if steady else float(c["unbalance_scale"])
         for p in [v, *objective.corners(v)]:
-            full = objective._full_values(p, c)
+            full = objective.full_values(p, c)
             key, fn, spec = (objective.steady_request if steady else objective.runup_request)(full, top, unb)
             if key not in todo and cache.get(key) is None:
                 todo[key] = (fn, spec)
     if not todo:
         return
     t0 = time.perf_counter()
-    if objective._store is not None:
+    if objective.store is not None:
         from frbenv.infra.keys import evaluation_key
-        found = objective._store.get_many(evaluation_key(*spec) for _, spec in todo.values())
+        found = objective.store.get_many(evaluation_key(*spec) for _, spec in todo.values())
         for key in list(todo):
             rec = found.get(evaluation_key(*todo[key][1]))
             if rec is not None:
@@ -196,7 +196,7 @@ def nonlinear_points(objective, rows, contexts, *, threads: int | None = None) -
                     continue
                 spec = todo[key][1]
                 if spec is not None:
-                    out = objective._store_put(spec, out)
+                    out = objective.store_put(spec, out)
                 cache.put(key, out)
                 objective.stats["computed"] += 1
     finally:
@@ -209,9 +209,9 @@ def _predict_all(objective, rows, contexts) -> None:
     """One surrogate.predict call for every distinct input row not in the cache."""
     todo: dict[tuple, None] = {}
     for v, c in zip(rows, contexts):
-        full = objective._full_values(v, c)
+        full = objective.full_values(v, c)
         key = tuple(float(full[n]) if n in full else float(c[n]) for n in objective.surrogate_inputs)
-        if objective._predict_cache.get(key) is None:
+        if objective.cache("predict").get(key) is None:
             todo[key] = None
     if not todo:
         return
@@ -230,6 +230,6 @@ def _predict_all(objective, rows, contexts) -> None:
         if not (math.isfinite(m) and math.isfinite(s)):
             raise ValueError(f"the surrogate returned a non-finite prediction at "
                              f"{dict(zip(objective.surrogate_inputs, key))}: mean {m!r}, std {s!r}")
-        objective._predict_cache.put(key, {"mean": float(m), "std": float(s), "cost_s": cost})
+        objective.cache("predict").put(key, {"mean": float(m), "std": float(s), "cost_s": cost})
     objective.stats["computed"] += len(todo)
     objective.stats["wall_s"] += time.perf_counter() - t0

@@ -331,7 +331,9 @@ class Objective:
                 **self._torque_key()}
 
     # ------------------------------------------------------------------ unit evaluations
-    def _full_values(self, values: Mapping[str, float], context: Mapping[str, float]) -> dict[str, float]:
+    def full_values(self, values: Mapping[str, float], context: Mapping[str, float]) -> dict[str, float]:
+        """The design parameters of an evaluation: ``values`` of the design space, and the oil inlet
+        temperature from ``context`` unless the space sets it."""
         full = {n: float(values[n]) for n in self.space.names}
         if "inlet_temperature_c" not in full:
             full["inlet_temperature_c"] = float(context["inlet_temperature_c"])
@@ -357,7 +359,7 @@ class Objective:
         if out is None:
             out = timed()
             if self._store is not None and store_args is not None:
-                out = self._store_put(store_args, out)
+                out = self.store_put(store_args, out)
         if computed:
             self.stats["computed"] += 1
         else:
@@ -378,7 +380,23 @@ class Objective:
         out["cost_s"] = float(rec.cost_s or 0.0)
         return out
 
-    def _store_put(self, store_args, out: dict) -> dict:
+    @property
+    def store(self):
+        """The evaluation store (frbenv.infra.store.EvaluationStore) or None."""
+        return self._store
+
+    def cache(self, metric: str):
+        """The in-memory cache (an LRU with ``get``/``put``/``size``) of ``metric``: "linear",
+        "nonlinear" (run-ups), "steady" or "predict" (the surrogate)."""
+        caches = {"linear": self._linear_cache, "nonlinear": self._runup_cache, "steady": self._steady_cache,
+                  "predict": self._predict_cache}
+        if metric not in caches:
+            raise ValueError(f"metric must be one of {sorted(caches)}, got {metric!r}")
+        return caches[metric]
+
+    def store_put(self, store_args, out: dict) -> dict:
+        """Put the metrics ``out`` (their ``cost_s`` as the record's cost) under the key triple
+        ``store_args``; returns them as the store gives them back (JSON round trip), ``cost_s`` kept."""
         from frbenv.infra.keys import roundtrip
         metrics = {k: v for k, v in out.items() if k != "cost_s"}
         self._store.put(*store_args, metrics, cost_s=out["cost_s"])
@@ -484,14 +502,14 @@ class Objective:
     def power_reference_w(self, context: Mapping[str, float]) -> tuple[float, float]:
         """(P_ref, cost_s): friction power of the nominal design at the context's top speed."""
         nominal = nominal_values(self.design, self.space)
-        p = self.linear_point(self._full_values(nominal, context), float(context["speed_rpm"]))
+        p = self.linear_point(self.full_values(nominal, context), float(context["speed_rpm"]))
         return p["power_loss_w"], p["cost_s"]
 
     def uses_power(self) -> bool:
         return self.power_weight != 0.0 or self.power_budget is not None
 
     def _single(self, values: Mapping[str, float], context: Mapping[str, float], need_linear: bool) -> dict:
-        full = self._full_values(values, context)
+        full = self.full_values(values, context)
         top = float(context["speed_rpm"])
         cost = 0.0
         metrics: dict[str, Any] = {}
@@ -607,7 +625,7 @@ class Objective:
 
     def physical_design(self, values: Mapping[str, float], context: Mapping[str, float]) -> dict:
         """The design's bearing geometry (SI) and oil inlet temperature at these values."""
-        point = apply_parameters(self.design, self._full_values(values, context))
+        point = apply_parameters(self.design, self.full_values(values, context))
         out: dict[str, Any] = {"name": point.name, "oil_inlet_temperature_c": float(point.oil.inlet_temperature_c),
                                "bearings": {}}
         for b in point.bearings:
