@@ -42,16 +42,22 @@ def test_bo_on_the_grid_finds_its_best_cell_and_recomputes_nothing(grid_map, cap
     pp = np.where(np.isfinite(grid_map["top_pp_um"]) & (grid_map["ecc"] <= 0.95), grid_map["top_pp_um"], np.inf)
     assert np.isfinite(pp).sum() >= 3, "the test grid needs feasible cells"
     i, j = np.unravel_index(int(np.argmin(pp)), pp.shape)
-    budget = 10                                  # of 16 cells
+    budget = 12                                  # of 16 cells (the best sits at the eccentricity limit: 0.945 of 0.95)
     capsys.readouterr()
     assert main(["optimize", "--fidelity", "nonlinear", "--method", "bo", "--levels", str(LEVELS), "--budget",
                  str(budget), "--sweep", SWEEP, "--store", str(grid_map["db"]), "--out",
                  str(grid_map["tmp"] / "o"), "--quiet", "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
     assert s["evaluations"] == budget
-    assert s["best"]["inner"] == pytest.approx(grid_map["x"][i], abs=1e-12)
-    assert s["best"]["outer"] == pytest.approx(grid_map["y"][j], abs=1e-12)
-    assert s["best"]["amplitude_um"] == pytest.approx(pp[i, j], rel=1e-12)
+    lucky = s["best_sample"]                     # the smallest measured whirl: the grid's best cell
+    assert lucky["inner"] == pytest.approx(grid_map["x"][i], abs=1e-12)
+    assert lucky["outer"] == pytest.approx(grid_map["y"][j], abs=1e-12)
+    assert lucky["amplitude_um"] == pytest.approx(pp[i, j], rel=1e-12)
+    # the recommendation is the best posterior mean (the GP knows each point's uncertainty): the
+    # lucky cell, or one that ties with it within their uncertainties
+    rec = s["best"]
+    assert rec["chosen_by"] == "best posterior mean"
+    assert rec["amplitude_um"] <= lucky["amplitude_um"] + 2 * (rec["uncertainty_um"] + lucky["uncertainty_um"])
     assert _count(grid_map["db"]) == grid_map["n_stored"]     # every point read back from the map's records
     assert (grid_map["tmp"] / "o" / "convergence.png").stat().st_size > 1000
 
