@@ -11,8 +11,9 @@ On three rotors (the baseline; the baseline with 1.5x heavier wheels; the baseli
     context, its deterministic design after training.
 
 Every chosen design is scored by the same steady metric (frbenv.bifurcation.maps.steady_point, the
-default sweep 0.25-1 of the top speed): settled whirl p-p at the top speed and its largest over the
-sweep, first Hopf speed, max film eccentricity; and each method's evaluations and wall time. The
+default sweep 0.25-1 of the top speed): the settled whirl's orbit size at the top speed, a converged
+measurement with its uncertainty (twice the standard error; frbenv.bifurcation.settled), and the
+largest over the sweep (indicative below the top), first Hopf speed, max film eccentricity; and each method's evaluations and wall time. The
 full ``--grid`` x ``--grid`` nonlinear map of each rotor gives the grid's best design and the rank
 correlation (Spearman) of the linear min log dec with the settled whirl (positive: the linear screen
 ranks designs against their whirl). Everything goes into the evaluation store (``--store``), so a
@@ -66,7 +67,10 @@ def score(design, values, store) -> dict:
                          design.max_speed_rpm, 0.0)
     obj.close()
     contact = math.isfinite(float(m["contact_rpm"])) or bool(m.get("failed"))   # a numerical stop: no number
-    return {"top_pp_um": None if contact else float(m["top_pp_um"]),
+    top = float(m["top_pp_um"])
+    return {"top_pp_um": None if contact or not math.isfinite(top) else top,
+            "top_uncertainty_um": float(m.get("top_uncertainty_um", math.nan)),
+            "top_settled": bool(m.get("top_settled", True)),
             "max_pp_um": None if contact else float(np.nanmax(m["pp_um"])),
             "first_hopf_rpm": float(m["first_hopf_rpm"]), "max_eccentricity": float(m["max_eccentricity"]),
             "contact_rpm": float(m["contact_rpm"])}
@@ -154,7 +158,7 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="premise-"))
     paths = rotors(tmp)
     keys = list(paths) if a.rotors == "all" else [list(paths)[int(i)] for i in a.rotors.split(",")]
-    table = ["| rotor | method | design (inner, outer) | whirl p-p at top (µm) | max p-p over sweep (µm) | "
+    table = ["| rotor | method | design (inner, outer) | settled whirl at top (µm, ± 2 s.e.) | max over sweep (µm) | "
              "first Hopf (krpm) | max film ecc. | linear evals | nonlinear evals | wall (s) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     notes, results = [], {}
@@ -181,7 +185,9 @@ def main() -> None:
             results[key]["methods"][name] = {"design": x, **sc, "linear_evaluations": n_lin,
                                              "nonlinear_evaluations": n_nl, "wall_s": wall}
             fmt = lambda v, f: "contact" if v is None else f.format(v)   # noqa: E731
-            table.append(f"| {key} | {name} | {x['inner']:.3f}, {x['outer']:.3f} | {fmt(sc['top_pp_um'], '{:.1f}')} | "
+            top = ("unsettled" if not sc["top_settled"] else "contact") if sc["top_pp_um"] is None else \
+                f"{sc['top_pp_um']:.1f} ± {sc['top_uncertainty_um']:.1f}"
+            table.append(f"| {key} | {name} | {x['inner']:.3f}, {x['outer']:.3f} | {top} | "
                          f"{fmt(sc['max_pp_um'], '{:.1f}')} | {sc['first_hopf_rpm'] / 1e3:.1f} | "
                          f"{sc['max_eccentricity']:.3f} | {n_lin} | {n_nl} | "
                          f"{'-' if not math.isfinite(wall) else f'{wall:.0f}'} |")

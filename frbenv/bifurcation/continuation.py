@@ -253,7 +253,7 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
 
     ``step_rpm``/``min_step_rpm``: continuation steps; ``sweeps``: add the up/down sweeps of the
     settled state on a grid of ``sweep_step_rpm``, each speed a converged measurement with the
-    :class:`~frbenv.bifurcation.settled.SettledSettings` ``settled`` (default: a cap of 0.16 s per speed); ``branches=False``: Hopf points and sweeps only; ``all_hopf``: a branch from
+    :class:`~frbenv.bifurcation.settled.SettledSettings` ``settled`` (default: settle 0.04 s, at most 0.16 s per speed); ``branches=False``: Hopf points and sweeps only; ``all_hopf``: a branch from
     every destabilising Hopf point (default: from the first, where the equilibrium loses
     stability; the later ones start from an already unstable equilibrium). Raises InputError for bad inputs or a design without floating rings.
     """
@@ -266,7 +266,7 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     step = real(step_rpm, "step_rpm", low=0.0, low_open=True)
     min_step = real(min_step_rpm, "min_step_rpm", low=0.0, low_open=True, high=step)
     from frbenv.bifurcation.settled import SettledSettings
-    settled = SettledSettings(max_record_s=0.16) if settled is None else settled
+    settled = SettledSettings(settle_s=0.04, max_record_s=0.16) if settled is None else settled
     lc_kw = {"contact_limit": real(contact_limit, "contact_limit", low=0.0, low_open=True, high=0.99)}
     hopf = tuple(hopf_points(design, lo, hi, step_rpm=hopf_step_rpm))
     trace = branches
