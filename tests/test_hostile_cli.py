@@ -322,3 +322,16 @@ def test_bad_option_or_file(case, argv, words, files, capsys):
 
 def test_the_catalogue_holds_at_least_130_cases():
     assert len(DESIGN_FILES) * len(DESIGN_COMMANDS) + len(OTHER) >= 130
+
+
+def test_campbell_runs_with_its_defaults_on_a_rotor_on_films(tmp_path, capsys):
+    """``frb campbell`` as typed: the speeds start at 2 % of the top speed (films carry no load at
+    rest), and an explicit 0 is refused with the option named."""
+    import json as _json
+    from frbenv.cli import main as frb
+    assert frb(["campbell", "--out", str(tmp_path), "--quiet", "--speeds", "8"]) == 0
+    s = _json.loads((tmp_path / "campbell.json").read_text())
+    assert s["speeds_rpm"][0] == 0.02 * s["speeds_rpm"][1] and s["speeds_rpm"][2] == 8
+    capsys.readouterr()
+    assert frb(["campbell", "--out", str(tmp_path), "--quiet", "--min-speed-rpm", "0"]) == 2
+    assert "--min-speed-rpm" in capsys.readouterr().err

@@ -40,7 +40,9 @@ def cmd_campbell(args) -> int:
     from frbenv.model.errors import InputError
     design = design_from_args(args)
     top = check_speed(args.max_speed_rpm, design, force=args.force, option="--max-speed-rpm") or design.max_speed_rpm
-    low = check_speed(args.min_speed_rpm, design, force=args.force, option="--min-speed-rpm", allow_zero=True)
+    films = bool(design.fluid_film_bearings)          # films carry no load at rest: start above 0
+    low = (0.02 * top if films else 0.0) if args.min_speed_rpm is None else check_speed(
+        args.min_speed_rpm, design, force=args.force, option="--min-speed-rpm", allow_zero=not films)
     if low >= top:
         raise InputError(f"--min-speed-rpm {low:g} must be below the top speed {top:g}")
     integer(args.speeds, "--speeds", low=2)
@@ -225,7 +227,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("campbell", help="Campbell diagram over a speed range (PNG + CSV + JSON)",
                        description="Campbell diagram and log dec vs speed, critical speeds and onset speeds.")
     add_design_argument(p)
-    p.add_argument("--min-speed-rpm", type=float, default=0.0)
+    p.add_argument("--min-speed-rpm", type=float, default=None,
+                   help="default: 2 %% of the top speed with fluid-film bearings (they carry no load at rest), else 0")
     p.add_argument("--max-speed-rpm", type=float, default=None, help="default: the design's max_speed_rpm")
     p.add_argument("--speeds", type=int, default=45, help="number of speeds")
     p.add_argument("--modes", type=int, default=12, help="modes per speed (lowest frequencies)")
