@@ -335,3 +335,22 @@ def test_campbell_runs_with_its_defaults_on_a_rotor_on_films(tmp_path, capsys):
     capsys.readouterr()
     assert frb(["campbell", "--out", str(tmp_path), "--quiet", "--min-speed-rpm", "0"]) == 2
     assert "--min-speed-rpm" in capsys.readouterr().err
+
+
+def test_modal_lists_the_band_an_engineer_reads_and_all_on_request(capsys):
+    """``frb modal`` by default: modes up to 3 x the top speed's 1X (the baseline: 11 kHz, not 228);
+    ``--all`` every FE mode; ``--json`` carries each ring's speed ratio, eccentricities and static load."""
+    import json as _json
+    from frbenv.cli import main as frb
+    from frbenv.model.design import load_design
+    top_hz = load_design().max_speed_rpm / 60.0
+    assert frb(["modal", "--speed-rpm", "150000", "--json"]) == 0
+    d = _json.loads(capsys.readouterr().out)
+    f = [m["frequency_hz"] for m in d["modes"]]
+    assert f and max(f) <= 3 * top_hz
+    assert frb(["modal", "--speed-rpm", "150000", "--json", "--all"]) == 0
+    assert max(m["frequency_hz"] for m in _json.loads(capsys.readouterr().out)["modes"]) > 10 * top_hz
+    rings = d["floating_ring_bearings"]
+    assert [r["bearing"] for r in rings] == ["compressor_side", "turbine_side"]
+    assert all(0.1 < r["ring_speed_ratio"] < 0.5 and 0 <= r["inner_eccentricity"] < 1 and r["static_load_n"][1] < 0
+               for r in rings)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 import numpy as np
@@ -12,12 +13,21 @@ from frbenv.cli.common import (float_list, add_design_argument, add_film_model_a
 from frbenv.infra.jsonout import dumps_strict, emit
 
 
+#: ``frb modal`` lists modes up to this multiple of the top speed's rotation frequency by default
+MODAL_BAND_X = 3.0
+
+
 def cmd_modal(args) -> int:
     from frbenv.linear import modal
     from frbenv.model.checks import real
     design = design_from_args(args)
     speed_rpm = check_speed(args.speed_rpm, design, force=args.force, allow_zero=True)
-    max_frequency_hz = real(args.max_frequency_hz, "--max-frequency-hz", low=0.0, low_open=True, finite=False)
+    if args.all:
+        max_frequency_hz = math.inf
+    elif args.max_frequency_hz is None:            # the band an engineer reads: up to 3 x the top speed's 1X
+        max_frequency_hz = MODAL_BAND_X * design.max_speed_rpm / 60.0
+    else:
+        max_frequency_hz = real(args.max_frequency_hz, "--max-frequency-hz", low=0.0, low_open=True, finite=False)
     result = modal(design, speed_rpm, max_frequency_hz=max_frequency_hz, pressure_torque=args.pressure_torque)
     if args.json:
         emit(result.to_json_dict())
@@ -218,7 +228,9 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Damped natural frequencies, log decrements, whirl and mode family at one speed.")
     add_design_argument(p)
     p.add_argument("--speed-rpm", type=float, required=True, help="rotor speed, rpm")
-    p.add_argument("--max-frequency-hz", type=float, default=float("inf"), help="list modes up to this frequency")
+    p.add_argument("--max-frequency-hz", type=float, default=None,
+                   help=f"list modes up to this frequency (default {MODAL_BAND_X:g} x the top speed's 1X)")
+    p.add_argument("--all", action="store_true", help="every mode of the FE model (up to hundreds of kHz)")
     p.add_argument("--json", action="store_true", help="print JSON (layout in docs/architecture.md)")
     add_pressure_torque_argument(p)
     add_force_argument(p)

@@ -93,7 +93,10 @@ class Stability:
             if self.ring.size and self.ring[j]:
                 mode["ring"] = str(self.ring[j])
             modes.append(mode)
-        return {"speed_rpm": float(self.speed_rpm), "modes": modes}
+        bearings = [{"bearing": e.bearing, "ring_speed_ratio": float(e.ring_speed_ratio),
+                     "inner_eccentricity": float(e.inner.eccentricity), "outer_eccentricity": float(e.outer.eccentricity),
+                     "static_load_n": [float(v) for v in e.load_n]} for e in self.equilibria]
+        return {"speed_rpm": float(self.speed_rpm), "modes": modes, "floating_ring_bearings": bearings}
 
 
 # --------------------------------------------------------------------------------------------
