@@ -420,13 +420,13 @@ def _bearing(ctx: _Ctx, i: int, raw: Any) -> Bearing:
         _positive(ctx, where, t, "journal_radius_m", "inner_clearance_m", "outer_clearance_m",
                   "inner_length_m", "outer_length_m", "ring_outer_radius_m", "ring_mass_kg",
                   "ring_polar_inertia_kgm2", "ring_density_kg_m3")
-        if t["ring_outer_radius_m"] <= t["journal_radius_m"] + t["inner_clearance_m"]:
-            raise ctx.fail(where, "field 'ring_outer_radius_m' must exceed journal_radius_m + "
-                           f"inner_clearance_m, got {t['ring_outer_radius_m']!r}")
-        for key in ("inner_clearance_m", "outer_clearance_m"):
+        for key in ("inner_clearance_m", "outer_clearance_m"):     # before the ring radius: a µm typed as m
             if t[key] >= 0.1 * t["journal_radius_m"]:
                 raise ctx.fail(where, f"field {key!r} = {t[key]!r} m is not a film clearance "
                                f"(must be < 10 % of the journal radius {t['journal_radius_m']!r} m)")
+        if t["ring_outer_radius_m"] <= t["journal_radius_m"] + t["inner_clearance_m"]:
+            raise ctx.fail(where, "field 'ring_outer_radius_m' must exceed journal_radius_m + "
+                           f"inner_clearance_m, got {t['ring_outer_radius_m']!r}")
         if kind == "semi_floating":
             return _semi_floating(ctx, where, t)
         if t.get("film_model", "short") not in ("short", "fdm"):
@@ -582,6 +582,8 @@ def parse_design(data: Mapping[str, Any], source: str = "<design>") -> Design:
         damping = _check_table(ctx, "[structural_damping]", top["structural_damping"], _DAMPING, ())
         _positive(ctx, "[structural_damping]", damping, "alpha_1_s", "beta_s", allow_zero=True)
 
+    from frbenv.model.plausibility import check_plausible
+    check_plausible(top, shaft, disks, bearings, oil, ctx.fail)
     return Design(name=top["name"], max_speed_rpm=top["max_speed_rpm"], material=material,
                   shaft=tuple(shaft), disks=tuple(disks), bearings=tuple(bearings), oil=oil,
                   unbalance=tuple(unbalance), stations=stations, structural_damping=damping)
