@@ -40,7 +40,8 @@ def default_station(names, nodes=()) -> str | int:
     nodes = list(nodes)
     if nodes:
         return int(nodes[0])
-    raise ValueError("the run-up has no stations to analyse")
+    raise ValueError("the design has no stations to analyse: add a [stations] table naming the shaft nodes "
+                     "to read, e.g. [stations] compressor_nose = 0 (docs/design-file.md)")
 
 
 @dataclass(frozen=True)

@@ -53,3 +53,15 @@ def test_the_embedded_design_and_the_examples_are_plausible():
     for p in sorted(pathlib.Path(__file__).parents[2].joinpath("examples").glob("*.toml")):
         frbenv.load_design(p)
     parse_design(copy.deepcopy(BASE))
+
+
+def test_a_design_without_stations_is_told_what_to_add(tmp_path, capsys):
+    from frbenv.cli import main
+    d = copy.deepcopy(BASE)
+    d.pop("stations", None)
+    p = tmp_path / "no_stations.toml"
+    parse_design(d).to_toml(p)
+    assert main(["runup", str(p), "--start-rpm", "50000", "--stop-rpm", "50000", "--duration-s", "0.001",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "[stations]" in err and "compressor_nose = 0" in err
