@@ -5,6 +5,7 @@ import argparse
 from pathlib import Path
 
 from frbenv.model.design import Design, load_design
+from frbenv.model.limits import MAX_SPEED_RPM, speed_limit_rpm, speed_limit_text
 
 __all__ = ["add_design_argument", "add_film_model_arguments", "add_force_argument", "check_grid", "check_speed",
            "design_from_args", "out_dir"]
@@ -52,9 +53,9 @@ def out_dir(path: str) -> Path:
     return out
 
 
-#: Largest map grid (points per axis) and speed the CLI runs without ``--force``.
+#: Largest map grid (points per axis) the CLI runs without ``--force``; the speed limit
+#: (MAX_SPEED_RPM, speed_limit_rpm) is frbenv.model.limits, shared with the environments.
 MAX_GRID = 401
-MAX_SPEED_RPM = 500_000.0
 #: Measured cost of one linear map point on one core (benchmarks/RESULTS.md, bench_linear), s, and the
 #: memory its result rows hold until the map is written, bytes (both rounded up).
 LINEAR_POINT_S = 2.5e-3
@@ -90,10 +91,8 @@ def check_speed(speed_rpm: float | None, design: Design, *, force: bool, option:
     if speed_rpm is None:
         return None
     v = real(speed_rpm, option, low=0.0, low_open=not allow_zero)
-    limit = min(3.0 * design.max_speed_rpm, MAX_SPEED_RPM)
-    if v > limit and not force:
-        raise InputError(f"{option} {v:g} is above {limit:g} rpm (3 x the design's max_speed_rpm "
-                         f"{design.max_speed_rpm:g}, at most {MAX_SPEED_RPM:g}); pass --force to run it anyway")
+    if v > speed_limit_rpm(design) and not force:
+        raise InputError(f"{option} {v:g} is above {speed_limit_text(design)}; pass --force to run it anyway")
     return v
 
 
