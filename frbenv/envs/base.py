@@ -8,6 +8,7 @@ from typing import Mapping
 import gymnasium as gym
 import numpy as np
 
+from frbenv.envs.info import uniform_metrics
 from frbenv.evaluation.objective import Objective
 from frbenv.evaluation.runtime import warm_up as _warm_up
 from frbenv.evaluation.spaces import CONTEXT_NAMES, Box, context_space, design_space, resolve_design
@@ -129,8 +130,12 @@ class ClearanceEnvBase(gym.Env):
     def _step_info(self, values: dict, ev: dict, clipped: bool) -> dict:
         return {"design": self.objective.physical_design(values, self._context),
                 "parameters": dict(values), "context": dict(self._context), "fidelity": self.fidelity,
-                "reward_raw": ev["raw"], "objective": ev["objective"], "metrics": ev["metrics"],
+                "reward_raw": ev["raw"], "objective": ev["objective"],
+                "metrics": uniform_metrics(ev["metrics"], self._ring_bearings()),
                 "cost_s": ev["cost_s"], "action_clipped": clipped}
+
+    def _ring_bearings(self) -> tuple[str, ...]:
+        return tuple(b.name for b in self.objective.design.floating_ring_bearings)
 
     # ------------------------------------------------------------------ rendering
     def compute_map(self, grid: int = 21, *, values: Mapping[str, float] | None = None):

@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from frbenv.envs.base import ClearanceEnvBase
+from frbenv.envs.info import uniform_linear
 from frbenv.evaluation.spaces import FAMILIES, nominal_values
 
 LOGDEC_OBS_SCALE = 2.0    # observation of a log dec δ: tanh(δ / 2)
@@ -171,7 +172,7 @@ class ClearanceTuningEnv(ClearanceEnvBase):
         self._terminated = False
         self._trajectory_values = [values]
         info = {"design": self.objective.physical_design(values, self._context), "parameters": dict(values),
-                "context": dict(self._context), "fidelity": self.fidelity, "metrics": {"linear": lin},
+                "context": dict(self._context), "fidelity": self.fidelity, "metrics": {"linear": uniform_linear(lin)},
                 "cost_s": cost}
         return self._obs(), info
 

@@ -365,7 +365,8 @@ def test_nonlinear_fidelity_reward_from_amplitude_and_subsynchronous_share():
     env.reset(seed=0)
     _, reward, terminated, truncated, info = env.step(_action_for(env, {"inner": 1.0, "outer": 1.0}))
     nl = info["metrics"]["nonlinear"]
-    assert nl["contact"] is None and terminated is True and truncated is False
+    assert nl["contact"]["occurred"] is False and nl["diverged"]["occurred"] is False
+    assert terminated is True and truncated is False
     assert env.unwrapped.objective.amplitude_ref_m == pytest.approx(120e-6, rel=1e-12)
     assert reward == pytest.approx(-nl["amplitude_pp_m"] / 120e-6 - nl["subsync_share"], abs=1e-12)
     assert 0.8 < nl["subsync_share"] <= 1.0
@@ -382,7 +383,9 @@ def test_nonlinear_contact_gives_the_penalty_and_terminates():
     _, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
     contact = info["metrics"]["nonlinear"]["contact"]
     assert reward == -7.0 and terminated is True and truncated is False
-    assert contact["bearing"] in ("compressor_side", "turbine_side") and contact["eccentricity"] >= 0.5
+    assert contact["occurred"] is True and contact["eccentricity"] >= 0.5
+    assert contact["bearing"] in ("compressor_side", "turbine_side") and contact["film"] in ("inner", "outer")
+    assert math.isnan(info["metrics"]["nonlinear"]["value"])          # no figure of a run that touched
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.zeros(2, dtype=np.float32))
 
