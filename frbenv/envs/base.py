@@ -8,6 +8,7 @@ from typing import Mapping
 import gymnasium as gym
 import numpy as np
 
+from frbenv.envs.checks import check_action
 from frbenv.envs.info import uniform_metrics
 from frbenv.evaluation.objective import Objective
 from frbenv.evaluation.runtime import warm_up as _warm_up
@@ -109,21 +110,7 @@ class ClearanceEnvBase(gym.Env):
                              f"{', '.join(repr(k) for k in allowed)}")
 
     def _check_action(self, action) -> tuple[np.ndarray, bool]:
-        if action is None or isinstance(action, (str, bytes, dict)):
-            raise TypeError(f"action must be an array of {self.action_space.shape[0]} numbers, got {action!r}")
-        try:
-            complex_action = np.iscomplexobj(action)
-            a = None if complex_action else np.asarray(action, dtype=float)
-        except (TypeError, ValueError):
-            raise TypeError(f"action must be an array of {self.action_space.shape[0]} numbers, got {action!r}") from None
-        if complex_action:
-            raise TypeError(f"action must be real numbers, got a complex array {np.asarray(action).tolist()}")
-        if a.shape != self.action_space.shape:
-            a = a.reshape(-1) if a.size == self.action_space.shape[0] else a
-            if a.shape != self.action_space.shape:
-                raise ValueError(f"action must have shape {self.action_space.shape}, got {np.shape(action)}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
+        a = check_action(action, self.action_space.shape)
         clipped = np.clip(a, -1.0, 1.0)
         return clipped, bool(np.any(clipped != a))
 

@@ -21,7 +21,8 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     ## Action Space
     ``Box(-1, 1, (d,), float32)``, one entry per design parameter, mapped linearly onto its range
     (−1 → low, +1 → high). Out-of-range entries are clipped to [−1, 1] (``info["action_clipped"]``);
-    NaN or ±inf raise ``ValueError``. Default (d = 2):
+    NaN or ±inf, or any shape but (d,) (nothing is reshaped), raise ``ValueError``; bool, complex
+    or non-numeric actions ``TypeError`` (frbenv.envs.checks.check_action). Default (d = 2):
 
     | index | meaning                     | unit | min (a = −1) | max (a = +1) |
     |-------|-----------------------------|------|--------------|--------------|

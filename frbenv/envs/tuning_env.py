@@ -55,7 +55,8 @@ class ClearanceTuningEnv(ClearanceEnvBase):
     ``Box(-1, 1, (d,), float32)``: a bounded move. The design's [−1, 1] coordinates u (its range
     mapped linearly) become ``clip(u + max_step · a, −1, 1)``; with the default max_step = 0.25 one
     step moves a parameter by at most 1/8 of its range. Out-of-range actions are clipped to
-    [−1, 1] (``info["action_clipped"]``); NaN or ±inf raise ``ValueError``.
+    [−1, 1] (``info["action_clipped"]``); NaN or ±inf raise ``ValueError`` (shape and dtype checked
+    as in :class:`ClearanceDesignEnv`).
 
     | index | meaning                            | unit | min | max |
     |-------|------------------------------------|------|-----|-----|

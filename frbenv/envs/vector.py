@@ -16,9 +16,10 @@ after an episode ended resets that environment (its action ignored, reward 0, no
 and returns the reset observation and info. Episodes of the tuning environment are truncated
 after ``max_episode_steps`` (default 20, as ``TimeLimit`` does for the single one).
 
-Bad actions (wrong shape, NaN/±inf, not numbers) raise ``ValueError`` (``TypeError`` for
-non-numbers) naming the environment index, before any environment's state changes: the whole
-batch is refused and can be stepped again with good actions. ``render`` is not supported.
+Bad actions raise before any environment's state changes (the whole batch is refused and can
+be stepped again with good actions): a batch not of shape (N, d) exactly ``ValueError``, one not
+of real numbers (bool, complex, strings, objects) ``TypeError``, both naming the shape; NaN/±inf
+``ValueError`` naming the environment index. ``render`` is not supported.
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from frbenv.envs.checks import check_action
 from frbenv.envs.design_env import ClearanceDesignEnv
 from frbenv.envs.registration import TUNING_MAX_EPISODE_STEPS
 from frbenv.envs.tuning_env import ClearanceTuningEnv
@@ -138,13 +140,10 @@ class _ClearanceVectorEnv(VectorEnv):
         return self._obs.copy(), infos
 
     def _check_actions(self, actions) -> np.ndarray:
+        """The batch as an (N, d) float array: its shape and dtype checked here, each row's
+        entries by its environment (naming its index)."""
         shape = (self.num_envs,) + self.single_action_space.shape
-        if actions is None or isinstance(actions, (str, bytes, dict)):
-            raise TypeError(f"actions must be an array of shape {shape}, got {actions!r}")
-        a = np.asarray(actions)
-        if a.shape != shape:
-            raise ValueError(f"actions must have shape {shape} (one row per environment), got {a.shape}")
-        return a
+        return check_action(actions, shape, "actions (one row per environment)", finite=False)
 
     def step(self, actions):
         """One step of every environment; those whose episode ended at the last step are reset instead."""

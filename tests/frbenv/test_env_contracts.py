@@ -1,5 +1,5 @@
 """What an RL user may rely on (issue 28, item 5): infos of one structure whatever the outcome (so
-every Gymnasium vector env merges them).
+every Gymnasium vector env merges them), actions of exactly the action space's shape and a real dtype.
 
 Contact designs at the run-up and steady fidelities were found by a quick exploration on the
 baseline at its nominal context (105 °C, 220 krpm, unbalance 1): inner multiplier 0.78 (action
@@ -96,4 +96,34 @@ def test_the_tuning_vector_env_merges_a_contact_next_to_none():
     np.testing.assert_array_equal(terminated, [False, True])
     np.testing.assert_array_equal(infos["metrics"]["nonlinear"]["contact"]["occurred"], [False, True])
     assert {k for k in infos["metrics"]["linear"]["family_min_logdec"] if not k.startswith("_")} == set(FAMILIES)
+    envs.close()
+
+
+# ------------------------------------------------------------------------ actions
+@pytest.mark.parametrize("env_id", [DESIGN, TUNING])
+def test_actions_must_have_the_spaces_shape_and_a_real_dtype(env_id):
+    """(1, 2) and (2, 1) used to be reshaped silently, bool actions accepted."""
+    env = gym.make(env_id, context="nominal", warm_up=False)
+    env.reset(seed=0)
+    for bad in (np.zeros((1, 2)), np.zeros((2, 1)), [[0.1, 0.2]]):
+        with pytest.raises(ValueError, match=r"shape \(2,\) exactly"):
+            env.step(bad)
+    with pytest.raises(TypeError, match=r"shape \(2,\); got a bool array"):
+        env.step(np.array([True, False]))
+    for good in (np.array([1, 0]), [0.25, -0.5], np.zeros(2, dtype=np.float16)):
+        assert math.isfinite(env.step(good)[1])
+        env.reset(seed=0)
+
+
+def test_vector_actions_must_be_n_rows_of_the_spaces_shape_and_a_real_dtype():
+    envs = gym.make_vec(DESIGN, num_envs=2, vectorization_mode="vector_entry_point", context="nominal",
+                        warm_up=False)
+    envs.reset(seed=0)
+    for bad in (np.zeros((2, 1, 2)), np.zeros((1, 2, 2)), np.zeros(4)):
+        with pytest.raises(ValueError, match=r"shape \(2, 2\) exactly"):
+            envs.step(bad)
+    with pytest.raises(TypeError, match=r"bool array"):
+        envs.step(np.ones((2, 2), dtype=bool))
+    _, rewards, *_ = envs.step(np.array([[1, 0], [0, -1]]))                # integers: fine
+    assert np.isfinite(rewards).all()
     envs.close()
