@@ -8,11 +8,12 @@ from typing import Mapping
 import gymnasium as gym
 import numpy as np
 
-from frbenv.envs.checks import check_action
+from frbenv.envs.checks import check_action, check_context, check_fidelity_options, check_tolerance
 from frbenv.envs.info import uniform_metrics
 from frbenv.evaluation.objective import Objective
 from frbenv.evaluation.runtime import warm_up as _warm_up
 from frbenv.evaluation.spaces import CONTEXT_NAMES, Box, context_space, design_space, resolve_design
+from frbenv.model.limits import speed_limit_text
 
 HISTORY_SIZE = 2000     # evaluated points kept for render()
 
@@ -24,6 +25,8 @@ class ClearanceEnvBase(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    #: the observation needs the linear screen at the top speed (checked at make: check_context)
+    _needs_linear = False
 
     def __init__(self, *, design=None, fidelity: str = "linear", design_space=None, context=None,
                  speeds=(1.0,), family=None, band_hz=None, power_weight: float = 0.0, power_budget=None,
@@ -54,6 +57,15 @@ class ClearanceEnvBase(gym.Env):
                                    cache_size=cache_size, store=store, blas_threads=blas_threads,
                                    pressure_torque=pressure_torque, steady=steady,
                                    bearing_type=bearing_type, thermal=thermal)
+        try:                # frbenv.envs.checks: nothing a step could fail on is left to the step
+            check_fidelity_options(fidelity, speeds=speeds, family=family, nonlinear=nonlinear, steady=steady,
+                                   surrogate=surrogate, surrogate_inputs=surrogate_inputs,
+                                   surrogate_kappa=surrogate_kappa)
+            check_tolerance(self.objective)
+            check_context(self.objective, self.context_space, needs_linear=self._needs_linear)
+        except BaseException:
+            self.objective.close()
+            raise
         self.fidelity = fidelity
         d = design_space_box.dim
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(d,), dtype=np.float32)
@@ -81,8 +93,11 @@ class ClearanceEnvBase(gym.Env):
                         raise ValueError(f"options['context'][{name!r}] must be a finite number, got {value!r}")
                     if not box.contains(name, float(value)):
                         i = box.names.index(name)
+                        limit = (f" (top speeds up to {speed_limit_text(self.objective.design)})"
+                                 if name == "speed_rpm" else "")
                         raise ValueError(f"options['context'][{name!r}] = {value!r} is outside this environment's "
-                                         f"range [{box.low[i]:g}, {box.high[i]:g}]; widen it with context=...")
+                                         f"range [{box.low[i]:g}, {box.high[i]:g}]; widen it with "
+                                         f"context=...{limit}")
                     fixed[name] = float(value)
         out = {}
         for name, lo, hi in zip(box.names, box.low, box.high):

@@ -73,7 +73,16 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     ``context``, ``fidelity``, ``reward_raw``, ``objective``, ``metrics`` (linear point metrics,
     run-up metrics, surrogate mean/std, power terms, tolerance points), ``cost_s`` (wall time of
     the evaluations behind the reward when they were computed, also for a cached result: the
-    process's actual spending is ``env.unwrapped.objective.stats``), ``action_clipped``.
+    process's actual spending is ``env.unwrapped.objective.stats``), ``action_clipped``. The
+    metrics keep one structure whatever the outcome (e.g. ``metrics["nonlinear"]["contact"]`` always
+    a dict with an ``occurred`` flag, NaN where there is no value: :mod:`frbenv.envs.info`), so
+    Gymnasium's vector environments merge the infos of a batch.
+
+    Made with arguments a step could not run, the environment refuses them at once
+    (:mod:`frbenv.envs.checks`): top speeds above the design's bounded-work limit (min(3 ×
+    max_speed_rpm, 500 krpm), as the ``frb`` commands) or too low for the model at the fidelity,
+    a ``tolerance`` that leaves the parameters' domain; options the fidelity ignores give an
+    :class:`~frbenv.envs.checks.IgnoredOptionWarning`.
 
     ## Arguments
     | name | type | default | meaning |

@@ -114,6 +114,8 @@ class ClearanceTuningEnv(ClearanceEnvBase):
     * v0: initial release
     """
 
+    _needs_linear = True          # the observation's features: the linear screen at the top speed
+
     def __init__(self, *, max_step: float = 0.25, start="random", **kwargs):
         if isinstance(max_step, bool) or not isinstance(max_step, (int, float)) or not math.isfinite(max_step) \
                 or not 0 < max_step <= 2:

@@ -1,12 +1,17 @@
 """What an RL user may rely on (issue 28, item 5): infos of one structure whatever the outcome (so
-every Gymnasium vector env merges them), actions of exactly the action space's shape and a real dtype.
+every Gymnasium vector env merges them), contexts checked against the design's bounded-work
+limits and the model's lowest speed when the env is made, errors that name the argument given,
+options the fidelity ignores reported, actions of exactly the action space's shape and a real dtype.
 
 Contact designs at the run-up and steady fidelities were found by a quick exploration on the
 baseline at its nominal context (105 °C, 220 krpm, unbalance 1): inner multiplier 0.78 (action
 (−1, 0)) touches a film in a 0.05 s run-up and on a (0.85, 1.0) sweep; the centre (0, 0) does not.
 """
+import dataclasses
 import json
 import math
+import re
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -14,6 +19,7 @@ import pytest
 
 import frbenv
 import frbenv.envs  # noqa: F401  (registers the ids)
+from frbenv.envs.checks import IgnoredOptionWarning
 from frbenv.evaluation.spaces import FAMILIES
 
 DESIGN, TUNING = "frbenv/ClearanceDesign-v0", "frbenv/ClearanceTuning-v0"
@@ -97,6 +103,92 @@ def test_the_tuning_vector_env_merges_a_contact_next_to_none():
     np.testing.assert_array_equal(infos["metrics"]["nonlinear"]["contact"]["occurred"], [False, True])
     assert {k for k in infos["metrics"]["linear"]["family_min_logdec"] if not k.startswith("_")} == set(FAMILIES)
     envs.close()
+
+
+# ------------------------------------------------------------------------ contexts
+def test_a_context_above_the_bounded_work_limit_is_refused_at_make_and_reset():
+    """The limit of the frb commands (frbenv.model.limits): min(3 x max_speed_rpm, 500 krpm)."""
+    from frbenv.cli.common import check_speed
+    from frbenv.model.errors import InputError
+    with pytest.raises(ValueError, match=r"context\['speed_rpm'\]: 1e\+07 rpm is above .*500000 rpm"):
+        gym.make(DESIGN, context={"speed_rpm": 1e7}, warm_up=False)          # accepted, rewarded in 6 ms
+    with pytest.raises(ValueError, match=r"context\['speed_rpm'\]"):
+        gym.make(DESIGN, context={"speed_rpm": (200_000.0, 600_000.0)}, warm_up=False)
+    slow = dataclasses.replace(BASE, max_speed_rpm=100_000.0)                # limit 3 x 100 krpm
+    with pytest.raises(ValueError, match=r"context\['speed_rpm'\].*300000 rpm"):
+        gym.make(DESIGN, design=slow, context={"speed_rpm": 310_000.0}, warm_up=False)
+    with pytest.raises(InputError, match="300000 rpm"):
+        check_speed(310_000.0, slow, force=False)                           # the CLI's one definition
+    gym.make(DESIGN, design=slow, context={"speed_rpm": 290_000.0}, warm_up=False)
+    assert check_speed(290_000.0, slow, force=False) == 290_000.0
+    env = gym.make(DESIGN, warm_up=False)
+    with pytest.raises(ValueError, match=r"options\['context'\]\['speed_rpm'\].*up to 500000 rpm"):
+        env.reset(options={"context": {"speed_rpm": 1e7}})
+
+
+def test_a_context_too_slow_for_the_ring_equilibrium_is_refused_at_make_not_in_step():
+    """speed_rpm=10 used to be accepted by make and raise ConvergenceError in the first step()."""
+    with pytest.raises(ValueError, match=r"context\['speed_rpm'\]: 10 rpm is too low.*ring equilibrium") as info:
+        gym.make(DESIGN, context={"speed_rpm": 10.0}, warm_up=False)
+    lowest = float(re.search(r"from about (\d+) rpm", str(info.value)).group(1))
+    assert 100.0 < lowest < 1000.0
+    env = gym.make(DESIGN, context={"speed_rpm": lowest, "inlet_temperature_c": (90.0, 120.0)}, warm_up=False)
+    for a in ([-1, -1], [-1, 1], [1, -1], [1, 1], [0, 0]):               # every corner runs at the hint
+        for t in (90.0, 120.0):
+            env.reset(seed=0, options={"context": {"inlet_temperature_c": t}})
+            assert math.isfinite(env.step(np.array(a, dtype=np.float32))[1])
+    with pytest.raises(ValueError, match=r"context\['speed_rpm'\].*0\.1 x the lowest top speed"):
+        gym.make(DESIGN, fidelity="steady", context={"speed_rpm": 1000.0}, warm_up=False)    # its Hopf scan
+    with pytest.raises(ValueError, match=r"context\['speed_rpm'\]: the run-up cannot start at 900 rpm"):
+        gym.make(DESIGN, fidelity="nonlinear", context={"speed_rpm": 1000.0}, warm_up=False)
+
+
+def test_a_run_up_too_short_for_the_rewards_spectra_at_the_lowest_speed_is_refused_at_make():
+    with pytest.raises(ValueError, match=r"context\['speed_rpm'\].*samples.*from about (\d+) rpm") as info:
+        gym.make(DESIGN, fidelity="nonlinear", nonlinear={"duration_s": 0.05}, context={"speed_rpm": 3000.0},
+                 warm_up=False)
+    lowest = float(re.search(r"from about (\d+) rpm", str(info.value)).group(1))
+    env = gym.make(DESIGN, fidelity="nonlinear", nonlinear={"duration_s": 0.05}, context={"speed_rpm": lowest},
+                   warm_up=False)
+    env.reset(seed=0)
+    assert math.isfinite(env.step(np.zeros(2, dtype=np.float32))[1])
+
+
+def test_tolerance_errors_name_tolerance():
+    """tolerance=5 used to fail in step() with "design parameter 'inner' must be > 0, got -3.785"."""
+    with pytest.raises(ValueError, match=r"^tolerance: half-width 5 of 'inner'.*must be < 0\.78"):
+        gym.make(DESIGN, tolerance=5, warm_up=False)
+    with pytest.raises(ValueError, match=r"^tolerance .*ring_radius_ratio.*leaves no ring"):
+        gym.make(DESIGN, design_space=("inner", "ring_radius_ratio"), tolerance={"ring_radius_ratio": 0.6},
+                 warm_up=False)
+    env = gym.make(DESIGN, tolerance=0.05, context="nominal", warm_up=False)
+    env.reset(seed=0)
+    assert math.isfinite(env.step(np.ones(2, dtype=np.float32))[1])
+
+
+# ------------------------------------------------------------------------ options the fidelity ignores
+@pytest.mark.parametrize("fidelity, kwargs, named", [
+    ("linear", {"nonlinear": {"duration_s": 0.1}}, "nonlinear"),
+    ("linear", {"steady": {"fractions": (0.7, 1.0)}}, "steady"),
+    ("linear", {"surrogate_kappa": 1.0}, "surrogate_kappa"),
+    ("nonlinear", {"speeds": (0.5, 1.0)}, "speeds"),
+    ("nonlinear", {"family": "conical"}, "family"),
+    ("steady", {"nonlinear": {"duration_s": 0.1}}, r"nonlinear \['duration_s'\]"),
+])
+def test_options_the_fidelity_ignores_are_reported(fidelity, kwargs, named):
+    with pytest.warns(IgnoredOptionWarning, match=rf"fidelity='{fidelity}' ignores {named}"):
+        gym.make(DESIGN, fidelity=fidelity, context="nominal", warm_up=False, **kwargs)
+
+
+@pytest.mark.parametrize("fidelity, kwargs", [
+    ("linear", {"speeds": (0.5, 1.0), "family": "conical"}),
+    ("nonlinear", {"nonlinear": {"duration_s": 0.1}}),
+    ("steady", {"nonlinear": {"amplitude_ref_m": 1e-4}, "steady": {"fractions": (0.85, 1.0)}}),
+])
+def test_options_the_fidelity_uses_are_not_reported(fidelity, kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IgnoredOptionWarning)
+        gym.make(DESIGN, fidelity=fidelity, context="nominal", warm_up=False, **kwargs)
 
 
 # ------------------------------------------------------------------------ actions

@@ -376,7 +376,9 @@ def test_nonlinear_fidelity_reward_from_amplitude_and_subsynchronous_share():
 
 
 def test_nonlinear_contact_gives_the_penalty_and_terminates():
-    kwargs = dict(fidelity="nonlinear", context="nominal",
+    # a narrow design space: with contact_limit 0.5 its corners must still start below the limit
+    # (frbenv.envs.checks refuses a design space where a run-up cannot start)
+    kwargs = dict(fidelity="nonlinear", context="nominal", design_space={"inner": (0.95, 1.05), "outer": (0.95, 1.05)},
                   nonlinear={**NONLINEAR_SHORT, "runup": {"contact_limit": 0.5}, "contact_penalty": -7.0})
     env = gym.make(TUNING_ID, start="nominal", **kwargs)
     env.reset(seed=0)
