@@ -29,8 +29,9 @@ __all__ = ["NonlinearMap", "nonlinear_map", "steady_point", "steady_point_key", 
 
 #: version of the steady point metric (:func:`steady_point`, its key :func:`steady_point_key`): bump it
 #: whenever its numbers or layout change, and the store recomputes every point under the new key.
-#: 2: the top-speed value is the converged orbit size (frbenv.bifurcation.settled), with its uncertainty.
-STEADY_POINT_VERSION = 2
+#: 2: the top-speed value is the converged orbit size (frbenv.bifurcation.settled), with its uncertainty;
+#: 3: a large whirl shrinking toward a smaller orbit is no longer taken for a decay to rest (size 0).
+STEADY_POINT_VERSION = 3
 STEADY_METRICS_VERSION = f"steady-sweep-{STEADY_POINT_VERSION}"
 #: default sweep speeds, fractions of the top speed
 SWEEP_FRACTIONS = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)

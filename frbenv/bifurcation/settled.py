@@ -19,8 +19,9 @@ one definition) at a station is a measurement:
 5. **unsettled**: a record whose window sizes drift (a growing or decaying envelope: the fitted
    change over the record above ``trend_rtol`` × value and three standard errors) is counted as
    settling and recorded anew; if it still drifts at the cap, the result is unsettled and its value
-   NaN, never a number — unless the whirl cycles' sizes decay exponentially (the whirl of a stable
-   equilibrium dying out): then the settled state is the equilibrium, size 0.
+   NaN, never a number — unless the whirl cycles' sizes decay exponentially and are already down to
+   ten times the rest floor (the whirl of a stable equilibrium dying out): then the settled state is
+   the equilibrium, size 0.
 
 A result reports the value, its uncertainty, whether it settled, whether it is periodic or converged,
 the recorded time, the whirl frequency and the slow (modulation) frequency of the record.
@@ -168,10 +169,11 @@ def _statistic(z: np.ndarray, windows: int) -> tuple[float, float, np.ndarray]:
     return orbit_size(z), 2.0 * float(np.std(v, ddof=1)) / math.sqrt(len(v)), v
 
 
-def _decays_to_rest(sizes: np.ndarray) -> bool:
-    """Whether the cycles' sizes decay exponentially (log sizes on a falling line to 5 %): the
-    whirl of a stable equilibrium dying out, whose settled size is 0."""
-    if len(sizes) < 8 or np.any(sizes <= 0):
+def _decays_to_rest(sizes: np.ndarray, floor_m: float) -> bool:
+    """Whether the cycles' sizes decay exponentially (log sizes on a falling line to 5 %) and are
+    down to ten times the rest floor: the whirl of a stable equilibrium dying out, whose settled size
+    is 0 (a large whirl shrinking for a while, toward a smaller orbit, is no decay to rest)."""
+    if len(sizes) < 8 or np.any(sizes <= 0) or sizes[-1] > 10.0 * floor_m:
         return False
     i = np.arange(len(sizes), dtype=float)
     slope, icpt = np.polyfit(i, np.log(sizes), 1)
@@ -239,7 +241,7 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
         total = settling + recorded
         if _drifts(cycles if len(cycles) >= 8 else v, s.trend_rtol, value):   # still settling: record anew
             if total + recorded > s.max_record_s:
-                if _decays_to_rest(cycles):     # an exponential decay: the stable equilibrium, at rest
+                if _decays_to_rest(cycles, floor_m):     # an exponential decay: the stable equilibrium, at rest
                     out = Settled(0.0, 0.0, True, True, True, recorded, settling, whirl, nan)
                 else:
                     out = Settled(nan, nan, False, False, False, recorded, settling, whirl, slow)

@@ -129,7 +129,7 @@ def test_unbalance_forcing_keeps_its_phase_across_sweep_speeds():
 def test_store_key_carries_every_setting_and_the_version():
     values = {"inner": 1.0, "outer": 1.0}
     base = steady_point_key(DESIGN, values, 220_000.0, station=STATION)
-    assert base[2]["metric_version"] == STEADY_POINT_VERSION == 2
+    assert base[2]["metric_version"] == STEADY_POINT_VERSION == 3
     assert base[2]["measurement"]["settled"] == SettledSettings().as_dict()
     for change in ({"chunk_s": 0.01}, {"settle_s": 0.1}, {"rtol": 0.02}, {"max_record_s": 0.32},
                    {"kick_m": 2e-6}, {"windows": 6}):
@@ -140,3 +140,13 @@ def test_store_key_carries_every_setting_and_the_version():
         steady_point_key(DESIGN, values, 220_000.0, station=STATION, report="top")
     with pytest.raises(InputError, match="chunk_s"):
         SettledSettings(chunk_s=0.0)
+
+
+def test_a_whirl_shrinking_toward_a_smaller_orbit_is_no_decay_to_rest():
+    """(1.28025, 0.84) of the 41 x 41 grid: after the step to 220 krpm the 81 µm whirl shrinks for
+    longer than the cap; log sizes on a falling line, but far above the rest floor, so it is
+    unsettled (NaN), never 0 (a version of this metric took it for the equilibrium)."""
+    from frbenv.bifurcation.maps import steady_point
+    m = steady_point(DESIGN, {"inner": 1.28025, "outer": 0.84}, 220_000.0, station=STATION)
+    assert m["top_pp_um"] != 0.0
+    assert math.isnan(m["top_pp_um"]) or m["top_pp_um"] > 50.0
