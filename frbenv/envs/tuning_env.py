@@ -181,7 +181,7 @@ class ClearanceTuningEnv(ClearanceEnvBase):
 
     def _linear_state(self, values) -> tuple[dict, float]:
         obj = self.objective
-        full = obj._full_values(values, self._context)
+        full = obj.full_values(values, self._context)
         p = obj.linear_point(full, self._context["speed_rpm"])
         p_ref, c_ref = obj.power_reference_w(self._context)
         self._features = linear_features(p, p_ref)
