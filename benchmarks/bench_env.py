@@ -116,7 +116,7 @@ def main(argv=None) -> None:
             _, _, _, _, info = env.step(env.action_space.sample())
             walls.append(time.perf_counter() - t0)
             costs.append(info["cost_s"])
-            contacts += info["metrics"]["nonlinear"]["contact"] is not None
+            contacts += bool(info["metrics"]["nonlinear"]["contact"]["occurred"])
         env.close()
         s = env.unwrapped.objective.nonlinear
         lines += ["", f"| nonlinear fidelity (run-up {s.duration_s} s over the top {100 * s.band_fraction:.0f} % "

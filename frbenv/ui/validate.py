@@ -125,14 +125,19 @@ def check_grid(value, name: str = "points per axis", high: int = MAX_UI_GRID) ->
 
 
 def check_speed_rpm(value, max_speed_rpm: float, name: str = "speed (rpm)", allow_zero: bool = False) -> float:
-    """A speed in rpm: finite, > 0 (>= 0 with ``allow_zero``), at most 3 × the design's max speed."""
+    """A speed in rpm: finite, > 0 (>= 0 with ``allow_zero``), within the bounded-work limit of the
+    ``frb`` commands and the environments (frbenv.model.limits: 3 × the design's max speed, at most
+    500 krpm)."""
     from frbenv.model.checks import real
     from frbenv.model.errors import InputError
+    from frbenv.model.limits import MAX_SPEED_RPM, SPEED_LIMIT_MULTIPLE
     if value is None:
         raise InputError(f"{name}: give a number")
     v = real(value, name, low=0.0, low_open=not allow_zero)
-    if v > 3.0 * max_speed_rpm:
-        raise InputError(f"{name} {v:g} is above 3 x the design's max_speed_rpm ({3 * max_speed_rpm:g})")
+    limit = min(SPEED_LIMIT_MULTIPLE * max_speed_rpm, MAX_SPEED_RPM)
+    if v > limit:
+        raise InputError(f"{name} {v:g} is above the limit {limit:g} rpm ({SPEED_LIMIT_MULTIPLE:g} x the design's "
+                         f"max_speed_rpm {max_speed_rpm:g}, at most {MAX_SPEED_RPM:g})")
     return v
 
 
