@@ -5,8 +5,10 @@ ranges), the optimum of the inner x outer clearance grid, by the environments' o
 definition of each metric; batched evaluation on threads):
 
 * ``linear``: min log dec at the top speed (the environments' default fidelity);
-* ``steady``: minus the settled whirl p-p at the top speed (frbenv.evaluation.steady, default
-  SteadySettings; contact infeasible).
+* ``steady``: minus the settled whirl's orbit size at the top speed (frbenv.evaluation.steady,
+  default SteadySettings; contact or an unsettled whirl infeasible), a measurement with its
+  uncertainty: "cells tied with it" counts the grid cells whose value the optimum does not beat by
+  more than the two uncertainties (the optimum is a tie among them).
 
 Printed and recorded: each context's optimum and value, and the spread of the optima (the largest
 distance between two contexts' optima, in clearance multipliers). A spread of 0 means one constant
@@ -47,8 +49,14 @@ def optima(fidelity: str, grid: int, store) -> tuple[list[dict], float]:
         ctx = {"inlet_temperature_c": T, "speed_rpm": f * d.max_speed_rpm, "unbalance_scale": 1.0}
         res = obj.evaluate_batch(X, [ctx] * len(X))
         v = np.array([-np.inf if r["terminated"] else r["raw"] for r in res])
+        # the steady value's uncertainty, in the value's units (−A / amplitude_ref_m)
+        u = np.array([float(r["metrics"].get("steady", {}).get("top_uncertainty_um", 0.0) or 0.0) * 1e-6
+                      / obj.amplitude_ref_m if fidelity == "steady" else 0.0 for r in res])
+        u = np.where(np.isfinite(u), u, 0.0)
         i = int(np.argmax(v))
+        ties = np.isfinite(v) & (v >= v[i] - (u[i] + u))       # cells the optimum does not beat beyond both uncertainties
         rows.append({"T": T, "f": f, "inner": float(X[i, 0]), "outer": float(X[i, 1]), "value": float(v[i]),
+                     "uncertainty": float(u[i]), "ties": int(ties.sum()) - 1,
                      "n_infeasible": int(np.sum(~np.isfinite(v)))})
         print(fidelity, rows[-1], flush=True)
     wall = time.perf_counter() - t0
@@ -72,11 +80,13 @@ def main() -> None:
         out[fid] = optima(fid, a.grid, a.store)
     lines += [f"Grid {a.grid}x{a.grid} over inner 0.78-1.65 x outer 0.84-1.40; contexts: inlet temperature "
               f"{TEMPERATURES_C} degC x top speed {SPEED_FRACTIONS} of 220 krpm.", "",
-              "| task | context (degC, x top) | optimum inner, outer | value | infeasible cells |", "|---|---|---|---|---|"]
+              "| task | context (degC, x top) | optimum inner, outer | value (± uncertainty) | cells tied with it | "
+              "infeasible cells |", "|---|---|---|---|---|---|"]
     for fid, (rows, wall) in out.items():
         for r in rows:
             lines.append(f"| {fid} | {r['T']:.0f}, {r['f']:.1f} | {r['inner']:.3f}, {r['outer']:.3f} | "
-                         f"{r['value']:.3f} | {r['n_infeasible']} |")
+                         f"{r['value']:.3f}" + (f" ± {r['uncertainty']:.3f}" if r["uncertainty"] else "")
+                         + f" | {r['ties']} | {r['n_infeasible']} |")
     lines.append("")
     for fid, (rows, wall) in out.items():
         lines.append(f"- {fid}: spread of the per-context optima {spread(rows):.3f} (max-norm, clearance "
