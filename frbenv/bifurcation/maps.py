@@ -169,6 +169,8 @@ class NonlinearMap:
         out = {"speed_rpm": self.speed_rpm, "station": self.station, "grid": [len(self.x), len(self.y)],
                "x_name": self.x_name, "y_name": self.y_name, "best_nonlinear": self.best(),
                "contact_fraction": float(np.mean(np.isfinite(self.metrics["contact_rpm"]))),
+               # no value: the whirl still drifted at the measurement's cap (or a numerical stop)
+               "unsettled_fraction": float(np.mean(np.isnan(self.top_pp_um) & ~np.isfinite(self.metrics["contact_rpm"]))),
                "wall_s": self.wall_s, "settings": self.settings}
         if self.linear_min_logdec is not None:
             from scipy.stats import spearmanr
