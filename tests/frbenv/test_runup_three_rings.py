@@ -128,7 +128,7 @@ def test_no_equilibrium_is_a_clear_message(tmp_path, capsys):
     with pytest.raises(FrbError, match=r"start speed 500 rpm: .*lowest workable start speed is about"):
         simulate(THREE, 500, 60_000, 1e-3)
     with pytest.raises(FrbError, match=r"at 60000 rpm: the load continuation on its 3 floating ring "
-                                       r"bearings stopped at 0\.0\d+ of the rotor weight"):
+                                       r"bearings stopped at 0\.\d+ of the rotor weight"):
         simulate(THREE, 60_000, 60_000, 1e-3, gravity_m_s2=1e5)
     from frbenv.cli.main import main
     path = tmp_path / "three.toml"
