@@ -11,8 +11,8 @@ Each tolerance bounds the largest difference scaled by the array's largest magni
 (``max|got - ref| / max|ref|``), unless its kind says "each" (every element against itself).
 ``benchmarks/bench_reference_spread.py`` measures both sides of each tolerance, in RESULTS.md:
 the spread across this machine, OpenBLAS's Sandybridge and Prescott kernels and numba's generic
-CPU target (at most 5e-11, and 9e-6 on the whirl statistic), and the change that a model 0.01 %
-off makes (inner clearances ×1.0001: at least 3.5e-5, and 4.4e-4 on the whirl statistic).
+CPU target (at most 5e-11, and 6e-6 on the whirl statistic), and the change that a model 0.01 %
+off makes (inner clearances ×1.0001: at least 3.4e-5, and 4.3e-5 on the whirl statistic).
 """
 import importlib.util
 from pathlib import Path
@@ -47,9 +47,10 @@ TOLERANCES = {
     "runup_unbalance_steps_newton": (0.03, "each", "adaptive step and Newton counts (89, 1249): a step accepted "
                                                    "near the error bound may go either way on another kernel"),
     "env_linear_rewards_observations": (1e-8, "scaled", "linear-screen rewards and observations; seen 4e-12"),
-    "env_nonlinear_reward_observation": (5e-5, "scaled",
-                                         "a statistic (p-p) of a grown whirl after 0.3 s: the trajectory's rounding "
-                                         "grows with the whirl; seen 9e-6, a 0.01 % model change moves it 4.4e-4"),
+    "env_nonlinear_reward_observation": (2e-5, "scaled",
+                                         "a statistic (the orbit size) of a grown whirl after 0.3 s: the "
+                                         "trajectory's rounding grows with the whirl; seen 6e-6, a 0.01 % model "
+                                         "change moves it 4.3e-5"),
 }
 
 
