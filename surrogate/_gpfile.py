@@ -23,6 +23,7 @@ from threadpoolctl import threadpool_limits
 from frbenv.model.errors import InputError
 
 from ._common import check_bounds, check_names, library_versions, utc_now
+from ._hyper import JITTER
 
 __all__ = ["read", "write", "looks_like_pickle"]
 
@@ -92,8 +93,10 @@ def write(model, path) -> Path:
         "metadata": _jsonable(dict(model.metadata_, saved_at=utc_now(), saved_versions=library_versions())),
     }
     with path.open("wb") as f:      # a file object: numpy appends no ".npz" to the name
+        nv = getattr(model, "noise_var_", None)
         np.savez_compressed(f, meta=np.array(json.dumps(meta)), X_train=model.X_train_, y_train=model.y_train_,
-                            bounds=model.bounds_, length_scale=length_scale, theta=kernel.theta)
+                            bounds=model.bounds_, length_scale=length_scale, theta=kernel.theta,
+                            **({} if nv is None else {"noise_var": nv}))
     return path
 
 
@@ -120,7 +123,7 @@ def read(path):
             need = {"meta", *_ARRAYS}
             if not need <= names:
                 raise _refuse(path, f"not a GPSurrogate file (NPZ entries {sorted(names)}, need {sorted(need)})")
-            arrays = {k: z[k] for k in need}
+            arrays = {k: z[k] for k in need | ({"noise_var"} & names)}
     except InputError:
         raise
     except (zipfile.BadZipFile, EOFError) as exc:
@@ -157,6 +160,9 @@ def _rebuild(path, arrays):
                 raise ValueError(f"entry {key!r} has dtype {arrays[key].dtype}, expected floats")
         X = np.asarray(arrays["X_train"], dtype=np.float64)
         y = np.asarray(arrays["y_train"], dtype=np.float64)
+        nv = np.asarray(arrays["noise_var"], dtype=np.float64) if "noise_var" in arrays else None
+        if nv is not None and (nv.shape != y.shape or not np.all(np.isfinite(nv)) or np.any(nv < 0)):
+            raise ValueError(f"entry 'noise_var' must be {len(y)} finite variances >= 0")
         bounds = check_bounds(arrays["bounds"], "bounds")
         ls = np.asarray(arrays["length_scale"], dtype=np.float64)
         theta = np.asarray(arrays["theta"], dtype=np.float64)
@@ -204,12 +210,14 @@ def _rebuild(path, arrays):
     # the thread limit of `fit`: the same Cholesky factor, bit for bit
     limit = threadpool_limits(limits=1, user_api="blas") if n < 500 else contextlib.nullcontext()
     with limit:
-        gp = GaussianProcessRegressor(kernel=kernel, optimizer=None, normalize_y=False).fit(U, yn)
+        extra = {} if nv is None else {"alpha": JITTER + nv / scale**2}     # the told per-point noise of `fit`
+        gp = GaussianProcessRegressor(kernel=kernel, optimizer=None, normalize_y=False, **extra).fit(U, yn)
     model.gp_ = gp
     model.bounds_ = bounds
     model.input_names_ = names
     model.X_train_ = X
     model.y_train_ = y
+    model.noise_var_ = nv
     model.y_offset_ = offset
     model.y_scale_ = scale
     model.n_features_in_ = d

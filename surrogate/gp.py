@@ -242,7 +242,7 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
             offset, scale = 0.0, 1.0
         U = (X - bounds[:, 0]) / (bounds[:, 1] - bounds[:, 0])
         yn = (y - offset) / scale
-        alpha = 0.0
+        alpha, nv = 0.0, None
         if noise_var is not None:
             nv = np.asarray(noise_var, dtype=float).reshape(-1)
             if nv.shape != (n,) or not np.all(np.isfinite(nv)) or np.any(nv < 0):
@@ -257,6 +257,7 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         self.input_names_ = names
         self.X_train_ = X.copy()
         self.y_train_ = y.copy()
+        self.noise_var_ = None if nv is None else nv.copy()      # the told per-point noise (y² units), or None
         self.y_offset_ = offset
         self.y_scale_ = scale
         self._set_fast()
@@ -407,9 +408,12 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
                 setattr(new, k, v)
         Xa = np.vstack([self.X_train_, X])
         ya = np.concatenate([self.y_train_, y])
-        gp = GaussianProcessRegressor(kernel=self.gp_.kernel_, optimizer=None, normalize_y=False)
+        nv = getattr(self, "noise_var_", None)
+        nv = None if nv is None else np.concatenate([nv, np.zeros(len(y))])     # fantasies: noise-free
+        extra = {} if nv is None else {"alpha": JITTER + nv / self.y_scale_**2}
+        gp = GaussianProcessRegressor(kernel=self.gp_.kernel_, optimizer=None, normalize_y=False, **extra)
         gp.fit(self._unit(Xa), (ya - self.y_offset_) / self.y_scale_)
-        new.gp_, new.X_train_, new.y_train_ = gp, Xa, ya
+        new.gp_, new.X_train_, new.y_train_, new.noise_var_ = gp, Xa, ya, nv
         new._set_fast()
         new.metadata_ = dict(self.metadata_, n_samples=int(len(ya)))
         return new
@@ -451,7 +455,8 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         folds = KFold(n_splits=int(k), shuffle=True, random_state=random_state)
         for train, test in folds.split(self.X_train_):
             m = clone(self).set_params(bounds=self.bounds_, input_names=self.input_names_)
-            m.fit(self.X_train_[train], self.y_train_[train])
+            nv = getattr(self, "noise_var_", None)
+            m.fit(self.X_train_[train], self.y_train_[train], noise_var=None if nv is None else nv[train])
             mu, sd = m.predict(self.X_train_[test], return_std=True)
             pred[test] = mu
             std[test] = np.sqrt(sd**2 + m.noise_)

@@ -15,7 +15,7 @@ one definition) at a station is a measurement:
    (each window at least one period of the slow modulation, read from the spectrum of the whirl
    cycles' sizes); the record doubles until the value and the uncertainty each change by less than
    ``rtol`` × value on the last doubling and its two halves agree to ``rtol`` × value (or the
-   uncertainty), up to ``max_record_s``;
+   uncertainty), up to ``max_record_s`` for settling and records together;
 5. **unsettled**: a record whose window sizes drift (a growing or decaying envelope: the fitted
    change over the record above ``trend_rtol`` × value and three standard errors) is counted as
    settling and recorded anew; if it still drifts at the cap, the result is unsettled and its value
@@ -42,7 +42,9 @@ __all__ = ["SettledSettings", "Settled", "measure"]
 
 @dataclass(frozen=True)
 class SettledSettings:
-    """Every number that changes a settled measurement (module docstring); times in s."""
+    """Every number that changes a settled measurement (module docstring); times in s.
+    ``max_record_s`` caps the whole time spent at one speed, settling included (with the defaults a
+    value's record is at most 0.32 s)."""
 
     settle_s: float = 0.2
     carry_s: float = 0.04

@@ -13,7 +13,7 @@ import math
 import sys
 from typing import Any, Iterator
 
-_stream: list = []          # the real stdout while json_stdout() is active (a stack: nesting is harmless)
+_stream: list = []          # the real stdout while json_stdout() is active (a stack: nesting keeps it)
 
 
 def finite_or_null(obj: Any) -> Any:
@@ -45,7 +45,7 @@ def dumps_strict(obj: Any, **kwargs) -> str:
 @contextlib.contextmanager
 def json_stdout() -> Iterator[None]:
     """Reserve stdout for :func:`emit`: everything else printed inside goes to stderr."""
-    _stream.append(sys.stdout)
+    _stream.append(_stream[-1] if _stream else sys.stdout)     # nested: the same real stdout
     try:
         with contextlib.redirect_stdout(sys.stderr):
             yield

@@ -95,10 +95,13 @@ _POOLS_LOCK = threading.Lock()
 
 
 def _after_fork_in_child() -> None:
-    """A forked child has none of the pools' threads (and maybe a held lock): it makes its own."""
-    global _POOLS_LOCK
+    """A forked child has none of the pools' threads nor of the BLAS limit's holders (and maybe a
+    held lock): it makes its own, its count of holders at 0."""
+    global _POOLS_LOCK, _BLAS_LOCK, _blas_count, _blas_context
     _POOLS.clear()
     _POOLS_LOCK = threading.Lock()
+    _BLAS_LOCK = threading.Lock()
+    _blas_count, _blas_context = 0, None
 
 
 if hasattr(os, "register_at_fork"):

@@ -36,11 +36,13 @@ _TAILS = ((1.0 - ORBIT_COVERAGE) / 2, 1.0 - (1.0 - ORBIT_COVERAGE) / 2)
 
 def orbit_size(z) -> float:
     """Orbit size (module docstring) of displacement samples ``z`` (m; complex x + iy, or real),
-    in the unit of ``z``; 0.0 for fewer than two samples."""
+    in the unit of ``z``; 0.0 for fewer than two samples, NaN if any sample is not finite."""
     z = np.asarray(z)
     n = z.size
     if n < 2:
         return 0.0
+    if not np.all(np.isfinite(z)):
+        return math.nan
     p = (z.reshape(-1)[:, None] * _UNIT[None, :]).real if np.iscomplexobj(z) else z.reshape(-1, 1).astype(float)
     lo, hi = int(_TAILS[0] * (n - 1)), int(math.ceil(_TAILS[1] * (n - 1)))
     part = np.partition(p, (lo, hi), axis=0)

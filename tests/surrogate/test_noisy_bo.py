@@ -52,3 +52,25 @@ def test_with_no_told_noise_the_recommendation_is_the_best_sample():
         x = np.asarray(opt.ask(), dtype=float).reshape(-1)
         opt.tell(x, float(-(x[0] - 0.4) ** 2))
     assert opt.recommend() is opt.best
+
+
+def test_the_told_noise_survives_fantasies_save_load_and_cross_validation(tmp_path):
+    """A model fitted with per-point noise keeps it: in the constant liar's fantasies
+    (with_observations), after save/load (the same predictions) and in its cross-validation folds."""
+    from surrogate.gp import GPSurrogate
+    rng = np.random.default_rng(0)
+    X = rng.uniform(size=(12, 2))
+    y = np.sin(3 * X[:, 0]) + X[:, 1] + 0.1 * rng.standard_normal(12)
+    nv = np.full(12, 0.1 ** 2)
+    gp = GPSurrogate(bounds=[[0, 1], [0, 1]], random_state=0).fit(X, y, noise_var=nv)
+    Xt = rng.uniform(size=(5, 2))
+    # a fantasy at the model's own mean leaves the posterior mean where it was (the data stay noisy)
+    x_new = np.array([[0.5, 0.5]])
+    fant = gp.with_observations(x_new, gp.predict(x_new))
+    np.testing.assert_allclose(fant.predict(Xt), gp.predict(Xt), atol=0.05)
+    assert fant.noise_var_.shape == (13,) and fant.noise_var_[-1] == 0.0
+    p = gp.save(tmp_path / "gp.npz")
+    back = GPSurrogate.load(p)
+    np.testing.assert_allclose(back.predict(Xt), gp.predict(Xt), rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(back.noise_var_, nv)
+    assert np.isfinite(gp.cross_validate(k=3, random_state=0).rmse)
