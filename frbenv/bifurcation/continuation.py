@@ -405,9 +405,9 @@ def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: s
             break
         st = m.settled
         rows = m.rows
-        for name, node in stations.items():
-            size[name][i] = orbit_size(rows[:, :flow.nm] @ flow.station_rows(node).T @ np.array([1.0, 1j]))
-        size[station][i] = st.size_m
+        for name, node in stations.items():          # the measured station's value is the measurement's
+            size[name][i] = st.size_m if name == station else orbit_size(
+                rows[:, :flow.nm] @ flow.station_rows(node).T @ np.array([1.0, 1j]))
         unc[i] = st.uncertainty_m if i in reported else math.nan
         rec_s[i], slow[i] = st.record_s, st.slow_hz
         settled[i], converged[i] = st.settled, st.converged and i in reported

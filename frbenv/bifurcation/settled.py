@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from frbenv.model.errors import InputError
-from frbenv.signal.orbit import orbit_size
+from frbenv.signal.orbit import orbit_size, projections
 
 __all__ = ["SettledSettings", "Settled", "measure"]
 
@@ -126,9 +126,6 @@ def _whirl_hz(z: np.ndarray, dt: float) -> float:
     return float(f if k <= n // 2 else f - 1.0 / dt)
 
 
-_UNIT = np.exp(-1j * np.linspace(0.0, np.pi, 36, endpoint=False))
-
-
 def _cycle_sizes(z: np.ndarray, dt: float, whirl_hz: float) -> np.ndarray:
     """The largest p-p over 36 directions of each of the record's consecutive whirl periods (rounded
     to whole samples): a cheap size per cycle for the periodicity, drift and modulation tests."""
@@ -136,7 +133,7 @@ def _cycle_sizes(z: np.ndarray, dt: float, whirl_hz: float) -> np.ndarray:
     n = len(z) // per if per >= 2 else 0
     if n < 2:
         return np.zeros(0)
-    p = (z[:n * per, None] * _UNIT[None, :]).real.reshape(n, per, -1)
+    p = projections(z[:n * per]).reshape(n, per, -1)
     return (p.max(axis=1) - p.min(axis=1)).max(axis=1)
 
 

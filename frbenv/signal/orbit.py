@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-__all__ = ["ORBIT_COVERAGE", "ORBIT_DIRECTIONS", "orbit_size"]
+__all__ = ["ORBIT_COVERAGE", "ORBIT_DIRECTIONS", "orbit_size", "projections"]
 
 #: the share of samples inside the range (two tails of 0.5 %)
 ORBIT_COVERAGE = 0.99
@@ -32,6 +32,11 @@ ORBIT_COVERAGE = 0.99
 ORBIT_DIRECTIONS = 36
 _UNIT = np.exp(-1j * np.linspace(0.0, np.pi, ORBIT_DIRECTIONS, endpoint=False))
 _TAILS = ((1.0 - ORBIT_COVERAGE) / 2, 1.0 - (1.0 - ORBIT_COVERAGE) / 2)
+
+
+def projections(z: np.ndarray) -> np.ndarray:
+    """(..., 36) projections of complex displacements ``z`` on the orbit size's directions."""
+    return (np.asarray(z)[..., None] * _UNIT).real
 
 
 def orbit_size(z) -> float:
@@ -43,7 +48,7 @@ def orbit_size(z) -> float:
         return 0.0
     if not np.all(np.isfinite(z)):
         return math.nan
-    p = (z.reshape(-1)[:, None] * _UNIT[None, :]).real if np.iscomplexobj(z) else z.reshape(-1, 1).astype(float)
+    p = projections(z.reshape(-1)) if np.iscomplexobj(z) else z.reshape(-1, 1).astype(float)
     lo, hi = int(_TAILS[0] * (n - 1)), int(math.ceil(_TAILS[1] * (n - 1)))
     part = np.partition(p, (lo, hi), axis=0)
     return float(np.max(part[hi] - part[lo]))
