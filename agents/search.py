@@ -38,6 +38,8 @@ class ContextProblem:
     context : mapping
         ``{"inlet_temperature_c": °C, "speed_rpm": rpm, "unbalance_scale": -}``.
 
+    Notes
+    -----
     Calling the problem with a point ``x`` (design-space units, in ``names`` order) returns the
     environment's reward there and counts one evaluation (``n_evaluations``; cache hits of the
     objective count too: a search is charged for every point it asks for).

@@ -1,5 +1,6 @@
 """Every public function and class (named in a module's ``__all__`` and defined there) has a
 docstring: the API reference is generated from them (issue 29)."""
+import dataclasses
 import importlib
 import inspect
 import pkgutil
@@ -28,10 +29,20 @@ def _public():
                     yield f"{m.name}.{name}", obj
 
 
+def _documented(obj) -> bool:
+    """A docstring of its own: a dataclass's generated ``Name(field: type, ...)`` does not count
+    (the docs build reads the source, where there is none)."""
+    doc = inspect.getdoc(obj)
+    if inspect.isclass(obj) and doc and doc.startswith(f"{obj.__name__}(") and "__doc__" in vars(obj) \
+            and dataclasses.is_dataclass(obj):
+        return False
+    return bool(doc)
+
+
 def test_every_public_function_and_class_has_a_docstring():
     objs = dict(_public())
     assert len(objs) > 200                         # the walk found the API, not nothing
-    assert [n for n, o in objs.items() if not inspect.getdoc(o)] == []
+    assert [n for n, o in objs.items() if not _documented(o)] == []
 
 
 def test_the_check_sees_a_missing_docstring():
@@ -39,4 +50,9 @@ def test_the_check_sees_a_missing_docstring():
         pass
     assert not inspect.getdoc(undocumented)
     with pytest.raises(AssertionError):
-        assert [n for n, o in {"x": undocumented}.items() if not inspect.getdoc(o)] == []
+        assert [n for n, o in {"x": undocumented}.items() if not _documented(o)] == []
+
+    @dataclasses.dataclass
+    class Plain:
+        x: float
+    assert inspect.getdoc(Plain) and not _documented(Plain)     # the generated signature is no docstring

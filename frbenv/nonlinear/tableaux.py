@@ -14,6 +14,10 @@ __all__ = ["Tableau", "ARK548", "ARK436", "METHODS"]
 
 @dataclass(frozen=True)
 class Tableau:
+    """An additive (IMEX) Runge-Kutta pair: explicit and implicit stage coefficients ``ae``, ``ai``
+    (s × s), weights ``b`` and embedded weights ``bhat``, nodes ``c``, the implicit diagonal
+    ``gamma``, and the orders of the method and of its embedded error estimate."""
+
     name: str
     ae: np.ndarray
     ai: np.ndarray
