@@ -1,11 +1,14 @@
-"""The largest settled whirl over the sweep (``over="range"``: every sweep speed measured to
-convergence, ``steady_point(report="all")``) against the top-speed-only metric (``report="last"``):
-how often every speed settles, and the cost ratio, side by side in one process on one core.
+"""The largest settled whirl over the operating range against the top-speed-only metric: the default
+``over="range"`` (``steady_point(report="range")``: the top speed's value, then the run-down through
+the lower sweep speeds, each measured or shown to be smaller, frbenv.bifurcation.rundown), the
+exhaustive way up (``report="all"``: every speed measured to convergence on the way up) and the top
+speed only (``report="last"``): how often a value exists, and the cost ratios, side by side in one
+process on one core.
 
     python benchmarks/bench_range.py [--repeats 2] [--no-record]
 
-For each design (inner, outer clearance multipliers of the baseline) the two reports run one after
-the other, ``repeats`` times in turn; the cost ratio is the ratio of the summed best wall times.
+For each design (inner, outer clearance multipliers of the baseline) the three reports run one after
+the other, ``repeats`` times in turn; a cost ratio is the ratio of the summed best wall times.
 """
 from __future__ import annotations
 
@@ -32,8 +35,9 @@ def main(argv=None) -> int:
     from frbenv.bifurcation.maps import steady_amplitude, steady_point
     d = frbenv.load_design()
     top = d.max_speed_rpm
-    steady_point(d, {"inner": 1.0, "outer": 1.0}, top, station="compressor_nose", fractions=(0.85, 1.0))   # warm
-    reports = ("last", "all")
+    steady_point(d, {"inner": 1.0, "outer": 1.0}, top, station="compressor_nose", fractions=(0.85, 1.0),
+                 report="range")   # warm
+    reports = ("last", "range", "all")
     best = {(x, r): math.inf for x in DESIGNS for r in reports}
     out = {}
     for _ in range(a.repeats):
@@ -43,24 +47,35 @@ def main(argv=None) -> int:
                 m = steady_point(d, {"inner": x[0], "outer": x[1]}, top, station="compressor_nose", report=r)
                 best[x, r] = min(best[x, r], time.perf_counter() - t0)
                 out[x, r] = m
-    rows, settled = [], 0
+    rows, feasible = [], {"range": 0, "all": 0}
+    fmt = (lambda v: "unsettled" if v is None else f"{v[0]:.1f} ± {v[1]:.1f}")     # noqa: E731
     for x in DESIGNS:
-        full, topv = steady_amplitude(out[x, "all"], "range"), steady_amplitude(out[x, "last"], "top")
-        m = out[x, "all"]
-        bad = [f"{r / 1e3:.0f}" for r, v in zip(m["speeds_rpm"], m["pp_um"]) if not math.isfinite(v)]
-        settled += full is not None
-        fmt = (lambda v: "unsettled" if v is None else f"{v[0]:.1f} ± {v[1]:.1f}")     # noqa: E731
-        where = "" if full is None else f"{m['speeds_rpm'][int(max(range(len(m['pp_um'])), key=lambda k: m['pp_um'][k]))] / 1e3:.0f}"
-        rows.append(f"| {x[0]} | {x[1]} | {fmt(topv)} | {fmt(full)} | {where} | {', '.join(bad) or '-'} | "
-                    f"{best[x, 'last']:.2f} | {best[x, 'all']:.2f} |")
+        topv = steady_amplitude(out[x, "last"], "top")
+        cells = []
+        for r in ("range", "all"):
+            m = out[x, r]
+            v = steady_amplitude(m, "range")
+            feasible[r] += v is not None
+            pp = m["range_pp_um"] if r == "range" else m["pp_um"]
+            bad = [f"{s / 1e3:.0f}" for s, p in zip(m["speeds_rpm"], pp) if not math.isfinite(p)]
+            where = "" if v is None else f"{m['speeds_rpm'][max(range(len(pp)), key=lambda k: pp[k])] / 1e3:.0f}"
+            cells.append(f"{fmt(v)} | {where} | {', '.join(bad) or '-'}")
+        screened = sum(not k for k in out[x, "range"]["range_measured"])
+        rows.append(f"| {x[0]} | {x[1]} | {fmt(topv)} | {cells[0]} | {screened} | {cells[1]} | "
+                    f"{best[x, 'last']:.2f} | {best[x, 'range']:.2f} | {best[x, 'all']:.2f} |")
     tot = {r: sum(best[x, r] for x in DESIGNS) for r in reports}
     lines = [f"The settled whirl over the default sweep (0.25-1 x {top:g} rpm) at the compressor nose, baseline: "
-             f"the top speed only (report='last') and every speed measured to convergence (report='all', the "
-             f"'range' objective). Best of {a.repeats} per design, one process, one core, in turn.", "",
-             "| inner | outer | top only µm | largest over the sweep µm | at krpm | unsettled speeds (krpm) | "
-             "top s | all s |", "|---|---|---|---|---|---|---|---|", *rows, "",
-             f"Every speed settles on **{settled} of {len(DESIGNS)}** designs. Cost: top only {tot['last']:.1f} s, "
-             f"all speeds {tot['all']:.1f} s; **all / top {tot['all'] / tot['last']:.2f}**."]
+             f"the top speed only (report='last'), the largest over the run-down from it (report='range', the "
+             f"default of frb optimize --fidelity steady; 'screened': lower speeds shown to be smaller, not measured "
+             f"to convergence) and every speed measured on the way up (report='all'). Best of {a.repeats} per "
+             f"design, one process, one core, in turn.", "",
+             "| inner | outer | top only µm | range µm | at krpm | unsettled (krpm) | screened | way up µm | at krpm | "
+             "unsettled (krpm) | top s | range s | way up s |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+             *rows, "",
+             f"A value on **{feasible['range']} of {len(DESIGNS)}** designs over the run-down, "
+             f"{feasible['all']} of {len(DESIGNS)} on the way up. Cost: top only {tot['last']:.1f} s, range "
+             f"{tot['range']:.1f} s, way up {tot['all']:.1f} s; **range / top {tot['range'] / tot['last']:.2f}**, "
+             f"way up / top {tot['all'] / tot['last']:.2f}."]
     if a.no_record:
         print("\n".join(lines))
     else:

@@ -13,6 +13,7 @@ the evaluation store (``store``) as the linear map's do.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -59,8 +60,9 @@ def steady_point_key(design: Design, values: dict, top_rpm: float, *, station: s
 
 def _report(report: str) -> str:
     from frbenv.model.errors import InputError
-    if report not in ("last", "all"):
-        raise InputError(f"report must be 'last' (the top speed) or 'all' (every sweep speed), got {report!r}")
+    if report not in ("last", "all", "range"):
+        raise InputError(f"report must be 'last' (the top speed), 'range' (the largest over the run-down from it) "
+                         f"or 'all' (every sweep speed on the way up), got {report!r}")
     return report
 
 
@@ -74,8 +76,12 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
       SettledSettings); NaN when unsettled, inf after a contact; ``top_uncertainty_um`` (twice the
       standard error over windows), ``top_settled``, ``top_converged``, ``top_record_s``, ``top_slow_hz``;
     * ``pp_um`` per sweep speed, ``pp_uncertainty_um`` and ``pp_converged``: converged measurements at
-      every speed with ``report="all"``; with ``"last"`` (the default) below the top speed the state is
-      carried on and one chunk read (indicative, uncertainty NaN); ``speeds_rpm``;
+      every speed with ``report="all"``; with ``"last"`` (the default) or ``"range"`` below the top
+      speed the state is carried on and one chunk read (indicative, uncertainty NaN); ``speeds_rpm``;
+    * with ``report="range"`` also the run-down from the top speed (:mod:`frbenv.bifurcation.rundown`):
+      ``range_pp_um``, ``range_uncertainty_um``, ``range_measured`` (False: dominated, a screened size)
+      and ``range_converged`` per sweep speed (rising; the top's is the top value); a contact on the
+      run-down is the point's contact; the max eccentricity covers both ways;
     * max_eccentricity, first_hopf_rpm (nan if none), criticality, whirl_onset_rpm (nan if none),
       contact_rpm (nan if none), wall_s."""
     from frbenv.bifurcation.continuation import sweep
@@ -92,13 +98,22 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
     speeds = np.array([f * top_rpm for f in fractions])
     hp = [h for h in hopf_points(d, 0.1 * top_rpm, top_rpm, step_rpm=0.05 * top_rpm, criticality=criticality)
           if h.direction == "destabilising"]
-    run = sweep(d, speeds, settings=settled, report=_report(report), station=station,
+    report = _report(report)
+    run = sweep(d, speeds, settings=settled, report="last" if report == "range" else report, station=station,
                 unbalance_scale=unbalance_scale)
     s = run.result
     pp = s.orbit_size_m[station] * 1e6
     floor = 1e-3 * d.floating_ring_bearings[0].inner_clearance_m * 1e6
     whirl = np.flatnonzero(np.nan_to_num(pp) > max(floor, 0.05))
     ecc = np.nanmax(s.max_eccentricity) if np.isfinite(s.max_eccentricity).any() else math.nan
+    extra = {}
+    if report == "range":
+        extra, down = _range_metrics(d, speeds, run, station, settled, unbalance_scale)
+        if down is not None:
+            s = dataclasses.replace(s, contact=s.contact if s.contact is not None else down.contact,
+                                    failed=s.failed if s.failed is not None else down.failed)
+            if np.isfinite(down.max_eccentricity).any():
+                ecc = float(np.nanmax([ecc, np.nanmax(down.max_eccentricity)]))
     top = {"top_uncertainty_um": float(s.uncertainty_m[-1] * 1e6), "top_settled": bool(s.settled[-1]),
            "top_converged": bool(s.converged[-1]), "top_record_s": float(s.record_s[-1]),
            "top_slow_hz": float(s.slow_hz[-1])}
@@ -107,13 +122,41 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
               "pp_converged": [bool(v) for v in s.converged],
               "first_hopf_rpm": hp[0].speed_rpm if hp else math.nan, "criticality": hp[0].criticality if hp else ""}
     if s.failed is not None:           # a numerical stop: no number, and not a contact either
-        return {"top_pp_um": math.nan, **top, **common, "max_eccentricity": math.nan, "whirl_onset_rpm": math.nan,
+        return {"top_pp_um": math.nan, **top, **common, **extra, "max_eccentricity": math.nan, "whirl_onset_rpm": math.nan,
                 "contact_rpm": math.nan, "failed": s.failed, "wall_s": time.perf_counter() - t0}
-    return {"top_pp_um": float(pp[-1]) if s.contact is None else math.inf, **top, **common,
+    return {"top_pp_um": float(pp[-1]) if s.contact is None else math.inf, **top, **common, **extra,
             "max_eccentricity": float(ecc) if s.contact is None else 1.0,
             "whirl_onset_rpm": float(speeds[whirl[0]]) if whirl.size else math.nan,
             "contact_rpm": math.nan if s.contact is None else float(s.contact),
             "wall_s": time.perf_counter() - t0}
+
+
+def _range_metrics(d: Design, speeds: np.ndarray, run, station: str, settled, unbalance_scale: float):
+    """The run-down part of ``report="range"`` (frbenv.bifurcation.rundown): ``range_pp_um`` (µm, per
+    sweep speed, rising; the top's is the top value), ``range_uncertainty_um`` (NaN where dominated),
+    ``range_measured`` and ``range_converged``; and the Rundown (None when the top gave no value)."""
+    from frbenv.bifurcation.rundown import rundown
+    from frbenv.bifurcation.settled import rest_floor_m
+    s = run.result
+    n = speeds.size
+    pp = [math.nan] * n
+    unc = [math.nan] * n
+    measured, converged = [False] * n, [False] * n
+    top_m = float(s.orbit_size_m[station][-1])
+    if run.state is None or not math.isfinite(top_m):
+        return {"range_pp_um": pp, "range_uncertainty_um": unc, "range_measured": measured,
+                "range_converged": converged}, None
+    pp[-1], unc[-1] = top_m * 1e6, float(s.uncertainty_m[-1]) * 1e6
+    measured[-1], converged[-1] = True, bool(s.converged[-1])
+    down = rundown(d, speeds[-2::-1], run.state, run.t_s, float(speeds[-1]), largest_m=top_m,
+                   largest_uncertainty_m=float(s.uncertainty_m[-1]), station=station, floor_m=rest_floor_m(d),
+                   settings=settled, unbalance_scale=unbalance_scale)
+    for k in range(n - 1):                   # the run-down's k-th speed is the sweep's (n - 2 - k)-th
+        j = n - 2 - k
+        pp[j], unc[j] = float(down.size_m[k]) * 1e6, float(down.uncertainty_m[k]) * 1e6
+        measured[j], converged[j] = bool(down.measured[k]), bool(down.converged[k])
+    return {"range_pp_um": pp, "range_uncertainty_um": unc, "range_measured": measured,
+            "range_converged": converged}, down
 
 
 def _fractions(fractions) -> tuple:
@@ -137,7 +180,8 @@ def _row(task):
 
 def steady_amplitude(metrics: Mapping, over: str) -> tuple[float, float] | None:
     """The steady whirl A and its uncertainty (µm) of stored steady point metrics, at the top speed
-    (``over="top"``) or the largest over the sweep (``"range"``); None when infeasible (a contact, a
+    (``over="top"``) or the largest over the sweep (``"range"``: over the run-down of a
+    ``report="range"`` point, over the way up of a ``report="all"`` one); None when infeasible (a contact, a
     numerical stop, an unsettled whirl). The one definition of the steady value: the steady fidelity of
     the objective and the environments (frbenv.evaluation.steady), frb optimize --fidelity steady, the
     nonlinear maps' optimum and the web interface read it."""
@@ -145,12 +189,13 @@ def steady_amplitude(metrics: Mapping, over: str) -> tuple[float, float] | None:
         return None
     if over == "top":
         a, u = float(metrics["top_pp_um"]), float(metrics.get("top_uncertainty_um", math.nan))
-    else:
-        pp = [float(v) for v in metrics["pp_um"]]
+    else:               # the run-down's (report="range") where stored, else every speed on the way up ("all")
+        run_down = "range_pp_um" in metrics
+        pp = [float(v) for v in metrics["range_pp_um" if run_down else "pp_um"]]
         if not pp or not all(math.isfinite(v) for v in pp):       # an unsettled speed: no value
             return None
         k = max(range(len(pp)), key=pp.__getitem__)
-        unc = metrics.get("pp_uncertainty_um") or [math.nan] * len(pp)
+        unc = metrics.get("range_uncertainty_um" if run_down else "pp_uncertainty_um") or [math.nan] * len(pp)
         a, u = pp[k], float(unc[k])
     if not math.isfinite(a):
         return None

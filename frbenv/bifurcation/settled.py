@@ -40,7 +40,12 @@ import numpy as np
 from frbenv.model.errors import InputError
 from frbenv.signal.orbit import orbit_size, projections
 
-__all__ = ["SettledSettings", "Settled", "measure"]
+__all__ = ["REST_FLOOR_FRACTION", "SettledSettings", "Settled", "measure", "rest_floor_m"]
+
+#: an orbit size below this fraction of the first FRB's inner clearance is the rotor at rest (its
+#: equilibrium): a whirl orbit is tens of %; what is left below is a kick in a local mode that no film
+#: damps (the baseline's 3 kHz compressor-nose mode grows past 1 % over a 0.64 s record at 45 krpm)
+REST_FLOOR_FRACTION = 2e-2
 
 
 @dataclass(frozen=True)
@@ -93,6 +98,7 @@ class Settled:
     settle_s: float              # time spent settling at this speed (the drifting records included)
     whirl_hz: float              # dominant whirl frequency of the record (signed: > 0 forward), 0 at rest
     slow_hz: float               # dominant modulation frequency of the whirl cycles' sizes (NaN if periodic)
+    bounded: bool = False        # ended once value + uncertainty was below the caller's ``below_m``
 
     def to_json(self) -> dict:
         return {k: (float(v) if isinstance(v, float) else v) for k, v in dataclasses.asdict(self).items()}
@@ -202,11 +208,20 @@ def _drifts(values: np.ndarray, rtol: float, scale: float) -> bool:
     return abs(change) > rtol * scale and abs(change) > 3.0 * se
 
 
+def rest_floor_m(design) -> float:
+    """The orbit size (m) below which ``design``'s rotor counts as at rest: :data:`REST_FLOOR_FRACTION`
+    of its first floating ring bearing's inner clearance (1 nm without one)."""
+    rings = design.floating_ring_bearings
+    return REST_FLOOR_FRACTION * rings[0].inner_clearance_m if rings else 1e-9
+
+
 def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings: SettledSettings,
-            floor_m: float) -> Measured:
+            floor_m: float, below_m: float = -math.inf) -> Measured:
     """The settled orbit size (module docstring) at the station whose (2, n_m) modal rows are
     ``station_rows``, from state ``y0`` at time ``t0`` (s); ``floor_m`` an orbit size below which the
-    rotor counts as at rest (its equilibrium)."""
+    rotor counts as at rest (its equilibrium). ``below_m``: the caller needs only to know whether the
+    value is below this: a record that no longer drifts, spans its slow periods and whose value plus
+    uncertainty is below it ends there (settled, not converged, ``bounded``)."""
     s = settings
     r = flow.integrate(y0, s.settle_s, t0=t0) if s.settle_s > 0 else None
     nan = math.nan
@@ -275,6 +290,9 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
             continue
         first, second = np.array_split(z, 2)
         spans = not math.isfinite(slow) or recorded >= s.windows / slow     # each window spans a slow period
+        if spans and value + unc < below_m:                  # below what the caller asks about: enough
+            out = Settled(value, unc, True, False, False, recorded, settling, whirl, slow, bounded=True)
+            return Measured(out, y, t, rows, "completed")
         if previous is not None and spans and abs(value - previous[0]) <= s.rtol * value \
                 and abs(unc - previous[1]) <= s.rtol * value \
                 and abs(orbit_size(first) - orbit_size(second)) <= max(s.rtol * value, unc):

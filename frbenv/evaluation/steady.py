@@ -77,8 +77,9 @@ class SteadySettings:
 
     @property
     def report(self) -> str:
-        """The sweep speeds measured to convergence: the top one (``over="top"``) or every one."""
-        return "last" if self.over == "top" else "all"
+        """What the steady point measures to convergence: the top speed (``over="top"``) or, beyond it,
+        the largest whirl on the run-down through the sweep speeds (``"range"``)."""
+        return "last" if self.over == "top" else "range"
 
     def scale(self, context: Mapping[str, float]) -> float:
         """The unbalance scale of the sweep at ``context``."""

@@ -72,7 +72,8 @@ def test_a_bound_optimum_is_warned_and_its_tolerance_box_stated_outside(tmp_path
     assert len(s["on_bounds"]) == 2
     t = s["tolerance_check"]
     assert not t["inside_bounds"] and len(t["outside_bounds"]) == 2
-    problem = SteadyProblem.make(DESIGN, ("inner", "outer"), None, fractions=FRACTIONS)
+    assert s["over"] == "range"                           # frb optimize's default: the operating range
+    problem = SteadyProblem.make(DESIGN, ("inner", "outer"), None, fractions=FRACTIONS, over="range")
     with pytest.warns(BoundWarning, match="sits on the search bound"):
         run_nonlinear_campaign(problem, method="grid", levels=2, budget=4, store=str(tmp_path / "g.db"),
                                campaign=s["campaign"], resume=True)

@@ -44,7 +44,7 @@ def test_bo_on_the_grid_finds_its_best_cell_and_recomputes_nothing(grid_map, cap
     i, j = np.unravel_index(int(np.argmin(pp)), pp.shape)
     budget = 12                                  # of 16 cells (the best sits at the eccentricity limit: 0.945 of 0.95)
     capsys.readouterr()
-    assert main(["optimize", "--fidelity", "steady", "--method", "bo", "--levels", str(LEVELS), "--budget",
+    assert main(["optimize", "--fidelity", "steady", "--over", "top", "--method", "bo", "--levels", str(LEVELS), "--budget",
                  str(budget), "--sweep", SWEEP, "--store", str(grid_map["db"]), "--out",
                  str(grid_map["tmp"] / "o"), "--quiet", "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
@@ -83,14 +83,14 @@ def test_a_steady_environment_reads_the_maps_points(grid_map):
 
 
 def test_nonlinear_optimize_refuses_linear_only_methods(grid_map, capsys):
-    assert main(["optimize", "--fidelity", "steady", "--method", "pareto", "--store",
+    assert main(["optimize", "--fidelity", "steady", "--over", "top", "--method", "pareto", "--store",
                  str(grid_map["tmp"] / "x.db"), "--quiet"]) == 2
     assert "--fidelity steady takes --method bo, robust, mfbo, random, grid" in capsys.readouterr().err
 
 
 def test_multifidelity_bo_spends_the_linear_screen_first(grid_map, capsys):
     """mfbo: the 9 x 9 linear grid (stored under the linear point key), then steady points by co-kriging EI."""
-    assert main(["optimize", "--fidelity", "steady", "--method", "mfbo", "--levels", str(LEVELS), "--budget", "5",
+    assert main(["optimize", "--fidelity", "steady", "--over", "top", "--method", "mfbo", "--levels", str(LEVELS), "--budget", "5",
                  "--sweep", SWEEP, "--store", str(grid_map["db"]), "--out", str(grid_map["tmp"] / "mf"),
                  "--quiet", "--json"]) == 0
     s = json.loads(capsys.readouterr().out)

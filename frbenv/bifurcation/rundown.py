@@ -1,0 +1,123 @@
+"""The largest settled whirl over the speed range, measured on the run-down from the top speed.
+
+The operating-range metric (``steady_point(report="range")``, the ``over="range"`` objective): after
+the sweep up to the top speed and the converged measurement there (the top-speed metric, unchanged),
+the rotor runs down through the lower sweep speeds from the top speed's settled state, and the value
+is the largest settled orbit size over all of them, a converged measurement with its uncertainty.
+
+Why down, not up: on the way up a whirl near its Hopf point grows from rest over seconds (at 55 krpm
+the baseline's takes 0.6–0.9 s from a 1 µm kick), so a converged value there costs more than the
+whole top-speed metric, or is not reached at all; on the way down each speed starts on the whirl
+branch it is on, a fraction of a clearance away from its attractor. Where whirl branches coexist
+(hysteresis), the run-down keeps the branch the rotor decelerates on, the one a turbocharger coming
+off top speed lives on.
+
+Each lower speed is first **screened**: carried ``carry_s`` from the previous speed's end state, then
+one record of ``min_record_s`` (:func:`frbenv.bifurcation.settled.measure` with no drift loop).
+
+* a periodic screen (the orbit repeats itself within ``periodic_rtol``) is a converged measurement;
+* a screen at rest, or whose orbit size is below ``(1 − margin)`` × (the largest value measured so
+  far minus its uncertainty) and not growing over its record (its second half's size within
+  ``trend_rtol`` of its first's), is **dominated**: it cannot be the largest, and its screened size
+  is reported beside the measured ones, flagged, with no uncertainty;
+* any other speed is measured to convergence from where the screen ended (``settle_s`` in all).
+
+So a speed costs 0.12 s of simulated time unless it may hold the largest whirl. ``margin`` (default
+:data:`DOMINANCE_MARGIN`) covers what a short record of a modulated whirl misses of its converged size.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from frbenv.bifurcation.settled import SettledSettings, measure
+from frbenv.model.design import Design
+from frbenv.signal.orbit import orbit_size
+
+__all__ = ["DOMINANCE_MARGIN", "Rundown", "rundown"]
+
+#: a screened speed counts as dominated below (1 − this) × (largest measured value − its uncertainty):
+#: on the baseline's lower sweep speeds a 0.08 s record of a modulated whirl comes within 8 % of its
+#: converged size (tests/frbenv/test_rundown.py)
+DOMINANCE_MARGIN = 0.15
+
+
+@dataclass(frozen=True, eq=False)
+class Rundown:
+    """The run-down's speeds (rpm, falling, the top speed excluded) and what was found at each: orbit
+    size at the station (m), its uncertainty (m, NaN where dominated), whether it was measured to a
+    value (False: dominated, a screened size), converged, settled; the largest film eccentricity
+    (n, n_r, 2); the contact speed (rpm) or a numerical stop, which end the run-down."""
+
+    speed_rpm: np.ndarray
+    size_m: np.ndarray
+    uncertainty_m: np.ndarray
+    measured: np.ndarray
+    converged: np.ndarray
+    settled: np.ndarray
+    max_eccentricity: np.ndarray
+    contact: float | None
+    failed: str | None
+
+
+def _growing(z: np.ndarray, rtol: float) -> bool:
+    """Whether the record's second half is larger than its first by more than ``rtol``."""
+    first, second = np.array_split(z, 2)
+    return orbit_size(second) > (1.0 + rtol) * orbit_size(first)
+
+
+def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm: float, *, largest_m: float,
+            largest_uncertainty_m: float, station: str, floor_m: float, settings: SettledSettings | None = None,
+            unbalance_scale: float = 0.0, contact_limit: float = 0.98,
+            margin: float = DOMINANCE_MARGIN) -> Rundown:
+    """Run down through ``speeds_rpm`` (falling) from the kernel state ``start`` at time ``t_s`` at
+    ``from_rpm`` (module docstring). ``largest_m`` ± ``largest_uncertainty_m``: the value measured
+    at ``from_rpm`` (the top speed's); ``floor_m``: the orbit size below which the rotor is at rest."""
+    from frbenv.nonlinear.flow import Flow
+    s = SettledSettings() if settings is None else settings
+    screen = dataclasses.replace(s, settle_s=s.carry_s, max_record_s=s.carry_s + s.min_record_s, trend_rtol=1e9)
+    rest = dataclasses.replace(s, settle_s=max(s.settle_s - s.carry_s - s.min_record_s, 0.0))
+    speeds = np.asarray(speeds_rpm, dtype=float)
+    n, n_r = speeds.size, len(design.floating_ring_bearings)
+    size, unc = np.full(n, np.nan), np.full(n, np.nan)
+    measured, converged, settled = (np.zeros(n, dtype=bool) for _ in range(3))
+    ecc = np.full((n, n_r, 2), np.nan)
+    best, best_unc = float(largest_m), float(largest_uncertainty_m) if math.isfinite(largest_uncertainty_m) else 0.0
+    y, t, prev = np.asarray(start, dtype=float).copy(), float(t_s), float(from_rpm)
+    contact = failed = None
+    for i, rpm in enumerate(speeds):
+        flow = Flow(design, float(rpm), unbalance_scale=unbalance_scale, contact_limit=contact_limit)
+        y[2 * flow.nm + 4 * flow.nr:] *= rpm / prev           # ring spins scale with the speed
+        t *= prev / rpm                                       # the same forcing phase Ω t
+        rows_at = flow.station_rows(design.stations[station])
+        m = measure(flow, y, t, rows_at, screen, floor_m)
+        if m.stop_reason == "completed":
+            st = m.settled
+            xy = m.rows[:, :flow.nm] @ rows_at.T
+            dominated = st.size_m <= floor_m or (
+                st.size_m < (1.0 - margin) * (best - best_unc) and not _growing(xy[:, 0] + 1j * xy[:, 1], s.trend_rtol))
+            ecc_i = flow.eccentricities(m.rows).max(axis=0)
+            if not st.periodic and not dominated:        # it may hold the largest whirl: measure it
+                m = measure(flow, m.y, m.t_s, rows_at, rest, floor_m, below_m=best - best_unc)
+                if m.stop_reason == "completed":
+                    ecc_i = np.maximum(ecc_i, flow.eccentricities(m.rows).max(axis=0))
+        if m.stop_reason != "completed":
+            if m.stop_reason == "contact":
+                contact = float(rpm)
+            else:
+                failed = f"{m.stop_reason} at {rpm:g} rpm"
+            break
+        st = m.settled
+        ecc[i] = ecc_i
+        size[i] = st.size_m
+        measured[i] = st.periodic or not dominated
+        unc[i] = st.uncertainty_m if measured[i] else math.nan
+        converged[i], settled[i] = st.converged and measured[i], st.settled
+        if measured[i] and math.isfinite(st.size_m) and st.size_m > best:
+            best, best_unc = st.size_m, st.uncertainty_m
+        y, t, prev = m.y.copy(), m.t_s, float(rpm)
+    return Rundown(speed_rpm=speeds, size_m=size, uncertainty_m=unc, measured=measured, converged=converged,
+                   settled=settled, max_eccentricity=ecc, contact=contact, failed=failed)
