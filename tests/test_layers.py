@@ -119,6 +119,47 @@ def test_frb_train_without_the_rl_extra_says_what_to_install(tmp_path):
     assert "frbenv[rl]" in out.stderr and "Traceback" not in out.stderr
 
 
+#: A core install without the [ross] extra: importing ROSS fails as if it were not installed.
+_WITHOUT_ROSS = textwrap.dedent("""
+    import importlib.abc, sys
+    class _NotInstalled(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path=None, target=None):
+            if name.split(".")[0] == "ross":
+                raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+    sys.meta_path.insert(0, _NotInstalled())
+    import frbenv.interop                       # imports without ROSS, and does not import it
+    assert "ross" not in sys.modules
+    from frbenv.cli import main
+    sys.exit(main(sys.argv[1:]))
+""")
+
+
+def test_core_install_runs_without_the_ross_extra(tmp_path):
+    out = subprocess.run([sys.executable, "-c", _WITHOUT_ROSS, "modal", "--speed-rpm", "100000"],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    out = subprocess.run([sys.executable, "-c", _WITHOUT_ROSS, "import-ross", f"{ROOT}/examples/ross_rotor.py:build_rotor",
+                          "--bearings", f"{ROOT}/examples/ross_rings.toml", "--out", str(tmp_path / "x.toml")],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert out.returncode == 2, out.stderr[-3000:]
+    assert "frbenv[ross]" in out.stderr and "Traceback" not in out.stderr
+    assert not (tmp_path / "x.toml").exists()
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_only_frbenv_interop_imports_ross(package):
+    """What the import-linter contract says, checked without import-linter (the Python 3.13 CI venv has none)."""
+    bad = []
+    for path in _modules(package):
+        if path.is_relative_to(ROOT / "frbenv" / "interop"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+                [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module else [])
+            bad += [f"{path.relative_to(ROOT)}: {n}" for n in names if n.split(".")[0] == "ross"]
+    assert not bad, bad
+
+
 def test_old_public_paths_keep_working():
     import frbenv
     from frbenv.films import short_bearing_force

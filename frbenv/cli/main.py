@@ -230,11 +230,12 @@ COMMAND_GROUP = "frbenv.commands"
 def _register_commands(sub) -> None:
     from importlib.metadata import entry_points
 
-    from frbenv.cli import bifurcation, runup, thermal
+    from frbenv.cli import bifurcation, ross, runup, thermal
     from frbenv.ui import cli as ui
     runup.register(sub)
     bifurcation.register(sub)
     thermal.register(sub)
+    ross.register(sub)             # `frb import-ross`: ROSS is imported when it runs, not here
     ui.register(sub)               # `frb ui`: its --help and parser import no web framework
     for ep in sorted(entry_points(group=COMMAND_GROUP), key=lambda e: e.name):
         ep.load()(sub)
