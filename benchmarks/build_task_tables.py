@@ -60,20 +60,28 @@ def _items(spec) -> list[tuple]:
     return [(k, *map(float, x)) for k in range(len(spec.all_contexts())) for x in itertools.product(*axes)]
 
 
-def fill_steady(spec, store_path, read_stores, workers) -> dict:
-    """Every grid point's metrics record of a steady task, computing the missing ones in a campaign."""
+def task_keys(spec) -> tuple[list, list, list]:
+    """(grid items, their store key triples, their keys) of a steady task, in the table's order."""
+    import tempfile
+
     from frbenv.evaluation.tasks.live import live_objective, point_key
-    from frbenv.infra.campaign import run_campaign
     from frbenv.infra.keys import evaluation_key
     from frbenv.infra.store import EvaluationStore
     items = _items(spec)
     names = [n for n, _, _ in spec.design_space]
     ctxs = spec.all_contexts()
-    with EvaluationStore(store_path) as store:
-        obj = live_objective(spec, store=store)
+    with tempfile.TemporaryDirectory() as tmp, EvaluationStore(Path(tmp) / "keys.db") as store:
+        obj = live_objective(spec, store=store)          # the keys are built against a store; none is written
         specs = [point_key(obj, dict(zip(names, it[1:])), ctxs[it[0]]) for it in items]
         obj.close()
-    keys = [evaluation_key(*s) for s in specs]
+    return items, specs, [evaluation_key(*s) for s in specs]
+
+
+def fill_steady(spec, store_path, read_stores, workers) -> dict:
+    """Every grid point's metrics record of a steady task, computing the missing ones in a campaign."""
+    from frbenv.infra.campaign import run_campaign
+    from frbenv.infra.store import EvaluationStore
+    items, specs, keys = task_keys(spec)
     digest = _digest(keys)
     found, sources = {}, {}
     for path in read_stores:
@@ -149,7 +157,7 @@ def main() -> None:
                 path = write_steady_table(spec, filled, Path(a.out), code_version=git_rev())
                 print(f"{spec.id}: wrote {path} ({path.stat().st_size / 1e3:.0f} kB)", flush=True)
         elif not a.fill_only:
-            from frbenv.evaluation.tasks.table import write_linear_reference
+            from frbenv.evaluation.tasks.linear_ref import write_linear_reference
             path = write_linear_reference(spec, Path(a.out), code_version=git_rev())
             print(f"{spec.id}: wrote {path}", flush=True)
 

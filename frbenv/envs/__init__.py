@@ -2,16 +2,18 @@
 
 * ``frbenv/ClearanceDesign-v0`` (:class:`ClearanceDesignEnv`): one-shot contextual design.
 * ``frbenv/ClearanceTuning-v0`` (:class:`ClearanceTuningEnv`): iterative tuning, 20 steps.
+* the benchmark tasks ``frbenv/Steady2D-v0``, ``frbenv/SteadyContextual-v0``, ... (:data:`TASK_IDS`,
+  :class:`frbenv.envs.task_env.TaskDesignEnv`; docs/tasks.md).
 
-Importing this package registers both ids with Gymnasium (idempotent; the one side effect of
+Importing this package registers the ids with Gymnasium (idempotent; the one side effect of
 this package, which only imports ``gymnasium.envs.registration``); the environment classes load
 on first use. Worker processes can make them with ``gym.make("frbenv.envs:frbenv/ClearanceDesign-v0")``
 (Gymnasium imports the module before the id) or ``functools.partial(frbenv.envs.make_env, id, ...)``.
 The objective without Gymnasium is :class:`frbenv.evaluation.objective.Objective`.
 """
-from frbenv.envs.registration import ENV_IDS, make_env, register_envs
+from frbenv.envs.registration import ENV_IDS, TASK_IDS, make_env, register_envs
 
-__all__ = ["ENV_IDS", "ClearanceDesignEnv", "ClearanceTuningEnv", "make_env", "register_envs"]
+__all__ = ["ENV_IDS", "TASK_IDS", "ClearanceDesignEnv", "ClearanceTuningEnv", "make_env", "register_envs"]
 
 register_envs()
 

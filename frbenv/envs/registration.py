@@ -1,4 +1,5 @@
-"""Registration of the frbenv environments with Gymnasium (idempotent, no plugin entry points).
+"""Registration of the frbenv environments with Gymnasium (idempotent, no plugin entry points):
+the two clearance environments and the benchmark tasks (:data:`TASK_IDS`, frbenv.envs.task_env).
 
 ``register_envs()`` imports ``gymnasium.envs.registration`` only; the environment modules are
 loaded by ``gym.make`` through their entry-point strings, the vector environments
@@ -7,12 +8,15 @@ through their ``vector_entry_point``.
 """
 from __future__ import annotations
 
-__all__ = ["ENV_IDS", "register_envs", "make_env"]
+__all__ = ["ENV_IDS", "TASK_IDS", "register_envs", "make_env"]
 
 DESIGN_ID = "frbenv/ClearanceDesign-v0"
 TUNING_ID = "frbenv/ClearanceTuning-v0"
 ENV_IDS = (DESIGN_ID, TUNING_ID)
 TUNING_MAX_EPISODE_STEPS = 20
+#: the benchmark tasks' ids (frbenv.evaluation.tasks.TASKS; listed here so that registering loads nothing)
+TASK_IDS = ("frbenv/Linear2D-v0", "frbenv/Linear4DContextual-v0", "frbenv/Steady2D-v0", "frbenv/SteadyContextual-v0",
+            "frbenv/MultiFidelity2D-v0", "frbenv/Steady2DHeavyWheels-v0", "frbenv/Steady2DSAE30-v0")
 
 _SPECS = {
     # one-shot: the env terminates itself after its step; no TimeLimit (it would also truncate)
@@ -21,12 +25,16 @@ _SPECS = {
     TUNING_ID: {"entry_point": "frbenv.envs.tuning_env:ClearanceTuningEnv",
                 "max_episode_steps": TUNING_MAX_EPISODE_STEPS,
                 "vector_entry_point": "frbenv.envs.vector:ClearanceTuningVectorEnv"},
+    **{task_id: {"entry_point": "frbenv.envs.task_env:TaskDesignEnv", "max_episode_steps": None,
+                 "vector_entry_point": "frbenv.envs.task_env:TaskDesignVectorEnv", "kwargs": {"task": task_id}}
+       for task_id in TASK_IDS},
 }
 
 
 def register_envs() -> tuple[str, ...]:
-    """Register ``frbenv/ClearanceDesign-v0`` and ``frbenv/ClearanceTuning-v0`` (once per process;
-    later calls do nothing). Returns the ids."""
+    """Register ``frbenv/ClearanceDesign-v0``, ``frbenv/ClearanceTuning-v0`` and the benchmark tasks
+    (once per process; later calls do nothing). Returns the two environments' ids (:data:`ENV_IDS`;
+    the tasks' are :data:`TASK_IDS`)."""
     from gymnasium.envs.registration import register, registry
     for env_id, spec in _SPECS.items():
         if env_id not in registry:

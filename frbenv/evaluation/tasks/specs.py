@@ -18,7 +18,7 @@ from typing import Mapping
 
 from frbenv.model.design import Design, load_design
 
-__all__ = ["CONTEXT_LEVELS", "HELDOUT_CONTEXTS", "L9", "ROTORS", "TASKS", "TaskSpec", "l9_contexts", "rotor",
+__all__ = ["TABLE_KEYS", "CONTEXT_LEVELS", "HELDOUT_CONTEXTS", "L9", "LINEAR_HELDOUT_CONTEXTS", "ROTORS", "TASKS", "TaskSpec", "l9_contexts", "rotor",
            "task_spec"]
 
 #: the nine contexts of the contextual tasks: an L9 orthogonal array, three levels per factor (oil
@@ -33,9 +33,15 @@ CONTEXT_LEVELS = {"inlet_temperature_c": (90.0, 105.0, 120.0), "speed_rpm": (176
 HELDOUT_CONTEXTS = ({"inlet_temperature_c": 97.5, "speed_rpm": 187_000.0, "unbalance_scale": 0.8125},
                     {"inlet_temperature_c": 112.5, "speed_rpm": 209_000.0, "unbalance_scale": 0.4375},
                     {"inlet_temperature_c": 105.0, "speed_rpm": 220_000.0, "unbalance_scale": 1.0})
+#: held-out contexts of the linear contextual task: the linear screen ignores the unbalance, so the
+#: design's own operating point (105 degC, 220 krpm) would repeat a training context there; this one
+#: takes its place (off the levels too)
+LINEAR_HELDOUT_CONTEXTS = HELDOUT_CONTEXTS[:2] + (
+    {"inlet_temperature_c": 117.5, "speed_rpm": 181_500.0, "unbalance_scale": 1.0},)
 
 #: nominal (deterministic) cost of one evaluation per metric, s: what a benchmark charges for it
-#: beside the measured ``cost_s`` (the linear screen about 3 ms; the steady point as the tables' median)
+#: beside the measured ``cost_s``: the linear screen about 3 ms; a steady point its table's median
+#: measured cost, rounded to 0.1 s (each task's ``nominal_cost_s``)
 LINEAR_NOMINAL_COST_S = 0.003
 
 
@@ -140,11 +146,11 @@ def _specs() -> dict[str, TaskSpec]:
                  _CLEARANCES, base_ctx, base_ctx, table_grid=21, pinned=linear_pin,
                  nominal_cost_s={"linear": LINEAR_NOMINAL_COST_S}),
         TaskSpec("Linear4DContextual", 0, "linear screen, both clearances and both film lengths, nine contexts",
-                 "baseline", "linear", ("linear",), _CLEARANCES + _FILMS, l9, HELDOUT_CONTEXTS, table_grid=7,
+                 "baseline", "linear", ("linear",), _CLEARANCES + _FILMS, l9, LINEAR_HELDOUT_CONTEXTS, table_grid=7,
                  pinned=linear_pin, nominal_cost_s={"linear": LINEAR_NOMINAL_COST_S}),
         TaskSpec("Steady2D", 0, "settled whirl at the compressor nose, inner x outer clearance, the baseline at "
                  "220 krpm", "baseline", "steady", ("tabular", "steady"), _CLEARANCES, base_ctx, base_ctx,
-                 nominal_cost_s={"steady": 1.0}, **one),
+                 nominal_cost_s={"steady": 1.1}, **one),
         TaskSpec("SteadyContextual", 0, "settled response with unbalance at the compressor nose, inner x outer "
                  "clearance, nine contexts (oil inlet x top speed x unbalance)", "baseline", "steady",
                  ("tabular", "steady"), _CLEARANCES, l9, HELDOUT_CONTEXTS, table_grid=21,
@@ -152,19 +158,36 @@ def _specs() -> dict[str, TaskSpec]:
         TaskSpec("MultiFidelity2D", 0, "Steady2D's target with the linear screen as a cheap, misleading low "
                  "fidelity", "baseline", "steady", ("linear", "tabular", "steady"), _CLEARANCES, base_ctx, base_ctx,
                  steady={}, table_grid=41, pinned={**steady_pin, **linear_pin},
-                 nominal_cost_s={"linear": LINEAR_NOMINAL_COST_S, "steady": 1.0}, table="Steady2D-v0"),
+                 nominal_cost_s={"linear": LINEAR_NOMINAL_COST_S, "steady": 1.1}, table="Steady2D-v0"),
         TaskSpec("Steady2DHeavyWheels", 0, "Steady2D on the rotor with 1.5 x heavier wheels", "heavy_wheels",
-                 "steady", ("tabular", "steady"), _CLEARANCES, base_ctx, base_ctx, nominal_cost_s={"steady": 1.0},
+                 "steady", ("tabular", "steady"), _CLEARANCES, base_ctx, base_ctx, nominal_cost_s={"steady": 1.3},
                  **one),
         TaskSpec("Steady2DSAE30", 0, "Steady2D on SAE 30 oil at 90 degC inlet", "sae30", "steady",
                  ("tabular", "steady"), _CLEARANCES, (_nominal(rotor("sae30")),), (_nominal(rotor("sae30")),),
-                 nominal_cost_s={"steady": 1.0}, **one),
+                 nominal_cost_s={"steady": 1.2}, **one),
     ]
     return {s.id: s for s in specs}
 
 
+#: the sha256 of each reference's store keys in order (benchmarks/build_task_tables.py prints it; a
+#: rebuilt reference with another key is a new task version)
+TABLE_KEYS = {
+    "Linear2D-v0": "93d586049d2c56052a48bf3b1853adec7fab1c32576a91d58c1d8250533763cc",
+    "Linear4DContextual-v0": "dc7c73f05893c41a589a159557224df3b80100d467773768002bc19f6edbddab",
+    "Steady2D-v0": "e8441237442b4fe187f938c520f377750d65134178a15d831bd0e839d38f5299",
+    "SteadyContextual-v0": "9463ce04543b92816d31290a9ad25d6b275950979d4c730cb099e4d2cb2aa04a",
+    "Steady2DHeavyWheels-v0": "1fa2240a24f0712162506e3efc2cbf4302ea2203b2d615f5a920d12c62b56231",
+    "Steady2DSAE30-v0": "d139bc1db913b6192b4b20d8b8f40aacd76190f07132ee74c4502090bd310cf8",
+}
+
+
+def _pin(spec: TaskSpec) -> TaskSpec:
+    key = TABLE_KEYS.get(spec.file_stem)
+    return dataclasses.replace(spec, pinned={**spec.pinned, "table_key": key}) if key else spec
+
+
 #: every task, by id
-TASKS: dict[str, TaskSpec] = _specs()
+TASKS: dict[str, TaskSpec] = {k: _pin(s) for k, s in _specs().items()}
 
 
 def task_spec(task_id: str) -> TaskSpec:
