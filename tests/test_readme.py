@@ -1,4 +1,4 @@
-"""The Python blocks of the README and of the guide (docs/guide.md, the full manual) run as written
+"""The Python blocks of the README and of Getting started (docs/getting-started.md) run as written
 (only the map grid and the run-up duration are shrunk to keep the suite fast), every subcommand of
 their command lists exists, and the README stays short (at most 10 KB)."""
 import re
@@ -10,7 +10,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
-GUIDE = (ROOT / "docs" / "guide.md").read_text()
+GUIDE = (ROOT / "docs" / "getting-started.md").read_text()
 BLOCKS = re.findall(r"```python\n(.*?)```", README + GUIDE, re.S)
 SHRINK = [("np.linspace(0.78, 1.65, 41)", "np.linspace(0.78, 1.65, 5)"),
           ("np.linspace(0.84, 1.40, 41)", "np.linspace(0.84, 1.40, 4)"),
@@ -24,7 +24,7 @@ def test_readme_has_the_api_and_rl_blocks():
 
 def _listed(text):
     """Subcommands named at the start of a line of the page's command lists ("frb a | b | c")."""
-    return {w for line in re.findall(r"^frb (\w+(?: \| \w+)*)", text, re.M) for w in line.split(" | ")}
+    return {w for line in re.findall(r"^frb ([\w-]+(?: \| [\w-]+)*)", text, re.M) for w in line.split(" | ")}
 
 
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
@@ -36,7 +36,7 @@ def test_readme_python_block_runs(index, tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
 
 
-@pytest.mark.parametrize("page", ["README", "guide"])
+@pytest.mark.parametrize("page", ["README", "getting-started"])
 def test_readme_commands_exist(page):
     from frbenv.cli import build_parser
     listed = _listed(README if page == "README" else GUIDE)
@@ -46,7 +46,7 @@ def test_readme_commands_exist(page):
 
 def test_relative_links_in_readme_and_docs_exist():
     root = Path(__file__).resolve().parents[1]
-    for doc in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
+    for doc in [root / "README.md", *sorted((root / "docs").rglob("*.md"))]:
         for target in re.findall(r"\]\(([^)#\s]+)", doc.read_text()):
             if "://" in target:
                 continue
