@@ -251,14 +251,29 @@ class PolicyFunction:
         return np.asarray(self.policy(obs), dtype=np.float32)
 
 
-def score(policy, *, env: str = "design", fidelity: str = "linear", env_kwargs: Mapping | None = None,
-          n_contexts: int = 20, **kwargs) -> EvaluationReport:
-    """Regret of any callable ``policy(observation) -> action`` on the held-out contexts, exactly as
-    :func:`evaluate` scores a trained SB3 run (the same contexts for the same ``context_seed``, the same
-    optimum, a random-design baseline beside it); ``kwargs`` as :func:`evaluate`'s (``grid``,
-    ``regret``, ``context_seed``, ``ctxs``, ``optimum_results``, ...)."""
+def score(policy, task=None, *, contexts="heldout", env: str = "design", fidelity: str | None = None,
+          env_kwargs: Mapping | None = None, n_contexts: int = 20, **kwargs):
+    """Regret of any callable ``policy(observation) -> action``.
+
+    With ``task`` (a benchmark task's id or :class:`frbenv.evaluation.tasks.Task`): at the task's fixed
+    ``contexts`` ("heldout", the default, "train" or a list), the policy's design scored at ``fidelity``
+    (default the task's: tabular on the steady tasks; "live" recomputes it) against the task's
+    reference, with normalised scores (random 0, optimum 1): a dict
+    (:func:`frbenv.evaluation.tasks.scoring.score_policy`).
+
+    Without: on ``n_contexts`` contexts drawn as :func:`evaluate` draws them, exactly as it scores a
+    trained SB3 run (the same contexts for the same ``context_seed``, the same optimum, a random-design
+    baseline beside it); ``kwargs`` as :func:`evaluate`'s (``grid``, ``regret``, ``context_seed``,
+    ``ctxs``, ``optimum_results``, ...); ``fidelity`` default "linear". An EvaluationReport."""
     if not callable(policy):
         raise TypeError(f"policy must be a callable observation -> action, got {type(policy).__name__}")
+    if task is not None:
+        if kwargs or env_kwargs:
+            raise TypeError(f"score(policy, task): options {sorted(kwargs) + (['env_kwargs'] if env_kwargs else [])} "
+                            f"belong to the environment scoring (without task); the task fixes them")
+        from frbenv.evaluation.tasks.scoring import score_policy
+        return score_policy(policy, task, contexts=contexts, fidelity=fidelity)
+    fidelity = "linear" if fidelity is None else fidelity
     from .train import training_fidelity
     fn = PolicyFunction(policy, env=env, fidelity=training_fidelity(fidelity), options=dict(env_kwargs or {}),
                         name=getattr(policy, "__name__", type(policy).__name__))

@@ -28,11 +28,6 @@ from frbenv.envs.vector import ClearanceDesignVectorEnv
 
 __all__ = ["TaskDesignEnv", "TaskDesignVectorEnv"]
 
-#: the contextual tasks' observation ranges (the environments' default context ranges on the baseline)
-CONTEXT_RANGES = {"inlet_temperature_c": (90.0, 120.0), "speed_rpm": (176_000.0, 220_000.0),
-                  "unbalance_scale": (0.25, 1.0)}
-
-
 class TaskDesignEnv(ClearanceDesignEnv):
     """One benchmark task (module docstring) as a one-shot design environment.
 
@@ -51,7 +46,7 @@ class TaskDesignEnv(ClearanceDesignEnv):
     def __init__(self, task: str = "frbenv/Steady2D-v0", *, fidelity: str | None = None, split: str = "train",
                  store=None, **kwargs):
         from frbenv.evaluation.tasks.problem import TabularSurrogate, Task
-        from frbenv.evaluation.tasks.specs import rotor
+        from frbenv.evaluation.tasks.specs import CONTEXT_RANGES, rotor
         clash = sorted(set(kwargs) & set(self._FIXED))
         if clash:
             raise ValueError(f"{task}: the task fixes {clash}; make frbenv/ClearanceDesign-v0 to choose them")

@@ -192,3 +192,27 @@ def test_a_table_with_another_key_or_format_is_refused(tmp_path, monkeypatch):
     np.savez(tmp_path / "old.npz", **{**arrays, "meta_json": np.array(json.dumps({**meta, "format": 0}))})
     with pytest.raises(InputError, match="table format"):
         ReferenceTable.load(tmp_path / "old.npz")
+
+
+def test_score_a_policy_function_on_the_heldout_contexts():
+    from agents.evaluate import score
+    task = Task("Linear4DContextual-v0")
+    report = score(lambda obs: np.array([1.0, 1.0, -1.0, -1.0]), "Linear4DContextual-v0")
+    assert report["contexts"] == "heldout" and len(report["per_context"]) == len(task.heldout_contexts)
+    for row in report["per_context"]:
+        assert row["context"] in task.heldout_contexts and row["regret"] >= -1e-9
+        assert row["normalised_score"] == pytest.approx(task.normalised_score(row["value"], row["context"]))
+    # the best constant design is not optimal everywhere: the task needs its context
+    assert report["median_regret"] > 0.01
+    with pytest.raises(InputError, match="finite numbers"):
+        score(lambda obs: np.array([np.nan] * 4), task)
+
+
+def test_the_environment_observation_is_the_task_observation():
+    env = gym.make("frbenv/SteadyContextual-v0", fidelity="steady", warm_up=False)     # no step: nothing computed
+    obs, info = env.reset(seed=3)
+    task = env.unwrapped.task
+    assert np.array_equal(obs, task.observation(info["context"])) and info["context"] in task.contexts
+    _, info = env.reset(seed=3)[0], env.reset(options={"context": task.contexts[4]})[1]
+    assert info["context"] == task.contexts[4]
+    env.close()

@@ -102,6 +102,23 @@ class Task:
         """The fixed held-out contexts (a one-context task's is its one context)."""
         return tuple(dict(c) for c in self.spec.heldout)
 
+    @property
+    def context_box(self):
+        """The observation's box (frbenv.evaluation.spaces.Box): the contextual tasks' CONTEXT_RANGES, a
+        one-context task's context fixed (its observation all 0)."""
+        from frbenv.evaluation.spaces import Box
+        from frbenv.evaluation.tasks.specs import CONTEXT_RANGES
+        if self.spec.contextual:
+            lo, hi = zip(*(CONTEXT_RANGES[n] for n in CONTEXT_NAMES))
+        else:
+            lo = hi = tuple(float(self.spec.contexts[0][n]) for n in CONTEXT_NAMES)
+        return Box(CONTEXT_NAMES, tuple(lo), tuple(hi))
+
+    def observation(self, context) -> np.ndarray:
+        """The observation of ``context`` as the task's environment gives it: the context on [−1, 1]
+        (float32, (3,))."""
+        return np.clip(self.context_box.to_unit(self._context(context)), -1.0, 1.0).astype(np.float32)
+
     def split(self, name: str) -> tuple[dict, ...]:
         """The contexts of split ``name`` ("train" or "heldout")."""
         if name not in SPLITS:

@@ -18,7 +18,7 @@ from typing import Mapping
 
 from frbenv.model.design import Design, load_design
 
-__all__ = ["TABLE_KEYS", "CONTEXT_LEVELS", "HELDOUT_CONTEXTS", "L9", "LINEAR_HELDOUT_CONTEXTS", "ROTORS", "TASKS", "TaskSpec", "l9_contexts", "rotor",
+__all__ = ["TABLE_KEYS", "CONTEXT_LEVELS", "CONTEXT_RANGES", "HELDOUT_CONTEXTS", "L9", "LINEAR_HELDOUT_CONTEXTS", "ROTORS", "TASKS", "TaskSpec", "l9_contexts", "rotor",
            "task_spec"]
 
 #: the nine contexts of the contextual tasks: an L9 orthogonal array, three levels per factor (oil
@@ -33,6 +33,10 @@ CONTEXT_LEVELS = {"inlet_temperature_c": (90.0, 105.0, 120.0), "speed_rpm": (176
 HELDOUT_CONTEXTS = ({"inlet_temperature_c": 97.5, "speed_rpm": 187_000.0, "unbalance_scale": 0.8125},
                     {"inlet_temperature_c": 112.5, "speed_rpm": 209_000.0, "unbalance_scale": 0.4375},
                     {"inlet_temperature_c": 105.0, "speed_rpm": 220_000.0, "unbalance_scale": 1.0})
+#: the contextual tasks' observation ranges (the environments' default context ranges on the baseline):
+#: an observation is the context mapped linearly from these onto [-1, 1]
+CONTEXT_RANGES = {"inlet_temperature_c": (90.0, 120.0), "speed_rpm": (176_000.0, 220_000.0),
+                  "unbalance_scale": (0.25, 1.0)}
 #: held-out contexts of the linear contextual task: the linear screen ignores the unbalance, so the
 #: design's own operating point (105 degC, 220 krpm) would repeat a training context there; this one
 #: takes its place (off the levels too)
