@@ -141,8 +141,8 @@ print("median evaluations within the budget:", evals)
 # ## Reading it
 #
 # * The cost axis is what the environment reports, so the same study at `fidelity="steady"` (the
-#   settled whirl, seconds a step instead of milliseconds) needs only another budget; the
-#   evaluations a method gets for it then drop by three orders of magnitude, and a method's
+#   settled whirl, 1-3 s a step instead of a few milliseconds) needs only another budget; the
+#   evaluations a method gets for it then drop by a factor of several hundred, and a method's
 #   overhead (here the GP fit, see the wall times above) stops mattering.
 # * At the linear fidelity an evaluation costs milliseconds and the BO's model costs more than the
 #   evaluations it saves in wall time; with the budget counted in evaluation cost, as for an
