@@ -24,7 +24,6 @@ theme:
 
 hooks:
   - docs/hooks/offline.py
-  - docs/hooks/markdown.py
 
 validation:
   omitted_files: warn         # every page of docs/ is in the nav
@@ -98,6 +97,7 @@ nav:
       - frbenv/ClearanceTuning-v0: envs/ClearanceTuning-v0.md
   - Agents and the RL benchmark: agents.md
   - Web interface: ui.md
+  - frbenv for ROSS users: ross.md
   - Tutorials:
       - Your own rotor to a robust design: tutorials/own_rotor.py
       - A search study with a cost budget: tutorials/search_study.py

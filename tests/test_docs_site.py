@@ -6,7 +6,9 @@ import re
 import tomllib
 from pathlib import Path
 
-import yaml
+import pytest
+
+yaml = pytest.importorskip("yaml", reason="PyYAML comes with the [docs] (or [rl]) extra")
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
