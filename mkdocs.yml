@@ -24,6 +24,7 @@ theme:
 
 hooks:
   - docs/hooks/offline.py
+  - docs/hooks/markdown.py
 
 validation:
   omitted_files: warn         # every page of docs/ is in the nav
