@@ -1,4 +1,6 @@
-"""``frb train`` and ``frb evaluate``: stable-baselines3 design policies (registered through the "frbenv.commands" entry points in pyproject.toml)."""
+"""``frb train`` and ``frb evaluate``: stable-baselines3 design policies; ``frb benchmark``: baselines
+on the benchmark tasks (agents.benchmark_cli). Registered through the "frbenv.commands" entry points
+in pyproject.toml."""
 from __future__ import annotations
 
 import argparse
@@ -184,3 +186,6 @@ def register(subparsers) -> None:
     p.add_argument("--trust-file", action="store_true", help=TRUST_HELP.format(what="MODEL.zip"))
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_evaluate)
+
+    from .benchmark_cli import register as register_benchmark
+    register_benchmark(subparsers)

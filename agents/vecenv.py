@@ -1,6 +1,7 @@
 """A stable-baselines3 ``VecEnv`` over the batched frbenv environments (frbenv.envs.vector).
 
-``FrbVecEnv("frbenv/ClearanceDesign-v0", num_envs=8, fidelity="linear")`` evaluates the N actions
+``FrbVecEnv("frbenv/ClearanceDesign-v0", num_envs=8, fidelity="linear")`` (or a benchmark task's id,
+``FrbVecEnv("frbenv/SteadyContextual-v0", num_envs=8)``) evaluates the N actions
 of a step with one ``Objective.evaluate_batch`` call, like the Gymnasium vector environment it
 wraps, so ``SAC("MlpPolicy", FrbVecEnv(...))`` trains on it directly. SB3's conventions apply:
 an environment whose episode ends is reset in the same step, its last observation in
@@ -21,10 +22,14 @@ __all__ = ["FrbVecEnv"]
 
 
 def _vector_env(env_id: str, num_envs: int, **kwargs):
+    from frbenv.envs.registration import TASK_IDS
     from frbenv.envs.vector import ClearanceDesignVectorEnv, ClearanceTuningVectorEnv
+    if env_id in TASK_IDS:                      # a benchmark task (frbenv.envs.task_env)
+        from frbenv.envs.task_env import TaskDesignVectorEnv
+        return TaskDesignVectorEnv(num_envs, task=env_id, **kwargs)
     classes = {DESIGN_ID: ClearanceDesignVectorEnv, TUNING_ID: ClearanceTuningVectorEnv}
     if env_id not in classes:
-        raise ValueError(f"env_id must be one of {sorted(classes)}, got {env_id!r}")
+        raise ValueError(f"env_id must be one of {sorted(classes) + list(TASK_IDS)}, got {env_id!r}")
     return classes[env_id](num_envs, **kwargs)
 
 

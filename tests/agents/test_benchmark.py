@@ -1,0 +1,68 @@
+"""frb benchmark (issue 30, item 3): baselines on the benchmark tasks, their statistics, resuming."""
+import json
+
+import numpy as np
+import pytest
+import scipy.stats
+
+from agents.benchmark import aggregate, run_benchmark, run_method
+from frbenv.evaluation.tasks.stats import iqm, performance_profile, probability_of_improvement, stratified_bootstrap_ci
+
+
+def test_iqm_is_rliables_trimmed_mean():
+    for n in (1, 4, 7, 10, 33):
+        x = np.random.default_rng(n).normal(size=n)
+        assert iqm(x) == pytest.approx(scipy.stats.trim_mean(x, 0.25))
+    assert iqm([-100, 1, 1, 1, 1, 1, 1, 100]) == 1.0          # the tails do not move it
+
+
+def test_bootstrap_interval_and_probability_of_improvement():
+    rng = np.random.default_rng(0)
+    a = {"t1": rng.normal(1.0, 0.1, 10), "t2": rng.normal(0.5, 0.1, 10)}
+    b = {"t1": rng.normal(0.0, 0.1, 10), "t2": rng.normal(-0.5, 0.1, 10)}
+    point, lo, hi = stratified_bootstrap_ci(a)
+    assert lo < point < hi and hi - lo < 0.5
+    p, plo, phi = probability_of_improvement(a, b)
+    assert p == 1.0 and plo == 1.0                             # every run of a beats every run of b
+    assert probability_of_improvement(b, a)[0] == 0.0
+    assert probability_of_improvement(a, a)[0] == pytest.approx(0.5)
+    assert list(performance_profile({"t": [0.2, 0.6, 1.0]}, [0.0, 0.5, 0.9])) == pytest.approx([1.0, 2 / 3, 1 / 3])
+    with pytest.raises(ValueError, match="different tasks"):
+        probability_of_improvement(a, {"t1": [0.0]})
+
+
+def test_a_search_run_traces_its_incumbent_and_scores_it():
+    r = run_method("Steady2DHeavyWheels-v0", "random", 3, budget=6)
+    (c,) = r["per_context"]
+    assert c["evaluations"] == 6 and len(c["trace_value"]) == 6
+    assert all(b >= a for a, b in zip(c["trace_value"], c["trace_value"][1:]))     # best so far
+    assert c["value"] == c["trace_value"][-1] and c["regret"] >= 0
+    assert c["trace_nominal_cost_s"][-1] == pytest.approx(6 * 1.3)
+    again = run_method("Steady2DHeavyWheels-v0", "random", 3, budget=6)
+    assert again["per_context"][0]["x"] == c["x"]                                 # seeded
+    grid = run_method("Steady2D-v0", "grid", 0, budget=9)["per_context"][0]
+    assert grid["x"] == [0.78, 0.84] and grid["regret"] == 0.0                    # the corner optimum is on it
+
+
+def test_the_benchmark_resumes_from_its_runs_file(tmp_path, monkeypatch):
+    out = tmp_path / "runs.json"
+    row = run_benchmark("Steady2DSAE30-v0", "sobol", seeds=2, budget=4, out=out)
+    assert row["seeds"] == 2 and len(json.loads(out.read_text())["runs"]) == 2
+    import agents.benchmark as bm
+    monkeypatch.setattr(bm, "run_method", lambda *a, **k: (_ for _ in ()).throw(AssertionError("recomputed")))
+    assert run_benchmark("Steady2DSAE30-v0", "sobol", seeds=2, budget=4, out=out)["scores"] == row["scores"]
+    with pytest.raises(ValueError, match="holds runs of"):
+        run_benchmark("Steady2DSAE30-v0", "sobol", seeds=2, budget=5, out=out)
+    assert aggregate(json.loads(out.read_text())["runs"])["iqm_score"] == row["iqm_score"]
+
+
+def test_frb_benchmark_prints_a_row_and_refuses_bad_options(tmp_path, capsys):
+    from frbenv.cli import main
+    assert main(["benchmark", "Steady2D-v0", "--method", "tpe", "--seeds", "2", "--budget", "3",
+                 "--out", str(tmp_path / "r.json"), "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["task"] == "frbenv/Steady2D-v0" and row["seeds"] == 2 and len(row["ci95"]) == 2
+    assert main(["benchmark", "Steady2D-v0", "--method", "nope"]) == 2
+    assert "--method must be one of" in capsys.readouterr().err
+    assert main(["benchmark", "Steady2D-v0", "--method", "bo", "--fidelity", "runup"]) == 2
+    assert "fidelity must be one of tabular, steady" in capsys.readouterr().err
