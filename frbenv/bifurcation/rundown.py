@@ -20,10 +20,15 @@ one record of ``min_record_s`` (:func:`frbenv.bifurcation.settled.measure` with 
   far minus its uncertainty) and not growing over its record (its second half's size within
   ``trend_rtol`` of its first's), is **dominated**: it cannot be the largest, and its screened size
   is reported beside the measured ones, flagged, with no uncertainty;
-* any other speed is measured to convergence from where the screen ended (``settle_s`` in all).
+* any other speed is measured from where the screen ended (the screen was its settling; a record
+  that still drifts drops its first half and grows, as every measurement's does), until it converges
+  or its value plus uncertainty is below the largest so far minus its uncertainty (``below_m``: then
+  it cannot be the largest either, and is reported with its uncertainty, not converged).
 
 So a speed costs 0.12 s of simulated time unless it may hold the largest whirl. ``margin`` (default
 :data:`DOMINANCE_MARGIN`) covers what a short record of a modulated whirl misses of its converged size.
+Cost on the baseline (benchmarks/RESULTS.md, bench_range): 2.2–2.3x the top-speed metric, a value on
+12 (11) of 12 designs where the way up with every speed converged gives 7.
 """
 from __future__ import annotations
 
@@ -39,9 +44,10 @@ from frbenv.signal.orbit import orbit_size
 
 __all__ = ["DOMINANCE_MARGIN", "Rundown", "rundown"]
 
-#: a screened speed counts as dominated below (1 − this) × (largest measured value − its uncertainty):
-#: on the baseline's lower sweep speeds a 0.08 s record of a modulated whirl comes within 8 % of its
-#: converged size (tests/frbenv/test_rundown.py)
+#: a screened speed counts as dominated below (1 − this) × (largest measured value − its uncertainty).
+#: Measured on bench_range's 12 baseline designs, 51 lower sweep speeds with a whirl: the screen's size
+#: over the converged one has median 1.01 and 5th percentile 0.88; the exceptions (down to 0.17) are
+#: whirls collapsing and regrowing at the lowest speed, all far below the largest
 DOMINANCE_MARGIN = 0.15
 
 
@@ -79,7 +85,7 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
     from frbenv.nonlinear.flow import Flow
     s = SettledSettings() if settings is None else settings
     screen = dataclasses.replace(s, settle_s=s.carry_s, max_record_s=s.carry_s + s.min_record_s, trend_rtol=1e9)
-    rest = dataclasses.replace(s, settle_s=max(s.settle_s - s.carry_s - s.min_record_s, 0.0))
+    rest = dataclasses.replace(s, settle_s=0.0)        # the screen settled it; a drifting record grows
     speeds = np.asarray(speeds_rpm, dtype=float)
     n, n_r = speeds.size, len(design.floating_ring_bearings)
     size, unc = np.full(n, np.nan), np.full(n, np.nan)
