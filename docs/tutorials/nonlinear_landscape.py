@@ -69,12 +69,12 @@ print(f"({time.perf_counter() - t0:.1f} s)")
 # From the first Hopf point, the whirl orbit is followed up in speed by Newton shooting on the
 # run-up model at constant speed, and each orbit's Floquet multipliers say whether it is stable.
 # Beside the traced branch, the settled state is swept up and then down the speed range: where the
-# two sweeps settle in different states, the rotor has hysteresis. Here from 40 to 160 krpm, the
+# two sweeps settle in different states, the rotor has hysteresis. Here from 40 to 140 krpm, the
 # branch in steps of 10 krpm (shorter near events) and the sweeps in steps of 20 krpm:
 
 # %%
 t0 = time.perf_counter()
-b = bifurcation(design, 40_000, 160_000, step_rpm=10_000, sweep_step_rpm=20_000)
+b = bifurcation(design, 40_000, 140_000, step_rpm=10_000, sweep_step_rpm=20_000)
 print(f"diagram in {time.perf_counter() - t0:.0f} s")
 for br in b.branches:
     stable = [c.speed_rpm / 1e3 for c in br.cycles if c.exists and c.stable]

@@ -35,7 +35,7 @@ from agents.search import ContextProblem, dense_optimum
 ENV_KWARGS = dict(fidelity="linear", design_space=["inner", "outer", "inner_length", "outer_length"],
                   power_weight=1.0)
 CONTEXT = {"inlet_temperature_c": 115.0, "speed_rpm": 200_000.0, "unbalance_scale": 1.0}
-COST_BUDGET_S = 0.3           # evaluation time each search may spend, s (info["cost_s"] summed)
+BUDGET_EVALUATIONS = 50       # the cost budget, in mean evaluation costs of this machine (below)
 SEEDS = (0, 1, 2)
 
 # the GP's length scales of parameters that barely matter reach their bound: said once here, not per fit
@@ -75,6 +75,17 @@ t0 = time.perf_counter()
 reference = dense_optimum(ContextProblem.from_env_kwargs(CONTEXT, ENV_KWARGS), grid=7)
 print(f"optimum {reference.value:+.4f} at", {k: round(v, 3) for k, v in zip(reference.names, reference.x)},
       f"({reference.n_evaluations} evaluations, {time.perf_counter() - t0:.1f} s)")
+
+# %% [markdown]
+# The budget is set in units of what one evaluation costs on this machine today (the median `cost_s`
+# of ten random designs, evaluated through the environment and charged to no method), so that it buys
+# about the same number of evaluations on a fast and on a slow or busy machine: here 50 such units.
+
+# %%
+probe = np.random.default_rng(99).uniform(-1.0, 1.0, (10, 4))
+unit_s = float(np.median([evaluate(a)[1] for a in probe]))
+COST_BUDGET_S = BUDGET_EVALUATIONS * unit_s
+print(f"median evaluation cost {unit_s * 1e3:.1f} ms -> budget {COST_BUDGET_S:.3f} s of cost_s per search")
 
 # %% [markdown]
 # ## Two searches with the same budget
