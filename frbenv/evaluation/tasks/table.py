@@ -54,7 +54,7 @@ TABLE_FORMAT = 1
 #: the bilinear error of a quadratic times this: the whirl's landscape is rougher than its second
 #: differences at the nodes say (a branch can change between two nodes). Calibrated on the three 41 x 41
 #: tables, each node not on the 21 x 21 sub-grid predicted from it (1240 nodes each): with 1, 88-91 % of
-#: them agree within the tabular uncertainty plus their own; with 3, 96.6-97.3 % (benchmarks/RESULTS.md)
+#: them agree within the tabular uncertainty plus their own; with 3, 96.6-96.9 % (benchmarks/bench_tabular.py)
 INTERPOLATION_FACTOR = 3.0
 _SHARED: dict = {}
 STATUS = ("feasible", "contact", "numerical stop", "not settled")
