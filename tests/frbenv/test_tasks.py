@@ -216,3 +216,9 @@ def test_the_environment_observation_is_the_task_observation():
     _, info = env.reset(seed=3)[0], env.reset(options={"context": task.contexts[4]})[1]
     assert info["context"] == task.contexts[4]
     env.close()
+
+
+def test_every_task_has_its_section_in_docs_tasks_md():
+    text = (Path(__file__).resolve().parents[2] / "docs" / "tasks.md").read_text(encoding="utf-8")
+    for tid in TASKS:
+        assert f"\n## {tid}\n" in text, tid
