@@ -96,6 +96,7 @@ nav:
       - Overview: rl.md
       - frbenv/ClearanceDesign-v0: envs/ClearanceDesign-v0.md
       - frbenv/ClearanceTuning-v0: envs/ClearanceTuning-v0.md
+      - Benchmark tasks: tasks.md
   - Agents and the RL benchmark: agents.md
   - Web interface: ui.md
   - frbenv for ROSS users: ross.md
