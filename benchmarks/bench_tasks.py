@@ -13,7 +13,8 @@ killed run resumes), then, from those files only:
 * ``benchmarks/tasks_regret.png``: median normalised score of the incumbent against evaluations and
   against nominal cost, per task; ``benchmarks/tasks_profiles.png``: performance profiles.
 
-    python benchmarks/bench_tasks.py [--tasks ID,ID] [--methods M,M] [--seeds 10] [--report-only] [--no-record]
+    python benchmarks/bench_tasks.py [--tasks ID,ID] [--methods M,M] [--seeds 10] [--policy-steps N]
+        [--report-only] [--no-record]
 """
 from __future__ import annotations
 
@@ -53,7 +54,7 @@ def runs_file(task_id: str, method: str, fidelity: str) -> Path:
     return RESULTS / task_id.split("/")[-1] / f"{method}-{fidelity}.json"
 
 
-def run_all(tasks, wanted, seeds) -> None:
+def run_all(tasks, wanted, seeds, policy_steps=None) -> None:
     from agents.benchmark import run_benchmark
     from frbenv.evaluation.tasks import Task
     for tid in tasks:
@@ -61,7 +62,9 @@ def run_all(tasks, wanted, seeds) -> None:
         fid = task.default_fidelity
         for m in methods_of(tid, wanted):
             t0 = time.perf_counter()
-            row = run_benchmark(tid, m, seeds=seeds, fidelity=fid, out=runs_file(tid, m, fid), progress=True)
+            budget = policy_steps if m in ("sac", "ppo") else None
+            row = run_benchmark(tid, m, seeds=seeds, fidelity=fid, budget=budget, out=runs_file(tid, m, fid),
+                                progress=True)
             print(f"== {tid} {m}: IQM {row['iqm_score']:.3f} [{row['ci95'][0]:.3f}, {row['ci95'][1]:.3f}] "
                   f"({time.perf_counter() - t0:.0f} s)", flush=True)
 
@@ -168,6 +171,7 @@ def main() -> None:
     ap.add_argument("--tasks", default=None, help="comma-separated task ids (default: all)")
     ap.add_argument("--methods", default=None, help="comma-separated methods (default: all of each task)")
     ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--policy-steps", type=int, default=None, help="SAC/PPO training steps (default 20000)")
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--no-record", action="store_true")
     a = ap.parse_args()
@@ -175,7 +179,7 @@ def main() -> None:
                                                         for t in a.tasks.split(","))
     wanted = None if a.methods is None else set(a.methods.split(","))
     if not a.report_only:
-        run_all(tasks, wanted, a.seeds)
+        run_all(tasks, wanted, a.seeds, a.policy_steps)
     report(a.no_record)
 
 
