@@ -173,7 +173,7 @@ def run_method(task, method: str, seed: int, *, budget: int | None = None, fidel
     budget = default_budget(task, method) if budget is None else int(budget)
     if budget < 1:
         raise ValueError(f"budget must be >= 1, got {budget}")
-    fid = task._fidelity(fidelity)
+    fid = task.resolve_fidelity(fidelity)
     ctxs = task.split(contexts)
     t0 = time.perf_counter()
     if method in ("sac", "ppo"):
@@ -199,7 +199,7 @@ def run_benchmark(task_id: str, method: str, *, seeds: int = 10, budget: int | N
     Returns :func:`aggregate` of the runs."""
     from frbenv.evaluation.tasks import Task
     task = Task(task_id)
-    fid = task._fidelity(fidelity)
+    fid = task.resolve_fidelity(fidelity)
     budget = default_budget(task, method) if budget is None else int(budget)
     path = Path(out) if out is not None else None
     runs = {}

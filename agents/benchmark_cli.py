@@ -32,7 +32,7 @@ def cmd_benchmark(args) -> int:
         from .cli import require_rl
         require_rl("frb benchmark --method " + args.method)
     task = Task(args.task)                   # an unknown task: the error names the tasks
-    fid = task._fidelity(args.fidelity)
+    fid = task.resolve_fidelity(args.fidelity)
     out = Path(args.out) if args.out else Path("frb-out") / "benchmark" / task.spec.file_stem / f"{args.method}-{fid}.json"
     row = run_benchmark(task.id, args.method, seeds=args.seeds, budget=args.budget, fidelity=fid,
                         contexts=args.contexts, out=out, progress=not args.quiet and not args.json)

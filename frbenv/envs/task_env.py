@@ -54,7 +54,7 @@ class TaskDesignEnv(ClearanceDesignEnv):
         spec = self.task.spec
         self.split_name = split
         self.task.split(split)                                  # unknown split: refused here
-        fid = self.task._fidelity(fidelity)
+        fid = self.task.resolve_fidelity(fidelity)
         self.task_fidelity = fid
         ctx = (dict(CONTEXT_RANGES) if spec.contextual else dict(spec.contexts[0]))
         kw = {"design": rotor(spec.rotor), "design_space": self.task.design_space, "context": ctx, "store": store}

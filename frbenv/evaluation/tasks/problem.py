@@ -138,14 +138,14 @@ class Task:
     def nominal_cost_s(self, fidelity: str) -> float:
         """The deterministic cost (s) a benchmark charges for one evaluation at ``fidelity``
         (``tabular``: the steady evaluation it replays)."""
-        fidelity = self._fidelity(fidelity)
+        fidelity = self.resolve_fidelity(fidelity)
         return float(self.spec.nominal_cost_s["steady" if fidelity == "tabular" else fidelity])
 
     def measured_cost_s(self, fidelity: str) -> float | None:
         """The median measured wall time (s) of one live evaluation at ``fidelity``, from the reference's
         build (the steady table's points when they were computed; the linear screen's single calls);
         None for ``tabular`` (each call reports its own ``cost_s``, microseconds)."""
-        fidelity = self._fidelity(fidelity)
+        fidelity = self.resolve_fidelity(fidelity)
         if fidelity == "tabular":
             return None
         if fidelity == "steady":
@@ -284,7 +284,9 @@ class Task:
         return dict(ctxs[int(self._rng.integers(len(ctxs)))])
 
     # ------------------------------------------------------------------ the objective
-    def _fidelity(self, fidelity) -> str:
+    def resolve_fidelity(self, fidelity: str | None) -> str:
+        """The fidelity ``fidelity`` names: None the default, "live" the task's metric; anything not of
+        the task refused with its fidelities named."""
         if fidelity is None:
             return self.default_fidelity
         if fidelity == "live":
@@ -324,7 +326,7 @@ class Task:
         amplitude_uncertainty_um). ``fidelity`` one of :attr:`fidelities` or "live" (the task's metric
         computed); default :attr:`default_fidelity`."""
         t0 = time.perf_counter()
-        fid = self._fidelity(fidelity)
+        fid = self.resolve_fidelity(fidelity)
         xs = self.check_x(x)
         ctx = self._context(context)
         if fid == "tabular":
@@ -345,7 +347,7 @@ class Task:
     def tabular_batch(self, X, context) -> dict:
         """The tabular fidelity at the rows of ``X`` ((N, d)) at one table ``context``, vectorised:
         {value, uncertainty, feasible, amplitude_um, amplitude_uncertainty_um} arrays of N."""
-        self._fidelity("tabular")
+        self.resolve_fidelity("tabular")
         X = np.atleast_2d(np.asarray(X, dtype=float))
         ctx = self._context(context)
         amp, unc, ok = self.table.lookup(ctx, X)

@@ -35,7 +35,7 @@ def score_policy(policy, task, *, contexts="heldout", fidelity: str | None = Non
         split, ctxs = "given", tuple(dict(c) for c in contexts)
     else:
         raise InputError(f"contexts must be 'heldout', 'train' or a non-empty list of contexts, got {contexts!r:.80}")
-    fid = task._fidelity(fidelity)
+    fid = task.resolve_fidelity(fidelity)
     d = len(task.names)
     rows = []
     for ctx in ctxs:
