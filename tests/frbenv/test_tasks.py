@@ -222,3 +222,10 @@ def test_every_task_has_its_section_in_docs_tasks_md():
     text = (Path(__file__).resolve().parents[2] / "docs" / "tasks.md").read_text(encoding="utf-8")
     for tid in TASKS:
         assert f"\n## {tid}\n" in text, tid
+
+
+def test_a_task_environment_passes_gymnasiums_checker():
+    from gymnasium.utils.env_checker import check_env
+    env = gym.make("frbenv/Steady2DSAE30-v0")
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
