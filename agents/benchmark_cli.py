@@ -58,7 +58,7 @@ def register(subparsers) -> None:
         description=("Run a search or policy baseline on a benchmark task (frbenv.evaluation.tasks: "
                      "frbenv/Steady2D-v0, frbenv/SteadyContextual-v0, ...) at its held-out contexts, over "
                      "--seeds seeds, and print the interquartile mean of the normalised score (0 a uniform "
-                     "random design, 1 the reference optimum) with its stratified-bootstrap 95 %% interval. "
+                     "random design, 1 the reference optimum) with its stratified-bootstrap 95 % interval. "
                      "Each finished seed is written to --out at once: a killed run resumes."))
     p.add_argument("task", help="task id, e.g. frbenv/Steady2D-v0 (the frbenv/ prefix may be left out)")
     p.add_argument("--method", required=True,
