@@ -12,7 +12,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from frbenv.infra.threads import blas_limit
@@ -151,21 +150,12 @@ def _single_blas_thread(fn):
 def damped_modes(M: np.ndarray, C: np.ndarray, K: np.ndarray, *, vectors: bool = True,
                  max_frequency_hz: float = math.inf) -> tuple[np.ndarray, np.ndarray | None]:
     """Eigenvalues with ω > 0 (sorted by ω) and displacement eigenvectors of M q̈ + C q̇ + K q = 0."""
+    # The state matrix and its eigen-solve as the compiled points do them (frbenv.linear.lapack: SciPy's
+    # LAPACK through their own binding): one computation with them, bit for bit, on any wheels, and
+    # without the GIL, so linear points run in parallel on threads (frbenv.linear.batch).
+    from frbenv.linear.lapack import eig, state_matrix
     n = M.shape[0]
-    cho = scipy.linalg.cho_factor(M)
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -scipy.linalg.cho_solve(cho, K)
-    A[n:, n:] = -scipy.linalg.cho_solve(cho, C)
-    # NumPy's LAPACK driver (the same dgeev as scipy.linalg.eig: identical eigenvalues and vectors,
-    # tests/test_references.py) releases the GIL, so linear points run in parallel on threads
-    # (frbenv.linear.batch); SciPy's wrapper holds it.
-    if not np.all(np.isfinite(A)):
-        raise ArithmeticError("non-finite eigenvalues: the system matrices are not finite")
-    if vectors:
-        lam, V = np.linalg.eig(A)
-    else:
-        lam, V = np.linalg.eigvals(A), None
+    lam, V = eig(state_matrix(M, C, K), vectors=vectors)
     lam = lam.astype(complex, copy=False)
     if V is not None:
         V = V.astype(complex, copy=False)
