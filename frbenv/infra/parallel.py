@@ -467,6 +467,9 @@ def _run_pool(fn, items, workers, method, chunksize, initializer, deliver, progr
 def dask_client(dask, workers: int | None = None) -> tuple[Any, list]:
     """A Dask client for ``dask`` ("local": a LocalCluster on 127.0.0.1 with ``workers`` processes; a
     scheduler address; or a ``distributed.Client``) and the objects the caller must close."""
+    if isinstance(dask, str) and dask != "local" and "://" not in dask:    # refused with or without the extra
+        raise ValueError(f"dask must be 'local', a scheduler address such as "
+                         f"'tcp://host:8786' or a distributed.Client, got {dask!r}")
     try:
         import distributed
     except ImportError as exc:
