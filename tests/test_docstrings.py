@@ -12,6 +12,11 @@ import frbenv
 import surrogate
 
 
+#: the top-level modules of the optional extras ([ui], [rl], [dask], [ross], [docs]): a module needing a
+#: missing one is left out (the [dev] install of CI has them all, so there every module is walked)
+OPTIONAL = {"dash", "plotly", "flask", "torch", "stable_baselines3", "yaml", "dask", "distributed", "ross"}
+
+
 def _public():
     for pkg in (frbenv, surrogate, agents):
         for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
@@ -19,8 +24,8 @@ def _public():
                 continue
             try:
                 mod = importlib.import_module(m.name)
-            except ImportError as exc:          # an optional extra (the web interface's Dash) not installed
-                if "frbenv.ui" in m.name:
+            except ImportError as exc:          # an optional extra (Dash, torch, SB3, ...) not installed
+                if (exc.name or "").split(".")[0] in OPTIONAL:
                     continue
                 raise AssertionError(f"{m.name} does not import: {exc}") from exc
             for name in getattr(mod, "__all__", ()):

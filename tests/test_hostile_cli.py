@@ -7,6 +7,7 @@ Cases run in-process through :func:`frbenv.cli.main`; argparse's own usage error
 from __future__ import annotations
 
 import copy
+import importlib.util
 import signal
 import sqlite3
 import tomllib
@@ -314,10 +315,17 @@ def files(tmp_path):
     return tmp_path
 
 
+#: the [rl] extra's modules; without them frb train and frb evaluate refuse, cleanly, naming the extra
+RL = all(importlib.util.find_spec(m) is not None for m in ("torch", "stable_baselines3", "yaml"))
+
+
 @pytest.mark.parametrize("case, argv, words", OTHER, ids=[c[0] for c in OTHER])
 def test_bad_option_or_file(case, argv, words, files, capsys):
     argv = [a.replace("{tmp}", str(files)) for a in argv]
-    _assert_clean(*_run(argv, capsys), words, argv)
+    code, err = _run(argv, capsys)
+    if not RL and argv[0] in ("train", "evaluate") and "frbenv[rl]" in err:
+        words = "pip install 'frbenv[rl]'"       # a core install: the command names the extra it needs
+    _assert_clean(code, err, words, argv)
 
 
 def test_the_catalogue_holds_at_least_130_cases():

@@ -1,6 +1,7 @@
 """Every ``--json`` is strict JSON on stdout alone: each command that has the option, run as a user
 runs it (a subprocess), and its stdout parsed by a parser that refuses NaN and Infinity tokens."""
 import argparse
+import importlib.util
 import json
 import math
 import os
@@ -77,8 +78,14 @@ def _frb(argv, tmp):
                           timeout=600, cwd=tmp)
 
 
+#: frb train and frb evaluate need the [rl] extra (on a core install they refuse, tests/test_hostile_cli.py)
+RL = all(importlib.util.find_spec(m) is not None for m in ("torch", "stable_baselines3", "yaml"))
+
+
 @pytest.mark.parametrize("command", list(RUNS), ids=" ".join)
 def test_json_is_strict_and_alone_on_stdout(command, tmp):
+    if command in (("train",), ("evaluate",)) and not RL:
+        pytest.skip("frb train and frb evaluate need the [rl] extra")
     done = _frb(RUNS[command], tmp)
     assert done.returncode == 0, done.stderr[-2000:]
     data = strict_loads(done.stdout)                 # the whole of stdout is one strict document

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 
+import importlib.util
+
 import numpy as np
 import pytest
 
@@ -31,6 +33,12 @@ class _Capture:
         return C()
 
 
+#: SB3 training, saved agents and the YAML hyperparameters need the [rl] extra; the searches and the
+#: surrogate here do not, so those tests run on a core install too
+needs_rl = pytest.mark.skipif(any(importlib.util.find_spec(m) is None for m in ("torch", "stable_baselines3", "yaml")),
+                              reason="needs the [rl] extra (torch, stable-baselines3, PyYAML)")
+
+
 @pytest.fixture(scope="module")
 def sac_run(tmp_path_factory):
     box = {}
@@ -45,6 +53,7 @@ def held_out():
     return ctxs, optima({}, ctxs, grid=7, polish=False)
 
 
+@needs_rl
 def test_short_sac_run_beats_random_policy_by_more_than_its_spread(sac_run, held_out):
     res, _ = sac_run
     assert res.wall_s < 60.0
@@ -63,6 +72,7 @@ def test_short_sac_run_beats_random_policy_by_more_than_its_spread(sac_run, held
     assert rep.evaluations_per_context == 1
 
 
+@needs_rl
 def test_save_load_reproduces_deterministic_actions(sac_run, tmp_path):
     res, box = sac_run
     obs = np.random.default_rng(3).uniform(-1, 1, size=(32, 3)).astype(np.float32)
@@ -94,6 +104,7 @@ def test_the_optimum_grid_scales_with_dimension_and_refuses_unbounded_work():
         optimum_grid("steady", 2, 21, 20)
 
 
+@needs_rl
 def test_vecnormalize_statistics_are_saved_and_applied(tmp_path):
     box = {}
     res = train("ppo", "design", "linear", timesteps=64, seed=1, out=tmp_path, overrides={
@@ -112,6 +123,7 @@ def test_vecnormalize_statistics_are_saved_and_applied(tmp_path):
     np.testing.assert_allclose(np.array([agent.act(o) for o in obs]), expected, rtol=0, atol=1e-6)
 
 
+@needs_rl
 @pytest.mark.parametrize("algo", ["sac", "ppo"])
 @pytest.mark.parametrize("env", ["design", "tuning"])
 def test_every_yaml_entry_loads_and_trains(algo, env, tmp_path):
@@ -127,6 +139,7 @@ def test_every_yaml_entry_loads_and_trains(algo, env, tmp_path):
     assert agent.act(np.zeros(obs_dim, dtype=np.float32)).shape == (2,)
 
 
+@needs_rl
 def test_hyperparameter_errors(tmp_path):
     bad = tmp_path / "bad.yml"
     bad.write_text("frbenv/ClearanceDesign-v0:\n  n_timesteps: 10\n  policy_kwargs: \"dict(net_arch=__import__('os'))\"\n")
@@ -141,6 +154,7 @@ def test_hyperparameter_errors(tmp_path):
     assert sorted(p.name for p in HYPERPARAMS_DIR.glob("*.yml")) == ["ppo.yml", "sac.yml"]
 
 
+@needs_rl
 def test_cli_train_and_evaluate_end_to_end(tmp_path, capsys):
     from frbenv.cli import main
     out = tmp_path / "run"
@@ -176,6 +190,7 @@ def test_default_surrogate_matches_linear_reward(gp):
     assert np.sqrt(np.mean((pred - truth) ** 2)) < 0.05, (pred, truth)
 
 
+@needs_rl
 def test_cli_surrogate_fidelity(gp, tmp_path, capsys):
     from frbenv.cli import main
     path = gp[0].save(tmp_path / "gp.npz")
@@ -210,6 +225,7 @@ def test_search_baselines_on_the_default_space():
         problem([1.0])
 
 
+@needs_rl
 def test_surrogate_pretraining_charges_the_map_and_fine_tunes(held_out, tmp_path):
     from agents.pretrain import Curve, evaluations_to_reach, sample_efficiency
     ctxs, opts = held_out

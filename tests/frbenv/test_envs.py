@@ -54,6 +54,7 @@ def test_gymnasium_check_env(env_id):
 @pytest.mark.filterwarnings("error")
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_stable_baselines3_check_env(env_id):
+    pytest.importorskip("stable_baselines3", reason="SB3 is the [rl] extra")
     from stable_baselines3.common.env_checker import check_env
     env = gym.make(env_id)
     check_env(env.unwrapped, warn=True)
@@ -310,6 +311,7 @@ def test_vector_envs_sync_async_and_sb3_subproc():
     BLAS, dask in this process). Preloading the workers' modules there (if this test starts the
     server) imports torch once for the four workers instead of in each SB3 worker."""
     import multiprocessing
+    pytest.importorskip("stable_baselines3", reason="SB3 is the [rl] extra")
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
     multiprocessing.set_forkserver_preload(["frbenv.envs.design_env", "frbenv.envs.tuning_env",

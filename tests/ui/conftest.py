@@ -3,6 +3,7 @@ the tokenized URL it prints, plain HTTP requests to it."""
 from __future__ import annotations
 
 import http.client
+import importlib.util
 import json
 import re
 import socket
@@ -49,7 +50,10 @@ def _drain(stream, lines: list) -> None:
 
 def start_ui(tmp_path, *extra: str, timeout_s: float = 60.0) -> Ui:
     """``python -m frbenv.cli ui --no-browser`` on a free port with a temp store; waits for the URL
-    line (``frb ui: serving http://...:PORT/?token=...``) and the open port."""
+    line (``frb ui: serving http://...:PORT/?token=...``) and the open port. Skips the test without
+    Dash (the [ui] extra)."""
+    if importlib.util.find_spec("dash") is None:
+        pytest.skip("the web interface is the [ui] extra (Dash is not installed)")
     port = free_port()
     store = tmp_path / "ui.db"
     proc = subprocess.Popen([sys.executable, "-m", "frbenv.cli", "ui", "--no-browser", "--port", str(port),

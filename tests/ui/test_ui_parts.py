@@ -80,6 +80,7 @@ def test_uploads_and_numbers_are_checked():
 
 
 def test_tolerance_corners():
+    pytest.importorskip("dash", reason="the web interface is the [ui] extra")
     from frbenv.ui.cb_runups import corners
     got = {n: (round(a, 6), round(b, 6)) for n, a, b in corners(1.0, 1.2, 0.1)}
     assert got == {"MM": (0.9, 1.1), "MX": (0.9, 1.3), "XM": (1.1, 1.1), "XX": (1.1, 1.3)}
@@ -155,6 +156,7 @@ def test_registering_the_command_imports_no_dash():
 
 
 def test_campaign_helpers_on_a_real_map(tmp_path):
+    pytest.importorskip("dash", reason="the web interface is the [ui] extra")
     from frbenv.infra.store import EvaluationStore
     from frbenv.linear import logdec_map
     from frbenv.ui.cb_campaigns import infer_map_grid, metric_of, optimize_argv, record_rows, to_csv, to_npz
@@ -189,6 +191,7 @@ def test_campaign_helpers_on_a_real_map(tmp_path):
 
 
 def test_a_stored_nonlinear_map_reads_back(tmp_path):
+    pytest.importorskip("dash", reason="the web interface is the [ui] extra")
     from frbenv.bifurcation.maps import nonlinear_map
     from frbenv.infra.store import EvaluationStore
     from frbenv.ui.cb_campaigns import infer_map_grid, metric_of
