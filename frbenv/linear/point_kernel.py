@@ -20,7 +20,8 @@ above ``_RESIDUAL_MAX`` or an eigenvalue closer than ``_GAP_MIN`` relative to an
 solved again with ``dgeev``'s own eigenvectors (``vectors="all"``, the Python path's exact vectors).
 
 "Bit for bit" rests on two things the tests check on the installed wheels (they would catch a
-change): NumPy's and SciPy's OpenBLAS builds rounding ``dgeev`` alike, and the labels' thresholds
+change): the Python path solving with these same routines (:mod:`frbenv.linear.lapack`, since NumPy's
+and SciPy's OpenBLAS builds do not round ``dgeev`` alike on every release), and the labels' thresholds
 (ring energy share 0.5, rigid-line residual 0.35, the phase sign, |δ_C| = 5e-3) not being met within
 rounding by any mode, where two accurate vectors could fall on either side. The kernel is cached with numba's
 ``cache=True``, which watches this file only: after editing the ring kernel it calls
@@ -29,8 +30,7 @@ rounding by any mode, where two accurate vectors could fall on either side. The 
 Covered: floating ring bearings with short films, fixed film temperature rises, ring speed from the
 torque balance or fixed, plus linear bearings in the rotor; systems of up to 37 DOFs (first-order
 size ≤ ``_STATE_MAX``, the baseline's reduced model has 36). Up to that size ``dhseqr`` runs the
-unblocked ``dlahqr``, whose eigenvalues are the same with or without vectors and in NumPy's and
-SciPy's OpenBLAS builds (tested); above it the multishift QR with aggressive early deflation is
+unblocked ``dlahqr``, whose eigenvalues are the same with or without vectors (tested); above it the multishift QR with aggressive early deflation is
 not, so larger systems (e.g. ``LinearModel(reduce=False)``) stay on the Python path. Anything else (plain journals, fdm films,
 thermal or semi-floating rings) stays on :func:`frbenv.linear.modes.stability`
 (:func:`compiled_covers`).
