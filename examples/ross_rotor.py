@@ -6,7 +6,7 @@
 elements of a 50 mm shaft, two 280 mm disks, two constant bearings. The script
 
 1. converts it to a frbenv design with two floating ring bearings replacing ROSS's bearings (the
-   rings and the oil of ``examples/ross_rings.toml``) and writes ``ross_rotor.toml``, which every
+   rings and the oil of ``examples/bearings/ross_rings.toml``) and writes ``ross_rotor.toml``, which every
    ``frb`` command runs;
 2. screens it with frbenv's linear model (ring speeds from the torque balance at each speed);
 3. exports it back to ROSS (``to_ross``: rings as point masses, films as speed-dependent bearings
@@ -15,7 +15,7 @@ elements of a 50 mm shaft, two 280 mm disks, two constant bearings. The script
 
 The same conversion from the command line::
 
-    frb import-ross examples/ross_rotor.py:build_rotor --bearings examples/ross_rings.toml --out my.toml
+    frb import-ross examples/ross_rotor.py:build_rotor --bearings examples/bearings/ross_rings.toml --out my.toml
 """
 import argparse
 import json
@@ -45,7 +45,7 @@ def main(out: Path, quick: bool) -> None:
     from frbenv.linear import stability
     from frbenv.linear.system import LinearModel
     out.mkdir(parents=True, exist_ok=True)
-    rings = tomllib.loads((HERE / "ross_rings.toml").read_text())
+    rings = tomllib.loads((HERE / "bearings" / "ross_rings.toml").read_text())
     design = from_ross(build_rotor(), bearings=rings["bearing"], oil=rings["oil"], name=rings["name"],
                        max_speed_rpm=rings["max_speed_rpm"], unbalance=rings["unbalance"], stations=rings["stations"])
     path = out / "ross_rotor.toml"

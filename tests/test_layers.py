@@ -139,7 +139,7 @@ def test_core_install_runs_without_the_ross_extra(tmp_path):
                          capture_output=True, text=True, cwd=tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     out = subprocess.run([sys.executable, "-c", _WITHOUT_ROSS, "import-ross", f"{ROOT}/examples/ross_rotor.py:build_rotor",
-                          "--bearings", f"{ROOT}/examples/ross_rings.toml", "--out", str(tmp_path / "x.toml")],
+                          "--bearings", f"{ROOT}/examples/bearings/ross_rings.toml", "--out", str(tmp_path / "x.toml")],
                          capture_output=True, text=True, cwd=tmp_path)
     assert out.returncode == 2, out.stderr[-3000:]
     assert "frbenv[ross]" in out.stderr and "Traceback" not in out.stderr

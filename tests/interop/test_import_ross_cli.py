@@ -12,7 +12,7 @@ from frbenv.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "ross_rotor.py"
-RINGS = ROOT / "examples" / "ross_rings.toml"
+RINGS = ROOT / "examples" / "bearings" / "ross_rings.toml"
 
 
 def _have_ross() -> bool:

@@ -40,7 +40,7 @@ def _tutorial_rotor():
 
 
 def _rings() -> dict:
-    return tomllib.loads((EXAMPLES / "ross_rings.toml").read_text())
+    return tomllib.loads((EXAMPLES / "bearings" / "ross_rings.toml").read_text())
 
 
 @pytest.fixture(scope="module")
