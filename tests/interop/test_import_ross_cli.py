@@ -121,3 +121,12 @@ def test_a_bearing_field_error_names_the_field(tmp_path, capsys):
     code, _, err = _run(capsys, "import-ross", f"{EXAMPLE}:build_rotor", "--bearings", tmp_path / "bad.toml",
                         "--out", tmp_path / "x.toml")
     assert code == 2 and "'drive_end'" in err and "inner_clearance_m" in err and "Traceback" not in err, err
+
+
+def test_the_help_says_the_module_is_imported_and_run_and_nothing_unpickled(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["import-ross", "--help"])
+    assert exc.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "IMPORTS AND RUNS that module" in text and "Nothing is unpickled" in text
+    assert "name only code you trust" in text
