@@ -81,7 +81,7 @@ class Flow:
         self.model = S.model
         self.nm, self.nr, self.n = S.model.nm, S.model.nr, S.model.n_state
         self.omega = S.w_top
-        self.y_eq = S.y_eq.copy()
+        self._y_eq = S.y_eq.copy()
         self.atol = S.atol_v.copy()
         self.solver = solver
         self.contact_limit = S.contact_limit
@@ -96,6 +96,53 @@ class Flow:
                           newton_tol=real(newton_tol, "newton_tol", low=0.0, low_open=True))
         self.period_rev_s = 2 * math.pi / self.omega
         self._tangent_work = {}
+        self._kw = dict(unbalance_scale=unbalance_scale, contact_limit=contact_limit, ring_speed=ring_speed,
+                        n_modes=n_modes, cutoff_hz=cutoff_hz, gravity_m_s2=gravity_m_s2,
+                        pressure_torque=pressure_torque, solver=solver, newton_tol=newton_tol)
+
+    @property
+    def y_eq(self) -> np.ndarray:
+        """The static equilibrium of the model at this speed (kernel state; of a flow from
+        :meth:`at_speed`, computed when first read)."""
+        if self._y_eq is None:
+            self._y_eq = np.asarray(self._S.equilibrium(self.speed_rpm), dtype=float).copy()
+        return self._y_eq
+
+    def at_speed(self, speed_rpm: float) -> "Flow":
+        """The same model at another constant speed ``speed_rpm`` (rpm > 0) without a new setup
+        (continuation changes the speed at every Newton step; a setup costs ~0.06 s on the baseline,
+        this ~1e-4 s): the packed model shared (modal basis, bearings, the implicit-journal choice of
+        this flow), the speed profile and the speed-proportional tolerances (velocities, ring spins) at
+        the new speed, ``y_eq`` computed when first read. It integrates as ``Flow(design, speed_rpm,
+        ...)`` with this flow's keywords does (tests/frbenv/test_arclength.py), except that a new Flow
+        would take its own implicit-journal choice at that speed. Thermal bearings (viscosities along
+        the speed) and speeds above the design's max_speed_rpm with the default modal cutoff (a basis
+        of more modes) get a new Flow."""
+        import copy
+        from frbenv.model.units import RPM_TO_RAD_S
+        from frbenv.nonlinear.model import _profile
+        rpm = real(speed_rpm, "speed_rpm", low=0.0, low_open=True)
+        default_basis = self._kw["n_modes"] is None and self._kw["cutoff_hz"] is None
+        if self._S.thermal is not None or (default_basis and rpm > max(self.design.max_speed_rpm, self.speed_rpm)):
+            return Flow(self.design, rpm, **self._kw)
+        new = copy.copy(self)
+        w = rpm * RPM_TO_RAD_S
+        ratio = w / self.omega
+        tp, wp, php, _ = _profile(rpm, rpm, 1.0, None)
+        new._args = self.model.args(tp, wp, php)
+        new.speed_rpm, new.omega, new.period_rev_s = rpm, w, 2 * math.pi / w
+        atol = self.atol.copy()
+        nm, nr = self.nm, self.nr
+        atol[nm:2 * nm] *= ratio                              # modal velocities
+        for k in range(nr):
+            atol[2 * nm + 4 * k + 2:2 * nm + 4 * k + 4] *= ratio    # ring velocities
+        atol[2 * nm + 4 * nr:] *= ratio                       # ring spins
+        new.atol = atol
+        new._ctl0 = dict(self._ctl0, atol=atol)
+        new._work = lay.new_work(len(self._butcher.b), self.n, nm, nr)
+        new._tangent_work = {}
+        new._y_eq = None
+        return new
 
     def derivative(self, y: np.ndarray, t0: float = 0.0) -> np.ndarray:
         """dy/dt at state ``y`` and time ``t0`` (the full right-hand side f_E + f_I)."""

@@ -52,6 +52,7 @@ class _Run:
     contact_limit: float
     settings: dict
     thermal: ThermalTable | None = None     # thermal bearings' viscosities along the speed (bearing_options)
+    equilibrium: object = None              # rpm -> the model's static equilibrium there (kernel state)
 
 
 def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalance_scale,
@@ -207,7 +208,7 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
     return _Run(design=design, model=model, tab=tab, tp=tp, wp=wp, php=php, kind=kind, y0=y,
                 y_eq=y_eq, atol_v=atol_v, t_out=t_out, out=out, dt_out=dt_out, w_top=w_top,
                 w_start=w_start, duration_s=duration_s, solver=solver, contact_limit=contact_limit,
-                settings=settings, thermal=thermal)
+                settings=settings, thermal=thermal, equilibrium=equilibrium)
 
 
 def _finish(S: _Run, out: np.ndarray, peak: np.ndarray, contact: Contact | None, stats: dict,
