@@ -3,24 +3,24 @@ secondary bifurcations, and up/down sweeps of the settled state (hysteresis).
 
 Method
 ------
-* **Hopf points** from :func:`~frbenv.bifurcation.hopf.hopf_points` (linear screen, criticality
-  from the first Lyapunov coefficient).
-* **Branches**: from each destabilising Hopf point the periodic orbit is followed in speed by
-  natural-parameter continuation: :func:`~frbenv.bifurcation.limit_cycle.limit_cycle` at the next
-  speed, Newton shooting started from the previous orbit (ring spins scaled with the speed), or,
-  when that fails, after 30 whirl periods of integration from it (the baseline's branch is steep
-  near its Hopf point, 14 → 41 µm p-p from Ω_H + 1 to + 2 krpm, and a direct start from the
-  neighbour misses); the step halved down to ``min_step_rpm`` when both fail. Upward for every Hopf point; for a
-  subcritical one also downward from a large-orbit start, to the lowest speed where the large orbit
-  exists (the fold that bounds the hysteresis). Pseudo-arclength continuation would pass a turning
-  point; natural continuation stops there, and the diagram says so (``end`` of the branch,
-  ``folds``).
-* **Floquet stability** along a branch from the multipliers of each orbit (the trivial one, nearest
-  1, left out). Between two orbits where the largest non-trivial |μ| crosses 1 the crossing is
-  located by linear interpolation of log|μ| and classified by the crossing multiplier: a complex
-  pair → Neimark–Sacker (a second whirl frequency f₂ = |arg μ| / (2π T) appears: quasi-periodic
-  whirl, the regime changes of run-up waterfalls), real and negative → period doubling, real and
-  positive → cyclic fold.
+* **Hopf points** from :func:`~frbenv.bifurcation.hopf.hopf_points` (linear screen, the linear
+  objective's band (1 Hz, running speed], a grid refined where the least damped log dec changes
+  fast; criticality from the first Lyapunov coefficient at the run-up model's own Hopf speed).
+* **Branches** (``continuation="arclength"``, the default): from each destabilising Hopf point the
+  periodic orbit is followed by pseudo-arclength continuation in speed
+  (:mod:`frbenv.bifurcation.rotor_branch` on :mod:`frbenv.bifurcation.arclength`): it starts at the
+  Hopf point itself, passes folds (reported, the branch continuing back), flags branch jumps, and
+  runs to the end of the speed range. An orbit settled by a fallback starts a separate branch
+  (``origin``), never joined to the one before it. ``continuation="natural"``: the former
+  natural-parameter continuation (:mod:`frbenv.bifurcation.natural`), which stops at folds or steps
+  across them (flagged as possible jumps).
+* **Events** (:mod:`frbenv.bifurcation.events`): folds (the speed turns), and between orbits with
+  Floquet multipliers (the trivial one, by its eigenvector along the flow, left out) each
+  multiplier crossing the unit circle, located by interpolation of log|μ| and classified:
+  complex → Neimark–Sacker (the multipliers' angle frequency |arg μ|/(2πT), defined modulo 1/T),
+  real negative → period doubling, real positive away from a fold → branch point (transcritical or
+  pitchfork). Branch jumps are listed apart (``jumps``), never as bifurcations, and no crossing is
+  interpolated across one.
 * **Sweeps**: the settled state followed up and then down the speed grid: at each speed a
   constant-speed integration (:class:`~frbenv.nonlinear.flow.Flow`) from the previous speed's end
   state, settled and measured (:mod:`frbenv.bifurcation.settled`); the orbit size at every station, the largest film
@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -39,7 +38,7 @@ import numpy as np
 
 from frbenv.model.checks import real
 from frbenv.model.design import Design
-from frbenv.model.errors import ConvergenceError, InputError, InputTypeError
+from frbenv.model.errors import InputError, InputTypeError
 from frbenv.signal.orbit import orbit_size
 
 __all__ = ["Branch", "Sweep", "Bifurcation", "bifurcation", "sweep"]
@@ -50,9 +49,16 @@ class Branch:
     """A periodic-orbit branch: its Hopf point, the orbits by speed, and why it ended."""
 
     hopf: object                       # HopfPoint it starts from
-    direction: str                     # "up" or "down" in speed
+    direction: str                     # "up" or "down" in speed (of its first step)
     cycles: tuple                      # LimitCycle, in the order traced
     end: str                           # why the continuation stopped
+    method: str = "natural"            # "pseudo-arclength" (rotor_branch) or "natural"
+    origin: str = "cold start"         # "hopf", "cold start" or "settled fallback (not joined ...)"
+    arclength: tuple = ()              # pseudo-arclength: s of each orbit (arclength module's metric)
+    dp_ds: tuple = ()                  # ... and dΩ/ds (rpm per unit s; its sign change is a fold)
+    jumps: tuple = ()                  # flagged branch jumps: dicts speed_rpm, from_rpm, index, period_change
+    located_folds: tuple = ()          # folds located on the branch: dicts speed_rpm, period_s, frequency_hz, after
+    stats: dict = field(default_factory=dict)    # continuation work (steps, rejected, residuals, jacobians)
 
     @property
     def speed_rpm(self) -> np.ndarray:
@@ -67,7 +73,10 @@ class Branch:
                 "frequency_hz": [c.frequency_hz for c in cs], "stable": [bool(c.stable) for c in cs],
                 "max_eccentricity": [c.max_eccentricity for c in cs],
                 "ring_speed_ratio": [list(c.ring_speed_ratio) for c in cs],
-                "max_floquet_modulus": [_largest_nontrivial(c.floquet_multipliers, c.trivial_index)[0] for c in cs]}
+                "max_floquet_modulus": [_largest_nontrivial(c.floquet_multipliers, c.trivial_index)[0] for c in cs],
+                "method": self.method, "origin": self.origin, "arclength": list(self.arclength),
+                "dspeed_ds_rpm": list(self.dp_ds), "jumps": [dict(j) for j in self.jumps],
+                "folds": [dict(f) for f in self.located_folds], "stats": dict(self.stats)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,6 +137,7 @@ class Bifurcation:
     sweeps: tuple = ()
     wall_s: float = 0.0
     settings: dict = field(default_factory=dict)
+    jumps: tuple = ()                  # dicts: speed_rpm, from_rpm, kind, period_change, branch (never bifurcations)
 
     def hysteresis(self) -> list[dict]:
         """Speed ranges where the up and down sweeps settle in different states (:func:`hysteresis`)."""
@@ -138,9 +148,9 @@ class Bifurcation:
                 "hysteresis": self.hysteresis(),
                 "hopf": [{"speed_rpm": h.speed_rpm, "family": h.family, "frequency_hz": h.frequency_hz,
                           "direction": h.direction, "criticality": h.criticality,
-                          "criticality_at_rpm": h.model_speed_rpm} for h in self.hopf],
+                          "criticality_at_rpm": h.model_speed_rpm, "band": h.band} for h in self.hopf],
                 "branches": [b.to_json(self.stations) for b in self.branches],
-                "folds": list(self.folds), "secondary": list(self.secondary),
+                "folds": list(self.folds), "secondary": list(self.secondary), "jumps": list(self.jumps),
                 "sweeps": [s.to_json() for s in self.sweeps], "bearings": list(self.bearings),
                 "settings": dict(self.settings), "wall_s": self.wall_s}
 
@@ -203,120 +213,32 @@ def _largest_nontrivial(mu, trivial: int = -1) -> tuple[float, complex]:
 
 
 def _events(branch: Branch, index: int) -> tuple[list, list]:
-    """(folds, secondary) of a branch from its Floquet multipliers (module docstring); a crossing is
-    where the largest non-trivial |μ| passes 1 + the stability tolerance of LimitCycle.stable (each
-    orbit's ``floquet_tol``, from its trivial multiplier's error; the larger of the two orbits').
-    ``stabilising``: the orbit becomes stable with rising speed."""
-    from frbenv.bifurcation.limit_cycle import FLOQUET_TOL
-    folds, secondary = [], []
-    cs = branch.cycles
-
-    def tol(c):
-        t = getattr(c, "floquet_tol", math.nan)
-        return t if math.isfinite(t) else FLOQUET_TOL
-    for a, b in zip(cs[:-1], cs[1:]):
-        edge = math.log(1.0 + max(tol(a), tol(b)))
-        ma, _ = _largest_nontrivial(a.floquet_multipliers, getattr(a, "trivial_index", -1))
-        mb, mu = _largest_nontrivial(b.floquet_multipliers, getattr(b, "trivial_index", -1))
-        if not (np.isfinite(ma) and np.isfinite(mb)) or (math.log(ma) < edge) == (math.log(mb) < edge):
-            continue
-        t = (edge - math.log(ma)) / (math.log(mb) - math.log(ma))
-        rpm = a.speed_rpm + t * (b.speed_rpm - a.speed_rpm)
-        if math.log(ma) > edge:                 # crossing back inside: take the multiplier of a
-            _, mu = _largest_nontrivial(a.floquet_multipliers, getattr(a, "trivial_index", -1))
-        gets_stable = (math.log(ma) > edge) == (b.speed_rpm > a.speed_rpm)
-        if abs(mu.imag) > 0.05 * abs(mu):
-            f2 = abs(math.atan2(mu.imag, mu.real)) / (2 * math.pi * b.period_s)
-            secondary.append({"speed_rpm": rpm, "kind": "neimark-sacker", "branch": index,
-                              "multiplier": [mu.real, mu.imag], "frequency_hz": f2,
-                              # |arg μ|/(2πT) is defined only modulo 1/T: the torus' second frequency is
-                              # f2 + k/T or k/T − f2 for some integer k (a settled record tells which)
-                              "frequency_modulo_hz": 1.0 / b.period_s, "stabilising": gets_stable})
-        elif mu.real < 0:
-            secondary.append({"speed_rpm": rpm, "kind": "period-doubling", "branch": index,
-                              "multiplier": [mu.real, mu.imag], "frequency_hz": 0.5 / b.period_s,
-                              "stabilising": gets_stable})
-        else:
-            folds.append({"speed_rpm": rpm, "kind": "cyclic fold (real multiplier through +1)",
-                          "branch": index})
-    if branch.end.startswith("continuation stopped"):
-        folds.append({"speed_rpm": cs[-1].speed_rpm if cs else branch.hopf.speed_rpm,
-                      "kind": "possible turning point: the branch could not be continued past this speed "
-                              "(a fold, or a failure of the shooting solver)", "branch": index})
+    """(folds, secondary) of a branch (:func:`frbenv.bifurcation.events.branch_events` without its jumps)."""
+    from frbenv.bifurcation.events import branch_events
+    folds, secondary, _ = branch_events(branch, index)
     return folds, secondary
-
-
-def _trace(design, hopf, first, lo, hi, step, min_step, direction, lc_kw) -> Branch:
-    """Follow the branch from the LimitCycle ``first`` in ``direction`` until lo/hi."""
-    from frbenv.bifurcation.limit_cycle import limit_cycle
-    cycles = [first]
-    sign = 1.0 if direction == "up" else -1.0
-    h = step
-    end = f"{'stop' if sign > 0 else 'start'} speed reached"
-    while True:
-        cur = cycles[-1].speed_rpm
-        if (sign > 0 and cur >= hi - 1e-6) or (sign < 0 and cur <= lo + 1e-6):
-            break
-        nxt = min(hi, cur + h) if sign > 0 else max(lo, cur - h)
-        c = None
-        for settle in (0.0, 30.0):       # shoot from the last orbit; else settle from it first
-            try:
-                c = limit_cycle(design, nxt, start=cycles[-1], settle_periods=settle, max_iter=12, **lc_kw)
-            except ConvergenceError:
-                c = None
-            if c is not None and c.exists:
-                break
-        if c is None or not c.exists:
-            if h / 2 >= min_step:
-                h /= 2
-                continue
-            end = ("continuation stopped: Newton shooting from the last orbit fails at steps down to "
-                   f"{min_step:g} rpm (a turning point, or the solver)" if c is None
-                   else f"continuation stopped: {c.message}" if getattr(c, "kind", "") == "failed"
-                   else "the orbit collapsed onto the equilibrium")
-            break
-        if max(e for b in c.max_eccentricity.values() for e in b.values()) >= lc_kw.get("contact_limit", 0.98):
-            cycles.append(c)
-            end = "contact: a film reached the contact limit on the orbit"
-            break
-        cycles.append(c)
-        h = min(step, 1.5 * h)
-    return Branch(hopf=hopf, direction=direction, cycles=tuple(cycles), end=end)
-
-
-def _first_cycle(design, hopf, lo, hi, step, direction, lc_kw):
-    """The first orbit of a branch: above (up) or below (down) Ω_H, from a large orbit, then (up)
-    from a small kick (near a supercritical Ω_H the kick grows too slowly to leave the
-    equilibrium within the settling time, and shooting collapses onto it: measured on the
-    baseline at Ω_H + 0.5 and + 1 krpm; the large start converges in 4–7 Newton iterations)."""
-    from frbenv.bifurcation.limit_cycle import limit_cycle
-    starts = ("large", None) if direction == "up" else ("large",)
-    for frac in (0.5, 1.0, 2.0):
-        rpm = hopf.speed_rpm + (frac * step if direction == "up" else -frac * step)
-        if not lo <= rpm <= hi:
-            continue
-        for start in starts:
-            try:
-                c = limit_cycle(design, rpm, start=start, **lc_kw)
-            except ConvergenceError:
-                continue
-            if c.exists:
-                return c
-    return None
 
 
 def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: float = 5000.0,
                 min_step_rpm: float = 1250.0, sweeps: bool = True, sweep_step_rpm: float = 5000.0,
-                settled=None, contact_limit: float = 0.98, hopf_step_rpm: float = 2000.0, branches: bool = True, all_hopf: bool = False,
-                progress: bool = False) -> Bifurcation:
+                settled=None, contact_limit: float = 0.98, hopf_step_rpm: float = 2000.0, branches: bool = True,
+                all_hopf: bool = False, continuation: str = "arclength", progress: bool = False) -> Bifurcation:
     """Bifurcation diagram of ``design`` between ``start_rpm`` and ``stop_rpm`` (module docstring).
 
-    ``step_rpm``/``min_step_rpm``: continuation steps; ``sweeps``: add the up/down sweeps of the
-    settled state on a grid of ``sweep_step_rpm``, each speed a converged measurement with the
-    :class:`~frbenv.bifurcation.settled.SettledSettings` ``settled`` (default: settle 0.04 s, at most 0.16 s per speed); ``branches=False``: Hopf points and sweeps only; ``all_hopf``: a branch from
-    every destabilising Hopf point (default: from the first, where the equilibrium loses
-    stability; the later ones start from an already unstable equilibrium). Raises InputError for bad inputs or a design without floating rings.
+    ``continuation``: "arclength" (pseudo-arclength from each Hopf point,
+    :mod:`frbenv.bifurcation.rotor_branch`; ``step_rpm`` its largest step, in the arclength metric
+    with the Hopf speed as the speed scale) or "natural" (natural-parameter continuation,
+    :mod:`frbenv.bifurcation.natural`; ``step_rpm``/``min_step_rpm`` its steps). ``sweeps``: add the
+    up/down sweeps of the settled state on a grid of ``sweep_step_rpm``, each speed a converged
+    measurement with the :class:`~frbenv.bifurcation.settled.SettledSettings` ``settled`` (default:
+    settle 0.04 s, at most 0.16 s per speed); ``branches=False``: Hopf points and sweeps only;
+    ``all_hopf``: a branch from every destabilising Hopf point (default: from the first, where the
+    equilibrium loses stability; the later ones start from an already unstable equilibrium). The
+    Hopf scan (:func:`~frbenv.bifurcation.hopf.hopf_points`) counts the modes of the linear
+    objective's band, (1 Hz, running speed], on a grid refined where the least damped log dec
+    changes fast. Raises InputError for bad inputs or a design without floating rings.
     """
+    from frbenv.bifurcation.events import branch_events
     from frbenv.bifurcation.hopf import hopf_points
     from frbenv.bifurcation.limit_cycle import _check_design
     t0 = time.perf_counter()
@@ -325,31 +247,28 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     hi = real(stop_rpm, "stop_rpm", low=lo, low_open=True)
     step = real(step_rpm, "step_rpm", low=0.0, low_open=True)
     min_step = real(min_step_rpm, "min_step_rpm", low=0.0, low_open=True, high=step)
+    if continuation not in ("arclength", "natural"):
+        raise InputError(f"continuation must be 'arclength' or 'natural', got {continuation!r}")
     from frbenv.bifurcation.settled import SettledSettings
     settled = SettledSettings(settle_s=0.04, max_record_s=0.16) if settled is None else settled
     lc_kw = {"contact_limit": real(contact_limit, "contact_limit", low=0.0, low_open=True, high=0.99)}
-    hopf = tuple(hopf_points(design, lo, hi, step_rpm=hopf_step_rpm))
-    trace = branches
-    branches = []
+    hopf = tuple(hopf_points(design, lo, hi, step_rpm=hopf_step_rpm, band_hz="objective", refine=True))
+    traced = []
     sources = [h for h in hopf if h.direction == "destabilising"][:None if all_hopf else 1]
-    for hp in hopf:
-        if hp not in sources or not trace:
-            continue
-        dirs = ["up"] + (["down"] if hp.criticality == "subcritical" else [])
-        for d in dirs:
-            first = _first_cycle(design, hp, lo, hi, step, d, lc_kw)
-            if first is None:
-                continue
-            branches.append(_trace(design, hp, first, lo, hi, step, min_step, d, lc_kw))
-            if progress:
-                b = branches[-1]
-                print(f"branch from {hp.speed_rpm:.0f} rpm ({hp.family}, {d}): {len(b.cycles)} orbits, "
-                      f"{b.end}", file=sys.stderr, flush=True)
-    folds, secondary = [], []
-    for i, b in enumerate(branches):
-        f, s = _events(b, i)
+    for hp in (sources if branches else []):
+        if continuation == "arclength":
+            from frbenv.bifurcation.rotor_branch import arclength_branches
+            traced += arclength_branches(design, hp, lo, hi, step_rpm=step, lc_kw=lc_kw, progress=progress)
+        else:
+            from frbenv.bifurcation.natural import natural_branches
+            traced += natural_branches(design, hp, lo, hi, step_rpm=step, min_step_rpm=min_step, lc_kw=lc_kw,
+                                       progress=progress)
+    folds, secondary, jumps = [], [], []
+    for i, b in enumerate(traced):
+        f, s, j = branch_events(b, i)
         folds += f
         secondary += s
+        jumps += j
     done = ()
     if sweeps:
         grid = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / real(sweep_step_rpm, "sweep_step_rpm", low=0.0,
@@ -358,13 +277,17 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
         down = sweep(design, grid[::-1], settings=settled, contact_limit=contact_limit, t0_s=up.t_s,
                      start=up.state)
         done = (up.result, down.result)
+    method = ("pseudo-arclength in speed from each Hopf point, Newton multiple shooting (frbenv.bifurcation."
+              "rotor_branch)" if continuation == "arclength" else "natural-parameter, Newton shooting")
     return Bifurcation(design=design.name, stations=tuple(design.stations),
                        bearings=tuple(b.name for b in design.floating_ring_bearings), start_rpm=lo,
-                       stop_rpm=hi, hopf=hopf, branches=tuple(branches), folds=tuple(folds),
-                       secondary=tuple(secondary), sweeps=done, wall_s=time.perf_counter() - t0,
+                       stop_rpm=hi, hopf=hopf, branches=tuple(traced), folds=tuple(folds),
+                       secondary=tuple(secondary), sweeps=done, wall_s=time.perf_counter() - t0, jumps=tuple(jumps),
                        settings={"step_rpm": step, "min_step_rpm": min_step, "settled": settled.as_dict(),
-                                 "contact_limit": contact_limit,
-                                 "continuation": "natural-parameter, Newton shooting"})
+                                 "contact_limit": contact_limit, "continuation": method,
+                                 "hopf_band": "(1 Hz, running speed]: the linear objective's default band",
+                                 "hopf_grid": f"{hopf_step_rpm:g} rpm, refined where the least damped log dec "
+                                              "changes fast (frbenv.bifurcation.hopf)"})
 
 
 def _dominant_hz(x: np.ndarray, dt: float) -> float:

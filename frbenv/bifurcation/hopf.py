@@ -47,13 +47,15 @@ class HopfPoint:
     criticality: str
     lyapunov: float = math.nan      # first Lyapunov coefficient (scaled units; its sign matters)
     model_speed_rpm: float = math.nan   # where the criticality was taken: the run-up model's own Hopf speed
+    band: str = ""                  # the modes scanned (hopf_points' band_hz)
 
 
-def _family_table(design, speeds_rpm, max_frequency_hz, include_undamped=False) -> list[dict]:
-    """Smallest log dec of each mode family (modes in (1 Hz, ``max_frequency_hz``]) at each speed:
-    the linear point metrics of that band (frbenv.linear.batch.screen_batch, the compiled screen
-    where it covers the design; +inf where a family has no mode), undamped local modes left out
-    unless ``include_undamped`` (:func:`hopf_points` names the ones it leaves out)."""
+def _family_table(design, speeds_rpm, band, include_undamped=False) -> list[dict]:
+    """Smallest log dec of each mode family at each speed, modes in ``band``: (lo, hi] Hz, or None
+    for the linear objective's band (1 Hz, running speed] at each speed: the linear point metrics of
+    that band (frbenv.linear.batch.screen_batch, the compiled screen where it covers the design;
+    +inf where a family has no mode), undamped local modes left out unless ``include_undamped``
+    (:func:`hopf_points` names the ones it leaves out)."""
     import warnings
 
     from frbenv.linear.batch import screen_batch
@@ -63,16 +65,23 @@ def _family_table(design, speeds_rpm, max_frequency_hz, include_undamped=False) 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UndampedModeWarning)
         points = screen_batch(design, [{}] * len(speeds_rpm), [float(v) for v in speeds_rpm],
-                              band_hz=(1.0, max_frequency_hz), threads=1,
+                              band_hz=band, threads=1,
                               model=LinearModel(include_undamped=bool(include_undamped)))
     return [{fam: p.family_min_logdec.get(fam, math.inf) for fam in SHAPES} for p in points]
 
 
-def _family_logdec(design, rpm, family, max_frequency_hz):
-    """(log dec, frequency Hz, the undamped-local record or None) of the family's least damped mode."""
+def _band_at(band, rpm) -> tuple[float, float]:
+    """The band (lo, hi] Hz at ``rpm``: ``band``, or the linear objective's (1 Hz, running speed]."""
+    return band if band is not None else (1.0, max(rpm / 60.0, 1.0))
+
+
+def _family_logdec(design, rpm, family, band):
+    """(log dec, frequency Hz, the undamped-local record or None) of the family's least damped mode
+    in ``band`` (as :func:`_family_table`)."""
     from frbenv.linear import stability
     s = stability(design, rpm)
-    sel = (s.shape == family) & (s.frequency_hz > 1.0) & (s.frequency_hz <= max_frequency_hz)
+    lo, hi = _band_at(band, rpm)
+    sel = (s.shape == family) & (s.frequency_hz > lo) & (s.frequency_hz <= hi)
     if not sel.any():
         return math.inf, math.nan, None
     damped = sel & ~s.undamped
@@ -132,11 +141,53 @@ def _criticality(design, rpm, frequency_hz):
     return ("subcritical" if l1 > 0 else "supercritical"), l1, at
 
 
+#: the scan's grid is refined (halved) where a family's least damped log dec changes by more than this
+#: between neighbouring speeds, or comes within it of 0 (a destabilise/restabilise pair may lie between)
+REFINE_LOGDEC = 0.05
+#: ... down to the grid step over this
+REFINE_LEVELS = 16
+
+
+def _refined(design, speeds, table, band, include_undamped, step_rpm):
+    """(speeds, table) with midpoints added where some family's log dec changes fast or nears 0
+    (REFINE_LOGDEC), level by level down to ``step_rpm`` / REFINE_LEVELS."""
+    from frbenv.linear.modes import SHAPES
+    speeds, table = list(speeds), list(table)
+    h = step_rpm
+    while h > step_rpm / REFINE_LEVELS * 1.000001:
+        mids = []
+        for i in range(len(speeds) - 1):
+            if speeds[i + 1] - speeds[i] < 0.75 * h:
+                continue
+            for fam in SHAPES:
+                a, b = table[i][fam], table[i + 1][fam]
+                if not (math.isfinite(a) and math.isfinite(b)):
+                    continue
+                if abs(b - a) > REFINE_LOGDEC or min(a, b) < REFINE_LOGDEC:
+                    mids.append(0.5 * (speeds[i] + speeds[i + 1]))
+                    break
+        if not mids:
+            break
+        rows = _family_table(design, mids, band, include_undamped)
+        merged = sorted(zip(speeds + mids, table + rows), key=lambda v: v[0])
+        speeds, table = [v[0] for v in merged], [v[1] for v in merged]
+        h /= 2
+    return np.array(speeds), table
+
+
 def hopf_points(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: float = 2000.0,
                 xtol_rpm: float = 10.0, criticality: bool = True,
-                max_frequency_hz: float = math.inf, include_undamped: bool = False) -> list[HopfPoint]:
+                max_frequency_hz: float = math.inf, include_undamped: bool = False,
+                band_hz=None, refine: bool = False) -> list[HopfPoint]:
     """Hopf points of ``design`` between ``start_rpm`` and ``stop_rpm`` (rpm > 0), by speed;
-    undamped local modes left out (with a warning) unless ``include_undamped``."""
+    undamped local modes left out (with a warning) unless ``include_undamped``.
+
+    The modes scanned: ``band_hz`` (lo, hi) Hz; "objective": the linear objective's band, (1 Hz,
+    running speed] at each speed (:class:`frbenv.evaluation.objective.Objective` with ``band_hz``
+    None); None (the default): (1 Hz, ``max_frequency_hz``]. ``refine``: the ``step_rpm`` grid is
+    halved where a family's least damped log dec changes by more than REFINE_LOGDEC or comes within
+    it of 0, down to ``step_rpm`` / REFINE_LEVELS (so that a destabilise/restabilise pair within a
+    step is not missed). Each HopfPoint's ``band`` says which band was scanned."""
     from frbenv.linear.labels import warn_undamped
     from frbenv.linear.modes import SHAPES
     if not isinstance(design, Design):
@@ -148,18 +199,34 @@ def hopf_points(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     hi = real(stop_rpm, "stop_rpm", low=lo, low_open=True)
     step = real(step_rpm, "step_rpm", low=0.0, low_open=True)
     xtol = real(xtol_rpm, "xtol_rpm", low=0.0, low_open=True, high=100.0)
+    if band_hz is None:
+        band, label = (1.0, float(max_frequency_hz)), f"(1 Hz, {max_frequency_hz:g} Hz]"
+    elif isinstance(band_hz, str):
+        if band_hz != "objective":
+            raise InputError(f"band_hz must be None, 'objective' or (lo, hi) Hz, got {band_hz!r}")
+        band, label = None, "(1 Hz, running speed]: the linear objective's default band"
+    else:
+        try:
+            b_lo, b_hi = (float(v) for v in band_hz)
+        except (TypeError, ValueError):
+            raise InputError(f"band_hz must be None, 'objective' or (lo, hi) Hz, got {band_hz!r}") from None
+        if not 0 <= b_lo < b_hi:
+            raise InputError(f"band_hz must satisfy 0 <= lo < hi, got {band_hz!r}")
+        band, label = (b_lo, b_hi), f"({b_lo:g} Hz, {b_hi:g} Hz]"
     speeds = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / step) + 1))
-    table = _family_table(design, speeds, max_frequency_hz, include_undamped)
+    table = _family_table(design, speeds, band, include_undamped)
+    if refine:
+        speeds, table = _refined(design, speeds, table, band, include_undamped, float(speeds[1] - speeds[0]))
     out, left_out = [], []
     for fam in SHAPES:
         g = np.array([r[fam] for r in table])
         for i in range(len(g) - 1):
             if not (np.isfinite(g[i]) and np.isfinite(g[i + 1])) or (g[i] > 0) == (g[i + 1] > 0):
                 continue
-            root = scipy.optimize.brentq(lambda r: _family_table(design, [r], max_frequency_hz,
+            root = scipy.optimize.brentq(lambda r: _family_table(design, [r], band,
                                                                  include_undamped)[0][fam],
                                          speeds[i], speeds[i + 1], xtol=xtol)
-            ld, f_hz, local = _family_logdec(design, root, fam, max_frequency_hz)
+            ld, f_hz, local = _family_logdec(design, root, fam, band)
             if not abs(ld) < ROOT_LOGDEC_TOL:
                 continue
             if local is not None and not include_undamped:
@@ -169,6 +236,7 @@ def hopf_points(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
             crit, l1, at = (_criticality(design, root, f_hz) if criticality
                             else ("not computed", math.nan, math.nan))
             out.append(HopfPoint(speed_rpm=float(root), family=fam, frequency_hz=f_hz,
-                                 direction=direction, criticality=crit, lyapunov=l1, model_speed_rpm=float(at)))
+                                 direction=direction, criticality=crit, lyapunov=l1, model_speed_rpm=float(at),
+                                 band=label))
     warn_undamped(left_out, "the Hopf points", "include_undamped=True")
     return sorted(out, key=lambda p: p.speed_rpm)

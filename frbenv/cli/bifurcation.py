@@ -23,16 +23,22 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=(
             "Bifurcation diagram of the nonlinear model at constant speeds: the Hopf points of the linear "
-            "screen (with criticality), the periodic whirl orbit traced from the first (--all-hopf: from each; Newton shooting, Floquet "
-            "multipliers: stable or not; Neimark-Sacker, period-doubling and fold points), and the settled "
-            "state swept up and down the speed range (hysteresis). Writes bifurcation.png, frequencies.png "
-            "and bifurcation.json into --out. Costs about 2-7 s per orbit; the sweeps about 0.2 s per speed."))
+            "screen (with criticality), the periodic whirl orbit traced from the first (--all-hopf: from each) by "
+            "pseudo-arclength continuation in speed (Newton multiple shooting, Floquet multipliers: stable or not; "
+            "folds passed and reported, Neimark-Sacker, period-doubling and branch points; branch jumps flagged), "
+            "and the settled state swept up and down the speed range (hysteresis). Writes bifurcation.png, "
+            "frequencies.png and bifurcation.json into --out. Costs about 0.2-0.3 s per orbit; the sweeps about "
+            "0.1 s per speed."))
     add_design_argument(p)
     p.add_argument("--inner", type=float, default=1.0, help="inner clearance multiplier (both bearings)")
     p.add_argument("--outer", type=float, default=1.0, help="outer clearance multiplier (both bearings)")
     p.add_argument("--speeds", default=None, metavar="LO:HI",
                    help="speed range, rpm (default 10000:the design's max_speed_rpm)")
-    p.add_argument("--step-rpm", type=float, default=5000.0, help="continuation step (default 5000)")
+    p.add_argument("--continuation", choices=("arclength", "natural"), default="arclength",
+                   help="how a branch is followed: pseudo-arclength from the Hopf point, passing folds (default), "
+                        "or natural-parameter continuation in speed (stops at folds or steps across them)")
+    p.add_argument("--step-rpm", type=float, default=5000.0,
+                   help="largest continuation step (default 5000; arclength: in its metric, the Hopf speed as scale)")
     p.add_argument("--min-step-rpm", type=float, default=None,
                    help="smallest continuation step before the branch is given up (default min(1250, step/2))")
     p.add_argument("--sweep-step-rpm", type=float, default=5000.0, help="speed step of the sweeps (default 5000)")
@@ -99,7 +105,8 @@ def cmd_bifurcation(args) -> int:
     min_step = min(1250.0, step / 2) if args.min_step_rpm is None else real(
         args.min_step_rpm, "--min-step-rpm", low=0.0, low_open=True, high=step)
     b = bifurcation(design, lo, hi, step_rpm=step, min_step_rpm=min_step, sweeps=args.sweeps,
-                    sweep_step_rpm=args.sweep_step_rpm, progress=not args.quiet, **kw)
+                    sweep_step_rpm=args.sweep_step_rpm, progress=not args.quiet, continuation=args.continuation,
+                    **kw)
     envelope = None
     if runup is not None:
         from frbenv.signal.envelope import displacement_envelope
@@ -119,8 +126,9 @@ def cmd_bifurcation(args) -> int:
         print(f"Hopf {h.speed_rpm:9.0f} rpm  {h.family:<12} {h.frequency_hz:7.1f} Hz  {h.direction}, {h.criticality}")
     for i, br in enumerate(b.branches):
         st = sum(bool(c.stable) for c in br.cycles)
-        print(f"branch {i} from {br.hopf.speed_rpm:.0f} rpm ({br.direction}): {len(br.cycles)} orbits "
-              f"{br.speed_rpm.min():.0f}-{br.speed_rpm.max():.0f} rpm, {st} stable; {br.end}")
+        print(f"branch {i} from {br.hopf.speed_rpm:.0f} rpm ({br.origin}, {br.method}): {len(br.cycles)} orbits "
+              f"{br.speed_rpm.min():.0f}-{br.speed_rpm.max():.0f} rpm, {st} stable, {len(br.located_folds)} folds; "
+              f"{br.end}")
     for s in b.secondary:
         if "frequency_modulo_hz" in s:
             print(f"{s['kind']} at {s['speed_rpm']:.0f} rpm (multiplier angle frequency {s['frequency_hz']:.1f} Hz, "
@@ -129,6 +137,9 @@ def cmd_bifurcation(args) -> int:
             print(f"{s['kind']} at {s['speed_rpm']:.0f} rpm (frequency {s['frequency_hz']:.1f} Hz)")
     for f in b.folds:
         print(f"fold at {f['speed_rpm']:.0f} rpm: {f['kind']}")
+    for j in b.jumps:
+        print(f"{j['kind']} at {j['speed_rpm']:.0f} rpm (from {j['from_rpm']:.0f} rpm, period change "
+              f"{j['period_change'] * 100:+.3f} %)")
     if b.sweeps:
         hy = b.hysteresis()
         for h in hy:

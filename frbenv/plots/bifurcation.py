@@ -25,8 +25,9 @@ def _segments(x, y, stable):
 
 def diagram(b, *, station: str = "compressor_nose", envelope=None):
     """Orbit size (frbenv.signal.orbit) at ``station`` (top) and the largest film eccentricities (bottom) against speed:
-    branches stable solid, unstable dashed; sweeps up ▲ / down ▼; Hopf points ×, folds ◆,
-    secondary bifurcations ○ (Neimark–Sacker) / □ (period doubling); a run-up's envelope
+    branches stable solid, unstable dashed; sweeps up ▲ / down ▼; Hopf points ×, folds ◇ on the
+    branch, branch jumps red dotted, secondary bifurcations ○ NS (Neimark–Sacker) / □ PD (period
+    doubling) / △ BP (branch point); a run-up's envelope
     (frbenv.signal.envelope.Envelope) overlaid when given."""
     plt = _plt()
     fig, (ax, ae) = plt.subplots(2, 1, figsize=(10.5, 7.5), sharex=True, height_ratios=(3, 2),
@@ -64,16 +65,33 @@ def diagram(b, *, station: str = "compressor_nose", envelope=None):
         ax.plot(x, 0.0, "kx", ms=10, mew=2)
         ax.annotate(f"Hopf {h.family}\n{h.criticality}", (x, 0.0), textcoords="offset points",
                     xytext=(4, 8 + 22 * (level % 3)), fontsize=7)
+    labelled = set()
     for f in b.folds:
-        ax.axvline(f["speed_rpm"] / 1e3, color="k", ls=":", lw=1)
-        ax.plot(f["speed_rpm"] / 1e3, 0.0, "kD", ms=6)
+        br = b.branches[f["branch"]] if f.get("branch") is not None and f["branch"] < len(b.branches) else None
+        if br is not None and "after" in f and f["after"] < len(br.cycles):
+            # a fold on the branch curve (the orbit before it): the branch turns back there
+            y = br.cycles[f["after"]].orbit_size_m(station) * 1e6
+            ax.plot(f["speed_rpm"] / 1e3, y, "kD", ms=5, mfc="w", zorder=5,
+                    label=None if "fold" in labelled else "fold (the branch turns back)")
+            labelled.add("fold")
+        else:
+            ax.axvline(f["speed_rpm"] / 1e3, color="k", ls=":", lw=1)
+            ax.plot(f["speed_rpm"] / 1e3, 0.0, "kD", ms=6)
+    for j in getattr(b, "jumps", ()):
+        ax.axvline(j["speed_rpm"] / 1e3, color="tab:red", ls=":", lw=1,
+                   label=None if "jump" in labelled else "branch jump (flagged, not a bifurcation)")
+        labelled.add("jump")
+    short = {"neimark-sacker": ("o", "NS"), "period-doubling": ("s", "PD")}
     for s in b.secondary:
+        marker, text = short.get(s["kind"], ("^", "BP"))
         ax.axvline(s["speed_rpm"] / 1e3, color="tab:purple", ls=":", lw=1)
-        ax.plot(s["speed_rpm"] / 1e3, 0.0, "o" if s["kind"] == "neimark-sacker" else "s", color="tab:purple",
-                ms=7, mfc="none", mew=2)
-        ax.annotate(s["kind"], (s["speed_rpm"] / 1e3, 1.0), xycoords=("data", "axes fraction"),
+        ax.plot(s["speed_rpm"] / 1e3, 0.0, marker, color="tab:purple", ms=7, mfc="none", mew=2)
+        ax.annotate(text, (s["speed_rpm"] / 1e3, 1.0), xycoords=("data", "axes fraction"),
                     textcoords="offset points", xytext=(3, -4), va="top", fontsize=7, color="tab:purple",
                     rotation=90)            # at the top: clear of the Hopf labels at the bottom
+    if b.secondary:
+        ax.plot([], [], "o", color="tab:purple", mfc="none", label="NS Neimark-Sacker, PD period doubling, "
+                "BP branch point")
     ax.set_ylabel(f"orbit size (99 % p-p) at {station}, µm")
     ax.set_title(f"{b.design}: periodic whirl branches (solid stable, dashed unstable)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)   # beside the plot

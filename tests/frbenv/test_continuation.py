@@ -51,13 +51,14 @@ def _cycle(rpm, mu, period=0.01):
 @pytest.mark.parametrize("mu_a, mu_b, kind, f2", [
     (np.exp(0.3j) / 1.2, 1.2 * np.exp(0.3j), "neimark-sacker", 0.3 / (2 * math.pi * 0.01)),
     (-1 / 1.1, -1.1, "period-doubling", 50.0),
-    (1 / 1.1, 1.1, "fold", None),
+    (1 / 1.1, 1.1, "branch point", None),       # a real multiplier through +1, the branch going on
 ])
 def test_secondary_bifurcations_are_classified_by_the_crossing_multiplier(mu_a, mu_b, kind, f2):
     """|μ| through 1 between two orbits at 100 and 110 krpm, at log|μ| = 0 → 105 krpm."""
     hp = HopfPoint(50_000.0, "cylindrical", 100.0, "destabilising", "supercritical")
-    a = _cycle(100_000.0, [1.0, mu_a, np.conj(mu_a), 0.1])
-    b = _cycle(110_000.0, [1.0, mu_b, np.conj(mu_b), 0.1])
+    other = (lambda m: np.conj(m)) if np.iscomplexobj(mu_a) else (lambda m: 0.2)    # a pair, or one real
+    a = _cycle(100_000.0, [1.0, mu_a, other(mu_a), 0.1])
+    b = _cycle(110_000.0, [1.0, mu_b, other(mu_b), 0.1])
     folds, secondary = _events(Branch(hopf=hp, direction="up", cycles=(a, b), end="stop speed reached"), 0)
     events = folds + secondary
     assert len(events) == 1
@@ -70,30 +71,41 @@ def test_secondary_bifurcations_are_classified_by_the_crossing_multiplier(mu_a, 
 
 @pytest.fixture(scope="module")
 def near_hopf():
-    return bifurcation(DESIGN, 50_000.0, 55_000.0, step_rpm=2000.0, min_step_rpm=1000.0, sweeps=False)
+    return bifurcation(DESIGN, 50_000.0, 55_000.0, step_rpm=2000.0, min_step_rpm=1000.0, sweeps=False,
+                       continuation="natural")
 
 
-def test_branch_from_the_first_hopf_point_grows_stably(near_hopf):
-    """From the cylindrical Hopf point (supercritical): a stable orbit whose amplitude grows with the
-    speed (fast: 14 µm p-p at Ω_H + 1 krpm, 41 µm at + 2 krpm — the √ law holds only within a few
-    hundred rpm, tested in test_bifurcation), at about the linear mode's frequency near Ω_H."""
+def test_natural_continuation_stops_at_the_fold_and_never_joins_a_settled_orbit(near_hopf):
+    """Natural continuation from the cylindrical Hopf point (supercritical): a stable orbit just above
+    it (at about the linear mode's frequency), whose amplitude grows with the speed (fast: the √ law
+    holds only within a few hundred rpm, tested in test_bifurcation). Shooting from it fails 1 krpm
+    further on: the branch folds back at 53.67 krpm (an S of two folds at 53.55-53.67 krpm that
+    pseudo-arclength continuation passes, test_arclength). The orbit settled from it at the next
+    speed lies on the upper part of the S: it starts a branch of its own, marked as a settled
+    fallback, never joined to the first."""
     b = near_hopf
     assert [h.family for h in b.hopf] == ["cylindrical"]
     assert b.hopf[0].speed_rpm == pytest.approx(HOPF, abs=100)
-    (br,) = b.branches
-    assert br.direction == "up" and br.end == "stop speed reached"
-    rpm = br.speed_rpm
-    pp = np.array([c.peak_to_peak_m("compressor_nose", "x") for c in br.cycles])
-    assert len(rpm) >= 2 and all(c.stable for c in br.cycles)
-    assert np.all(np.diff(pp) > 0)
-    assert 90.0 < br.cycles[0].frequency_hz < 115.0
-    assert b.folds == () and b.secondary == ()
+    first, settled = b.branches
+    assert first.method == "natural" and first.origin == "cold start"
+    assert first.end.startswith("continuation stopped") and first.speed_rpm.max() < 53_674
+    assert settled.origin.startswith("settled fallback") and settled.end == "stop speed reached"
+    assert settled.speed_rpm.min() > 53_674
+    for br in (first, settled):
+        pp = np.array([c.peak_to_peak_m("compressor_nose", "x") for c in br.cycles])
+        assert all(c.stable for c in br.cycles) and np.all(np.diff(pp) > 0)
+    assert 90.0 < first.cycles[0].frequency_hz < 115.0
+    (fold,) = b.folds                       # natural continuation: "possible turning point" where it stopped
+    assert "possible turning point" in fold["kind"] and fold["branch"] == 0
+    assert b.secondary == () and b.jumps == ()
+    br = settled
     j = b.to_json()
     assert set(j) >= {"hopf", "branches", "folds", "secondary", "wall_s"}
     assert set(j["hopf"][0]) >= {"speed_rpm", "family", "frequency_hz", "criticality"}
     assert set(j["branches"][0]) >= {"speed_rpm", "orbit_um", "frequency_hz", "stable"}
     orbit = br.cycles[-1].orbit_size_m("compressor_nose")
-    assert j["branches"][0]["orbit_um"]["compressor_nose"][-1] == pytest.approx(orbit * 1e6)
+    assert j["branches"][1]["orbit_um"]["compressor_nose"][-1] == pytest.approx(orbit * 1e6)
+    assert j["branches"][1]["origin"].startswith("settled fallback")
     ppx, ppy = (br.cycles[-1].peak_to_peak_m("compressor_nose", a) for a in "xy")
     # the widest direction of a periodic orbit: at least its x and y p-p (to the 99 % range's 1e-3),
     # at most their diagonal

@@ -1,0 +1,256 @@
+"""Whirl branches of the run-up model by pseudo-arclength continuation in speed
+(:mod:`frbenv.bifurcation.arclength` on :class:`RotorFamily`).
+
+A branch starts **at its Hopf point**: the run-up model's equilibrium at its own Hopf speed plus a
+small orbit along the critical eigenvector of its Jacobian (``HOPF_START_AMPLITUDE`` × the family's
+amplitude), solved with that amplitude held and the speed free, so that the orbit is found on
+whichever side it exists (above a supercritical Hopf point, below a subcritical one, whose branch then
+folds back up: one branch, with its fold). When that start fails, a cold
+:func:`~frbenv.bifurcation.limit_cycle.limit_cycle` just above the Hopf point (``origin`` "cold
+start"). When the corrector fails at its smallest step, an orbit settled from the last one at the
+next speed may start a new branch: it is marked ``origin`` "settled fallback" and never joined to the
+branch before it (a settled orbit is an attractor, not necessarily the continued orbit).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from frbenv.bifurcation.arclength import Family, continue_orbits, first_point, hopf_start
+from frbenv.model.errors import ConvergenceError
+
+__all__ = ["RotorFamily", "arclength_branches", "HOPF_START_AMPLITUDE"]
+
+#: the first orbit of a branch at its Hopf point: this share of RotorFamily.amplitude
+HOPF_START_AMPLITUDE = 0.02
+#: corrector tolerance (scaled Newton step, as limit_cycle's tol)
+SHOOT_TOL = 1e-6
+#: the predictor of the rotor's branches: the exact tangent of each orbit is at hand (its Jacobian gives
+#: the Floquet multipliers), and on the baseline it needs a third fewer steps than the secant through the
+#: folds at 115-129 krpm (124 steps and 35 rejected against 162 and 41, the same 10 folds)
+PREDICTOR = "tangent"
+#: orbits of one branch at most
+MAX_ORBITS = 800
+#: settled-fallback branches at most, after a branch that stopped
+MAX_FALLBACKS = 2
+#: a branch's smallest step, as a share of its largest (Δs_max = step_rpm / the Hopf speed)
+MIN_STEP_SHARE = 1.0 / 1024
+
+
+class RotorFamily(Family):
+    """The run-up model of ``design`` at constant speed p (rpm) as a :class:`~frbenv.bifurcation.arclength.Family`:
+    fixed-step flows (one step, ``fixed_step_s`` or min(20 µs, 1/12 revolution at ``max_rpm``), for the
+    whole branch: a smooth family of discrete maps), the arc Jacobians from the variational equations
+    (:meth:`frbenv.nonlinear.flow.Flow.tangent`; forward differences for flows without them). The state
+    scale is that of Newton shooting at ``ref_rpm``; ``amplitude`` the scaled size of the rings on a
+    circular orbit of the outer clearance (whirl orbits come to about half of it in this norm)."""
+
+    def __init__(self, design, ref_rpm: float, max_rpm: float, *, contact_limit: float = 0.98,
+                 fixed_step_s: float | None = None, cache: int = 6):
+        from frbenv.bifurcation.limit_cycle import DEFAULT_STEP_S, SHOOT_NEWTON_TOL
+        from frbenv.bifurcation.shooting import SCALE_ATOL, section_index
+        from frbenv.nonlinear.settings import SolverSettings
+        self.design = design
+        self.contact_limit = float(contact_limit)
+        rev = 60.0 / float(max(ref_rpm, max_rpm))
+        self._solver = SolverSettings(fixed_step_s=fixed_step_s or min(DEFAULT_STEP_S, rev / 12.0))
+        self._newton_tol = SHOOT_NEWTON_TOL
+        self._flows: dict = {}
+        self._base = None
+        self._cache = int(cache)
+        ref = self.flow(ref_rpm)
+        self.n, self.section = ref.n, section_index(ref)
+        self.scale = ref.atol * SCALE_ATOL
+        dev = np.zeros(ref.n)
+        for k, b in enumerate(design.floating_ring_bearings):
+            j = 2 * ref.nm + 4 * k
+            dev[j] = dev[j + 1] = b.outer_clearance_m
+            dev[j + 2] = dev[j + 3] = 0.25 * ref.omega * b.outer_clearance_m
+        self.amplitude = float(np.linalg.norm(dev / self.scale))
+
+    def flow(self, rpm: float):
+        """The fixed-step :class:`~frbenv.nonlinear.flow.Flow` at ``rpm`` (a few kept)."""
+        from frbenv.nonlinear.flow import Flow
+        key = float(rpm)
+        f = self._flows.get(key)
+        if f is None:
+            if len(self._flows) >= self._cache:
+                self._flows.pop(next(iter(self._flows)))
+            if self._base is None:
+                self._base = Flow(self.design, key, contact_limit=self.contact_limit, solver=self._solver,
+                                  newton_tol=self._newton_tol)
+            f = self._flows[key] = self._base.at_speed(key)
+        return f
+
+    def arc(self, y, duration, p, jacobian: bool = False):
+        """The flow map over ``duration`` (s) at ``p`` rpm and its Jacobian; ConvergenceError on a stop."""
+        from frbenv.bifurcation.shooting import monodromy
+        if not p > 0:
+            raise ConvergenceError(f"a Newton iterate reached a speed of {p:.0f} rpm")
+        f = self.flow(p)
+        if jacobian and f.tangent_supported:
+            r, M = f.tangent(y, duration)
+        else:
+            r, M = f.integrate(y, duration), None
+        if not r.completed:
+            raise ConvergenceError(f"an arc at {p:.0f} rpm stopped ({r.stop_reason}, peak eccentricity "
+                                   f"{r.peak_eccentricity.max():.3f})")
+        if jacobian and M is None:
+            D = self.scale
+            M = monodromy(f, np.asarray(y, dtype=float), duration, r.y, D) * D[:, None] / D[None, :]
+        return r.y, M
+
+    def derivative(self, y, p) -> np.ndarray:
+        """dy/dt of the model at ``p`` rpm."""
+        return self.flow(p).derivative(y)
+
+    def equilibrium(self, p) -> np.ndarray:
+        """The static equilibrium of the model at ``p`` rpm."""
+        return self.flow(p).y_eq
+
+    def field_jacobian(self, y, p) -> np.ndarray:
+        """∂f/∂y (the variational kernels' analytic Jacobians; central differences without them)."""
+        f = self.flow(p)
+        if f.tangent_supported:
+            JE, JI = f.jacobians(y)
+            return JE + JI
+        return super().field_jacobian(y, p)
+
+    def cycle(self, point, wall_s: float = 0.0):
+        """The :class:`~frbenv.bifurcation.limit_cycle.LimitCycle` of an ArcPoint (its orbit sampled
+        over one period for the amplitudes, eccentricities and ring speeds; ``min_logdec`` NaN, set by
+        :func:`arclength_branches` for the whole branch at once)."""
+        from frbenv.bifurcation.limit_cycle import LimitCycle, _orbit_metrics
+        rpm = point.param
+        f = self.flow(rpm)
+        orbit = f.integrate(point.y0, point.period, n_samples=400)
+        pp, emax, ratio = _orbit_metrics(f, orbit.rows, self.design)
+        return LimitCycle(speed_rpm=rpm, exists=True, kind="periodic", stable=point.stable,
+                          period_s=point.period, frequency_hz=1.0 / point.period, peak_to_peak=pp,
+                          station_nodes=dict(self.design.stations), max_eccentricity=emax,
+                          ring_speed_ratio=ratio, floquet_multipliers=point.multipliers,
+                          residual=point.residual, min_logdec=math.nan,
+                          wall_s=wall_s, iterations=point.iterations, state=point.y0.copy(),
+                          trivial_index=point.trivial_index, floquet_tol=point.floquet_tol)
+
+
+def _max_ecc(c) -> float:
+    return max(e for b in c.max_eccentricity.values() for e in b.values())
+
+
+def _finish(design, cycles, points) -> list:
+    """The cycles with the stability and multipliers their points got after tracing
+    (arclength._fill_stability) and the linear screen's min log dec at their speeds (one batch)."""
+    import dataclasses
+    import warnings
+
+    from frbenv.linear.batch import screen_batch
+    from frbenv.linear.labels import UndampedModeWarning
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UndampedModeWarning)
+        lin = screen_batch(design, [{}] * len(cycles), [c.speed_rpm for c in cycles], threads=1)
+    return [dataclasses.replace(c, stable=q.stable, floquet_multipliers=q.multipliers, trivial_index=q.trivial_index,
+                                floquet_tol=q.floquet_tol, min_logdec=float(m.min_logdec))
+            for c, q, m in zip(cycles, points, lin)]
+
+
+def _trace(fam, start, system, hopf, lo, hi, ds_max, origin, lc_kw, progress):
+    """One arclength branch from ``start`` as a continuation.Branch."""
+    from frbenv.bifurcation.continuation import Branch
+    cycles = []
+    t_last = [time.perf_counter()]
+
+    def on_point(q):
+        now = time.perf_counter()
+        c = fam.cycle(q, now - t_last[0])
+        t_last[0] = now
+        cycles.append(c)
+        if progress:
+            print(f"  {q.param:9.0f} rpm  {c.frequency_hz:7.2f} Hz  {'stable' if c.stable else 'unstable'}"
+                  f"{'  (jump)' if q.jump else ''}", file=sys.stderr, flush=True)
+        if _max_ecc(c) >= lc_kw.get("contact_limit", 0.98):
+            return "contact: a film reached the contact limit on the orbit"
+        return None
+
+    ab = continue_orbits(fam, start, system, lo, hi, ds=ds_max / 4, ds_min=ds_max * MIN_STEP_SHARE,
+                         ds_max=ds_max, on_point=on_point, tol=SHOOT_TOL, max_points=MAX_ORBITS,
+                         min_size=0.75 * HOPF_START_AMPLITUDE * fam.amplitude, predictor=PREDICTOR)
+    n = len(ab.points)
+    cycles = _finish(fam.design, cycles[:n], ab.points)
+    folds = tuple({"speed_rpm": f["param"], "period_s": f["period"], "frequency_hz": 1.0 / f["period"],
+                   "after": f["after"], "s": f["s"]} for f in ab.folds)
+    jumps = tuple({"speed_rpm": j["param"], "from_rpm": j["from_param"], "index": j["index"],
+                   "period_change": j["period_change"]} for j in ab.jumps)
+    p0 = ab.points[0]
+    direction = "up" if len(ab.points) < 2 or ab.points[1].param >= p0.param else "down"
+    end = {"upper parameter bound reached": "stop speed reached",
+           "lower parameter bound reached": "start speed reached"}.get(ab.end, ab.end)
+    return Branch(hopf=hopf, direction=direction, cycles=tuple(cycles), end=end, method="pseudo-arclength",
+                  origin=origin, arclength=tuple(q.s for q in ab.points),
+                  dp_ds=tuple(q.dp_ds for q in ab.points), jumps=jumps, located_folds=folds,
+                  stats={"steps": ab.steps, "rejected": ab.rejected, "residuals": ab.residuals,
+                         "jacobians": ab.jacobians, "wall_s": ab.wall_s,
+                         "max_correction_ratio": ab.max_correction}), ab
+
+
+def arclength_branches(design, hopf, lo: float, hi: float, *, step_rpm: float, lc_kw: dict,
+                       progress: bool = False) -> list:
+    """The branch from the HopfPoint ``hopf`` (module docstring) traced over [``lo``, ``hi``] rpm,
+    steps up to ``step_rpm`` (in the metric of :mod:`~frbenv.bifurcation.arclength`, p_ref the Hopf
+    speed), and any settled-fallback branches after it: a list of continuation.Branch."""
+    from frbenv.bifurcation.limit_cycle import limit_cycle
+    p_h = hopf.model_speed_rpm if math.isfinite(getattr(hopf, "model_speed_rpm", math.nan)) else hopf.speed_rpm
+    p_h = min(max(p_h, lo), hi)
+    fam = RotorFamily(design, p_h, hi,
+                      contact_limit=lc_kw.get("contact_limit", 0.98))
+    ds_max = step_rpm / p_h
+    origin = "hopf"
+    try:
+        start, system = hopf_start(fam, p_h, 2 * math.pi * hopf.frequency_hz, amplitude=HOPF_START_AMPLITUDE)
+        if not lo <= start.param <= hi:
+            raise ConvergenceError(f"the first orbit lies at {start.param:.0f} rpm, outside the range")
+    except ConvergenceError:
+        start = None
+        for frac in (0.25, 0.5, 1.0):
+            rpm = p_h + frac * step_rpm
+            if rpm > hi:
+                continue
+            c = limit_cycle(design, rpm, start="large", **lc_kw)
+            if c.exists:
+                try:
+                    start, system = first_point(fam, c.state, c.period_s, rpm, p_ref=p_h)
+                    origin = "cold start"
+                    break
+                except ConvergenceError:
+                    continue
+        if start is None:
+            return []
+    out = []
+    for _ in range(MAX_FALLBACKS + 1):
+        br, ab = _trace(fam, start, system, hopf, lo, hi, ds_max, origin, lc_kw, progress)
+        out.append(br)
+        if progress:
+            print(f"branch from {hopf.speed_rpm:.0f} rpm ({hopf.family}, {origin}): {len(br.cycles)} orbits, "
+                  f"{len(br.located_folds)} folds, {len(br.jumps)} jumps; {br.end}", file=sys.stderr, flush=True)
+        if not br.end.startswith("continuation stopped") or len(ab.points) < 2:
+            break
+        last, before = ab.points[-1], ab.points[-2]
+        up = last.param >= before.param
+        nxt = last.param + (1 if up else -1) * 0.5 * step_rpm
+        if not lo <= nxt <= hi:
+            break
+        try:
+            c = limit_cycle(design, nxt, start=br.cycles[-1], settle_periods=30.0, **lc_kw)
+        except ConvergenceError:
+            break
+        if not c.exists:
+            break
+        try:
+            start, system = first_point(fam, c.state, c.period_s, nxt, direction=1.0 if up else -1.0, p_ref=p_h)
+        except ConvergenceError:
+            break
+        origin = "settled fallback (not joined to the branch before it)"
+    return out
