@@ -94,8 +94,10 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
     best, best_unc = float(largest_m), float(largest_uncertainty_m) if math.isfinite(largest_uncertainty_m) else 0.0
     y, t, prev = np.asarray(start, dtype=float).copy(), float(t_s), float(from_rpm)
     contact = failed = None
-    for i, rpm in enumerate(speeds):
-        flow = Flow(design, float(rpm), unbalance_scale=unbalance_scale, contact_limit=contact_limit)
+    flow = None
+    for i, rpm in enumerate(speeds):        # one setup; the lower speeds share its packed model (Flow.at_speed)
+        flow = Flow(design, float(rpm), unbalance_scale=unbalance_scale, contact_limit=contact_limit) \
+            if flow is None else flow.at_speed(float(rpm))
         y[2 * flow.nm + 4 * flow.nr:] *= rpm / prev           # ring spins scale with the speed
         t *= prev / rpm                                       # the same forcing phase Ω t
         rows_at = flow.station_rows(design.stations[station])
