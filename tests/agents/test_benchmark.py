@@ -57,6 +57,7 @@ def test_the_benchmark_resumes_from_its_runs_file(tmp_path, monkeypatch):
 
 
 def test_frb_benchmark_prints_a_row_and_refuses_bad_options(tmp_path, capsys):
+    pytest.importorskip("optuna", reason="the TPE method is Optuna's (a [dev] tool, not in a core install)")
     from frbenv.cli import main
     assert main(["benchmark", "Steady2D-v0", "--method", "tpe", "--seeds", "2", "--budget", "3",
                  "--out", str(tmp_path / "r.json"), "--json"]) == 0
