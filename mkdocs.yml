@@ -123,4 +123,5 @@ nav:
       - Figures and the store: api/plots.md
       - surrogate: api/surrogate.md
       - agents: api/agents.md
+      - ROSS interop: api/interop.md
   - Changelog: changelog.md
