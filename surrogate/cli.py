@@ -66,7 +66,7 @@ def register(sub) -> None:
     p.add_argument("--over", choices=("top", "range"), default="range",
                    help="steady: the largest settled whirl over the operating range (default: the top speed's, "
                         "then the run-down through the sweep speeds, each measured or shown to be smaller; "
-                        "about 2.2x the cost of top) or the p-p at the top speed only (top)")
+                        "1.9-2.4x the cost of top) or the p-p at the top speed only (top)")
     p.add_argument("--sweep", type=_floats, default=None, metavar="F1,F2,...,1",
                    help="steady: sweep speeds as fractions of the top speed, rising, ending at 1 "
                         "(default 0.25,0.4,0.55,0.7,0.85,1)")

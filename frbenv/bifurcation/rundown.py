@@ -27,8 +27,9 @@ one record of ``min_record_s`` (:func:`frbenv.bifurcation.settled.measure` with 
 
 So a speed costs 0.12 s of simulated time unless it may hold the largest whirl. ``margin`` (default
 :data:`DOMINANCE_MARGIN`) covers what a short record of a modulated whirl misses of its converged size.
-Cost on the baseline (benchmarks/RESULTS.md, bench_range): 2.2–2.3x the top-speed metric, a value on
-12 (11) of 12 designs where the way up with every speed converged gives 7.
+Cost on the baseline (benchmarks/RESULTS.md, bench_range): 1.9–2.4x the top-speed metric over runs
+on a shared machine, a value on 11 or 12 of 12 designs where the way up with every speed converged
+gives 7 (a lower speed whose quasi-periodic whirl still drifts at the cap makes the range unsettled).
 """
 from __future__ import annotations
 
