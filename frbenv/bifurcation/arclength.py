@@ -60,7 +60,7 @@ NEWTON_TARGET = 6
 #: corrector iterations before a step is given up (halved)
 MAX_CORRECTOR = 12
 #: exact Jacobians one corrector may take (a predictor outside the basin: the step is halved instead)
-MAX_REFRESH = 2
+MAX_REFRESH = 1
 #: a corrector step that cuts ‖F‖ at least by this factor keeps its (Broyden-updated) matrix
 CONTRACTION = 0.5
 #: relative forward-difference step of ∂φ/∂p
@@ -441,7 +441,9 @@ def _point(sys_, x, J, s, orient, iterations, *, exact=True, jump=False, correct
             sys_.exact = (x.copy(), J, blocks)
         mu, j, ftol, stable = _floquet(sys_, x, blocks)
     Y, T, p = sys_.unpack(x)
-    t = sys_.tangent(J, orient)
+    # the tangent: the exact Jacobian's null vector; without it the secant (a Broyden matrix's null
+    # vector can be far off the curve's direction)
+    t = sys_.tangent(J, orient) if exact else orient / sys_.norm(orient)
     amp = max(sys_.size(x), 1e-300)
     res = float(np.max(np.abs(F[:-1]))) / amp if F is not None else math.nan
     return ArcPoint(param=p, period=T, states=Y.copy(), s=float(s), dp_ds=float(t[-1] * sys_.p_ref),
@@ -572,7 +574,7 @@ def _hermite_extremum(pa, pb, da, db, L) -> float:
     return min(roots, key=lambda r: abs(r - L / 2)) if roots else L / 2
 
 
-def _locate_fold(sys_, a: ArcPoint, b: ArcPoint, tol: float, max_solves: int = 4) -> dict | None:
+def _locate_fold(sys_, a: ArcPoint, b: ArcPoint, tol: float, max_solves: int = 2) -> dict | None:
     """The fold between orbits a and b (their dp/ds of opposite signs): module docstring."""
     dx = b.x - a.x
     L = sys_.norm(dx)

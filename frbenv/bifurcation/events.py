@@ -13,6 +13,8 @@ bifurcations.
   complex pair → **Neimark–Sacker** (the multipliers' angle frequency |arg μ|/(2πT), defined modulo
   1/T), real and negative → **period doubling**, real and positive away from a fold → **branch point**
   (transcritical or pitchfork: a real multiplier through +1 while the branch goes on).
+  ``changes_stability``: the orbit gains or loses its stability there (on an already unstable orbit a
+  crossing is a further multiplier leaving or returning).
 * **Branch jumps**: the continuation's flagged steps (``Branch.jumps``), and on natural-parameter
   branches a frequency step that the neighbours' trend does not predict (``NATURAL_JUMP_RTOL``).
   Crossings across a jump are not reported (the two orbits are on different branches).
@@ -63,13 +65,27 @@ def _natural_jumps(cycles) -> set:
     out = set()
     for i in range(2, len(cycles)):
         a, b, c = cycles[i - 2], cycles[i - 1], cycles[i]
-        if b.speed_rpm == a.speed_rpm:
+        if b.speed_rpm == a.speed_rpm or i - 1 in out:      # no trend through a flagged step
             continue
         pred = b.frequency_hz + (b.frequency_hz - a.frequency_hz) * (c.speed_rpm - b.speed_rpm) / (
             b.speed_rpm - a.speed_rpm)
         if abs(c.frequency_hz - pred) > NATURAL_JUMP_RTOL * b.frequency_hz:
             out.add(i)
     return out
+
+
+def _fold_crossing(fold_after, i, k, mu_a, mu_b, tol) -> bool:
+    """Whether a real multiplier's crossing of +1 between orbits i and k is a fold's: a fold lies
+    between them, or next to them with the multiplier of the orbit beside it within 10 × tol of 1
+    (the crossing of 1 + tol then falls one interval off the fold)."""
+    for f in fold_after:
+        if i <= f < k:
+            return True
+        if f == i - 1 and abs(abs(mu_a) - 1.0) < 10 * tol:
+            return True
+        if f == k and abs(abs(mu_b) - 1.0) < 10 * tol:
+            return True
+    return False
 
 
 def branch_events(branch, index: int) -> tuple[list, list, list]:
@@ -111,6 +127,9 @@ def branch_events(branch, index: int) -> tuple[list, list, list]:
             rpm = a.speed_rpm + t * (b.speed_rpm - a.speed_rpm)
             rising = b.speed_rpm >= a.speed_rpm
             gets_stable = (la > edge) == rising
+            n_out = (int(np.sum(np.abs(ma) > 1.0 + max(_tol(a), _tol(b)))),
+                     int(np.sum(np.abs(mb) > 1.0 + max(_tol(a), _tol(b)))))
+            changes = min(n_out) == 0          # the orbit itself gains or loses its stability here
             if abs(mu.imag) > COMPLEX_SHARE * abs(mu):
                 period = b.period_s
                 secondary.append({"speed_rpm": rpm, "kind": "neimark-sacker", "branch": index,
@@ -118,18 +137,20 @@ def branch_events(branch, index: int) -> tuple[list, list, list]:
                                   "frequency_hz": abs(math.atan2(mu.imag, mu.real)) / (2 * math.pi * period),
                                   # |arg μ|/(2πT) is defined only modulo 1/T: the torus' second frequency
                                   # is f2 + k/T or k/T − f2 for some integer k (a settled record tells which)
-                                  "frequency_modulo_hz": 1.0 / period, "stabilising": gets_stable})
+                                  "frequency_modulo_hz": 1.0 / period, "stabilising": gets_stable,
+                                  "changes_stability": changes})
             elif mu.real < 0:
                 secondary.append({"speed_rpm": rpm, "kind": "period-doubling", "branch": index,
                                   "multiplier": [mu.real, mu.imag], "frequency_hz": 0.5 / b.period_s,
-                                  "stabilising": gets_stable})
-            elif arclength and any(i - 1 <= f <= k for f in fold_after):
+                                  "stabilising": gets_stable, "changes_stability": changes})
+            elif arclength and _fold_crossing(fold_after, i, k, ma[ia], mb[ib], max(_tol(a), _tol(b))):
                 continue                              # the fold's own multiplier
             else:
                 secondary.append({"speed_rpm": rpm, "kind": "branch point (transcritical or pitchfork: a real "
                                   "multiplier through +1 and the branch goes on)" + (
                                       "" if arclength else "; or a fold that natural continuation stepped across"),
-                                  "branch": index, "multiplier": [mu.real, mu.imag], "stabilising": gets_stable})
+                                  "branch": index, "multiplier": [mu.real, mu.imag], "stabilising": gets_stable,
+                                  "changes_stability": changes})
     if branch.end.startswith("continuation stopped") and not arclength:
         folds.append({"speed_rpm": cs[-1].speed_rpm if cs else branch.hopf.speed_rpm,
                       "kind": "possible turning point: the branch could not be continued past this speed "

@@ -83,7 +83,10 @@ def diagram(b, *, station: str = "compressor_nose", envelope=None):
         labelled.add("jump")
     short = {"neimark-sacker": ("o", "NS"), "period-doubling": ("s", "PD")}
     for s in b.secondary:
-        marker, text = short.get(s["kind"], ("^", "BP"))
+        marker, text = short.get(s["kind"].split(" (")[0], ("^", "BP"))
+        if not s.get("changes_stability", True):       # a further multiplier of an unstable orbit: small
+            ax.plot(s["speed_rpm"] / 1e3, 0.0, marker, color="tab:purple", ms=4, mfc="none", mew=1, alpha=0.6)
+            continue
         ax.axvline(s["speed_rpm"] / 1e3, color="tab:purple", ls=":", lw=1)
         ax.plot(s["speed_rpm"] / 1e3, 0.0, marker, color="tab:purple", ms=7, mfc="none", mew=2)
         ax.annotate(text, (s["speed_rpm"] / 1e3, 1.0), xycoords=("data", "axes fraction"),
@@ -91,7 +94,7 @@ def diagram(b, *, station: str = "compressor_nose", envelope=None):
                     rotation=90)            # at the top: clear of the Hopf labels at the bottom
     if b.secondary:
         ax.plot([], [], "o", color="tab:purple", mfc="none", label="NS Neimark-Sacker, PD period doubling, "
-                "BP branch point")
+                "BP branch point (small: on an unstable orbit)")
     ax.set_ylabel(f"orbit size (99 % p-p) at {station}, µm")
     ax.set_title(f"{b.design}: periodic whirl branches (solid stable, dashed unstable)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)   # beside the plot

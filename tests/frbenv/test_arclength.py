@@ -118,9 +118,10 @@ def near_hopf_arclength():
 def test_the_baseline_branch_starts_at_its_hopf_point_and_passes_two_folds(near_hopf_arclength):
     """The baseline's cylindrical Hopf point (supercritical, 52.12 krpm in the run-up model): the
     branch starts there with a small stable orbit, grows, folds back at 53.67 krpm and forward again
-    at 53.55 krpm (an S: three orbits coexist between, the middle one unstable), then runs stably to
-    58 krpm. Both folds are reported, the frequency is continuous (each step's period change within
-    the step), and the multiplier through +1 at each fold is the fold's, not a branch point."""
+    at 53.55 krpm (an S: three orbits coexist between, the middle one unstable), regains its
+    stability at a Neimark-Sacker point just above and runs stably to 58 krpm. Both folds are
+    reported, the frequency is continuous (each step's period change within the step), and the
+    multiplier through +1 at each fold is the fold's, not a branch point."""
     b = near_hopf_arclength
     (br,) = b.branches
     assert br.method == "pseudo-arclength" and br.origin == "hopf" and br.end == "stop speed reached"
@@ -129,10 +130,15 @@ def test_the_baseline_branch_starts_at_its_hopf_point_and_passes_two_folds(near_
     assert c0.orbit_size_m("compressor_nose") < 8e-6
     folds = sorted(f["speed_rpm"] for f in b.folds)
     assert len(folds) == 2 and folds[0] == pytest.approx(53_548, abs=30) and folds[1] == pytest.approx(53_674, abs=30)
-    assert b.jumps == () and b.secondary == ()
+    assert b.jumps == ()
     i, k = (f["after"] for f in br.located_folds)
-    assert all(c.stable for c in br.cycles[:i + 1]) and all(c.stable for c in br.cycles[k + 1:])
-    assert not any(c.stable for c in br.cycles[i + 1:k + 1])
+    assert all(c.stable for c in br.cycles[:i + 1]) and not any(c.stable for c in br.cycles[i + 1:k + 1])
+    # past the lower fold a second real multiplier is out: the two meet, and return inside as a complex
+    # pair of small angle (a Neimark-Sacker point near 1:1) just above the fold; stable from there on
+    (ns,) = b.secondary
+    assert ns["kind"] == "neimark-sacker" and ns["stabilising"] and ns["changes_stability"]
+    assert folds[1] < ns["speed_rpm"] < 54_000
+    assert all(c.stable == (c.speed_rpm > ns["speed_rpm"]) for c in br.cycles[k + 1:])
     assert br.cycles[-1].speed_rpm == 58_000.0
     T = np.array([c.period_s for c in br.cycles])
     s = np.array(br.arclength)
@@ -141,3 +147,145 @@ def test_the_baseline_branch_starts_at_its_hopf_point_and_passes_two_folds(near_
     j = b.to_json()
     assert j["branches"][0]["method"] == "pseudo-arclength" and len(j["branches"][0]["folds"]) == 2
     assert j["hopf"][0]["band"].startswith("(1 Hz, running speed]")
+
+
+# ------------------------------------------------------------------------ events (synthetic orbits)
+def _cyc(rpm, mu, period=0.01, trivial=0):
+    from frbenv.bifurcation import LimitCycle
+    mu = [complex(m) for m in mu]
+    stable = max(abs(m) for i, m in enumerate(mu) if i != trivial) < 1.001
+    return LimitCycle(speed_rpm=rpm, exists=True, kind="periodic", stable=stable, period_s=period,
+                      frequency_hz=1 / period, peak_to_peak={"n": (1e-6, 1e-6, 1e-6)}, station_nodes={"n": 0},
+                      max_eccentricity={"b": {"inner": 0.3, "outer": 0.8}}, ring_speed_ratio=(0.2,),
+                      floquet_multipliers=tuple(mu), residual=0.0, min_logdec=-1.0, wall_s=0.0,
+                      trivial_index=trivial, floquet_tol=1e-3)
+
+
+def _branch(cycles, **kw):
+    from frbenv.bifurcation.continuation import Branch
+    from frbenv.bifurcation.hopf import HopfPoint
+    hp = HopfPoint(50_000.0, "cylindrical", 100.0, "destabilising", "supercritical")
+    kw.setdefault("method", "pseudo-arclength")
+    return Branch(hopf=hp, direction="up", cycles=tuple(cycles), end="stop speed reached", **kw)
+
+
+def test_events_pair_the_multipliers_and_tell_folds_from_branch_points():
+    """A complex pair leaves the circle while a real multiplier is already outside (the largest-|μ|
+    rule would miss it: it is not the largest); a real multiplier through +1 is a branch point on a
+    stretch without a fold, the fold's own crossing where the speed turns; −1 is period doubling."""
+    from frbenv.bifurcation.events import branch_events
+    z = 0.3j
+    cs = [_cyc(100e3, [1.0, 1.5, 0.9 * np.exp(z), 0.9 * np.exp(-z), 0.5]),
+          _cyc(110e3, [1.0, 1.6, 1.1 * np.exp(z), 1.1 * np.exp(-z), 0.5]),     # NS at 105 krpm, 1.5 outside
+          _cyc(120e3, [1.0, 1.6, 1.1 * np.exp(z), 1.1 * np.exp(-z), 1.2]),     # BP at ~117 krpm (no fold)
+          _cyc(130e3, [1.0, 1.6, 1.1 * np.exp(z), 1.1 * np.exp(-z), 0.8]),     # back through +1 at a fold
+          _cyc(125e3, [1.0, 1.6, 1.1 * np.exp(z), 1.1 * np.exp(-z), -1.3]),    # PD on the way back
+          ]
+    fold = {"speed_rpm": 131e3, "period_s": 0.01, "frequency_hz": 100.0, "after": 2, "s": 0.0}
+    folds, secondary, jumps = branch_events(_branch(cs, located_folds=(fold,)), 0)
+    assert [f["speed_rpm"] for f in folds] == [131e3] and "fold" in folds[0]["kind"] and jumps == []
+    kinds = [(s["kind"].split(" (")[0], round(s["speed_rpm"] / 1e3, 1)) for s in secondary]
+    edge = (math.log(1.001) - math.log(0.9)) / (math.log(1.1) - math.log(0.9))    # |μ| through 1 + floquet_tol
+    assert kinds[0][0] == "neimark-sacker" and secondary[0]["speed_rpm"] == pytest.approx(100e3 + 10e3 * edge)
+    assert kinds[1][0] == "branch point" and 115 < kinds[1][1] < 120
+    assert [k for k, _ in kinds[2:]] == ["period-doubling"]           # the fold's +1 crossing is not an event
+    assert secondary[0]["frequency_hz"] == pytest.approx(0.3 / (2 * math.pi * 0.01), rel=1e-9)
+    assert secondary[0]["frequency_modulo_hz"] == pytest.approx(100.0)
+
+
+def test_jumps_are_flagged_and_never_bifurcations():
+    """Across a flagged jump no crossing is interpolated; natural continuation's frequency step off
+    the trend (the baseline's 116 → 121 krpm, 153 → 163 Hz) is flagged as a possible jump."""
+    from frbenv.bifurcation.events import branch_events
+    cs = [_cyc(100e3, [1.0, 0.5]), _cyc(105e3, [1.0, 0.6]), _cyc(110e3, [1.0, 1.5])]
+    jump = {"speed_rpm": 110e3, "from_rpm": 105e3, "index": 2, "period_change": -0.05}
+    folds, secondary, jumps = branch_events(_branch(cs, jumps=(jump,)), 3)
+    assert folds == [] and secondary == [] and len(jumps) == 1
+    assert jumps[0]["branch"] == 3 and "branch jump" in jumps[0]["kind"]
+    f = [143.06, 148.70, 153.22, 163.38, 167.05]
+    cs = [_cyc(r, [1.0, 1.02], period=1 / v) for r, v in zip([105.9e3, 110.9e3, 115.9e3, 120.9e3, 125.9e3], f)]
+    _, secondary, jumps = branch_events(_branch(cs, method="natural"), 0)
+    assert [round(j["speed_rpm"]) for j in jumps] == [120_900] and "possible branch jump" in jumps[0]["kind"]
+
+
+def test_the_refined_hopf_scan_finds_a_pair_within_one_step(monkeypatch):
+    """A family whose log dec dips below 0 between two grid speeds (both +0.04 there): the plain
+    2 krpm grid sees no sign change, the refined one both Hopf points; both report their band."""
+    from frbenv.bifurcation import hopf
+    from frbenv.linear.modes import SHAPES
+
+    def g(r):
+        return 0.04 - 0.2 * max(0.0, 1.0 - abs(r - 51_000.0) / 600.0)
+
+    def table(design, speeds, band, include_undamped=False):
+        return [{f: (g(r) if f == "cylindrical" else math.inf) for f in SHAPES} for r in speeds]
+
+    monkeypatch.setattr(hopf, "_family_table", table)
+    monkeypatch.setattr(hopf, "_family_logdec", lambda d, r, f, band: (g(r), 100.0, None))
+    d = frbenv.load_design()
+    assert hopf.hopf_points(d, 40_000, 60_000, criticality=False, band_hz="objective") == []
+    pts = hopf.hopf_points(d, 40_000, 60_000, criticality=False, band_hz="objective", refine=True)
+    assert [p.direction for p in pts] == ["destabilising", "restabilising"]
+    assert pts[0].speed_rpm == pytest.approx(51_000 - 600 * (1 - 0.2), abs=15)
+    assert pts[1].speed_rpm == pytest.approx(51_000 + 600 * (1 - 0.2), abs=15)
+    assert all(p.band.startswith("(1 Hz, running speed]") for p in pts)
+    with pytest.raises(InputError, match="band_hz"):
+        hopf.hopf_points(d, 40_000, 60_000, band_hz="everything")
+
+
+@pytest.mark.slow
+def test_stability_along_the_baseline_branch_agrees_with_long_integrations():
+    """The branch from the Hopf point to 80 krpm (through the S of folds at 53.55-53.67 krpm, the
+    Neimark-Sacker point and the fold pair at 74.95-75.55 krpm); at five speeds its orbit is
+    integrated from
+    a perturbation of 1e-4 of its size for up to 120 periods by the run-up stepper (the model's fixed-step flow, as
+    the continuation's: an adaptive run is a slightly different discretisation, which moves the steep
+    orbits just above the Hopf point by a few %, so that its trajectory would drift to its own orbit):
+    the distance from the orbit as a set (phase-free) stays within 5 % of the orbit size and 5 times
+    the kick for the stable orbits, and passes 10 % for the unstable ones within the periods their
+    multiplier predicts (the weakest, the middle of the S, |μ| 1.08 a period)."""
+    from frbenv.bifurcation.continuation import bifurcation
+    from frbenv.bifurcation.limit_cycle import DEFAULT_STEP_S
+    from frbenv.nonlinear.flow import Flow
+    from frbenv.nonlinear.settings import SolverSettings
+    d = frbenv.load_design()
+    b = bifurcation(d, 50_000.0, 80_000.0, step_rpm=5000.0, sweeps=False)
+    (br,) = b.branches
+    assert br.end == "stop speed reached" and len(br.located_folds) == 4 and b.jumps == ()
+    cs = br.cycles
+    i_lo, i_hi = (f["after"] for f in br.located_folds[:2])
+
+    def mu_max(c):
+        return max(abs(m) for i, m in enumerate(c.floquet_multipliers) if i != c.trivial_index)
+
+    def pick(lo, hi, stable):
+        return next(c for c in cs if lo <= c.speed_rpm <= hi and c.stable == stable)
+    middle = max(cs[i_lo + 1:i_hi + 1], key=mu_max)               # the S's unstable middle branch
+    cases = [pick(52_800, 53_400, True), middle,
+             pick(58_000, 64_000, True), pick(74_950, 75_550, False), pick(79_000, 80_000, False)]
+    rng = np.random.default_rng(7)
+    for c in cases:
+        flow = Flow(d, c.speed_rpm, solver=SolverSettings(fixed_step_s=DEFAULT_STEP_S))
+        D = flow.atol * 1e4
+        Dr = flow.state_rows(D)[0]                         # the same units for the output rows
+        eq = flow.state_rows(flow.y_eq)[0]
+        orbit = (flow.integrate(c.state, c.period_s, n_samples=3000).rows - eq) / Dr
+        size = float(np.max(np.linalg.norm(orbit, axis=1)))
+        kick = rng.standard_normal(flow.n)
+        y = c.state + 1e-4 * size * D * kick / np.linalg.norm(kick)
+        mu = mu_max(c)
+        dist = []                      # per period: the largest distance from the orbit (as a set) / its size
+        for _ in range(120):
+            r = flow.integrate(y, c.period_s, n_samples=25)
+            y = r.y
+            pts = (r.rows - eq) / Dr
+            gap = np.sqrt(((pts[:, None, :] - orbit[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+            dist.append(float(gap.max()) / size)
+            if dist[-1] > 30 * max(dist[:3]):
+                break
+        first = max(dist[:3])          # the kick as it shows in the positions
+        if c.stable:
+            assert mu < 1.0 and len(dist) == 120 and max(dist) < 5 * first, (c.speed_rpm, dist)
+        else:
+            assert mu > 1.05 and dist[-1] > 30 * first, (c.speed_rpm, dist)
+            assert len(dist) <= 1.5 * math.log(30) / math.log(mu) + 10, (c.speed_rpm, mu, len(dist))
