@@ -138,6 +138,7 @@ class Bifurcation:
     wall_s: float = 0.0
     settings: dict = field(default_factory=dict)
     jumps: tuple = ()                  # dicts: speed_rpm, from_rpm, kind, period_change, branch (never bifurcations)
+    tori: tuple = ()                   # settled tori above Neimark-Sacker points (Torus.to_json + branch, ns_speed_rpm)
 
     def hysteresis(self) -> list[dict]:
         """Speed ranges where the up and down sweeps settle in different states (:func:`hysteresis`)."""
@@ -151,6 +152,7 @@ class Bifurcation:
                           "criticality_at_rpm": h.model_speed_rpm, "band": h.band} for h in self.hopf],
                 "branches": [b.to_json(self.stations) for b in self.branches],
                 "folds": list(self.folds), "secondary": list(self.secondary), "jumps": list(self.jumps),
+                "tori": [dict(t) for t in self.tori],
                 "sweeps": [s.to_json() for s in self.sweeps], "bearings": list(self.bearings),
                 "settings": dict(self.settings), "wall_s": self.wall_s}
 
@@ -222,7 +224,8 @@ def _events(branch: Branch, index: int) -> tuple[list, list]:
 def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: float = 5000.0,
                 min_step_rpm: float = 1250.0, sweeps: bool = True, sweep_step_rpm: float = 5000.0,
                 settled=None, contact_limit: float = 0.98, hopf_step_rpm: float = 2000.0, branches: bool = True,
-                all_hopf: bool = False, continuation: str = "arclength", progress: bool = False) -> Bifurcation:
+                all_hopf: bool = False, continuation: str = "arclength", tori: bool = True,
+                progress: bool = False) -> Bifurcation:
     """Bifurcation diagram of ``design`` between ``start_rpm`` and ``stop_rpm`` (module docstring).
 
     ``continuation``: "arclength" (pseudo-arclength from each Hopf point,
@@ -236,7 +239,9 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     equilibrium loses stability; the later ones start from an already unstable equilibrium). The
     Hopf scan (:func:`~frbenv.bifurcation.hopf.hopf_points`) counts the modes of the linear
     objective's band, (1 Hz, running speed], on a grid refined where the least damped log dec
-    changes fast. Raises InputError for bad inputs or a design without floating rings.
+    changes fast. ``tori``: the settled torus (:func:`~frbenv.bifurcation.torus.settled_torus`)
+    TORUS_OFFSET_RPM above each Neimark–Sacker point where a complex pair leaves the unit circle with
+    rising speed (at most MAX_TORI, TORUS_SPACING_RPM apart). Raises InputError for bad inputs or a design without floating rings.
     """
     from frbenv.bifurcation.events import branch_events
     from frbenv.bifurcation.hopf import hopf_points
@@ -269,6 +274,7 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
         folds += f
         secondary += s
         jumps += j
+    found = _tori(design, traced, secondary, lo, hi, settled_torus_at, contact_limit) if tori else []
     done = ()
     if sweeps:
         grid = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / real(sweep_step_rpm, "sweep_step_rpm", low=0.0,
@@ -283,11 +289,43 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
                        bearings=tuple(b.name for b in design.floating_ring_bearings), start_rpm=lo,
                        stop_rpm=hi, hopf=hopf, branches=tuple(traced), folds=tuple(folds),
                        secondary=tuple(secondary), sweeps=done, wall_s=time.perf_counter() - t0, jumps=tuple(jumps),
+                       tori=tuple(found),
                        settings={"step_rpm": step, "min_step_rpm": min_step, "settled": settled.as_dict(),
                                  "contact_limit": contact_limit, "continuation": method,
                                  "hopf_band": "(1 Hz, running speed]: the linear objective's default band",
                                  "hopf_grid": f"{hopf_step_rpm:g} rpm, refined where the least damped log dec "
                                               "changes fast (frbenv.bifurcation.hopf)"})
+
+
+#: the settled torus is measured this far above a Neimark–Sacker point that destabilises a branch
+TORUS_OFFSET_RPM = 2500.0
+#: ... at most at this many points, this far apart
+MAX_TORI = 3
+TORUS_SPACING_RPM = 10_000.0
+
+
+def settled_torus_at(design, branch, ns, rpm, contact_limit):
+    """The settled torus at ``rpm`` from the branch orbit nearest it (frbenv.bifurcation.torus)."""
+    from frbenv.bifurcation.torus import settled_torus
+    c = min(branch.cycles, key=lambda c: abs(c.speed_rpm - rpm))
+    return settled_torus(design, rpm, c, ns=ns, contact_limit=contact_limit)
+
+
+def _tori(design, branches, secondary, lo, hi, measure, contact_limit) -> list:
+    """The settled tori above the destabilising Neimark–Sacker points of the branches."""
+    out = []
+    for ns in secondary:
+        if len(out) >= MAX_TORI:
+            break
+        if ns["kind"] != "neimark-sacker" or ns["stabilising"]:
+            continue
+        br = branches[ns["branch"]]
+        rpm = ns["speed_rpm"] + TORUS_OFFSET_RPM      # the pair leaves the circle as the speed rises
+        if not lo <= rpm <= hi or any(abs(t["ns_speed_rpm"] - ns["speed_rpm"]) < TORUS_SPACING_RPM for t in out):
+            continue
+        t = measure(design, br, ns, rpm, contact_limit)
+        out.append({"branch": ns["branch"], "ns_speed_rpm": ns["speed_rpm"], **t.to_json()})
+    return out
 
 
 def _dominant_hz(x: np.ndarray, dt: float) -> float:

@@ -137,6 +137,13 @@ def cmd_bifurcation(args) -> int:
             print(f"{s['kind']} at {s['speed_rpm']:.0f} rpm (frequency {s['frequency_hz']:.1f} Hz)")
     for f in b.folds:
         print(f"fold at {f['speed_rpm']:.0f} rpm: {f['kind']}")
+    for t in b.tori:
+        verdict = {True: "stable (a kick returns to it)", False: "not stable to a kick", None: "unsettled"}[t["stable"]]
+        kind = "quasi-periodic" if t["quasi_periodic"] else "periodic"
+        print(f"settled whirl {t['speed_rpm']:.0f} rpm above the Neimark-Sacker point at {t['ns_speed_rpm']:.0f} rpm: "
+              f"{kind}, {t['size_um']:.1f} ± {t['uncertainty_um']:.1f} µm, f1 {t['whirl_hz']:.1f} Hz, modulation "
+              f"{t['modulation_hz']:.1f} Hz (multiplier angle {t['ns_frequency_hz']:.1f} Hz mod "
+              f"{t['ns_modulo_hz']:.1f} Hz), {verdict}")
     for j in b.jumps:
         print(f"{j['kind']} at {j['speed_rpm']:.0f} rpm (from {j['from_rpm']:.0f} rpm, period change "
               f"{j['period_change'] * 100:+.3f} %)")

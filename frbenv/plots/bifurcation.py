@@ -53,6 +53,10 @@ def diagram(b, *, station: str = "compressor_nose", envelope=None):
                 mfc="none" if sw.direction == "down" else "0.3", label=f"settled state, sweep {sw.direction}")
         ae.plot(sw.speed_rpm / 1e3, np.nanmax(sw.max_eccentricity[:, :, 1], axis=1), marker, color="0.3", ms=4,
                 ls="none", mfc="none" if sw.direction == "down" else "0.3")
+    for k, t in enumerate(getattr(b, "tori", ())):
+        if t["size_um"] is not None and math.isfinite(t["size_um"]):
+            ax.errorbar(t["speed_rpm"] / 1e3, t["size_um"], yerr=t["uncertainty_um"], fmt="P", color="tab:purple",
+                        ms=8, mfc="w", zorder=6, label=None if k else "settled torus above a Neimark-Sacker point")
     if envelope is not None:
         ax.plot(envelope.speed_rpm / 1e3, envelope.peak_to_peak_um, color="tab:red", lw=1, alpha=0.7,
                 label=f"run-up envelope {envelope.label}".strip())
@@ -133,10 +137,18 @@ def frequencies(b):
             ring_hz = r * rpm / 60.0           # 0 for a semi-floating ring: no ratio to draw
             ratio = np.divide(f, ring_hz, out=np.full_like(f, np.nan), where=ring_hz > 0)
             axes[2].plot(rpm / 1e3, ratio, marker, color="0.3", ls="none", ms=4)
+    labelled = False
     for s in b.secondary:
         if s["kind"] == "neimark-sacker":
-            axes[0].plot(s["speed_rpm"] / 1e3, s["frequency_hz"], "o", color="tab:purple", mfc="none", mew=2,
-                         label="|arg μ|/(2πT) at a Neimark–Sacker point (mod 1/T)")
+            big = s.get("changes_stability", True)
+            axes[0].plot(s["speed_rpm"] / 1e3, s["frequency_hz"], "o", color="tab:purple", mfc="none",
+                         mew=2 if big else 1, ms=6 if big else 3, alpha=1.0 if big else 0.6,
+                         label=None if labelled else "|arg μ|/(2πT) at a Neimark–Sacker point (mod 1/T)")
+            labelled = True
+    for k, t in enumerate(getattr(b, "tori", ())):
+        if t["quasi_periodic"]:
+            axes[0].plot([t["speed_rpm"] / 1e3] * 2, [t["whirl_hz"], t["modulation_hz"]], "P", color="tab:purple",
+                         mfc="w", ms=8, label=None if k else "settled torus: main line f1 and modulation f_m")
     axes[0].set_ylabel("whirl frequency, Hz")
     axes[1].set_ylabel("f / Ω")
     axes[2].set_ylabel("f / Ω_ring")

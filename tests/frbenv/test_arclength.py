@@ -289,3 +289,34 @@ def test_stability_along_the_baseline_branch_agrees_with_long_integrations():
         else:
             assert mu > 1.05 and dist[-1] > 30 * first, (c.speed_rpm, dist)
             assert len(dist) <= 1.5 * math.log(30) / math.log(mu) + 10, (c.speed_rpm, mu, len(dist))
+
+
+def test_the_settled_torus_above_the_neimark_sacker_point():
+    """At 80 krpm the baseline's orbit is unstable to a complex pair (|μ| 1.67): the whirl settles on
+    a torus around it: quasi-periodic, its main line within 1 % of the orbit's frequency, a slow
+    modulation below half of it, an envelope a few % larger than the orbit, and stable (a kick of
+    2 % returns to the same size within the uncertainties). At 60 krpm (a stable orbit) the settled
+    whirl is that periodic orbit."""
+    from frbenv.bifurcation import limit_cycle
+    from frbenv.bifurcation.torus import settled_torus
+    d = frbenv.load_design()
+    c = limit_cycle(d, 80_000)
+    assert c.exists and not c.stable
+    mu = [m for i, m in enumerate(c.floquet_multipliers) if i != c.trivial_index][0]
+    ns = {"frequency_hz": abs(np.angle(mu)) / (2 * math.pi * c.period_s), "frequency_modulo_hz": 1 / c.period_s}
+    t = settled_torus(d, 80_000, c, ns=ns)
+    assert t.settled and t.quasi_periodic and t.stable
+    assert t.whirl_hz == pytest.approx(c.frequency_hz, rel=0.01)
+    assert 0 < t.modulation_hz < 0.5 * t.whirl_hz
+    orbit = c.orbit_size_m("compressor_nose")
+    assert orbit < t.size_m < 1.1 * orbit
+    assert abs(t.perturbed_size_m - t.size_m) < 2 * (t.uncertainty_m + t.perturbed_uncertainty_m) + 0.02 * t.size_m
+    assert t.ns_modulo_hz == pytest.approx(c.frequency_hz) and t.match[1] in (1, -1)
+    j = t.to_json()
+    assert j["size_um"] == pytest.approx(t.size_m * 1e6) and "size_m" not in j
+    p = limit_cycle(d, 60_000)
+    t60 = settled_torus(d, 60_000, p)
+    assert t60.settled and not t60.quasi_periodic and t60.stable
+    assert t60.size_m == pytest.approx(p.orbit_size_m("compressor_nose"), rel=0.02)
+    with pytest.raises(InputError, match="start"):
+        settled_torus(d, 60_000, None)
