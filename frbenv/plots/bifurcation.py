@@ -100,7 +100,7 @@ def diagram(b, *, station: str = "compressor_nose", envelope=None):
         ax.plot([], [], "o", color="tab:purple", mfc="none", label="NS Neimark-Sacker, PD period doubling, "
                 "BP branch point (small: on an unstable orbit)")
     ax.set_ylabel(f"orbit size (99 % p-p) at {station}, µm")
-    ax.set_title(f"{b.design}: periodic whirl branches (solid stable, dashed unstable)")
+    ax.set_title(f"{b.design}: whirl branches (solid stable, dashed unstable)", loc="left")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)   # beside the plot
     ax.grid(alpha=0.3)
     ae.set_ylabel("max film eccentricity (thick outer, thin inner)")
@@ -154,7 +154,7 @@ def frequencies(b):
     axes[2].set_ylabel("f / Ω_ring")
     axes[2].axhline(0.5, color="k", ls=":", lw=1)
     axes[2].set_xlabel("speed, krpm")
-    axes[0].set_title(f"{b.design}: whirl frequency of the branches (solid stable) and of the settled state")
+    axes[0].set_title(f"{b.design}: whirl frequency, branches (solid stable) and settled state", fontsize=10)
     axes[0].legend(fontsize=7)
     for ax in axes:
         ax.grid(alpha=0.3)
