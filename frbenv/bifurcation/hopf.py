@@ -1,9 +1,12 @@
 """Hopf points of the linear screen: speeds where a mode family's least damped eigenvalue crosses
 the imaginary axis, with their criticality.
 
-Location: the linear screen on a speed grid (``step_rpm``), for each family of the screen's labels
-(``Stability.shape``) the smallest log dec (the point metrics' ``family_min_logdec`` of the band
-(1 Hz, ``max_frequency_hz``], computed by the compiled screen where it covers the design); each sign change is refined by Brent's
+Location: the linear screen on a speed grid (``step_rpm``; with ``refine`` halved where a family's
+log dec changes fast or nears 0, so that a destabilise/restabilise pair within a step is found), for
+each family of the screen's labels (``Stability.shape``) the smallest log dec (the point metrics'
+``family_min_logdec`` of the band: (1 Hz, ``max_frequency_hz``], or with ``band_hz="objective"`` the
+linear objective's (1 Hz, running speed]; each HopfPoint's ``band`` says which), computed by the
+compiled screen where it covers the design); each sign change is refined by Brent's
 method to ``xtol_rpm`` (default 10 rpm ≪ the 0.1 krpm asked); a change across which the labels
 jump (the family's log dec far from 0 at the root) is dropped, and so is a root whose mode is an
 undamped local mode (no film damps it, |δ| and its films' damping below 5e-3:
