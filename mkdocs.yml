@@ -25,6 +25,7 @@ theme:
 hooks:
   - docs/hooks/offline.py
   - docs/hooks/markdown.py
+  - docs/hooks/changelog.py
 
 validation:
   omitted_files: warn         # every page of docs/ is in the nav

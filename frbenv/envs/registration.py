@@ -48,6 +48,14 @@ def make_env(env_id: str = DESIGN_ID, **kwargs):
     A module-level function, so ``functools.partial(make_env, env_id, **kwargs)`` is an env
     factory that worker processes (AsyncVectorEnv, SB3 SubprocVecEnv with forkserver or spawn)
     can unpickle and run without registering anything first.
+
+    Examples
+    --------
+    >>> env = make_env("frbenv/ClearanceDesign-v0")          # the linear screen at the top speed
+    >>> obs, info = env.reset(seed=0)                         # a context: oil inlet, speed, unbalance
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.high)
+    >>> round(float(reward), 2), terminated, truncated       # min log dec of the largest clearances
+    (-1.66, True, False)
     """
     import gymnasium as gym
     register_envs()

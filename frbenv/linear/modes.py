@@ -228,6 +228,13 @@ def stability(design: Design, speed_rpm: float, *, band_hz: tuple[float, float] 
     Floating ring bearings enter as ring masses on their linearised films at the equilibrium of
     that speed (see :mod:`frbenv.linear.system` for the model and its switches ``model``).
     ``frozen`` (from :func:`frbenv.linear.system.prepare`) skips the speed-independent assembly.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> s = stability(load_design(), speed_rpm=220_000)
+    >>> round(s.min_logdec, 2), str(s.shape[s.least_stable]), str(s.whirl[s.least_stable])
+    (-2.86, 'cylindrical', 'forward')
     """
     from frbenv.linear.system import LinearModel, system_matrices
     speed_rpm = _check_speed(speed_rpm)

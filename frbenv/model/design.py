@@ -256,6 +256,13 @@ class Design:
 
         Multipliers refer to this design's clearances: ``with_clearances(1.2, 1.1)`` of the nominal
         design gives inner clearances 1.2× and outer 1.1× nominal.
+
+        Examples
+        --------
+        >>> from frbenv import load_design
+        >>> ring = load_design().with_clearances(1.2, 1.1).floating_ring_bearings[0]
+        >>> round(ring.inner_clearance_m * 1e6, 3), round(ring.outer_clearance_m * 1e6, 3)   # µm
+        (18.0, 49.5)
         """
         inner = real(inner, "clearance multiplier inner", low=0.0, low_open=True)
         outer = real(outer, "clearance multiplier outer", low=0.0, low_open=True)
@@ -613,7 +620,15 @@ def validate(design: Design) -> Design:
 
 
 def load_design(path: str | Path | None = None) -> Design:
-    """Load a design file; ``None`` (or ``"baseline"``) gives the embedded baseline turbocharger."""
+    """Load a design file; ``None`` (or ``"baseline"``) gives the embedded baseline turbocharger.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> design = load_design()
+    >>> design.name, design.max_speed_rpm
+    ('baseline turbocharger', 220000.0)
+    """
     if path is not None and not isinstance(path, (str, Path)):
         raise TypeError(f"load_design: path must be a file path (str or Path) or None, got "
                         f"{type(path).__name__} {path!r}")
