@@ -66,25 +66,29 @@ print(f"({time.perf_counter() - t0:.1f} s)")
 # %% [markdown]
 # ## 2. The bifurcation diagram
 #
-# From the first Hopf point, the whirl orbit is followed up in speed by Newton shooting on the
-# run-up model at constant speed, and each orbit's Floquet multipliers say whether it is stable.
-# Beside the traced branch, the settled state is swept up and then down the speed range: where the
-# two sweeps settle in different states, the rotor has hysteresis. Here from 40 to 140 krpm, the
-# branch in steps of 10 krpm (shorter near events) and the sweeps in steps of 20 krpm:
+# From the first Hopf point, the whirl orbit is followed in speed by pseudo-arclength continuation
+# (Newton multiple shooting on the run-up model at constant speed, with the speed an unknown, so the
+# branch can turn at a fold and come back), and each orbit's Floquet multipliers say whether it is
+# stable. Beside the traced branch, the settled state is swept up and then down the speed range:
+# where the two sweeps settle in different states, the rotor has hysteresis. Here from 40 to
+# 100 krpm, the sweeps in steps of 20 krpm:
 
 # %%
 t0 = time.perf_counter()
-b = bifurcation(design, 40_000, 140_000, step_rpm=10_000, sweep_step_rpm=20_000)
+b = bifurcation(design, 40_000, 100_000, step_rpm=10_000, sweep_step_rpm=20_000)
 print(f"diagram in {time.perf_counter() - t0:.0f} s")
 for br in b.branches:
-    stable = [c.speed_rpm / 1e3 for c in br.cycles if c.exists and c.stable]
-    unstable = [c.speed_rpm / 1e3 for c in br.cycles if c.exists and not c.stable]
+    stable = [c.speed_rpm for c in br.cycles if c.exists and c.stable]
+    unstable = [c.speed_rpm for c in br.cycles if c.exists and not c.stable]
     print(f"branch from the {br.hopf.family} Hopf point at {br.hopf.speed_rpm / 1e3:.1f} krpm: "
-          f"{len(br.cycles)} orbits, stable at {np.round(stable, 1).tolist()} krpm, "
-          f"unstable at {np.round(unstable, 1).tolist()} krpm ({br.end})")
+          f"{len(br.cycles)} orbits, {len(stable)} stable ({min(stable, default=0) / 1e3:.1f}-"
+          f"{max(stable, default=0) / 1e3:.1f} krpm), {len(unstable)} unstable ({br.end})")
+for f in b.folds:
+    print(f"fold at {f['speed_rpm'] / 1e3:.2f} krpm")
 for s in b.secondary:
-    print(f"secondary bifurcation: {s['kind']} at {s['speed_rpm'] / 1e3:.1f} krpm "
-          f"(second frequency {s['frequency_hz']:.1f} Hz)")
+    extra = f", second frequency {s['frequency_hz']:.1f} Hz" if s["kind"] == "neimark-sacker" else ""
+    print(f"{s['kind']} at {s['speed_rpm'] / 1e3:.1f} krpm{extra}")
+print("flagged branch jumps:", len(b.jumps))
 gaps = b.hysteresis()
 print("hysteresis between the up and down sweeps:", "none" if not gaps else "")
 for g in gaps:
@@ -100,17 +104,15 @@ plt.show()
 # supercritical, so past the first one the whirl grows from zero amplitude instead of jumping in,
 # and below it no whirl can coexist with the stable equilibrium: a run-down gives the whirl back.
 # The readout of the two sweeps agrees with that: any gap it reports is of micrometres, not of the
-# whirl's tens of micrometres (at the lowest speed, a remnant still decaying at the end of the
-# measurement, the equilibrium being only weakly damped just below the Hopf point).
+# whirl's tens of micrometres.
 #
-# Along the traced branch the orbit loses stability at a Neimark–Sacker point: a pair of Floquet
-# multipliers leaves the unit circle, and the settled whirl becomes quasi-periodic (a second, slow
-# frequency modulates the orbit). The whirl does not vanish there, which is why the sweep markers keep
-# following the dashed, unstable branch. A window of stability further up ends at a period-doubling
-# point. With the coarse 10 krpm steps used here these points are located to within a step; the
-# baseline's fine diagram puts the first Neimark–Sacker point at 74.6 krpm
-# ([Nonlinear landscape](../nonlinear.md)). An engineer reads the amplitude from the sweeps (what
-# the rotor does) and the changes of character from the branch (why it does it).
+# Just above the Hopf point the branch makes an S (two folds close together, three orbits coexisting
+# between them), and further up the orbit loses stability at a fold, where the branch turns back
+# (the baseline's full diagram puts it at 75.5 krpm, [Nonlinear landscape](../nonlinear.md)). Above
+# it the settled whirl is quasi-periodic (a second, slow frequency modulates the orbit): the whirl
+# does not vanish, which is why the sweep markers keep following the dashed, unstable branch. An
+# engineer reads the amplitude from the sweeps (what the rotor does) and the changes of character
+# from the branch (why it does it).
 
 # %% [markdown]
 # ## 3. The nonlinear map
