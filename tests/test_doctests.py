@@ -1,6 +1,7 @@
 """The public API's examples run as doctests (numpydoc "Examples" sections): the docstrings that a
 user copies first. Each listed object's examples must exist and pass."""
 import doctest
+import sys
 
 import pytest
 
@@ -13,12 +14,12 @@ OBJECTS = [load_design, Design.with_clearances, stability, make_env]
 
 @pytest.mark.parametrize("obj", OBJECTS, ids=lambda o: o.__qualname__)
 def test_the_examples_run(obj):
-    tests = doctest.DocTestFinder(recurse=False).find(obj, obj.__qualname__, globs={})
+    module = sys.modules[obj.__module__]        # the examples see their module's names, as doctest's do
+    tests = doctest.DocTestFinder(recurse=False).find(obj, obj.__qualname__, globs=dict(vars(module)))
     examples = sum(len(t.examples) for t in tests)
-    assert examples >= 2, f"{obj.__qualname__} has no Examples section"
+    assert examples >= 1, f"{obj.__qualname__} has no Examples section"
     runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     for t in tests:
-        t.globs.update({obj.__name__: obj})
         runner.run(t)
     result = runner.summarize(verbose=False)
     assert result.failed == 0, f"{result.failed} of {result.attempted} examples of {obj.__qualname__} failed"

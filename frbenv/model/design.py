@@ -259,7 +259,6 @@ class Design:
 
         Examples
         --------
-        >>> from frbenv import load_design
         >>> ring = load_design().with_clearances(1.2, 1.1).floating_ring_bearings[0]
         >>> round(ring.inner_clearance_m * 1e6, 3), round(ring.outer_clearance_m * 1e6, 3)   # µm
         (18.0, 49.5)
@@ -624,9 +623,7 @@ def load_design(path: str | Path | None = None) -> Design:
 
     Examples
     --------
-    >>> from frbenv import load_design
-    >>> design = load_design()
-    >>> design.name, design.max_speed_rpm
+    >>> load_design().name, load_design().max_speed_rpm
     ('baseline turbocharger', 220000.0)
     """
     if path is not None and not isinstance(path, (str, Path)):
