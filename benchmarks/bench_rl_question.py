@@ -11,13 +11,14 @@ Per-context BO: frbenv's BO (agents.benchmark, method ``bo``), 30 evaluations at
 its runs read from bench_tasks' runs file (``benchmarks/results/tasks/<task>/bo-tabular.json``; run
 here if missing). Its target: the IQM over the seeds of the mean normalised score after 30 evaluations.
 Policies: SAC and PPO trained on the tabular task environment (training contexts only) for up to
-``--steps``, from scratch and after ``--pretrain`` steps on the linear screen (the linear design
+``--steps``, from scratch (the runs of ``frb benchmark --method sac|ppo``, shared with bench_tasks) and
+after ``--pretrain`` steps on the linear screen (the linear design
 environment of the same rotor, design space and context ranges), scored at the held-out contexts at
 12 checkpoints. Steps to match: the first checkpoint whose IQM reaches BO's. Break-even: a policy
 pays its training once and one evaluation per new context; BO pays 30 per context; so it breaks even
 at N = steps / 29 contexts (nominal costs, equal per steady evaluation).
 
-    python benchmarks/bench_rl_question.py [--task SteadyContextual-v0] [--seeds 5] [--steps 30000]
+    python benchmarks/bench_rl_question.py [--task SteadyContextual-v0] [--seeds 10] [--steps 20000]
         [--pretrain 5000] [--bo-seeds 10] [--results DIR] [--no-record]
 """
 from __future__ import annotations
@@ -58,9 +59,15 @@ def bo_curve(task, seeds: int):
 
 
 def policy_runs(task, method: str, seeds: int, steps: int, pretrain: int) -> list[dict]:
-    """Seeds of one route (resumable: each seed written to its runs file as it finishes)."""
+    """Seeds of one route (resumable: each seed written to its runs file as it finishes). From scratch:
+    the runs of ``frb benchmark --method sac|ppo`` (bench_tasks' runs file, shared)."""
     from agents.benchmark_rl import run_policy
-    route = f"pretrained{pretrain}" if pretrain else "scratch"
+    if not pretrain:
+        from agents.benchmark import run_benchmark
+        path = RESULTS / task.spec.file_stem / f"{method}-tabular.json"
+        run_benchmark(task.id, method, seeds=seeds, budget=steps, fidelity="tabular", out=path, progress=True)
+        return json.loads(path.read_text())["runs"][:seeds]
+    route = f"pretrained{pretrain}"
     path = RESULTS / task.spec.file_stem / f"rl-{method}-{route}-{steps}.json"
     done = json.loads(path.read_text())["runs"] if path.exists() else []
     for seed in range(len(done), seeds):
@@ -87,8 +94,8 @@ def main() -> None:
     from frbenv.evaluation.tasks import Task
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", default="SteadyContextual-v0")
-    ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--steps", type=int, default=30_000)
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--steps", type=int, default=20_000)
     ap.add_argument("--pretrain", type=int, default=5_000, help="linear pre-training steps (0: no such route)")
     ap.add_argument("--methods", default="sac,ppo")
     ap.add_argument("--bo-seeds", type=int, default=10)
