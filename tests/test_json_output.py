@@ -50,6 +50,8 @@ RUNS = {
     ("train",): ["train", "--timesteps", "20", "--seed", "2", "--out", "{tmp}/run", "--eval-freq", "20",
                  "--eval-episodes", "1", "--quiet"],
     ("evaluate",): ["evaluate", "{tmp}/run/model.zip", "--contexts", "1", "--grid", "3", "--no-polish", "--quiet"],
+    ("benchmark",): ["benchmark", "frbenv/Steady2D-v0", "--method", "random", "--seeds", "2", "--budget", "5",
+                     "--out", "{tmp}/bench.json", "--quiet"],
 }
 NONLINEAR_OPTIMIZE = ["optimize", "--fidelity", "steady", "--method", "random", "--budget", "2", "--levels", "2",
                       "--sweep", "0.7,1", "--store", "{tmp}/n.db", "--out", "{tmp}/nopt", "--quiet"]

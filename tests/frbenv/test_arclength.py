@@ -135,8 +135,11 @@ def test_the_baseline_branch_starts_at_its_hopf_point_and_passes_two_folds(near_
     assert all(c.stable for c in br.cycles[:i + 1]) and not any(c.stable for c in br.cycles[i + 1:k + 1])
     # past the lower fold a second real multiplier is out: the two meet, and return inside as a complex
     # pair of small angle (a Neimark-Sacker point near 1:1) just above the fold; stable from there on
-    (ns,) = b.secondary
-    assert ns["kind"] == "neimark-sacker" and ns["stabilising"] and ns["changes_stability"]
+    # (the pairing of multipliers near 1:1 may also list the pair's passage inside the S, on orbits
+    # unstable before and after: that one changes no stability)
+    (ns,) = [s for s in b.secondary if s["changes_stability"]]
+    assert ns["kind"] == "neimark-sacker" and ns["stabilising"]
+    assert all(s["kind"] == "neimark-sacker" and folds[0] < s["speed_rpm"] < 54_000 for s in b.secondary)
     assert folds[1] < ns["speed_rpm"] < 54_000
     assert all(c.stable == (c.speed_rpm > ns["speed_rpm"]) for c in br.cycles[k + 1:])
     assert br.cycles[-1].speed_rpm == 58_000.0
