@@ -142,7 +142,7 @@ def test_the_baseline_branch_starts_at_its_hopf_point_and_passes_two_folds(near_
     assert all(s["kind"] == "neimark-sacker" and folds[0] < s["speed_rpm"] < 54_000 for s in b.secondary)
     assert folds[1] < ns["speed_rpm"] < 54_000
     assert all(c.stable == (c.speed_rpm > ns["speed_rpm"]) for c in br.cycles[k + 1:])
-    assert br.cycles[-1].speed_rpm == 58_000.0
+    assert br.cycles[-1].speed_rpm == pytest.approx(58_000.0, abs=1e-6)   # the stop speed (rounding differs by CPU)
     T = np.array([c.period_s for c in br.cycles])
     s = np.array(br.arclength)
     from frbenv.bifurcation.arclength import PERIOD_JUMP_RATIO
