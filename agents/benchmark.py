@@ -21,6 +21,11 @@ Methods (:data:`METHODS`):
   screen on a 9 × 9 grid, then AR(1) co-kriging EI on the steady value; tasks with a ``linear`` and a
   steady fidelity only); its 81 linear evaluations are charged at their nominal cost;
 * ``tpe``, ``gp``: Optuna's TPESampler and GPSampler (``seed=seed``; the ``[dev]`` extra has Optuna);
+* ``linear-first``: the paper's method (Tian et al.) on a steady task: the linear screen's minimum log
+  dec at the context's top speed on a grid of ``LINEAR_FIRST_LEVELS`` points per axis (charged at the
+  linear screen's nominal cost), then the designs in the order of decreasing log dec, evaluated at the
+  task's fidelity until the budget is spent (deterministic: every seed the same). It shows what
+  trusting the linear proxy costs where it ranks designs the wrong way round;
 * ``sac``, ``ppo``: stable-baselines3 trained on the task's environment at the tabular fidelity
   (training contexts), then its deterministic design at each context of the split scored at
   ``fidelity``: a policy pays its training evaluations once for every context (``budget`` is its
@@ -42,10 +47,12 @@ import numpy as np
 
 __all__ = ["METHODS", "SEARCH_METHODS", "aggregate", "default_budget", "run_benchmark", "run_method"]
 
-SEARCH_METHODS = ("random", "sobol", "grid", "bo", "mfbo", "tpe", "gp")
+SEARCH_METHODS = ("random", "sobol", "grid", "bo", "mfbo", "tpe", "gp", "linear-first")
 METHODS = SEARCH_METHODS + ("sac", "ppo")
 #: what an optimiser is told of an infeasible design (module docstring)
 INFEASIBLE_TOLD = -2.0
+#: the linear-first method's screening grid: points per design axis
+LINEAR_FIRST_LEVELS = 9
 
 
 def default_budget(task, method: str) -> int:
@@ -134,6 +141,30 @@ def _mfbo(task, f: _Counter, budget: int, seed: int) -> None:
             f.extra_cost_s = 0.0
 
 
+_LINEAR_OBJECTIVES: dict = {}
+
+
+def _linear_first(task, f: _Counter, budget: int, seed: int) -> None:
+    from frbenv.evaluation.tasks.live import live_objective
+    from frbenv.evaluation.tasks.specs import LINEAR_NOMINAL_COST_S
+    if task.spec.metric != "steady":
+        raise ValueError(f"linear-first screens with the linear model, then measures the steady whirl: it needs "
+                         f"a steady task, not {task.id}")
+    lin = _LINEAR_OBJECTIVES.get(task.id)
+    if lin is None:                  # one per task: its cache serves every seed (the method is deterministic)
+        lin = _LINEAR_OBJECTIVES[task.id] = live_objective(task.spec, "linear")
+    b = task.bounds
+    axes = [np.linspace(lo, hi, LINEAR_FIRST_LEVELS) for lo, hi in b]
+    grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(b), -1).T
+    speed = float(f.context["speed_rpm"])
+    logdec = np.array([lin.linear_point(lin.full_values(dict(zip(task.names, map(float, x))), f.context),
+                                        speed)["min_logdec"] for x in grid])
+    f.extra_cost_s = len(grid) * LINEAR_NOMINAL_COST_S      # charged with the first steady evaluation
+    for x in grid[np.argsort(-logdec, kind="stable")][:budget]:
+        f(x)
+        f.extra_cost_s = 0.0
+
+
 def _optuna(sampler: str):
     def run(task, f: _Counter, budget: int, seed: int) -> None:
         import optuna
@@ -150,7 +181,7 @@ def _optuna(sampler: str):
 
 
 SEARCHES: dict[str, Callable] = {"random": _random, "sobol": _sobol, "grid": _grid, "bo": _bo, "mfbo": _mfbo,
-                                 "tpe": _optuna("tpe"), "gp": _optuna("gp")}
+                                 "tpe": _optuna("tpe"), "gp": _optuna("gp"), "linear-first": _linear_first}
 
 
 def _context_result(task, f: _Counter) -> dict:

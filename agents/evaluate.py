@@ -5,10 +5,10 @@ seed base (default 123_456) that training never uses (training envs are seeded f
 evaluation envs from ``seed + 10_000``; contexts are continuous, so no context repeats).
 The regret of a design at a context is ``optimum − reward`` on the regret's objective: the
 *linear* one (the truth of a linear- or surrogate-trained policy), with the optimum from
-:func:`agents.search.dense_optimum` (21 × 21 grid plus L-BFGS-B polish by default), or, for a
+`agents.search.dense_optimum` (21 × 21 grid plus L-BFGS-B polish by default), or, for a
 policy trained at the steady fidelity (``regret="steady"``, its default), the steady
-nonlinear reward (:mod:`frbenv.evaluation.steady`, the training's steady settings) with the
-optimum of a 7 × 7 grid evaluated in one batch (:func:`agents.search.grid_optimum`).
+nonlinear reward (`frbenv.evaluation.steady`, the training's steady settings) with the
+optimum of a 7 × 7 grid evaluated in one batch (`agents.search.grid_optimum`).
 
 * Design env: one action per context (one linear evaluation).
 * Tuning env: one episode of ``max_episode_steps`` moves (each one evaluation, plus the start
@@ -46,8 +46,8 @@ def contexts(env_kwargs: Mapping | None, n: int, seed: int = CONTEXT_SEED, env: 
 
 def optima(env_kwargs: Mapping | None, ctxs: Sequence[Mapping], *, grid: int = 21, polish: bool = True,
            progress: bool = False, fidelity: str = "linear") -> list:
-    """The reference optimum at each context, as SearchResults: :func:`agents.search.dense_optimum`
-    of the linear objective, or (``fidelity="steady"``) :func:`agents.search.grid_optimum` of the
+    """The reference optimum at each context, as SearchResults: `agents.search.dense_optimum`
+    of the linear objective, or (``fidelity="steady"``) `agents.search.grid_optimum` of the
     steady nonlinear objective."""
     from .search import ContextProblem, dense_optimum, grid_optimum
     if fidelity not in ("linear", "steady"):
@@ -110,8 +110,8 @@ POINT_COST_S = {"linear": 0.003, "steady": 1.0}
 
 def optimum_grid(regret: str, dim: int, grid: int | None, n_contexts: int) -> int:
     """Points per axis of the per-context optimum's grid: ``grid``, or the default for the dimension
-    (:data:`OPTIMUM_POINTS` in all); refused, with the work it would take, beyond
-    :data:`MAX_OPTIMUM_POINTS` per context."""
+    (`OPTIMUM_POINTS` in all); refused, with the work it would take, beyond
+    `MAX_OPTIMUM_POINTS` per context."""
     from frbenv.model.errors import InputError
     if grid is None:
         grid = max(3, round(OPTIMUM_POINTS[regret] ** (1.0 / dim)))
@@ -131,15 +131,15 @@ def evaluate(model, n_contexts: int = 20, *, fidelity: str | None = None, contex
              grid: int | None = None, polish: bool = True, optimum_results: Sequence | None = None,
              ctxs: Sequence[Mapping] | None = None, deterministic: bool = True,
              progress: bool = False, trust_file: bool = False, regret: str | None = None) -> EvaluationReport:
-    """Evaluate a saved policy (path, run directory or :class:`agents.train.Agent`).
+    """Evaluate a saved policy (path, run directory or `agents.train.Agent`).
 
-    A path is read with :func:`agents.train.load_agent` (nothing unpickled; ``trust_file`` as there).
+    A path is read with `agents.train.load_agent` (nothing unpickled; ``trust_file`` as there).
     ``fidelity``: what the policy acts on ("linear", "surrogate" or "steady"; "nonlinear" is the
     deprecated name of "steady"; default: "steady" for a policy trained there, else "linear");
     ``regret``: the objective regret is measured on, "linear" or "steady" (default: "steady" for a
     policy trained at the steady fidelity, else "linear"); ``grid``: the optimum's grid points per
-    axis (:func:`optimum_grid`: by default about 441 points in all linear, 21 per axis in 2-D, 8 in
-    3-D, 5 in 4-D; about 50 steady, 7, 4, 3; refused beyond :data:`MAX_OPTIMUM_POINTS`).
+    axis (`optimum_grid`: by default about 441 points in all linear, 21 per axis in 2-D, 8 in
+    3-D, 5 in 4-D; about 50 steady, 7, 4, 3; refused beyond `MAX_OPTIMUM_POINTS`).
 
     ``optimum_results``/``ctxs`` reuse precomputed optima and contexts (a benchmark compares
     several methods on the same ones); otherwise ``n_contexts`` contexts are drawn from
@@ -219,7 +219,7 @@ def evaluate(model, n_contexts: int = 20, *, fidelity: str | None = None, contex
 @dataclass(frozen=True)
 class PolicyFunction:
     """Any callable ``policy(observation) -> action`` (actions in [−1, 1] per design parameter) as
-    :func:`evaluate` scores an SB3 run: ``env`` "design" or "tuning", ``fidelity`` the environment's,
+    `evaluate` scores an SB3 run: ``env`` "design" or "tuning", ``fidelity`` the environment's,
     ``options`` its other arguments."""
 
     policy: object
@@ -255,15 +255,15 @@ def score(policy, task=None, *, contexts="heldout", env: str = "design", fidelit
           env_kwargs: Mapping | None = None, n_contexts: int = 20, **kwargs):
     """Regret of any callable ``policy(observation) -> action``.
 
-    With ``task`` (a benchmark task's id or :class:`frbenv.evaluation.tasks.Task`): at the task's fixed
+    With ``task`` (a benchmark task's id or `frbenv.evaluation.tasks.Task`): at the task's fixed
     ``contexts`` ("heldout", the default, "train" or a list), the policy's design scored at ``fidelity``
     (default the task's: tabular on the steady tasks; "live" recomputes it) against the task's
     reference, with normalised scores (random 0, optimum 1): a dict
-    (:func:`frbenv.evaluation.tasks.scoring.score_policy`).
+    (`frbenv.evaluation.tasks.scoring.score_policy`).
 
-    Without: on ``n_contexts`` contexts drawn as :func:`evaluate` draws them, exactly as it scores a
+    Without: on ``n_contexts`` contexts drawn as `evaluate` draws them, exactly as it scores a
     trained SB3 run (the same contexts for the same ``context_seed``, the same optimum, a random-design
-    baseline beside it); ``kwargs`` as :func:`evaluate`'s (``grid``, ``regret``, ``context_seed``,
+    baseline beside it); ``kwargs`` as `evaluate`'s (``grid``, ``regret``, ``context_seed``,
     ``ctxs``, ``optimum_results``, ...); ``fidelity`` default "linear". An EvaluationReport."""
     if not callable(policy):
         raise TypeError(f"policy must be a callable observation -> action, got {type(policy).__name__}")

@@ -3,20 +3,20 @@
 * ``model.zip`` / ``best_model.zip``: stable-baselines3's archive. SB3 writes every attribute that is
   not JSON (the policy class, the spaces, the schedules, buffer classes, ...) as a cloudpickle in a
   ``:serialized:`` entry of its ``data`` JSON, and the network weights as ``.pth`` members.
-  :func:`load_model` reads ``data`` itself first, and passes SB3 a ``custom_objects`` replacement for
+  `load_model` reads ``data`` itself first, and passes SB3 a ``custom_objects`` replacement for
   every ``:serialized:`` entry, rebuilt from the run's ``config.json`` (section ``sb3``, written at
-  training time by :func:`sb3_config`: policy alias, policy_kwargs with classes by allow-listed
+  training time by `sb3_config`: policy alias, policy_kwargs with classes by allow-listed
   name, spaces as numbers, constant schedules as numbers, buffer class and train_freq by name). SB3's
   ``json_to_data`` uses a custom object instead of the entry, so cloudpickle never sees the file; an
   entry frbenv cannot rebuild is refused (unless ``trust_file``). The ``.pth`` members are read by
   SB3 with ``torch.load(weights_only=True)`` (tensors and plain containers only), which
-  :func:`sb3_loads_weights_only` checks in the installed SB3 before each load.
+  `sb3_loads_weights_only` checks in the installed SB3 before each load.
 * ``vecnormalize.npz`` / ``best_vecnormalize.npz``: VecNormalize statistics as plain arrays
-  (:func:`save_vecnormalize`, :func:`read_vecnormalize`) instead of SB3's pickle.
-* ``surrogate.npz``: :meth:`surrogate.GPSurrogate.save` (data only).
+  (`save_vecnormalize`, `read_vecnormalize`) instead of SB3's pickle.
+* ``surrogate.npz``: `surrogate.GPSurrogate.save` (data only).
 
 Pickle files of older runs (``vecnormalize.pkl``, ``surrogate.joblib``) are never read: they are
-refused with :class:`frbenv.model.errors.InputError`, which ``frb`` prints as an error (exit 2).
+refused with `frbenv.model.errors.InputError`, which ``frb`` prints as an error (exit 2).
 """
 from __future__ import annotations
 
@@ -139,7 +139,7 @@ def _space(spec, where: str):
 
 
 def sb3_config(model, policy) -> dict:
-    """The ``sb3`` section of config.json: what :func:`load_model` rebuilds SB3's pickled entries from.
+    """The ``sb3`` section of config.json: what `load_model` rebuilds SB3's pickled entries from.
 
     Entries that cannot be written as plain data (a callable schedule, a custom class) are left
     out; loading a model that needs them is then refused (or needs ``trust_file``)."""
@@ -311,7 +311,7 @@ def load_model(path, config: Mapping | None = None, *, env=None, trust_file: boo
 # --------------------------------------------------------------------------------------------
 @dataclass
 class VecNormalizeStats:
-    """VecNormalize statistics and settings as :func:`read_vecnormalize` returns them."""
+    """VecNormalize statistics and settings as `read_vecnormalize` returns them."""
 
     norm_obs: bool
     norm_reward: bool
@@ -354,7 +354,7 @@ def save_vecnormalize(vn, path) -> Path:
 
 
 def read_vecnormalize(path) -> VecNormalizeStats:
-    """Read :func:`save_vecnormalize`'s file (``numpy.load(allow_pickle=False)``)."""
+    """Read `save_vecnormalize`'s file (``numpy.load(allow_pickle=False)``)."""
     from stable_baselines3.common.running_mean_std import RunningMeanStd
     path = Path(path)
     if not path.is_file():

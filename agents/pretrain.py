@@ -1,7 +1,7 @@
 """Surrogate pre-training: train on the surrogate fidelity, fine-tune on the linear one, and count
 the linear evaluations each route needs to reach a given regret (one-shot design env).
 
-:class:`RegretTracker` (an SB3 callback) measures the deterministic policy's median regret on fixed
+`RegretTracker` (an SB3 callback) measures the deterministic policy's median regret on fixed
 contexts every ``every`` steps against precomputed dense optima, on its own linear objective (those
 evaluations are measurement, not training, and are not counted). On the design env one training
 step is one reward evaluation, so at the linear fidelity the step count is the linear-evaluation
@@ -21,7 +21,7 @@ __all__ = ["Curve", "RegretTracker", "evaluations_to_reach", "policy_regret", "s
 def policy_regret(agent_or_model, env, ctxs: Sequence[Mapping], optimum_values: Sequence[float]) -> np.ndarray:
     """Regret of a deterministic one-shot policy at each context (``env``: a linear design env).
 
-    ``agent_or_model``: an :class:`agents.train.Agent` or an SB3 model (no observation normalisation).
+    ``agent_or_model``: an `agents.train.Agent` or an SB3 model (no observation normalisation).
     """
     out = []
     for i, (c, opt) in enumerate(zip(ctxs, optimum_values)):

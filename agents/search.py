@@ -1,7 +1,7 @@
 """Per-context search baselines: Bayesian optimisation, random search, grid search, dense-grid optimum.
 
 Each searches one operating context on its own, through the same objective as the environments
-(:class:`frbenv.evaluation.objective.Objective`: linear min log dec, power-loss terms, tolerance box), so a
+(`frbenv.evaluation.objective.Objective`: linear min log dec, power-loss terms, tolerance box), so a
 policy's one-shot design, a search's best design and the dense-grid optimum are scored alike::
 
     >>> from agents.search import ContextProblem, bo_search, dense_optimum
@@ -144,7 +144,7 @@ def _result(method: str, problem: ContextProblem, X, y, t0: float) -> SearchResu
 
 
 def bo_search(problem: ContextProblem, budget: int = 20, *, seed: int = 0, **bo_kwargs) -> SearchResult:
-    """Per-context Bayesian optimisation (:class:`surrogate.BayesianOptimizer`, log-EI, Sobol start).
+    """Per-context Bayesian optimisation (`surrogate.BayesianOptimizer`, log-EI, Sobol start).
 
     ``bo_kwargs`` go to the optimiser (``n_initial``, ``acquisition``, ``exploit_every``, ...).
     """
@@ -231,7 +231,7 @@ def dense_optimum(problem: ContextProblem, grid: int = 21, *, polish: bool = Tru
 
 def grid_optimum(problem: ContextProblem, grid: int = 7) -> SearchResult:
     """Per-context reference optimum over a ``grid``-per-axis full grid, evaluated in one batch
-    (:meth:`frbenv.evaluation.objective.Objective.evaluate_batch`: linear points in one compiled
+    (`frbenv.evaluation.objective.Objective.evaluate_batch`: linear points in one compiled
     screen, nonlinear ones on threads). The nonlinear regret's optimum: no polish, whose finite
     differences of a settled response would cost hundreds of limit cycles per context."""
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:

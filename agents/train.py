@@ -1,7 +1,7 @@
 """Training of stable-baselines3 agents (SAC, PPO) on the frbenv environments.
 
 Hyperparameters live in RL-Zoo-style YAML files (``agents/hyperparams/{sac,ppo}.yml``, one entry
-per environment id); :func:`train` builds the environment at the requested fidelity, trains with an
+per environment id); `train` builds the environment at the requested fidelity, trains with an
 ``EvalCallback`` (best model saved), wraps the environment in ``VecNormalize`` when the YAML asks
 for it (statistics saved next to the model) and seeds everything from one ``seed``::
 
@@ -15,10 +15,10 @@ A run directory holds ``model.zip`` (final), ``best_model.zip`` (best EvalCallba
 fidelity), ``evaluations.npz`` (EvalCallback log) and ``config.json`` (everything needed to rebuild
 the environment: algorithm, env id, fidelity, env_kwargs, seed, timesteps, counts and wall time; and
 in its ``sb3`` section what a pickle-free load of the model needs). No file of a run is unpickled
-when it is read: see :mod:`agents.files`.
+when it is read: see `agents.files`.
 
-Surrogate fidelity without a given model: :func:`fit_default_surrogate` evaluates the *linear*
-reward of the same environment on a coarse map and fits a :class:`surrogate.GPSurrogate` on it
+Surrogate fidelity without a given model: `fit_default_surrogate` evaluates the *linear*
+reward of the same environment on a coarse map and fits a `surrogate.GPSurrogate` on it
 (inputs: the design parameters and the context variables that vary; see its docstring). Those
 linear evaluations are the price of the surrogate and are counted in ``linear_evaluations``.
 """
@@ -236,7 +236,7 @@ def _context_box(env_kwargs: Mapping):
 
 def fit_default_surrogate(env_kwargs: Mapping | None = None, *, grid: int | None = None, n_points: int | None = None,
                           seed: int = 0, counter: "_LinearCounter | None" = None):
-    """A :class:`surrogate.GPSurrogate` of the environment's *linear* reward, for the surrogate fidelity.
+    """A `surrogate.GPSurrogate` of the environment's *linear* reward, for the surrogate fidelity.
 
     Inputs: the design parameters, then the context variables that vary and act on the linear
     screen (oil inlet temperature, top speed; the unbalance scale does not). Training data:
@@ -305,7 +305,7 @@ def fit_default_surrogate(env_kwargs: Mapping | None = None, *, grid: int | None
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class TrainResult:
-    """What :func:`train` wrote and spent."""
+    """What `train` wrote and spent."""
 
     out_dir: str
     model_path: str
@@ -392,8 +392,8 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
         Seeds the algorithm (torch, numpy, Python), the training env (``seed``, ``seed + 1``, ...
         per sub-env) and the evaluation env (``seed + 10_000``).
     surrogate : object with predict(X, return_std=True), str path, or None
-        For ``fidelity="surrogate"``; a path is read with :func:`surrogate.load` (data only). None:
-        fit :func:`fit_default_surrogate` (its linear evaluations are counted). A GPSurrogate is
+        For ``fidelity="surrogate"``; a path is read with `surrogate.load` (data only). None:
+        fit `fit_default_surrogate` (its linear evaluations are counted). A GPSurrogate is
         saved to the run directory (``surrogate.npz``); other objects are not saved.
     env_kwargs : mapping, optional
         Environment arguments on top of the YAML's ``env_kwargs`` (JSON-able: they go into config.json).
@@ -402,11 +402,11 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
     init_model : path, optional
         Continue training this saved model (fine-tuning; e.g. a surrogate-trained policy on the
         linear fidelity), the ``model.zip``/``best_model.zip`` of a run directory (read with
-        :func:`agents.files.load_model`: nothing unpickled); its algorithm must be ``algo``.
+        `agents.files.load_model`: nothing unpickled); its algorithm must be ``algo``.
         Off-policy models start with an empty replay buffer and collect ``learning_starts`` new
         steps before updating.
     trust_file : bool
-        For ``init_model``: see :func:`agents.files.load_model` (runs code from the file).
+        For ``init_model``: see `agents.files.load_model` (runs code from the file).
     callback : SB3 callback, optional
         Extra callback (after the EvalCallback).
     """
@@ -610,10 +610,10 @@ def load_agent(path: str | Path, *, trust_file: bool = False) -> Agent:
     spread (σ ≈ 0.19 in log dec on the design task) dwarfs the differences between policies (≈ 0.01),
     so "best" is chosen on noise; name ``best_model.zip`` to load it.
 
-    Nothing from the run's files is unpickled (:func:`agents.files.load_model`; the statistics are
+    Nothing from the run's files is unpickled (`agents.files.load_model`; the statistics are
     ``vecnormalize.npz``); ``trust_file`` lets SB3 unpickle what frbenv cannot rebuild from
     config.json (runs code from the file: only for files you made yourself). Refusals raise
-    :class:`frbenv.model.errors.InputError`.
+    `frbenv.model.errors.InputError`.
     """
     from .files import load_model, read_run_config, read_vecnormalize
     path = Path(path)

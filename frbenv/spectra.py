@@ -1,9 +1,9 @@
-"""Public path of the run-up spectra (kept for users' scripts): the names of :mod:`frbenv.signal`.
+"""Public path of the run-up spectra (kept for users' scripts): the names of `frbenv.signal`.
 
-Waterfalls :mod:`frbenv.signal.waterfall`, envelopes :mod:`frbenv.signal.envelope`, peak tracking
-:mod:`frbenv.signal.peaks`, regimes :mod:`frbenv.signal.regimes`, similarity
-:mod:`frbenv.signal.similarity`, probe records :mod:`frbenv.signal.probe`, and :func:`analyse`
-(:mod:`frbenv.signal.analysis`).
+Waterfalls `frbenv.signal.waterfall`, envelopes `frbenv.signal.envelope`, peak tracking
+`frbenv.signal.peaks`, regimes `frbenv.signal.regimes`, similarity
+`frbenv.signal.similarity`, probe records `frbenv.signal.probe`, and `analyse`
+(`frbenv.signal.analysis`).
 """
 from frbenv.signal.analysis import RunUpSpectra, analyse
 from frbenv.signal.envelope import Envelope, displacement_envelope, quasi_static

@@ -105,7 +105,7 @@ def _refuse(path, why: str) -> InputError:
 
 
 def read(path):
-    """Read a `GPSurrogate` written by :func:`write`; InputError for anything else (never unpickled)."""
+    """Read a `GPSurrogate` written by `write`; InputError for anything else (never unpickled)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such surrogate file")

@@ -100,7 +100,7 @@ def fit_hyperparameters(kernel, U, y, nu, n_restarts, rng, alpha=0.0):
     (as GaussianProcessRegressor does); returns the kernel with the best θ and its LML.
     Warns (ConvergenceWarning) when a hyperparameter ends at a bound, except the white noise at its
     lower bound, which is a jitter floor. ``alpha``: known per-target noise variances (see
-    :func:`log_marginal_likelihood`).
+    `log_marginal_likelihood`).
     """
     free, d = _free_mask(kernel)
     full0 = np.concatenate([[math.log(kernel.k1.k1.constant_value)],

@@ -10,7 +10,7 @@
 
 Application layer, like the CLI: it drives the physics core (frbenv) and the search loops
 (``surrogate``, imported on use). Every evaluation goes into ``OUT/evaluations.db``
-(:class:`frbenv.infra.store.EvaluationStore`), so a re-run — or a run resumed after a kill — reads back
+(`frbenv.infra.store.EvaluationStore`), so a re-run — or a run resumed after a kill — reads back
 what was already computed instead of recomputing it.
 """
 from __future__ import annotations
@@ -355,7 +355,7 @@ def _stage_landscape(demo: _Demo, robust: dict) -> dict:
 
 
 def _spearman(a, b) -> float:
-    """Spearman rank correlation; unlike :func:`surrogate.spearman` a run that touched (inf amplitude)
+    """Spearman rank correlation; unlike `surrogate.spearman` a run that touched (inf amplitude)
     ranks last instead of being an error, and a constant side gives NaN (reported as "—")."""
     from scipy.stats import spearmanr
     a, b = np.asarray(a, float), np.asarray(b, float)

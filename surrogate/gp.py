@@ -330,7 +330,7 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         input_names : sequence of str, optional
             Input names (taken from the keys when ``x`` is a mapping).
         max_samples : int or None
-            As for :meth:`fit_map`.
+            As for `fit_map`.
         """
         X, y, names = records_training_data(records, input_names=input_names)
         meta = {}
@@ -485,7 +485,7 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
         is the usual suffix) of plain float arrays (training inputs and targets, scaling bounds,
         kernel hyperparameters) and one JSON text entry ``meta`` (format, constructor parameters,
         input names, target standardisation, kernel parameters as plain numbers, metadata).
-        :func:`load` rebuilds the kernel from those numbers and refits the GP with them fixed
+        `load` rebuilds the kernel from those numbers and refits the GP with them fixed
         (``optimizer=None``): the predictions equal the saved model's.
         """
         from ._gpfile import write
@@ -505,7 +505,7 @@ def load(path) -> GPSurrogate:
     The file is data only (NPZ read with ``allow_pickle=False``, JSON metadata); the GP is rebuilt
     with the saved hyperparameters held fixed and refitted to the saved training data, so nothing
     from the file is executed. Files of older frbenv versions (joblib, i.e. pickles) and anything
-    else are refused with :class:`frbenv.model.errors.InputError` (unpickling would run code from
+    else are refused with `frbenv.model.errors.InputError` (unpickling would run code from
     the file); a missing file raises FileNotFoundError.
     """
     from ._gpfile import read

@@ -84,12 +84,12 @@ class LinearProblem:
         return linear_point_spec(self.design, self.values(x), self.speed_rpm, model=LinearModel())
 
     def __call__(self, x) -> dict:
-        """Metrics at ``x``: :func:`linear_view` of :meth:`record`."""
+        """Metrics at ``x``: `linear_view` of `record`."""
         return linear_view(self.record(x))
 
     def record(self, x) -> dict:
         """The linear point metrics at ``x`` as stored (`frbenv.linear.PointMetrics` as plain data,
-        ``min_logdec`` not capped), under :meth:`store_key`."""
+        ``min_logdec`` not capped), under `store_key`."""
         import dataclasses
 
         from threadpoolctl import threadpool_limits

@@ -26,6 +26,11 @@ PARAM_FD_REL = 1e-5
 #: the corrector's last exact Jacobian stands for the converged orbit's when taken within this
 #: (scaled max norm, × the orbit size for the states) of it (the multipliers then err by ~1e-6)
 JAC_REUSE_TOL = 1e-4
+#: the corrector's convergence test scales by the orbit size about the equilibrium at a speed within this
+#: share of the iterate's (the equilibrium is a Newton solve of its own; at the accepted orbit: exact)
+EQ_REUSE_REL = 1e-3
+#: equilibria kept
+EQ_CACHE = 64
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,6 +111,7 @@ class _System:
         self.jacobians = 0
         self.exact = None
         self.last_F = None
+        self._eq: dict = {}
 
     def pack(self, Y, T, p) -> np.ndarray:
         return np.concatenate([(np.asarray(Y) / self.D).ravel(), [T / self.T_ref, p / self.p_ref]])
@@ -120,10 +126,25 @@ class _System:
     def dot(self, a, b) -> float:
         return float(np.sum(self.w * a * b))
 
-    def size(self, x) -> float:
-        """Largest scaled deviation of the section state from the equilibrium."""
+    def equilibrium(self, p: float, exact: bool = True) -> np.ndarray:
+        """The family's equilibrium at ``p`` (kept); ``exact`` False: one at a speed within
+        EQ_REUSE_REL of ``p`` will do."""
+        y = self._eq.get(p)
+        if y is None and not exact and self._eq:
+            q = min(self._eq, key=lambda v: abs(v - p))
+            if abs(q - p) <= EQ_REUSE_REL * abs(p):
+                y = self._eq[q]
+        if y is None:
+            if len(self._eq) >= EQ_CACHE:
+                self._eq.pop(next(iter(self._eq)))
+            y = self._eq[p] = np.asarray(self.fam.equilibrium(p), dtype=float)
+        return y
+
+    def size(self, x, exact: bool = True) -> float:
+        """Largest scaled deviation of the section state from the equilibrium (``exact`` False: the
+        equilibrium of a speed within EQ_REUSE_REL, for tolerances)."""
         Y, _, p = self.unpack(x)
-        return float(np.max(np.abs(Y[0] - self.fam.equilibrium(p)) / self.D))
+        return float(np.max(np.abs(Y[0] - self.equilibrium(p, exact)) / self.D))
 
     def _ends(self, Y, T, p, jacobian):
         ends, blocks = np.empty_like(Y), []
@@ -184,7 +205,7 @@ class _System:
         return v if self.dot(v, orient) >= 0 else -v
 
     def converged(self, dx, F, x, tol) -> bool:
-        size = max(1.0, self.size(x))
+        size = max(1.0, self.size(x, exact=False))
         mn = self.m * self.n
         return (float(np.max(np.abs(dx[:mn]))) < tol * size and float(np.max(np.abs(dx[mn:]))) < tol
                 and float(np.max(np.abs(F))) < 1e3 * tol * size)
@@ -262,7 +283,7 @@ class _System:
             return False
         d = np.abs(x - self.exact[0])
         mn = self.m * self.n
-        return bool(np.max(d[:mn]) <= JAC_REUSE_TOL * max(1.0, self.size(x)) and np.max(d[mn:]) <= JAC_REUSE_TOL)
+        return bool(np.max(d[:mn]) <= JAC_REUSE_TOL * max(1.0, self.size(x, exact=False)) and np.max(d[mn:]) <= JAC_REUSE_TOL)
 
 
 def _floquet(sys_, x, blocks):
@@ -391,6 +412,8 @@ def _locate_fold(sys_, a: ArcPoint, b: ArcPoint, tol: float, max_solves: int = 2
         ta = a.tangent / max(sys_.dot(a.tangent, c), 1e-3)
         tb = b.tangent / max(sys_.dot(b.tangent, c), 1e-3)
         guess = h00 * a.x + h10 * L * ta + h01 * b.x + h11 * L * tb
+        if a.multipliers and b.multipliers:      # both exact: their Jacobians interpolated as the chord
+            J = a.jac + u * (b.jac - a.jac)
         x, J, _, reason = sys_.correct(guess, row, row @ a.x + sigma, J, tol)
         if reason:
             break

@@ -74,6 +74,25 @@ MAX_GROWTH = 2.0
 COLLAPSE_RATIO = 1e-3
 
 
+def _chord(sys_, pts: list, x_pred) -> np.ndarray:
+    """The corrector's starting matrix at ``x_pred``: the last orbit's exact Jacobian, extrapolated
+    linearly along the branch through the exact Jacobian of the orbit before it (J changes smoothly
+    along the curve: the chord's error falls from O(Δs) to O(Δs²)), by the projection of the step on
+    their secant, within [0, MAX_GROWTH]; the last one alone without two exact ones (or across a jump)."""
+    a = pts[-1]
+    if len(pts) < 2 or a.jump:
+        return a.jac
+    b = pts[-2]
+    if not (a.multipliers and b.multipliers) or a.jac is None or b.jac is None:
+        return a.jac
+    d = a.x - b.x
+    dd = sys_.dot(d, d)
+    if not dd > 0:
+        return a.jac
+    r = min(MAX_GROWTH, max(0.0, sys_.dot(x_pred - a.x, d) / dd))
+    return a.jac + r * (a.jac - b.jac)
+
+
 def first_point(family: Family, y0, period, param, *, direction: float = 1.0, segments: int = 4,
                 tol: float = 1e-7, max_iter: int = 15, fix: str = "param", value: float | None = None,
                 p_ref: float | None = None, T_ref: float | None = None):
@@ -136,7 +155,8 @@ def hopf_start(family: Family, param, omega, *, amplitude: float = 0.05, segment
 def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max: float, *,
                     ds: float = 0.02, ds_min: float = 1e-4, ds_max: float = 0.1, max_points: int = 400,
                     tol: float = 1e-7, on_point=None, locate_folds: bool = True,
-                    min_size: float | None = None, exact_every: int = 1, predictor: str = "secant") -> ArcBranch:
+                    min_size: float | None = None, exact_every: int = 1, predictor: str = "secant",
+                    extrapolate: bool = True) -> ArcBranch:
     """Follow the branch of periodic orbits from ``start`` (with its ``system``, from
     :func:`first_point` or :func:`hopf_start`) along its tangent, by pseudo-arclength continuation
     (module docstring), until the parameter leaves [``p_min``, ``p_max``] (the last orbit is solved at
@@ -146,7 +166,9 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
     (e.g. a contact). ``ds``/``ds_min``/``ds_max``: steps in the module's metric. ``exact_every``: the
     exact Jacobian (and the Floquet multipliers) at every that many orbits at least, the corrector's
     Broyden matrix in between; afterwards every orbit where the stability may change gets its
-    multipliers (:func:`_fill_stability`), so that each change is bracketed by neighbouring orbits."""
+    multipliers (:func:`_fill_stability`), so that each change is bracketed by neighbouring orbits.
+    ``extrapolate``: the corrector's chord is the exact Jacobians of the last two orbits extrapolated
+    to the predictor (:func:`_chord`; False: the last orbit's)."""
     t0 = time.perf_counter()
     if not p_min < p_max:
         raise InputError(f"p_min {p_min!r} must be below p_max {p_max!r}")
@@ -187,7 +209,7 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
         else:
             row = t * sys_.w
             rhs = row @ a.x + ds
-        x, J, it, reason = sys_.correct(x_pred, row, rhs, a.jac, tol)
+        x, J, it, reason = sys_.correct(x_pred, row, rhs, _chord(sys_, pts, x_pred) if extrapolate else a.jac, tol)
         smallest = ds / 2 < ds_min
         ok = not reason
         if ok:

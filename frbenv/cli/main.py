@@ -347,7 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run ``frb`` with ``argv``; user-data and domain errors (:class:`~frbenv.model.errors.FrbError`,
+    """Run ``frb`` with ``argv``; user-data and domain errors (`FrbError`,
     ``OSError`` and, until every check raises an FrbError, ``ValueError``) print
     ``frb CMD: error: ...`` and return 2; anything else is a bug and keeps its traceback."""
     from frbenv.infra.jsonout import json_stdout

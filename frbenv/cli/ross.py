@@ -1,5 +1,5 @@
 """``frb import-ross``: a rotor built with ROSS in a Python file, turned into a frbenv design file
-(:func:`frbenv.interop.ross.from_ross`; docs/ross.md).
+(`frbenv.interop.ross.from_ross`; docs/ross.md).
 
 ``MODULE:FUNCTION`` names a Python module (a ``.py`` file or a dotted module name on the path) and a
 function in it that returns a ``ross.Rotor``. The module is imported, so its code runs, and the
@@ -103,7 +103,7 @@ def _where(exc: BaseException) -> str:
 
 
 def read_bearings_file(path: str | None, rings: list[str]) -> dict:
-    """The tables of a ``--bearings`` file (TOML; keys of :data:`BEARINGS_FILE_KEYS`), with the nodes
+    """The tables of a ``--bearings`` file (TOML; keys of `BEARINGS_FILE_KEYS`), with the nodes
     of ``--ring NAME=NODE`` applied. InputError naming the option, file and key on bad input."""
     from frbenv.model.errors import InputError
     data: dict = {}

@@ -2,10 +2,10 @@
 
 Writes into ``--out``:
 
-* ``runup.npz`` — the :class:`frbenv.nonlinear.runup.RunUp` (``RunUp.load`` / ``frb waterfall`` read it);
+* ``runup.npz`` — the `frbenv.nonlinear.runup.RunUp` (``RunUp.load`` / ``frb waterfall`` read it);
 * ``waterfall_3d.png``, ``waterfall_map.png`` (2D speed–frequency map with 1X and order lines),
   ``displacement_vs_speed.png`` (peak-to-peak at the compressor nose), ``orbits.png`` and
-  ``regimes.json`` (Sub 1/2/3, jumps, CLC, thresholds) — :func:`frbenv.plots.runup.write_report`;
+  ``regimes.json`` (Sub 1/2/3, jumps, CLC, thresholds) — `frbenv.plots.runup.write_report`;
 * ``runup.json`` — the run: design, clearance multipliers, solver settings and step counts, peak
   eccentricity of every film, contact (or null), wall time, the regimes and jumps, the files, and
   ``tip_margins``: for each station with a tip clearance, tip clearance − the largest radial

@@ -20,7 +20,7 @@ HISTORY_SIZE = 2000     # evaluated points kept for render()
 
 
 class ClearanceEnvBase(gym.Env):
-    """Shared machinery of :class:`ClearanceDesignEnv` and :class:`ClearanceTuningEnv`.
+    """Shared machinery of `ClearanceDesignEnv` and `ClearanceTuningEnv`.
 
     Arguments are documented in the subclasses' ``## Arguments`` tables.
     """

@@ -1,18 +1,18 @@
 """What the environments check when they are made, so that a step never fails on its arguments.
 
-* :func:`check_fidelity_options`: options the chosen fidelity ignores (``runup=`` at the
+* `check_fidelity_options`: options the chosen fidelity ignores (``runup=`` at the
   linear fidelity, ``steady=`` anywhere but the steady one, ...) are reported
-  (:class:`IgnoredOptionWarning`) instead of silently dropped.
-* :func:`check_tolerance`: the tolerance box around every design of the design space must stay
+  (`IgnoredOptionWarning`) instead of silently dropped.
+* `check_tolerance`: the tolerance box around every design of the design space must stay
   valid designs (multipliers > 0, a ring left); the error names ``tolerance``.
-* :func:`check_context`: the context's top speeds within the bounded-work limit of the design
-  (:func:`frbenv.model.limits.speed_limit_rpm`, the limit of the ``frb`` commands), and the
+* `check_context`: the context's top speeds within the bounded-work limit of the design
+  (`frbenv.model.limits.speed_limit_rpm`, the limit of the ``frb`` commands), and the
   lowest of them one the model runs: at the slowest speed the fidelity evaluates (a fraction of
   the context's lowest top speed), the ring equilibrium of the linear model, and for the run-up
   and steady fidelities the start state of the run-up or of the sweep, at every corner of the
   design space (widened by the tolerance) and of the context's oil temperatures. Errors name
   ``context`` and the key.
-* :func:`check_action`: exactly the action space's shape, real numbers (float or integer; not
+* `check_action`: exactly the action space's shape, real numbers (float or integer; not
   bool, not complex), finite.
 
 The probes of the model are cached per process (vector environments make N copies).

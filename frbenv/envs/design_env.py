@@ -16,7 +16,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     space (by default the inner and outer clearance multipliers of both bearings over the paper's
     domain); the reward is the objective of that design at that context, computed by the same
     analyses as the CLI (linear stability, a nonlinear run-up, or a surrogate: see
-    :mod:`frbenv.evaluation.objective`). A contextual bandit: the observation never depends on the action.
+    `frbenv.evaluation.objective`). A contextual bandit: the observation never depends on the action.
 
     ## Action Space
     ``Box(-1, 1, (d,), float32)``, one entry per design parameter, mapped linearly onto its range
@@ -79,14 +79,14 @@ class ClearanceDesignEnv(ClearanceEnvBase):
     the evaluations behind the reward when they were computed, also for a cached result: the
     process's actual spending is ``env.unwrapped.objective.stats``), ``action_clipped``. The
     metrics keep one structure whatever the outcome (e.g. ``metrics["runup"]["contact"]`` always
-    a dict with an ``occurred`` flag, NaN where there is no value: :mod:`frbenv.envs.info`), so
+    a dict with an ``occurred`` flag, NaN where there is no value: `frbenv.envs.info`), so
     Gymnasium's vector environments merge the infos of a batch.
 
     Made with arguments a step could not run, the environment refuses them at once
-    (:mod:`frbenv.envs.checks`): top speeds above the design's bounded-work limit (min(3 ×
+    (`frbenv.envs.checks`): top speeds above the design's bounded-work limit (min(3 ×
     max_speed_rpm, 500 krpm), as the ``frb`` commands) or too low for the model at the fidelity,
     a ``tolerance`` that leaves the parameters' domain; options the fidelity ignores give an
-    :class:`~frbenv.envs.checks.IgnoredOptionWarning`.
+    `IgnoredOptionWarning`.
 
     ## Arguments
     | name | type | default | meaning |
@@ -119,7 +119,7 @@ class ClearanceDesignEnv(ClearanceEnvBase):
 
     ## Vector version
     ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", ...)``:
-    :class:`frbenv.envs.vector.ClearanceDesignVectorEnv`, the N actions of a step evaluated in one
+    `frbenv.envs.vector.ClearanceDesignVectorEnv`, the N actions of a step evaluated in one
     ``Objective.evaluate_batch`` call (autoreset ``NEXT_STEP``; docs/rl.md).
 
     ## Version History

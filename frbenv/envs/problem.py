@@ -1,5 +1,5 @@
 """Public path of the environments' objective and spaces (kept for users' scripts): see
-:mod:`frbenv.evaluation.objective` and :mod:`frbenv.evaluation.spaces`."""
+`frbenv.evaluation.objective` and `frbenv.evaluation.spaces`."""
 from frbenv.evaluation.objective import NonlinearSettings, Objective, RunupSettings
 from frbenv.evaluation.runtime import warm_up
 from frbenv.evaluation.spaces import (CONTEXT_NAMES, FAMILIES, FIDELITIES, LOGDEC_CAP, Box, context_space,

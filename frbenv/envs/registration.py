@@ -1,5 +1,5 @@
 """Registration of the frbenv environments with Gymnasium (idempotent, no plugin entry points):
-the two clearance environments and the benchmark tasks (:data:`TASK_IDS`, frbenv.envs.task_env).
+the two clearance environments and the benchmark tasks (`TASK_IDS`, frbenv.envs.task_env).
 
 ``register_envs()`` imports ``gymnasium.envs.registration`` only; the environment modules are
 loaded by ``gym.make`` through their entry-point strings, the vector environments
@@ -33,8 +33,8 @@ _SPECS = {
 
 def register_envs() -> tuple[str, ...]:
     """Register ``frbenv/ClearanceDesign-v0``, ``frbenv/ClearanceTuning-v0`` and the benchmark tasks
-    (once per process; later calls do nothing). Returns the two environments' ids (:data:`ENV_IDS`;
-    the tasks' are :data:`TASK_IDS`)."""
+    (once per process; later calls do nothing). Returns the two environments' ids (`ENV_IDS`;
+    the tasks' are `TASK_IDS`)."""
     from gymnasium.envs.registration import register, registry
     for env_id, spec in _SPECS.items():
         if env_id not in registry:
@@ -43,7 +43,7 @@ def register_envs() -> tuple[str, ...]:
 
 
 def make_env(env_id: str = DESIGN_ID, **kwargs):
-    """``gymnasium.make(env_id, **kwargs)`` after :func:`register_envs`.
+    """``gymnasium.make(env_id, **kwargs)`` after `register_envs`.
 
     A module-level function, so ``functools.partial(make_env, env_id, **kwargs)`` is an env
     factory that worker processes (AsyncVectorEnv, SB3 SubprocVecEnv with forkserver or spawn)

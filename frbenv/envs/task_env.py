@@ -1,13 +1,13 @@
 """The benchmark tasks as Gymnasium environments: ``gym.make("frbenv/SteadyContextual-v0")``.
 
-One environment class for every task (:data:`frbenv.evaluation.tasks.TASKS`): a
-:class:`~frbenv.envs.design_env.ClearanceDesignEnv` (one-shot design, a contextual bandit) made
+One environment class for every task (`frbenv.evaluation.tasks.TASKS`): a
+`ClearanceDesignEnv` (one-shot design, a contextual bandit) made
 with the task's rotor, design space and metric, whose ``reset`` draws one of the task's fixed
 contexts (``split="train"``, the default, or ``"heldout"``) with ``self.np_random``, and whose
 reward is the task's value at ``fidelity``:
 
 * ``"tabular"`` (steady tasks' default): the shipped reference table interpolated (through the
-  objective's surrogate fidelity, :class:`~frbenv.evaluation.tasks.problem.TabularSurrogate`):
+  objective's surrogate fidelity, `TabularSurrogate`):
   microseconds a step, so 10⁵–10⁶ steps take minutes;
 * ``"steady"`` or ``"linear"``: the metric computed live (about 1-3 s or 3 ms a step), ``"live"``
   meaning the task's own metric.
@@ -34,7 +34,7 @@ class TaskDesignEnv(ClearanceDesignEnv):
     Arguments: ``task`` (the id; the registered ids pass their own), ``fidelity`` (None: the task's
     default, "tabular" where it has one), ``split`` ("train" or "heldout": the contexts ``reset``
     draws from), ``store`` (live evaluations kept and shared), and the keyword arguments of
-    :class:`~frbenv.envs.design_env.ClearanceDesignEnv` that do not redefine the task (``cache_size``,
+    `ClearanceDesignEnv` that do not redefine the task (``cache_size``,
     ``blas_threads``, ``warm_up``, ``render_mode``, ``reward_scale``, ``reward_offset``).
     Observation: the context on [−1, 1] (its ranges: 90-120 °C, 176-220 krpm, 0.25-1.0; all 0 for a
     one-context task). Action: the design on [−1, 1] per parameter (its bounds)."""
@@ -117,7 +117,7 @@ class TaskDesignEnv(ClearanceDesignEnv):
 
 
 class TaskDesignVectorEnv(ClearanceDesignVectorEnv):
-    """N :class:`TaskDesignEnv` in one batched evaluation per step (frbenv.envs.vector; the
+    """N `TaskDesignEnv` in one batched evaluation per step (frbenv.envs.vector; the
     tabular fidelity looks the whole batch up at once)."""
 
     single_cls = TaskDesignEnv

@@ -49,14 +49,14 @@ class ClearanceTuningEnv(ClearanceEnvBase):
     default the inner and outer clearance multipliers of both bearings over the paper's domain),
     seeing the current design, the linear modal features of the last evaluation and the operating
     context. The reward of each step is the objective at the new design (same analyses as the
-    CLI; fidelities and terms as in :class:`ClearanceDesignEnv` and :mod:`frbenv.evaluation.objective`).
+    CLI; fidelities and terms as in `ClearanceDesignEnv` and `frbenv.evaluation.objective`).
 
     ## Action Space
     ``Box(-1, 1, (d,), float32)``: a bounded move. The design's [−1, 1] coordinates u (its range
     mapped linearly) become ``clip(u + max_step · a, −1, 1)``; with the default max_step = 0.25 one
     step moves a parameter by at most 1/8 of its range. Out-of-range actions are clipped to
     [−1, 1] (``info["action_clipped"]``); NaN or ±inf raise ``ValueError`` (shape and dtype checked
-    as in :class:`ClearanceDesignEnv`).
+    as in `ClearanceDesignEnv`).
 
     | index | meaning                            | unit | min | max |
     |-------|------------------------------------|------|-----|-----|
@@ -81,11 +81,11 @@ class ClearanceTuningEnv(ClearanceEnvBase):
     fidelities.
 
     ## Rewards
-    The objective at the new design, exactly as in :class:`ClearanceDesignEnv` (negative on the
+    The objective at the new design, exactly as in `ClearanceDesignEnv` (negative on the
     baseline at 220 krpm: every design is linearly unstable there; larger is better).
 
     ## Starting State
-    Context as in :class:`ClearanceDesignEnv`. Design: ``start="random"`` (uniform over the design
+    Context as in `ClearanceDesignEnv`. Design: ``start="random"`` (uniform over the design
     space, ``self.np_random``), ``"nominal"`` (the design's own values, clipped into the space),
     ``"centre"``, or a mapping {name: value}; ``reset(options={"design": ...})`` overrides it for one
     episode. ``reset`` evaluates the linear features of the start design (its ``info`` has them and
@@ -96,7 +96,7 @@ class ClearanceTuningEnv(ClearanceEnvBase):
     ``TimeLimit`` after ``max_episode_steps`` (20 by default; ``gym.make(..., max_episode_steps=50)``).
 
     ## Arguments
-    Those of :class:`ClearanceDesignEnv`, and:
+    Those of `ClearanceDesignEnv`, and:
 
     | name | type | default | meaning |
     |------|------|---------|---------|
@@ -107,7 +107,7 @@ class ClearanceTuningEnv(ClearanceEnvBase):
 
     ## Vector version
     ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", ...)``:
-    :class:`frbenv.envs.vector.ClearanceTuningVectorEnv`, the N actions of a step evaluated in one
+    `frbenv.envs.vector.ClearanceTuningVectorEnv`, the N actions of a step evaluated in one
     ``Objective.evaluate_batch`` call (autoreset ``NEXT_STEP``; docs/rl.md).
 
     ## Version History

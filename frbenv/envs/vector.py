@@ -2,10 +2,10 @@
 
 ``gym.make_vec("frbenv/ClearanceDesign-v0", num_envs=N, vectorization_mode="vector_entry_point",
 fidelity="linear")`` (and the same for ``ClearanceTuning-v0``) gives a
-:class:`ClearanceDesignVectorEnv` / :class:`ClearanceTuningVectorEnv`. They hold N single
-environments (the classes of :mod:`frbenv.envs.design_env`, :mod:`frbenv.envs.tuning_env`) sharing
-one :class:`~frbenv.evaluation.objective.Objective` (its caches and store), and evaluate the N
-actions of a step with one :meth:`Objective.evaluate_batch` call (frbenv.evaluation.batch).
+`ClearanceDesignVectorEnv` / `ClearanceTuningVectorEnv`. They hold N single
+environments (the classes of `frbenv.envs.design_env`, `frbenv.envs.tuning_env`) sharing
+one `Objective` (its caches and store), and evaluate the N
+actions of a step with one `Objective.evaluate_batch` call (frbenv.evaluation.batch).
 
 Semantics (Gymnasium 1.x vector API): observations, rewards, terminations, truncations are
 arrays of N; ``infos`` in Gymnasium's vector layout (each key with its ``_key`` mask).
@@ -189,7 +189,7 @@ class _ClearanceVectorEnv(VectorEnv):
 
 
 class ClearanceDesignVectorEnv(_ClearanceVectorEnv):
-    """N :class:`~frbenv.envs.design_env.ClearanceDesignEnv` in one batch (module docstring).
+    """N `ClearanceDesignEnv` in one batch (module docstring).
 
     Arguments: ``num_envs`` and those of the single environment (its ``## Arguments`` table;
     ``render_mode`` excepted); ``max_episode_steps`` (default None: the episode is one step).
@@ -199,7 +199,7 @@ class ClearanceDesignVectorEnv(_ClearanceVectorEnv):
 
 
 class ClearanceTuningVectorEnv(_ClearanceVectorEnv):
-    """N :class:`~frbenv.envs.tuning_env.ClearanceTuningEnv` in one batch (module docstring).
+    """N `ClearanceTuningEnv` in one batch (module docstring).
 
     Arguments: ``num_envs``, ``max_episode_steps`` (default 20, as the registered single env) and
     those of the single environment (its ``## Arguments`` table; ``render_mode`` excepted).

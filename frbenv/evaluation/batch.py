@@ -1,20 +1,20 @@
-"""N evaluations of one :class:`~frbenv.evaluation.objective.Objective` in one call: what the
+"""N evaluations of one `Objective` in one call: what the
 vector environments (frbenv.envs.vector) and the SB3 VecEnv (agents.vecenv) call once per step.
 
-:func:`evaluate_batch` first resolves, for the whole batch, the unit evaluations it can gather:
+`evaluate_batch` first resolves, for the whole batch, the unit evaluations it can gather:
 
 * ``linear``: the distinct linear points (each design at each of ``speeds``, the top speed for
-  the features and power terms, the nominal power reference) through :func:`linear_points`: the
+  the features and power terms, the nominal power reference) through `linear_points`: the
   in-process cache, then one ``get_many`` round trip to the store, then the misses computed by
-  :func:`compute_linear_points` (the batched linear screen on threads, frbenv.linear.batch);
+  `compute_linear_points` (the batched linear screen on threads, frbenv.linear.batch);
 * ``surrogate``: one ``surrogate.predict`` call for all distinct rows not cached;
 * ``runup`` and ``steady``: the distinct run-ups or steady points (each design and its
   tolerance corners, the requests of the fidelity's strategy, frbenv.evaluation.metrics) through
-  :func:`nonlinear_points`: cache, store, then the misses computed on
+  `nonlinear_points`: cache, store, then the misses computed on
   threads (the integrators' compiled loops release the GIL: one design per thread, each with its
   own step control), stored by this thread as they finish.
 
-It then runs :meth:`Objective.evaluate` per design, which finds its unit evaluations cached, so
+It then runs `Objective.evaluate` per design, which finds its unit evaluations cached, so
 rewards, metrics and ``stats`` mean what they mean for single calls (``computed`` counts each
 point once; the second look-up of a prefetched point counts as a ``cache_hit``). With
 ``cache_size=0`` nothing can be kept between the two phases and the batch is a plain loop.
@@ -93,7 +93,7 @@ def _linear_key(objective, full: Mapping[str, float], speed_rpm: float):
 def linear_points(objective, requests: Sequence[tuple[Mapping[str, float], float]]) -> None:
     """Put the linear point metrics of every (full parameter values, speed_rpm) into the
     objective's cache: cached ones are left, stored ones read in one round trip, the rest
-    computed by :func:`compute_linear_points` and stored."""
+    computed by `compute_linear_points` and stored."""
     todo: dict = {}
     for full, speed in requests:
         key = _linear_key(objective, full, speed)

@@ -1,4 +1,4 @@
-"""The objective's metrics, one strategy per fidelity (:data:`METRICS`), each defined once.
+"""The objective's metrics, one strategy per fidelity (`METRICS`), each defined once.
 
 Every metric has a frozen settings object with every number that changes its value, a compute
 function, a value function (what an optimiser or an environment is told, None when infeasible) and a
@@ -7,17 +7,17 @@ store key built from all the settings' fields with the version kept beside the d
 =========== ======================================== ===================================== ===========================
 fidelity    settings / compute                       value                                 store key (version)
 =========== ======================================== ===================================== ===========================
-linear      Objective's speeds, family, band;        :func:`linear_value` (capped min log  frbenv.model.identity.
-            frbenv.linear.evaluate_point             dec)                                  linear_point_spec
-runup       :class:`~.reward_runup.RunupSettings`;   :func:`~.reward_runup.runup_value`    :func:`~.reward_runup.
-            :func:`~.reward_runup.runup_reward`                                            runup_reward_key`
-steady      :class:`~.steady.SteadySettings`;        :func:`~.steady.steady_value`         frbenv.bifurcation.maps.
+linear      Objective's speeds, family, band;        `linear_value` (capped min log dec)   frbenv.model.identity.
+            frbenv.linear.evaluate_point                                                   linear_point_spec
+runup       `reward_runup.RunupSettings`;            `reward_runup.runup_value`            `reward_runup.runup_reward_key`
+            `reward_runup.runup_reward`
+steady      `steady.SteadySettings`;                 `steady.steady_value`                 frbenv.bifurcation.maps.
             frbenv.bifurcation.maps.steady_point                                           steady_point_key
 surrogate   the surrogate and ``surrogate_kappa``;   mean − κ · std                        (not stored)
             ``surrogate.predict``
 =========== ======================================== ===================================== ===========================
 
-:class:`~frbenv.evaluation.objective.Objective` dispatches to its fidelity's strategy, and
+`Objective` dispatches to its fidelity's strategy, and
 frbenv.evaluation.batch gathers a batch's unit evaluations through the same strategies' requests.
 """
 from __future__ import annotations

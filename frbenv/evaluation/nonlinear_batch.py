@@ -2,11 +2,11 @@
 
 ``simulate_batch``, ``limit_cycle_batch`` and ``steady_batch`` take a design and N parameter
 points ({parameter: value} or an (N, d) array with ``names``) and return what N calls of
-:func:`frbenv.nonlinear.runup.simulate`, :func:`frbenv.bifurcation.limit_cycle` and
-:func:`frbenv.bifurcation.maps.steady_point` return, bit for bit (tests/frbenv/test_linear_batch.py),
+`frbenv.nonlinear.runup.simulate`, `frbenv.bifurcation.limit_cycle` and
+`frbenv.bifurcation.maps.steady_point` return, bit for bit (tests/frbenv/test_linear_batch.py),
 in input order (under one BLAS thread, as the batch runs: a threaded BLAS sums in another order).
 Each design keeps its own step control; the integrator's compiled loop
-(:func:`frbenv.nonlinear.stepper_kernels.advance`) releases the GIL, so the threads integrate at the
+(`frbenv.nonlinear.stepper_kernels.advance`) releases the GIL, so the threads integrate at the
 same time while their Python (set-up, settle tests, Newton updates) takes turns. One BLAS thread per
 analysis for the whole batch. Threads: ``threads``, else ``NUMBA_NUM_THREADS``, else the cores.
 A failure of one design raises after the others finished (nothing is half-done silently).
@@ -57,7 +57,7 @@ def map_designs(fn: Callable[[Design], object], design: Design, values, *, names
 
 def simulate_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndarray, start_rpm: float,
                    stop_rpm: float, duration_s: float, *, names=None, threads: int | None = None, **kw) -> list:
-    """:func:`frbenv.nonlinear.runup.simulate` of each point (rpm, s; ``kw`` its keyword arguments)."""
+    """`frbenv.nonlinear.runup.simulate` of each point (rpm, s; ``kw`` its keyword arguments)."""
     from frbenv.nonlinear.runup import simulate
     return map_designs(lambda d: simulate(d, start_rpm, stop_rpm, duration_s, **kw), design, values, names=names,
                        threads=threads)
@@ -65,14 +65,14 @@ def simulate_batch(design: Design, values: Sequence[Mapping[str, float]] | np.nd
 
 def limit_cycle_batch(design: Design, values, speed_rpm: float, *, names=None, threads: int | None = None,
                       **kw) -> list:
-    """:func:`frbenv.bifurcation.limit_cycle` of each point at ``speed_rpm`` (rpm)."""
+    """`frbenv.bifurcation.limit_cycle` of each point at ``speed_rpm`` (rpm)."""
     from frbenv.bifurcation import limit_cycle
     return map_designs(lambda d: limit_cycle(d, speed_rpm, **kw), design, values, names=names, threads=threads)
 
 
 def steady_batch(design: Design, values, top_rpm: float, *, station: str, names=None, threads: int | None = None,
                  **kw) -> list[dict]:
-    """:func:`frbenv.bifurcation.maps.steady_point` of each point, swept to ``top_rpm`` (rpm)."""
+    """`frbenv.bifurcation.maps.steady_point` of each point, swept to ``top_rpm`` (rpm)."""
     from frbenv.bifurcation.maps import steady_point
     from frbenv.linear.batch import _rows
     from frbenv.model.parameters import apply_parameters

@@ -1,10 +1,10 @@
 """Objective of the frbenv environments (no Gymnasium here); its spaces are in
-:mod:`frbenv.evaluation.spaces`.
+`frbenv.evaluation.spaces`.
 
-The environments in :mod:`frbenv.envs` are thin Gymnasium shells around :class:`Objective`, which
+The environments in `frbenv.envs` are thin Gymnasium shells around `Objective`, which
 maps a point of the design space and an operating context to a reward through the same analysis
-functions as the CLI (:func:`frbenv.linear.evaluate_point`, :func:`frbenv.nonlinear.runup.simulate`,
-:mod:`frbenv.signal.spectra`). Search loops that do not want Gymnasium can use it directly::
+functions as the CLI (`frbenv.linear.evaluate_point`, `frbenv.nonlinear.runup.simulate`,
+`frbenv.signal.spectra`). Search loops that do not want Gymnasium can use it directly::
 
     >>> from frbenv.evaluation.objective import Objective, design_space
     >>> obj = Objective(load_design(), design_space(None))              # doctest: +SKIP
@@ -14,19 +14,19 @@ functions as the CLI (:func:`frbenv.linear.evaluate_point`, :func:`frbenv.nonlin
 Objective (``raw``; the reward is ``reward_scale · raw + reward_offset``, default the identity)
 ---------------------------------------------------------------------------------------------------
 ``value`` of one design at one context, by fidelity (each metric's strategy, settings, value and store
-key: :mod:`frbenv.evaluation.metrics`):
+key: `frbenv.evaluation.metrics`):
 
 * ``linear``: the minimum log decrement (modes in the band, default 1 Hz to running speed) at the
   context's top speed; with ``speeds`` = fractions of the top speed, the worst over those speeds;
   with ``family`` ("cylindrical", "conical", "bending", "ring"), that family's minimum only (a
-  family with no mode in the band counts as :data:`LOGDEC_CAP`). Capped at :data:`LOGDEC_CAP`.
+  family with no mode in the band counts as `LOGDEC_CAP`). Capped at `LOGDEC_CAP`.
   Negative = linearly unstable; on the baseline at 220 krpm every design is (about −2 to −3).
 * ``runup`` (deprecated name ``nonlinear``): a short run-up
-  (:class:`~frbenv.evaluation.reward_runup.RunupSettings`, ``runup=``; default 0.3 s from 0.9 × to 1 × the
+  (`RunupSettings`, ``runup=``; default 0.3 s from 0.9 × to 1 × the
   top speed, at the context's unbalance scale); after discarding the first third, with A the orbit
-  size (:func:`frbenv.signal.orbit.orbit_size`, the one definition: the largest over 36 directions of
-  the 99 % range, about the drifting centre :func:`frbenv.signal.envelope.quasi_static`) at the
-  station and S the sub-synchronous share of the whirl energy (:func:`frbenv.signal.spectra.waterfall`
+  size (`frbenv.signal.orbit.orbit_size`, the one definition: the largest over 36 directions of
+  the 99 % range, about the drifting centre `frbenv.signal.envelope.quasi_static`) at the
+  station and S the sub-synchronous share of the whirl energy (`frbenv.signal.spectra.waterfall`
   of x + iy, both whirl directions; S = energy with floor·f_rot < |f| ≤ 0.9 f_rot over energy with
   |f| > floor·f_rot, floor = 0.05)::
 
@@ -37,8 +37,8 @@ key: :mod:`frbenv.evaluation.metrics`):
   0.98) or a diverged integration gives ``raw = contact_penalty`` (default −10) and ends the episode
   (``terminated``).
 * ``steady``: −A / amplitude_ref_m with A the settled whirl's orbit size at the station at the top
-  speed (or its largest over the sweep), from :func:`frbenv.bifurcation.maps.steady_point`
-  (:class:`~frbenv.evaluation.steady.SteadySettings`, module frbenv.evaluation.steady); a contact,
+  speed (or its largest over the sweep), from `frbenv.bifurcation.maps.steady_point`
+  (`SteadySettings`, module frbenv.evaluation.steady); a contact,
   a numerical stop on the sweep or a whirl that has not settled is infeasible:
   ``raw = contact_penalty``, ``terminated``.
 * ``surrogate``: ``mean − surrogate_kappa · std`` of ``surrogate.predict(X, return_std=True)``, X one
@@ -104,9 +104,9 @@ class Objective:
 
     Identical evaluations are computed once: linear points, run-ups and surrogate predictions
     are kept in an in-process LRU cache of ``cache_size`` entries each and, with ``store`` (a path
-    or :class:`frbenv.infra.store.EvaluationStore`), in the shared SQLite store (linear points and
+    or `frbenv.infra.store.EvaluationStore`), in the shared SQLite store (linear points and
     run-ups). A result's ``cost_s`` is the wall time it took when it was computed, also when it
-    comes from a cache; :attr:`stats` counts what this process actually computed and spent.
+    comes from a cache; `stats` counts what this process actually computed and spent.
     """
 
     def __init__(self, design, space: Box, *, fidelity: str = "linear", speeds: Sequence[float] = (1.0,),
@@ -293,14 +293,14 @@ class Objective:
 
     @property
     def nonlinear(self) -> RunupSettings:
-        """Deprecated name of :attr:`runup_settings`."""
+        """Deprecated name of `runup_settings`."""
         import warnings
         warnings.warn("Objective.nonlinear is deprecated: the run-up settings are Objective.runup_settings",
                       DeprecationWarning, stacklevel=2)
         return self.runup_settings
 
     def cached(self, cache: str | _LRU, key, compute: Callable[[], dict], store_args=None) -> dict:
-        """The metrics under ``key`` in the in-memory ``cache`` (a name of :meth:`cache`), else in the
+        """The metrics under ``key`` in the in-memory ``cache`` (a name of `cache`), else in the
         store under ``store_args``, else ``compute()``d (its wall time as ``cost_s``) and kept in both."""
         cache = self.cache(cache) if isinstance(cache, str) else cache
         hit = cache.get(key)
@@ -398,7 +398,7 @@ class Objective:
         return self.cached(self._runup_cache, *self.runup_request(full, top_rpm, unbalance_scale))
 
     def runup_request(self, full: Mapping[str, float], top_rpm: float, unbalance_scale: float) -> tuple:
-        """(cache key, compute function, store key or None) of :meth:`runup` (frbenv.evaluation.batch
+        """(cache key, compute function, store key or None) of `runup` (frbenv.evaluation.batch
         runs the compute functions of a batch on threads)."""
         full = dict(full)
         s = self.runup_settings
@@ -422,7 +422,7 @@ class Objective:
         return self.cached(self._steady_cache, *self.steady_request(full, top_rpm, unbalance_scale))
 
     def steady_request(self, full: Mapping[str, float], top_rpm: float, unbalance_scale: float) -> tuple:
-        """(cache key, compute function, store key or None) of :meth:`steady_point`."""
+        """(cache key, compute function, store key or None) of `steady_point`."""
         from frbenv.bifurcation.maps import steady_point, steady_point_key
         full = dict(full)
         s = self.steady
@@ -502,7 +502,7 @@ class Objective:
                 "cost_s": cost}
 
     def evaluate_batch(self, values, contexts, *, need_linear: bool = False) -> list[dict]:
-        """:meth:`evaluate` of N designs at N contexts in one call (frbenv.evaluation.batch):
+        """`evaluate` of N designs at N contexts in one call (frbenv.evaluation.batch):
         ``values`` a sequence of {parameter: value} or an (N, d) array in the parameters' units."""
         from frbenv.evaluation.batch import evaluate_batch
         return evaluate_batch(self, values, contexts, need_linear=need_linear)

@@ -1,6 +1,6 @@
-"""The ``runup`` fidelity's metric, defined once: its settings (:class:`RunupSettings`), its compute
-function (:func:`runup_reward`), its value (:func:`runup_value`) and its store key
-(:func:`runup_reward_key`, with :data:`RUNUP_REWARD_VERSION`). The formula is in the
+"""The ``runup`` fidelity's metric, defined once: its settings (`RunupSettings`), its compute
+function (`runup_reward`), its value (`runup_value`) and its store key
+(`runup_reward_key`, with `RUNUP_REWARD_VERSION`). The formula is in the
 frbenv.evaluation.objective docstring."""
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ class RunupSettings:
 
     A 0.3 s run-up over the top 10 % of the speed costs about 0.3–1 s of wall time on the
     baseline (benchmarks/bench_env.py); ``runup`` passes further keyword arguments to
-    :func:`frbenv.nonlinear.runup.simulate` (e.g. ``{"rtol": 1e-5}``, ``{"contact_limit": 0.95}``).
+    `frbenv.nonlinear.runup.simulate` (e.g. ``{"rtol": 1e-5}``, ``{"contact_limit": 0.95}``).
     """
 
     duration_s: float = 0.3
@@ -75,8 +75,8 @@ class RunupSettings:
 
 def runup_reward_key(point: Design, s: RunupSettings, start_rpm: float, stop_rpm: float, unbalance_scale: float,
                      *, amplitude_ref_m: float, pressure_torque: bool) -> tuple[dict, str, dict]:
-    """``(design, fidelity, settings)`` of the store key of :func:`runup_reward`: every setting that
-    changes its value and :data:`RUNUP_REWARD_VERSION` (the store's fidelity column keeps its old
+    """``(design, fidelity, settings)`` of the store key of `runup_reward`: every setting that
+    changes its value and `RUNUP_REWARD_VERSION` (the store's fidelity column keeps its old
     name, "nonlinear", so stored entries stay found)."""
     return (point.to_dict(), "nonlinear",
             {"source": RUNUP_REWARD_VERSION, "kind": "runup_reward", "start_rpm": float(start_rpm),

@@ -1,8 +1,8 @@
 """Batches of nonlinear run-ups over clearance points: local worker processes or Dask, persisted.
 
-:func:`run_runups` evaluates :func:`frbenv.nonlinear.runup.simulate` at each ``(inner, outer)`` clearance
+`run_runups` evaluates `frbenv.nonlinear.runup.simulate` at each ``(inner, outer)`` clearance
 multiplier pair, writes each run's NPZ into ``out_dir`` and its summary metrics into the evaluation
-store the moment it finishes (:func:`frbenv.infra.campaign.run_campaign`), so a batch killed half-way
+store the moment it finishes (`frbenv.infra.campaign.run_campaign`), so a batch killed half-way
 resumes without recomputing what finished. The same call runs in this process, on ``workers``
 local processes or on a Dask cluster (``dask="local"`` or a scheduler address)::
 
@@ -27,7 +27,7 @@ from frbenv.model.design import Design
 
 __all__ = ["RunUpSettings", "RunUpTask", "run_runups", "runup_metrics"]
 
-#: Part of every stored run-up's key: bump it when :func:`runup_metrics` changes.
+#: Part of every stored run-up's key: bump it when `runup_metrics` changes.
 METRICS_VERSION = 2
 
 
@@ -126,12 +126,12 @@ def run_runups(design: Design, points, settings: RunUpSettings = RunUpSettings()
         Campaign name in the store (default ``runups-<design hash>-<settings hash>``: one campaign
         per design and run-up settings, never two designs under one name).
     workers, dask, progress
-        As for :func:`frbenv.infra.parallel.run_tasks`.
+        As for `frbenv.infra.parallel.run_tasks`.
 
     Returns
     -------
     list of dict
-        Per point, in order: :func:`runup_metrics` plus ``npz`` (path of the run). When a stored
+        Per point, in order: `runup_metrics` plus ``npz`` (path of the run). When a stored
         run's NPZ has gone missing it is recomputed.
     """
     from frbenv.infra.campaign import run_campaign

@@ -1,9 +1,9 @@
 """Design space and operating context of the frbenv environments (no Gymnasium here).
 
-:func:`design_space` and :func:`context_space` build the named boxes (:class:`Box`) the
-environments and search loops act in; :func:`nominal_values` and :func:`nominal_context` give the
-design's own point in them; :func:`resolve_design` the design they act on. The objective over
-these spaces is :class:`frbenv.evaluation.objective.Objective`.
+`design_space` and `context_space` build the named boxes (`Box`) the
+environments and search loops act in; `nominal_values` and `nominal_context` give the
+design's own point in them; `resolve_design` the design they act on. The objective over
+these spaces is `frbenv.evaluation.objective.Objective`.
 """
 from __future__ import annotations
 
@@ -80,7 +80,7 @@ class Box:
 
 
 def canonical_fidelity(fidelity: str, *, stacklevel: int = 3) -> str:
-    """The fidelity's one name (:data:`FIDELITIES`): a deprecated name (:data:`DEPRECATED_FIDELITIES`)
+    """The fidelity's one name (`FIDELITIES`): a deprecated name (`DEPRECATED_FIDELITIES`)
     is mapped to it with a DeprecationWarning; anything else is refused with the names."""
     if fidelity in DEPRECATED_FIDELITIES:
         import warnings
@@ -181,7 +181,7 @@ def nominal_context(design: Design) -> dict[str, float]:
 
 def context_space(spec, design: Design, space: Box) -> Box:
     """The context box from ``None`` (defaults of the module), "nominal" (all fixed at
-    :func:`nominal_context`) or a mapping {name: (low, high) | value (fixed) | None (default)}.
+    `nominal_context`) or a mapping {name: (low, high) | value (fixed) | None (default)}.
     The oil inlet temperature leaves the context when it is a design parameter."""
     nominal = nominal_context(design)
     default = {"inlet_temperature_c": DEFAULT_TEMPERATURE_RANGE_C,

@@ -1,11 +1,11 @@
 """The ``steady`` fidelity of the objective: the settled whirl of the nonlinear model, not a run-up.
 
-One definition, :func:`frbenv.bifurcation.maps.steady_point` (the settled state swept up the
+One definition, `frbenv.bifurcation.maps.steady_point` (the settled state swept up the
 ``fractions`` of the top speed, unbalance-free by default; its first Hopf speed, largest film
 eccentricity and contact speed), stored under its one key
-(:func:`frbenv.model.identity.steady_point_spec`), so nonlinear maps (``frb map --fidelity
+(`frbenv.model.identity.steady_point_spec`), so nonlinear maps (``frb map --fidelity
 steady --store``), ``frb optimize --fidelity steady`` and the environments read each other's
-points. The value (:func:`steady_amplitude` is its one definition, :func:`steady_value` what an optimiser
+points. The value (`steady_amplitude` is its one definition, `steady_value` what an optimiser
 or an environment is told)::
 
     value = −A / amplitude_ref_m
@@ -88,6 +88,6 @@ class SteadySettings:
 
 def steady_value(metrics: Mapping, settings: SteadySettings, amplitude_ref_m: float) -> float | None:
     """The ``steady`` value of stored steady point metrics, −A / amplitude_ref_m
-    (:func:`steady_amplitude`); None when infeasible."""
+    (`steady_amplitude`); None when infeasible."""
     got = steady_amplitude(metrics, settings.over)
     return None if got is None else -got[0] * 1e-6 / amplitude_ref_m

@@ -19,8 +19,8 @@ short-bearing assumption (axial pressure flow dominant) fails: a tightly sealed 
 the long-bearing solution, which this model does not give (docs/thermal.md §5).
 
 Force on the journal (the ring; docs/architecture.md sign convention) F = −R ∫∫ p n dz dθ
-= −(μ R L³/c³) M v (:mod:`frbenv.films.damper_kernels`). For a centred circular orbit of radius
-e = εc at whirl speed ω (closed forms, :func:`circular_orbit_forces`):
+= −(μ R L³/c³) M v (`frbenv.films.damper_kernels`). For a centred circular orbit of radius
+e = εc at whirl speed ω (closed forms, `circular_orbit_forces`):
 
     full film: F_r = 0,                    F_t = −(μRL³/c³) e ω π [(1 − ε²)^{-3/2} + β],
     π-film:    F_r = −(μRL³/c³) e ω 2ε/(1 − ε²)²,   F_t = −(μRL³/c³) e ω (π/2) [(1 − ε²)^{-3/2} + β],
@@ -93,7 +93,7 @@ class SqueezeFilmJacobian:
 
 def squeeze_film_jacobian(x_m, y_m, vx_m_s, vy_m_s, mu, radius, length, clearance, *, film: str = "pi",
                           seal: float = 0.0) -> SqueezeFilmJacobian:
-    """Analytic Jacobians of :func:`squeeze_film_force` (same arguments). The π-film is not
+    """Analytic Jacobians of `squeeze_film_force` (same arguments). The π-film is not
     differentiable at v = 0 (its arc follows the direction of v)."""
     r = sfd_force_jacobian(*_args(x_m, y_m, vx_m_s, vy_m_s, mu, radius, length, clearance, film, seal))
     return SqueezeFilmJacobian(force_n=frozen(r[:2]), dforce_dq_n_m=frozen(np.reshape(r[2:6], (2, 2))),
@@ -160,13 +160,13 @@ def semi_floating_equilibrium(bearing, oil, speed_rpm: float, load_n, *, pressur
                               viscosities_pa_s: tuple[float, float] | None = None,
                               gravity_m_s2: float = GRAVITY_M_S2):
     """Linearisation of a semi-floating ring bearing (ring spin 0) at ``speed_rpm``: a
-    :class:`frbenv.films.state.RingEquilibrium` with ``ring_speed_ratio`` 0.
+    `frbenv.films.state.RingEquilibrium` with ``ring_speed_ratio`` 0.
 
     Assumption (docs/semi_floating.md §2): the **centred damper**. A squeeze film has no static
     stiffness (no centring spring), so it has no static equilibrium under the ring weight + load;
     the ring is taken at the housing centre, the outer film with K = 0 and the isotropic damping of
     the centred closed form, C = (π/2)(1 + β) μRL³/c³ (π-film) or π(1 + β) μRL³/c³ (full film)
-    (:func:`circular_orbit_forces` at ε → 0; β the end seals). Its ``force_n`` is nominal (−(load +
+    (`circular_orbit_forces` at ε → 0; β the end seals). Its ``force_n`` is nominal (−(load +
     ring weight)). The inner film is a plain journal (journal spin Ω against the ring at rest) in
     static equilibrium under ``load_n`` (short bearing, K and C).
     """

@@ -1,4 +1,4 @@
-"""numba kernels of the short squeeze-film damper (:mod:`frbenv.films.damper`): force and Jacobians.
+"""numba kernels of the short squeeze-film damper (`frbenv.films.damper`): force and Jacobians.
 
 Film h = c − x cosθ − y sinθ (journal = ring at (x, y) relative to the housing, no spin); with the
 end-seal parameter β the z-integrated pressure is μL³ (n·v)(1/h³ + β/c³), n = (cosθ, sinθ), on the
@@ -6,9 +6,9 @@ whole circle (``full``) or where n·v > 0 (π-film). Force on the journal F = �
 
 * full film: M = π (I/s³ + 3 r rᵀ/s⁵) + βπ I,  s² = 1 − |r|², r = (x, y)/c;
 * π-film:    M = J + β(π/2) I, J = ∫_arc n nᵀ/H³ dθ the short-bearing kernel's matrix at ω̄ = 0
-  (:func:`frbenv.films.short.short_bearing_force_jacobian`).
+  (`frbenv.films.short.short_bearing_force_jacobian`).
 
-ε is clamped to ``EPS_MAX`` as in :mod:`frbenv.films.short` (finite output for every finite input).
+ε is clamped to ``EPS_MAX`` as in `frbenv.films.short` (finite output for every finite input).
 """
 from __future__ import annotations
 
@@ -68,6 +68,6 @@ def sfd_force_jacobian(x, y, vx, vy, mu, radius, length, clearance, full, seal):
 
 @njit(cache=True, nogil=True)
 def sfd_force(x, y, vx, vy, mu, radius, length, clearance, full, seal):
-    """Force on the journal (fx, fy), N; arguments as :func:`sfd_force_jacobian`."""
+    """Force on the journal (fx, fy), N; arguments as `sfd_force_jacobian`."""
     r = sfd_force_jacobian(x, y, vx, vy, mu, radius, length, clearance, full, seal)
     return r[0], r[1]

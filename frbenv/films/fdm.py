@@ -1,13 +1,13 @@
 """Finite-length Reynolds film by finite differences: the solver of the second film model
-(``film_model="fdm"``; its equilibria are in :mod:`frbenv.films.fdm_ring`).
+(``film_model="fdm"``; its equilibria are in `frbenv.films.fdm_ring`).
 
-Same conventions and call shape as :func:`frbenv.films.short.short_bearing_force`
+Same conventions and call shape as `frbenv.films.short.short_bearing_force`
 (docs/architecture.md, docs/validation.md §1): the journal centre at (x, y) relative to the
 bearing centre, moving at (ẋ, ẏ); journal surface spinning at Ω_j, bearing surface at Ω_b; h(θ) = c − x cosθ − y sinθ; the
 force returned is the force of the film ON THE JOURNAL, F = −R ∫∫ p (cosθ, sinθ) dz dθ. Pressures
 are gauge (ambient = 0).
 
-Model (numerics in :mod:`frbenv.films.fdm_kernels`)::
+Model (numerics in `frbenv.films.fdm_kernels`)::
 
     1/R² ∂θ(h³ ∂θ p) + ∂z(h³ ∂z p) = 6 μ (Ω_j + Ω_b) ∂θ h + 12 μ ∂t h
 
@@ -27,7 +27,7 @@ three cavitation conditions:
 
 Mass-conserving cavitation (JFO / Elrod–Adams) is not implemented: the Reynolds condition
 conserves mass at film rupture but not at reformation, so flows reported under it are those of
-the pressurised film (see :class:`FilmSolution`). A natural extension is the Elrod–Adams
+the pressurised film (see `FilmSolution`). A natural extension is the Elrod–Adams
 universal-variable scheme (Φ with p = Φ·g(Φ), upwinded Couette flux (ω̄R/2)·h(1 + (1−g)Φ) and a
 Gauss–Seidel sweep with switch function g, Vijayaraghavan & Keith 1989); it needs the same grid and
 column coefficients as here.
@@ -38,7 +38,7 @@ ring, whose centrifugal head lowers the supply (the paper's oil-starvation cauti
 
     p_supply,inner = max(0, p_supply − ½ ρ Ω_r² (R_o² − R_i²))
 
-(:func:`inner_supply_pressure_pa`; R_o, R_i the ring's outer and bore radii, Ω_r its spin).
+(`inner_supply_pressure_pa`; R_o, R_i the ring's outer and bore radii, Ω_r its spin).
 
 Speed: the direct separable solve makes the Gümbel and full-film models exact in one pass for
 films without holes; PSOR starts from it (cold) or from the previous field (``p0``, warm start in a
@@ -174,7 +174,7 @@ def make_grid(grid: FdmGrid = DEFAULT_GRID, feed: Feed | None = None, *,
               cavitation: str = "gumbel", cavitation_pressure_pa: float = 0.0,
               tol: float = 1e-6, max_iter: int = 5000, omega_sor: float | None = None
               ) -> np.ndarray:
-    """Packed float64 grid for :func:`frbenv.films.fdm_kernels.fdm_film` (cached, read-only).
+    """Packed float64 grid for `frbenv.films.fdm_kernels.fdm_film` (cached, read-only).
 
     ``tol``: (P)SOR stops when the largest update ≤ tol × the largest |p|. ``omega_sor``: SOR
     factor in (0, 2); None: the optimum of the constant-coefficient problem.
@@ -197,7 +197,7 @@ def make_grid(grid: FdmGrid = DEFAULT_GRID, feed: Feed | None = None, *,
 
 
 def new_buffers(packed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(p, work, mask) arrays for :func:`frbenv.films.fdm_kernels.fdm_film` on ``packed``."""
+    """(p, work, mask) arrays for `frbenv.films.fdm_kernels.fdm_film` on ``packed``."""
     nth = int(packed[rk.G_NTH])
     nzn = int(packed[rk.G_NZ]) + 1
     return np.zeros((nth, nzn)), np.zeros((rk.N_COLS + 4, nth)), np.zeros((nth, nzn))
@@ -271,15 +271,15 @@ def solve_film(x: float, y: float, vx: float, vy: float, omega_journal: float,
     Parameters
     ----------
     x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short.short_bearing_force` (m, m/s, rad/s, Pa s, m).
+        As in `frbenv.films.short.short_bearing_force` (m, m/s, rad/s, Pa s, m).
     grid : FdmGrid
         Finite-difference grid (default 48 × 12, mid-plane mirror).
     feed : Feed, optional
         Oil feed at the mid-plane (holes or groove); None: ambient lands only (plain film).
     supply_pressure_pa : float, optional
         Gauge supply pressure, Pa; default ``feed.pressure_pa`` (0 when that is None: give the
-        oil's inlet pressure through :func:`supply_pressure_pa`). Use
-        :func:`inner_supply_pressure_pa` for the centrifugal head of a ring's feed holes.
+        oil's inlet pressure through `supply_pressure_pa`). Use
+        `inner_supply_pressure_pa` for the centrifugal head of a ring's feed holes.
     feed_angle_rad : float
         Extra rotation of the hole pattern (e.g. the ring's rotation angle for ring holes).
     cavitation : {"gumbel", "reynolds", "none"}
@@ -292,7 +292,7 @@ def solve_film(x: float, y: float, vx: float, vy: float, omega_journal: float,
     p0 : array (n_θ, n_levels), optional
         Initial iterate (warm start), e.g. ``previous.pressure_pa``; None: the direct solve.
     raise_on_fail : bool
-        Raise :class:`frbenv.model.errors.ConvergenceError` if (P)SOR reaches ``max_iter``.
+        Raise `frbenv.model.errors.ConvergenceError` if (P)SOR reaches ``max_iter``.
 
     Returns
     -------
@@ -340,7 +340,7 @@ def solve_film(x: float, y: float, vx: float, vy: float, omega_journal: float,
 
 def reynolds_force(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance,
                    **options) -> tuple[float, float]:
-    """(fx, fy) of :func:`solve_film`, N: the drop-in for ``short_bearing_force``."""
+    """(fx, fy) of `solve_film`, N: the drop-in for ``short_bearing_force``."""
     s = solve_film(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance,
                    **options)
     return float(s.force_n[0]), float(s.force_n[1])
@@ -440,7 +440,7 @@ def fdm_force_jacobian(x: float, y: float, vx: float, vy: float, omega_journal: 
     Returns ``(force, dF_dq, dF_dv)``: (2,), (2, 2) N/m and (2, 2) N s/m, ∂F_i/∂q_j with
     q = (x, y), v = (ẋ, ẏ). Steps ``rel_step``·c and ``rel_step``·c·max(|ω̄|, 1 rad/s); every
     perturbed solve is warm-started from the base field and solved to ``tol`` = 1e-10 (override
-    through ``options``, which are those of :func:`solve_film` except ``p0``).
+    through ``options``, which are those of `solve_film` except ``p0``).
     """
     x, y, vx, vy = (real(v, f"fdm_force_jacobian: {k}") for k, v in
                     (("x", x), ("y", y), ("vx", vx), ("vy", vy)))
@@ -456,9 +456,9 @@ def film_coefficients_fdm(x_m: float, y_m: float, omega_journal: float, omega_be
                           rel_step: float = 1e-4, **options) -> tuple[np.ndarray, np.ndarray]:
     """Stiffness and damping of the FDM film about a static journal position.
 
-    The counterpart of :func:`frbenv.films.short_ring.film_coefficients`: ΔF = −K Δq − C Δq̇ at (x, y) with
+    The counterpart of `frbenv.films.short_ring.film_coefficients`: ΔF = −K Δq − C Δq̇ at (x, y) with
     the journal at rest, K = −∂F/∂q, C = −∂F/∂q̇ by central differences (see
-    :func:`fdm_force_jacobian`).
+    `fdm_force_jacobian`).
 
     Returns
     -------

@@ -2,7 +2,7 @@
 flow (Simpson in z), and the sub-cell force sums of the clipped (Gümbel) field that keep the force
 C¹ in the state.
 
-The model and the discretisation: :mod:`frbenv.films.fdm_kernels`.
+The model and the discretisation: `frbenv.films.fdm_kernels`.
 """
 from __future__ import annotations
 
@@ -138,7 +138,7 @@ def _gumbel_force_sums(p, p_cav, grid):
 
 @njit(cache=True, nogil=True)
 def _gumbel_force_sums_rows(p, p_cav, grid, ax, ay):
-    """:func:`_gumbel_force_sums` swept row by row (θ outer, contiguous in z): the same sums in
+    """`_gumbel_force_sums` swept row by row (θ outer, contiguous in z): the same sums in
     the same order, bit for bit; ``ax``, ``ay`` scratch of n_z + 1."""
     nth = int(grid[G_NTH])
     nz = int(grid[G_NZ])

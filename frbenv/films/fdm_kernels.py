@@ -1,9 +1,9 @@
 """Numba kernels of the finite-difference Reynolds film (frbenv.films.fdm builds their inputs): the
-film calls :func:`fdm_film` and :func:`fdm_film_force`; the solvers are in
-:mod:`frbenv.films.fdm_solve_kernels`, the integrals in :mod:`frbenv.films.fdm_integral_kernels`, the
-layout of the packed arrays in :mod:`frbenv.films.fdm_layout` (re-exported here).
+film calls `fdm_film` and `fdm_film_force`; the solvers are in
+`frbenv.films.fdm_solve_kernels`, the integrals in `frbenv.films.fdm_integral_kernels`, the
+layout of the packed arrays in `frbenv.films.fdm_layout` (re-exported here).
 
-Equation (both surfaces spinning, squeeze; the same conventions as :mod:`frbenv.films.short`):
+Equation (both surfaces spinning, squeeze; the same conventions as `frbenv.films.short`):
 
     1/R² ∂/∂θ (h³ ∂p/∂θ) + ∂/∂z (h³ ∂p/∂z) = 6 μ ω̄ ∂h/∂θ + 12 μ ∂h/∂t,
     h = c − x cosθ − y sinθ,  ω̄ = Ω_j + Ω_b,  ∂h/∂t = −ẋ cosθ − ẏ sinθ,
@@ -30,7 +30,7 @@ Solvers:
   eigenvectors the 2-D system splits into one periodic tridiagonal system in θ per axial mode
   (Sherman–Morrison cyclic Thomas): the exact discrete solution in O(n_θ n_z²) operations.
   Given a work array with 4m more rows, the m solves run interleaved row by row
-  (``fdm_solve_kernels._direct_batched``, bit for bit the same field, faster); :func:`fdm_film_force` is the
+  (``fdm_solve_kernels._direct_batched``, bit for bit the same field, faster); `fdm_film_force` is the
   run-up's call (force and torques only).
 * point SOR (linear) and projected SOR (Cryer 1971: p ← max(p_cav, p + ω(p_GS − p)), the
   Reynolds / Swift–Stieber condition p ≥ p_cav with ∂p/∂n = 0 at the film rupture emerging in the
@@ -64,7 +64,7 @@ from frbenv.films.fdm_solve_kernels import _columns, _mark_supply, direct_solve,
 @njit(cache=True, nogil=True)
 def _film_state(x, y, vx, vy, omega_journal, omega_bearing, clearance, p_supply, feed_angle):
     """(X, Y, ε², ω̄, finite): the position over the clearance, clamped at ε = EPS_MAX as in
-    :mod:`frbenv.films.short`, the summed spin, and whether every input is finite."""
+    `frbenv.films.short`, the summed spin, and whether every input is finite."""
     ic = 1.0 / clearance
     X = x * ic
     Y = y * ic
@@ -88,7 +88,7 @@ def fdm_film(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, cle
     Parameters
     ----------
     x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short.short_bearing_force` (SI; journal relative to bearing).
+        As in `frbenv.films.short.short_bearing_force` (SI; journal relative to bearing).
     p_supply : float
         Gauge supply pressure at the feed, Pa (holes or groove of ``grid``).
     feed_angle : float
@@ -97,7 +97,7 @@ def fdm_film(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, cle
         Start the (P)SOR iteration from ``p`` (previous solution) instead of the direct solve;
         ignored where no iteration is needed (Gümbel or full film without holes: direct solve).
     grid : float64 array
-        Packed grid of :func:`frbenv.films.fdm.make_grid`.
+        Packed grid of `frbenv.films.fdm.make_grid`.
     p : float64 array (n_θ, n_z + 1)
         Pressure field, Pa, gauge: input (warm) and output.
     work : float64 array (N_COLS + 4, n_θ); mask : float64 array (n_θ, n_z + 1)
@@ -107,7 +107,7 @@ def fdm_film(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, cle
     -------
     fx, fy, torque_journal, torque_bearing, side_leakage, feed_flow, iterations, status
         N, N m, m³/s; ``iterations`` of (P)SOR (0: direct solve only); status OK,
-        NOT_CONVERGED or BAD_INPUT. The ε clamp is that of :mod:`frbenv.films.short` (EPS_MAX).
+        NOT_CONVERGED or BAD_INPUT. The ε clamp is that of `frbenv.films.short` (EPS_MAX).
     """
     X, Y, rho, wbar, ok = _film_state(x, y, vx, vy, omega_journal, omega_bearing, clearance, p_supply, feed_angle)
     if not ok:
@@ -176,7 +176,7 @@ def fdm_film(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, cle
 @njit(cache=True, nogil=True)
 def fdm_film_force(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance,
                    p_supply, feed_angle, warm, grid, p, work, mask):
-    """Force and torques of :func:`fdm_film` only: (fx, fy, torque_journal, torque_bearing, ok).
+    """Force and torques of `fdm_film` only: (fx, fy, torque_journal, torque_bearing, ok).
 
     The same numbers as fdm_film's; with Gümbel cavitation and no iteration (no holes, no groove
     of a full-length film) the flows are not integrated and ``p`` keeps the unclipped direct

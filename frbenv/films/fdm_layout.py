@@ -1,8 +1,8 @@
 """Layout of the finite-difference film's packed arrays: codes, header indices of the packed grid
-(:func:`frbenv.films.fdm.make_grid`), rows of the work array, and the axial node spacing.
+(`frbenv.films.fdm.make_grid`), rows of the work array, and the axial node spacing.
 
-Shared by the kernels of :mod:`frbenv.films.fdm_kernels`, :mod:`frbenv.films.fdm_solve_kernels`
-and :mod:`frbenv.films.fdm_integral_kernels` (see :mod:`frbenv.films.fdm_kernels` for the model).
+Shared by the kernels of `frbenv.films.fdm_kernels`, `frbenv.films.fdm_solve_kernels`
+and `frbenv.films.fdm_integral_kernels` (see `frbenv.films.fdm_kernels` for the model).
 """
 from __future__ import annotations
 

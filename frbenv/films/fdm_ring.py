@@ -1,11 +1,11 @@
 """The finite-difference film model's equilibria (``film_model="fdm"``): one film's static
 equilibrium and a floating ring bearing's ring equilibrium, both films linearised by perturbation.
 
-The films are those of :mod:`frbenv.films.fdm` (the solver); the results are the shared types of
-:mod:`frbenv.films.state`. This module knows nothing of the short-bearing model: its Newton and
+The films are those of `frbenv.films.fdm` (the solver); the results are the shared types of
+`frbenv.films.state`. This module knows nothing of the short-bearing model: its Newton and
 Brent iterations start from an ``estimate``, any other film model's equilibrium function, which
-:func:`frbenv.films.ring.ring_equilibrium` and :func:`frbenv.films.ring.film_equilibrium` take from
-the film-model registry (:mod:`frbenv.films.registry`: the short bearing's closed form).
+`frbenv.films.ring.ring_equilibrium` and `frbenv.films.ring.film_equilibrium` take from
+the film-model registry (`frbenv.films.registry`: the short bearing's closed form).
 """
 from __future__ import annotations
 
@@ -31,8 +31,8 @@ def film_equilibrium_fdm(load_n, omega_journal: float, omega_bearing: float, mu:
                          estimate: Callable[..., FilmState] | None = None, **options) -> FilmState:
     """Static equilibrium of one FDM film under ``load_n`` and its K, C.
 
-    The FDM model behind :func:`frbenv.films.ring.film_equilibrium` (same
-    :class:`~frbenv.films.state.FilmState`): Newton on the journal position with the
+    The FDM model behind `frbenv.films.ring.film_equilibrium` (same
+    `FilmState`): Newton on the journal position with the
     finite-difference Jacobian (backtracking keeps ε < 0.995), from ``start_m``, else from the
     equilibrium of ``estimate`` (the dispatcher passes the short-bearing one), else from ε = 0.3
     along the load, until |F + load| ≤ ``force_tol`` × |load| (+ 1e-12 N).
@@ -42,7 +42,7 @@ def film_equilibrium_fdm(load_n, omega_journal: float, omega_bearing: float, mu:
     load_n : (float, float)
         Static load on the journal, N; the film force balances it.
     omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short.short_bearing_force`; ω̄ = Ω_j + Ω_b must be > 0.
+        As in `frbenv.films.short.short_bearing_force`; ω̄ = Ω_j + Ω_b must be > 0.
     pressure_torque : bool
         Include −½(r × F)_z in the torques.
     rel_step : float
@@ -55,7 +55,7 @@ def film_equilibrium_fdm(load_n, omega_journal: float, omega_bearing: float, mu:
         pressure_torque=False)``; its position (pulled in to ε ≤ 0.9) starts Newton when
         ``start_m`` is None.
     **options
-        Film options of :func:`solve_film` (grid, feed, supply_pressure_pa, cavitation, ...).
+        Film options of `solve_film` (grid, feed, supply_pressure_pa, cavitation, ...).
 
     Raises
     ------
@@ -172,9 +172,9 @@ def ring_equilibrium_fdm(bearing, oil, speed_rpm: float, load_n, *,
                          estimate: Callable[..., RingEquilibrium] | None = None) -> RingEquilibrium:
     """Static equilibrium of a floating ring bearing with both films by finite differences.
 
-    The FDM model behind :func:`frbenv.films.ring.ring_equilibrium` (``film_model="fdm"``; same
-    arguments and the same :class:`~frbenv.films.state.RingEquilibrium`): for a ring speed ratio λ
-    each film is brought to its static equilibrium by Newton (:func:`film_equilibrium_fdm`), and λ
+    The FDM model behind `frbenv.films.ring.ring_equilibrium` (``film_model="fdm"``; same
+    arguments and the same `RingEquilibrium`): for a ring speed ratio λ
+    each film is brought to its static equilibrium by Newton (`film_equilibrium_fdm`), and λ
     is the root of the net torque on the ring (Brent, bracketed around the ratio of ``estimate``,
     to ``lam_tol``). K and C of both films come from central differences of the FDM force about the
     equilibrium (the linearisation by perturbation).
@@ -182,21 +182,21 @@ def ring_equilibrium_fdm(bearing, oil, speed_rpm: float, load_n, *,
     Parameters
     ----------
     bearing, oil, speed_rpm, load_n, ring_speed_ratio, pressure_torque, viscosities_pa_s
-        As in :func:`frbenv.films.ring.ring_equilibrium`.
+        As in `frbenv.films.ring.ring_equilibrium`.
     gravity_m_s2 : float, optional
         Gravity for the ring weight (default standard gravity).
     grid, cavitation
-        FDM grid and cavitation model of both films (:func:`solve_film`).
+        FDM grid and cavitation model of both films (`solve_film`).
     feed : BearingFeed, None or "bearing"
         Oil feed; "bearing" (default) takes ``bearing.feed`` (None: plain films, ambient lands).
         Supply pressures default to ``oil.inlet_pressure_pa``; with ``ring_centrifugal`` the
-        inner supply is :func:`inner_supply_pressure_pa` at the ring speed. Ring holes are taken
+        inner supply is `inner_supply_pressure_pa` at the ring speed. Ring holes are taken
         at ring angle 0 (the static problem freezes the ring's rotation).
     estimate : callable, optional
         A ring equilibrium of another film model with the arguments of
-        :func:`frbenv.films.ring.ring_equilibrium` (the dispatcher passes the short-bearing one):
+        `frbenv.films.ring.ring_equilibrium` (the dispatcher passes the short-bearing one):
         its ring speed ratio and film positions start the solve. None, or a
-        :class:`~frbenv.model.errors.ConvergenceError` from it: λ = 0.3 (or the fixed ratio) and
+        `ConvergenceError` from it: λ = 0.3 (or the fixed ratio) and
         films at ε = 0.3 below the centre.
 
     Returns

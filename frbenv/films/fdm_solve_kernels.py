@@ -2,7 +2,7 @@
 the separable direct solve (cyclic Thomas per axial mode, also interleaved), the supply nodes of
 feed holes, and point / projected SOR with its automatic relaxation factor.
 
-The model and the discretisation: :mod:`frbenv.films.fdm_kernels`. All kernels write into
+The model and the discretisation: `frbenv.films.fdm_kernels`. All kernels write into
 caller-supplied arrays and allocate nothing.
 """
 from __future__ import annotations
@@ -108,7 +108,7 @@ def _cyclic_solve(work, nth, lam, rhs_row, out, tmp_c, tmp_z):
 
 @njit(cache=True, nogil=True)
 def _direct_batched(p, p_supply, grid, work):
-    """:func:`direct_solve` with the m cyclic solves interleaved (the same operations per mode).
+    """`direct_solve` with the m cyclic solves interleaved (the same operations per mode).
 
     The Thomas recurrences of one mode are a chain of dependent divisions; running the m modes
     side by side row by row lets them overlap (and vectorise). Needs ``work`` with

@@ -1,11 +1,11 @@
 """The film models by name, for ``film_model="short"`` | ``"fdm"`` arguments.
 
-A :class:`FilmModel` carries a model's ring equilibrium and single-film equilibrium (the call
-shapes of :func:`frbenv.films.ring.ring_equilibrium` and :func:`frbenv.films.ring.film_equilibrium`
+A `FilmModel` carries a model's ring equilibrium and single-film equilibrium (the call
+shapes of `frbenv.films.ring.ring_equilibrium` and `frbenv.films.ring.film_equilibrium`
 without ``film_model``), whether it takes solver options (grid, cavitation, feed, ...), and the
 model whose equilibrium starts its iterations (``estimate``). The dispatchers in
-:mod:`frbenv.films.ring` are the only code that combines two models; the models themselves
-(:mod:`frbenv.films.short_ring`, :mod:`frbenv.films.fdm_ring`) know nothing of each other.
+`frbenv.films.ring` are the only code that combines two models; the models themselves
+(`frbenv.films.short_ring`, `frbenv.films.fdm_ring`) know nothing of each other.
 
 Models load on first use: importing the registry imports neither.
 """
@@ -58,7 +58,7 @@ def names() -> tuple[str, ...]:
 
 
 def register(name: str, loader: Callable[[], FilmModel]) -> None:
-    """Add a film model: ``loader()`` returns its :class:`FilmModel` (called on first use)."""
+    """Add a film model: ``loader()`` returns its `FilmModel` (called on first use)."""
     if not isinstance(name, str) or not name:
         raise InputError(f"film model name must be a non-empty string, got {name!r}")
     if name in _LOADERS:

@@ -1,14 +1,14 @@
 """Floating ring bearing (FRB) equilibria and linearised films, for either film model.
 
-:func:`ring_equilibrium` (ring speed, both films' position, torques, K and C) and
-:func:`film_equilibrium` (one film) dispatch on ``film_model`` through the film-model registry
-(:mod:`frbenv.films.registry`): "short" is the closed-form short bearing
-(:mod:`frbenv.films.short_ring`, docs/validation.md §2, §4), "fdm" the finite-difference Reynolds
-film (:mod:`frbenv.films.fdm_ring`), whose iterations start from the short-bearing equilibrium.
-Both return the shared result types of :mod:`frbenv.films.state`.
+`ring_equilibrium` (ring speed, both films' position, torques, K and C) and
+`film_equilibrium` (one film) dispatch on ``film_model`` through the film-model registry
+(`frbenv.films.registry`): "short" is the closed-form short bearing
+(`frbenv.films.short_ring`, docs/validation.md §2, §4), "fdm" the finite-difference Reynolds
+film (`frbenv.films.fdm_ring`), whose iterations start from the short-bearing equilibrium.
+Both return the shared result types of `frbenv.films.state`.
 
-The short-bearing-only helpers (:func:`film_coefficients`, :func:`film_eccentricity_from_load`,
-:func:`ring_speed_ratio_centred`) are re-exported here from :mod:`frbenv.films.short_ring`.
+The short-bearing-only helpers (`film_coefficients`, `film_eccentricity_from_load`,
+`ring_speed_ratio_centred`) are re-exported here from `frbenv.films.short_ring`.
 Conventions (docs/architecture.md): ΔF = −K Δq − C Δq̇ in the fixed x–y frame, q = journal
 centre − bearing centre (inner film: shaft − ring; outer film: ring − housing).
 """
@@ -65,7 +65,7 @@ def ring_equilibrium(bearing: "FloatingRingBearing", oil: "Oil | None", speed_rp
         Geometry (any object with its fields and ``ring_mass``).
     oil : frbenv.model.design.Oil or None
         Film viscosities at inlet + the design's temperature rises
-        (:func:`frbenv.model.oil.film_viscosities_pa_s`); may be None with ``viscosities_pa_s``.
+        (`frbenv.model.oil.film_viscosities_pa_s`); may be None with ``viscosities_pa_s``.
     speed_rpm : float
         Rotor speed, rpm (> 0).
     load_n : (float, float)
@@ -80,10 +80,10 @@ def ring_equilibrium(bearing: "FloatingRingBearing", oil: "Oil | None", speed_rp
         Gravity for the ring weight (0, −m_ring g) carried by the outer film.
     film_model : {"short", "fdm", None}
         Film model (default "short"; None: ``bearing.film_model``, as the linear screen does).
-        "fdm": :func:`frbenv.films.fdm_ring.ring_equilibrium_fdm` with ``options`` (grid,
+        "fdm": `frbenv.films.fdm_ring.ring_equilibrium_fdm` with ``options`` (grid,
         cavitation, feed, ...), started from the short-bearing equilibrium; options with the
         short model raise ``TypeError``. A semi-floating bearing (``type = "semi_floating"``) gives
-        :func:`frbenv.films.damper.semi_floating_equilibrium` (ring spin 0, ``ring_speed_ratio``
+        `frbenv.films.damper.semi_floating_equilibrium` (ring spin 0, ``ring_speed_ratio``
         ignored; short films only).
 
     Returns
@@ -134,7 +134,7 @@ def film_equilibrium(load_n, omega_journal: float, omega_bearing: float, mu: flo
         Include ½(r × F)_z in the torques.
     film_model : {"short", "fdm"}
         "short": the closed form (docs/validation.md §2, rotated by the load); "fdm":
-        :func:`frbenv.films.fdm_ring.film_equilibrium_fdm` with ``options``, Newton from the
+        `frbenv.films.fdm_ring.film_equilibrium_fdm` with ``options``, Newton from the
         short-bearing equilibrium.
 
     Returns

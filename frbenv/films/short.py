@@ -91,7 +91,7 @@ def _clamped(X, Y):
 @njit(cache=True, nogil=True)
 def clamp_chain_rule(dxx, dxy, dyx, dyy, X, Y, f):
     """A position Jacobian [[dxx, dxy], [dyx, dyy]] taken at the clamped position (X, Y) (|r| =
-    EPS_MAX, scale ``f`` = EPS_MAX/|r|, see :func:`_clamped`) through the chain rule of the radial
+    EPS_MAX, scale ``f`` = EPS_MAX/|r|, see `_clamped`) through the chain rule of the radial
     clamp, ∂r_c/∂r = f (I − r̂ r̂ᵀ); unchanged when f = 1 (no clamp)."""
     if f != 1.0:
         ie = 1.0 / EPS_MAX
@@ -163,7 +163,7 @@ def short_bearing_force_jacobian(x, y, vx, vy, omega_journal, omega_bearing,
                                  mu, radius, length, clearance):
     """Short-bearing π-film force on the journal and its exact Jacobians.
 
-    Parameters are those of :func:`short_bearing_force`.
+    Parameters are those of `short_bearing_force`.
 
     Returns
     -------
@@ -263,7 +263,7 @@ def film_torques(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length,
     Parameters
     ----------
     x, y, vx, vy, omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`short_bearing_force` (SI units).
+        As in `short_bearing_force` (SI units).
     couette : bool
         Include the Couette shear of the full 2π film, ∓2πμR³L(Ω_j − Ω_b)/(c√(1 − ε²)).
     pressure : bool

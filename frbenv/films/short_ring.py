@@ -27,19 +27,19 @@ alike). The ring speed ratio λ = Ω_r/Ω is then a scalar root of T_ring(λ) on
 method (T_ring(1) < 0 always; T_ring(0⁺) > 0 unless the inner film's pressure torque beats its
 Couette torque on a slow ring, i.e. L_i z_i / (4 R_i) > 1: ε_i > 0.96 at L_i/R_i = 1.1,
 ε_i > 0.87 at L_i/R_i = 2.2, far outside short-bearing validity; then no forward ring speed
-exists and :class:`~frbenv.model.errors.ConvergenceError` is raised). The torques reported in each
-:class:`~frbenv.films.state.FilmState` come from the same closed form (not clamped), so the ring
+exists and `ConvergenceError` is raised). The torques reported in each
+`FilmState` come from the same closed form (not clamped), so the ring
 torque of a converged equilibrium is zero to rounding; they equal
-:func:`frbenv.films.short.film_torques` for ε < EPS_MAX.
+`frbenv.films.short.film_torques` for ε < EPS_MAX.
 
 Linearised films: ΔF = −K Δq − C Δq̇ in the fixed x–y frame, q = journal centre − bearing centre
 (inner film: shaft − ring; outer film: ring − housing), from the closed form of Friswell et al.
 (2010) §5.5 (docs/validation.md §2) rotated from "load along −y" to the actual load direction, so
 upward and oblique loads work. ``film_coefficients(..., method="finite_difference")`` gives the
-same from central differences of :func:`frbenv.films.short.short_bearing_force`.
+same from central differences of `frbenv.films.short.short_bearing_force`.
 
-The public entry points with a ``film_model`` argument are :func:`frbenv.films.ring.ring_equilibrium`
-and :func:`frbenv.films.ring.film_equilibrium` (through :mod:`frbenv.films.registry`); this module
+The public entry points with a ``film_model`` argument are `frbenv.films.ring.ring_equilibrium`
+and `frbenv.films.ring.film_equilibrium` (through `frbenv.films.registry`); this module
 knows nothing of the other film model.
 """
 from __future__ import annotations
@@ -74,7 +74,7 @@ __all__ = [
 _PI = math.pi
 _PI2 = math.pi * math.pi
 
-#: Kernel status codes of :func:`_ring_kernel`.
+#: Kernel status codes of `_ring_kernel`.
 OK, NO_FORWARD_ROOT, NOT_CONVERGED = 0, 1, 2
 
 _LAM_LO = 1e-9        # lower end of the ring-speed-ratio bracket
@@ -402,12 +402,12 @@ def film_coefficients(x_m: float, y_m: float, omega_journal: float, omega_bearin
     x_m, y_m : float
         Journal centre relative to the bearing centre, m (ε < 1).
     omega_journal, omega_bearing, mu, radius, length, clearance : float
-        As in :func:`frbenv.films.short.short_bearing_force`.
+        As in `frbenv.films.short.short_bearing_force`.
     method : {"closed_form", "jacobian", "finite_difference"}
         "closed_form": docs/validation.md §2 (Friswell et al. 2010 §5.5) rotated by the load
         direction (needs ω̄ > 0); "jacobian": the analytic Jacobian kernel
-        :func:`frbenv.films.short.short_bearing_force_jacobian`; "finite_difference": central
-        differences of :func:`frbenv.films.short.short_bearing_force` with steps ``rel_step``·c and
+        `frbenv.films.short.short_bearing_force_jacobian`; "finite_difference": central
+        differences of `frbenv.films.short.short_bearing_force` with steps ``rel_step``·c and
         ``rel_step``·c·max(|ω̄|, 1 rad/s).
 
     Returns
@@ -473,7 +473,7 @@ def ring_equilibrium_short(bearing: "FloatingRingBearing", oil: "Oil | None", sp
                            gravity_m_s2: float = GRAVITY_M_S2) -> RingEquilibrium:
     """Static equilibrium of a floating ring bearing with short-bearing films.
 
-    Arguments as in :func:`frbenv.films.ring.ring_equilibrium` (which dispatches here for
+    Arguments as in `frbenv.films.ring.ring_equilibrium` (which dispatches here for
     ``film_model="short"``).
 
     Raises

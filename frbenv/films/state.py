@@ -1,9 +1,9 @@
 """What every film model returns and the inputs every ring equilibrium checks.
 
-The result types :class:`FilmState` (one film in static equilibrium, with its K and C) and
-:class:`RingEquilibrium` (a floating ring bearing: ring speed and both films), and the validated
-inputs of a ring equilibrium (:func:`ring_inputs`). The short-bearing model
-(:mod:`frbenv.films.short_ring`) and the finite-difference model (:mod:`frbenv.films.fdm_ring`)
+The result types `FilmState` (one film in static equilibrium, with its K and C) and
+`RingEquilibrium` (a floating ring bearing: ring speed and both films), and the validated
+inputs of a ring equilibrium (`ring_inputs`). The short-bearing model
+(`frbenv.films.short_ring`) and the finite-difference model (`frbenv.films.fdm_ring`)
 both build on this module and on nothing of each other.
 
 Conventions (docs/architecture.md): SI units, fixed x–y frame, film force on the journal;
@@ -108,7 +108,7 @@ class RingEquilibrium:
 # ---------------------------------------------------------------------------------------------
 # checked inputs
 def positive(name: str, v) -> float:
-    """``v`` as a float, finite and > 0 (:func:`frbenv.model.checks.real`, message naming ``name``)."""
+    """``v`` as a float, finite and > 0 (`frbenv.model.checks.real`, message naming ``name``)."""
     return real(v, name, low=0.0, low_open=True)
 
 

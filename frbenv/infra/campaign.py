@@ -1,8 +1,8 @@
 """Resumable campaigns: a batch of evaluations persisted in the store as they finish.
 
-:func:`run_campaign` looks every item up in the :class:`~frbenv.infra.store.EvaluationStore`
-first (by :func:`~frbenv.infra.store.evaluation_key` of what ``key_fn`` returns), runs only the
-missing ones through :func:`~frbenv.infra.parallel.run_tasks`, writes each result the moment it
+`run_campaign` looks every item up in the `EvaluationStore`
+first (by `evaluation_key` of what ``key_fn`` returns), runs only the
+missing ones through `run_tasks`, writes each result the moment it
 arrives, and returns all results in input order. Killed at any point and started again with
 the same arguments, it recomputes nothing that was stored. ``frb map --store``,
 ``frb optimize --store --resume`` and run-up batches use it.
@@ -102,17 +102,17 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
     items : iterable
         Inputs of ``fn``.
     fn : callable
-        ``fn(item) -> metrics`` (JSON-able) or an :class:`~frbenv.infra.store.Outcome`; runs in
+        ``fn(item) -> metrics`` (JSON-able) or an `Outcome`; runs in
         worker processes when ``workers > 1`` or ``dask`` is given (see
-        :func:`~frbenv.infra.parallel.run_tasks`).
+        `run_tasks`).
     store_path : str, os.PathLike or EvaluationStore
         The store file (opened and closed here) or an open store.
     key_fn : callable
         ``key_fn(item) -> (design, fidelity, settings)``: what identifies the evaluation.
-        The key is :func:`~frbenv.infra.store.evaluation_key` of that triple, so an item already
+        The key is `evaluation_key` of that triple, so an item already
         evaluated by any campaign in the file is reused.
     workers, dask, progress, initializer, chunksize, start_method
-        As for :func:`~frbenv.infra.parallel.run_tasks` (one result is persisted per arrival;
+        As for `run_tasks` (one result is persisted per arrival;
         chunksize > 1 persists a chunk at a time).
     method : str
         How the items were chosen (``"grid"``, ``"bo"``, ...), recorded with the campaign.
@@ -135,7 +135,7 @@ def run_campaign(name: str, items: Iterable, fn: Callable[[Any], Any],
         When an evaluation raised; everything that finished before is in the store.
     frbenv.infra.errors.CampaignLeaseError
         When another live run of campaign ``name`` holds its lease (the run holds it from
-        start to end: :meth:`~frbenv.infra.store.EvaluationStore.start_campaign`).
+        start to end: `start_campaign`).
     frbenv.infra.errors.StoreError
         When ``store_path`` is not a usable store.
     """
@@ -182,7 +182,7 @@ def run_row_campaign(name: str, rows: Iterable, fn: Callable[[Any], list],
                      keys_fn: Callable[[Any], list], workers: int | None = None, dask: Any = None,
                      method: str = "", settings: dict | None = None, progress: bool = True,
                      desc: str | None = None, initializer: Callable[[], Any] | None = None) -> list[list]:
-    """:func:`run_campaign` for tasks that compute several evaluations at once (a map row), each
+    """`run_campaign` for tasks that compute several evaluations at once (a map row), each
     stored under its *own* key: ``keys_fn(row)`` gives one ``(design, fidelity, settings)`` per
     point and ``fn(row)`` one metrics object per point, in the same order.
 

@@ -1,6 +1,6 @@
 """The error base of frbenv and the store's error, here because infra imports no other layer.
 
-:mod:`frbenv.model.errors` re-exports both (``from frbenv.model.errors import FrbError, StoreError``
+`frbenv.model.errors` re-exports both (``from frbenv.model.errors import FrbError, StoreError``
 keeps working); every other error class of frbenv lives there.
 """
 from __future__ import annotations

@@ -2,8 +2,8 @@
 
 ``--json`` output must parse with any strict parser (``jq``, ``json.loads(..., parse_constant=...)``
 raising, JavaScript's ``JSON.parse``). Non-finite numbers become ``null``; NumPy scalars and arrays
-become plain numbers and lists. While a command runs under :func:`json_stdout`, whatever else it
-prints (progress, notes) goes to stderr, and :func:`emit` writes the document to the real stdout.
+become plain numbers and lists. While a command runs under `json_stdout`, whatever else it
+prints (progress, notes) goes to stderr, and `emit` writes the document to the real stdout.
 """
 from __future__ import annotations
 
@@ -38,13 +38,13 @@ def finite_or_null(obj: Any) -> Any:
 
 
 def dumps_strict(obj: Any, **kwargs) -> str:
-    """``json.dumps`` of :func:`finite_or_null` (``obj``), refusing any non-finite number left."""
+    """``json.dumps`` of `finite_or_null` (``obj``), refusing any non-finite number left."""
     return json.dumps(finite_or_null(obj), allow_nan=False, **kwargs)
 
 
 @contextlib.contextmanager
 def json_stdout() -> Iterator[None]:
-    """Reserve stdout for :func:`emit`: everything else printed inside goes to stderr."""
+    """Reserve stdout for `emit`: everything else printed inside goes to stderr."""
     _stream.append(_stream[-1] if _stream else sys.stdout)     # nested: the same real stdout
     try:
         with contextlib.redirect_stdout(sys.stderr):
@@ -54,7 +54,7 @@ def json_stdout() -> Iterator[None]:
 
 
 def emit(obj: Any, indent: int | None = 2) -> None:
-    """Print ``obj`` as strict JSON on stdout (the real one, inside :func:`json_stdout`)."""
+    """Print ``obj`` as strict JSON on stdout (the real one, inside `json_stdout`)."""
     out = _stream[-1] if _stream else sys.stdout
     out.write(dumps_strict(obj, indent=indent) + "\n")
     out.flush()

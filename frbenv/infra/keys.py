@@ -1,6 +1,6 @@
 """What identifies an evaluation: JSON conversion, canonical JSON, keys, code version.
 
-The :class:`~frbenv.infra.store.EvaluationStore` keys every evaluation by :func:`evaluation_key`
+The `EvaluationStore` keys every evaluation by `evaluation_key`
 of (design, fidelity, settings). The conversion is generic: it never looks inside designs or
 metrics beyond converting them to JSON (dicts with string keys, lists/tuples, str, int, float,
 bool, None, NumPy scalars and arrays, dataclasses, paths).
@@ -24,7 +24,7 @@ __all__ = ["LINEAR_POINT_METRIC", "LINEAR_POINT_VERSION", "STEADY_POINT_METRIC",
 
 #: The linear point metrics (min log dec, per-family minima, limiting mode, friction power, least
 #: stable modes) of one parameterised design at one speed: one definition, one key
-#: (:func:`linear_point_spec`) for maps, environments and ``frb optimize``. Bump the version when
+#: (`linear_point_spec`) for maps, environments and ``frb optimize``. Bump the version when
 #: the definition or the stored layout changes: the old entries then no longer match any key (they
 #: stay in the file, readable with ``records()``, and are never returned for the new definition).
 LINEAR_POINT_METRIC = "linear_point"
@@ -32,7 +32,7 @@ LINEAR_POINT_VERSION = 2   # 2: undamped local modes left out of the metrics (Li
 #                            which changes min log dec where one limited it; undamped_modes stored
 #: The steady point metrics (frbenv.bifurcation.maps.steady_point: the settled whirl swept up the
 #: speed range, its top-speed orbit size, the first Hopf speed, the largest film eccentricity,
-#: contact) of one parameterised design: one key (:func:`steady_point_spec`) for nonlinear maps, the
+#: contact) of one parameterised design: one key (`steady_point_spec`) for nonlinear maps, the
 #: environments' "steady" fidelity and ``frb optimize --fidelity steady``; its version is kept
 #: beside its definition (frbenv.bifurcation.maps.STEADY_POINT_VERSION) and passed in.
 STEADY_POINT_METRIC = "steady_point"
@@ -230,7 +230,7 @@ def code_version() -> str:
 
 def linear_point_spec(*, design_hash: str, point_hash: str, parameters: dict, speed_rpm: float,
                       band_hz, model: dict) -> tuple[dict, str, dict]:
-    """``(design, fidelity, settings)`` of the linear point metrics (:data:`LINEAR_POINT_METRIC`).
+    """``(design, fidelity, settings)`` of the linear point metrics (`LINEAR_POINT_METRIC`).
 
     Plain data only (this module knows no physics): ``design_hash`` of the base design,
     ``point_hash`` of the design with the parameters applied, ``parameters`` the *full* set of
@@ -250,9 +250,9 @@ def linear_point_spec(*, design_hash: str, point_hash: str, parameters: dict, sp
 
 def steady_point_spec(*, design_hash: str, point_hash: str, parameters: dict, top_rpm: float,
                       settings: dict, metric_version: int) -> tuple[dict, str, dict]:
-    """``(design, fidelity, settings)`` of the steady point metrics (:data:`STEADY_POINT_METRIC`).
+    """``(design, fidelity, settings)`` of the steady point metrics (`STEADY_POINT_METRIC`).
 
-    Plain data as :func:`linear_point_spec`: ``top_rpm`` the top speed (rpm), ``settings`` the
+    Plain data as `linear_point_spec`: ``top_rpm`` the top speed (rpm), ``settings`` the
     metric's switches as a dict (station, sweep fractions, unbalance scale, criticality), never None."""
     if not isinstance(settings, dict):
         raise TypeError(f"settings must be the steady metric's switches as a dict, got {type(settings).__name__}")

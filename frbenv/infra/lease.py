@@ -8,7 +8,7 @@ while the lease is held, so long evaluations do not let it go stale.
 
 A lease held by another token is *live* unless it is stale: its owner runs on this host and
 its pid is gone (or a zombie), or its heartbeat is older than ``timeout_s``. A stale lease is
-taken over; a live one is refused with :class:`~frbenv.infra.errors.CampaignLeaseError`, which
+taken over; a live one is refused with `CampaignLeaseError`, which
 names the owner.
 """
 from __future__ import annotations

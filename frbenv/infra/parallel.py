@@ -1,9 +1,9 @@
 """Run one function over many items: in-process, in a process pool, or on a Dask cluster.
 
-:func:`run_tasks` is generic over what is evaluated (linear stability points at ~3 ms,
+`run_tasks` is generic over what is evaluated (linear stability points at ~3 ms,
 nonlinear run-ups at seconds). Results come back in input order, and ``on_result`` is called
 in the calling process as each one arrives, so a campaign can persist every result at once
-(:func:`frbenv.infra.campaign.run_campaign` does this with the evaluation store).
+(`frbenv.infra.campaign.run_campaign` does this with the evaluation store).
 
 Usage
 -----
@@ -21,15 +21,15 @@ Backends
 ``workers=None`` or ``1``
     In this process, no pool; ``initializer`` runs once here first.
 ``workers=N``
-    A :class:`concurrent.futures.ProcessPoolExecutor` of N processes. Each worker limits
+    A `concurrent.futures.ProcessPoolExecutor` of N processes. Each worker limits
     BLAS/OpenMP to one thread (``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``,
     ``MKL_NUM_THREADS``, ... = 1 for libraries loaded later, threadpoolctl for those already
     loaded), exits if the calling process dies, then runs ``initializer`` once (warm-up:
     compile or load numba kernels; with ``cache=True`` they load from the cache).
 ``dask="local"``
-    A :class:`distributed.LocalCluster` of ``workers or 2`` single-threaded worker
+    A `distributed.LocalCluster` of ``workers or 2`` single-threaded worker
     processes on 127.0.0.1, no dashboard, closed afterwards.
-``dask="tcp://host:port"`` or a :class:`distributed.Client`
+``dask="tcp://host:port"`` or a `distributed.Client`
     An existing scheduler (e.g. from dask-jobqueue's ``SLURMCluster``); ``initializer``
     runs once per worker process before its first task, also on workers that join later.
     Needs the optional extra ``frbenv[dask]``.
@@ -51,7 +51,7 @@ Errors
 ------
 A task that raises stops the batch: results that arrived are delivered to ``on_result``
 first (tasks already running finish and are delivered too; queued ones are cancelled), then
-:class:`TaskError` is raised, naming the task index and the item, chained to the original
+`TaskError` is raised, naming the task index and the item, chained to the original
 exception (with the worker's traceback).
 """
 from __future__ import annotations
@@ -82,7 +82,7 @@ _ITEM_REPR.maxlevel = 3
 
 
 class TaskError(RuntimeError):
-    """A task of :func:`run_tasks` failed.
+    """A task of `run_tasks` failed.
 
     Attributes
     ----------

@@ -1,5 +1,5 @@
-"""What the evaluation store gives back: :class:`Record`, :class:`CampaignInfo`, and the
-:class:`Outcome` an evaluated function may return."""
+"""What the evaluation store gives back: `Record`, `CampaignInfo`, and the
+`Outcome` an evaluated function may return."""
 from __future__ import annotations
 
 import dataclasses

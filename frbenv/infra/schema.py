@@ -1,8 +1,8 @@
 """The evaluation store's file: its schema, the checks made before anything is written to a
 file, and the creation (or completion) of the tables.
 
-:func:`check_file` reads a file through a read-only connection and refuses, with
-:class:`~frbenv.infra.errors.StoreError`, what is not a usable store: not SQLite, another
+`check_file` reads a file through a read-only connection and refuses, with
+`StoreError`, what is not a usable store: not SQLite, another
 application's SQLite file, a newer schema version, damaged (``PRAGMA quick_check``, a file
 shorter than its header says) or read-only (file or directory). A refused file is left byte for
 byte as it was.

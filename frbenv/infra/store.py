@@ -2,11 +2,11 @@
 
 An *evaluation* is one call of an analysis on one design at one fidelity with given
 settings (a linear stability point, a nonlinear run-up, ...). The store keeps each one,
-keyed by :func:`~frbenv.infra.keys.evaluation_key`, with its metrics, timings, artefact
+keyed by `evaluation_key`, with its metrics, timings, artefact
 paths, code version, wall time, host and pid, so that identical evaluations are never
 computed twice and an interrupted campaign resumes where it stopped. What identifies an
-evaluation (JSON conversion, keys) is in :mod:`frbenv.infra.keys`; the records read back
-are in :mod:`frbenv.infra.records` (all re-exported here).
+evaluation (JSON conversion, keys) is in `frbenv.infra.keys`; the records read back
+are in `frbenv.infra.records` (all re-exported here).
 
 Usage
 -----
@@ -22,14 +22,14 @@ Safety
 Opening a store checks the file before anything is written to it, through a read-only
 connection: a file that is not SQLite, an SQLite file of another application, a store of a
 newer schema version, a damaged file (``PRAGMA quick_check``: truncated, overwritten pages)
-and a read-only file or directory are refused with :class:`~frbenv.infra.errors.StoreError`
+and a read-only file or directory are refused with `StoreError`
 naming the file and what to do; such a file is left byte for byte as it was.
 
-:meth:`EvaluationStore.start_campaign` takes the campaign's exclusive lease
-(:mod:`frbenv.infra.lease`): a second live run of the same campaign, in any process, is
-refused with :class:`~frbenv.infra.errors.CampaignLeaseError` naming the owner; the lease of a
+`EvaluationStore.start_campaign` takes the campaign's exclusive lease
+(`frbenv.infra.lease`): a second live run of the same campaign, in any process, is
+refused with `CampaignLeaseError` naming the owner; the lease of a
 run that died (its pid gone on this host, or no heartbeat for ``lease_timeout_s``) is taken
-over. It is held until :meth:`~EvaluationStore.release_campaign` or :meth:`~EvaluationStore.close`.
+over. It is held until `release_campaign` or `close`.
 
 Concurrency
 -----------
@@ -38,7 +38,7 @@ The file is opened in WAL mode with a busy timeout, every write is one short
 with jittered back-off until ``timeout_s``. Many processes on one host may open and write
 the same file at once. WAL needs shared memory, so do not share one file between hosts
 over NFS: on a cluster let the client process (the one running
-:func:`frbenv.infra.campaign.run_campaign`) be the only writer. Commits use
+`frbenv.infra.campaign.run_campaign`) be the only writer. Commits use
 ``synchronous=NORMAL``: a killed process (SIGKILL) loses nothing committed; a power cut
 may lose the last transactions.
 
@@ -124,7 +124,7 @@ class EvaluationStore:
     -----
     Safe to open from many processes on one host at once (WAL, busy timeout, retries).
     An instance may be used from several threads; after ``fork`` the child transparently
-    opens its own connection. Use as a context manager or call :meth:`close`.
+    opens its own connection. Use as a context manager or call `close`.
     """
 
     def __init__(self, path: str | os.PathLike, *, timeout_s: float = 60.0,
@@ -323,7 +323,7 @@ class EvaluationStore:
         Parameters
         ----------
         design, fidelity, settings
-            As for :func:`evaluation_key`.
+            As for `evaluation_key`.
         metrics : object
             JSON-able results; NaN/inf are stored as given.
         cost_s : float or None
@@ -366,9 +366,9 @@ class EvaluationStore:
         Parameters
         ----------
         design, fidelity, settings
-            As for :func:`evaluation_key`.
+            As for `evaluation_key`.
         fn : callable
-            ``fn()`` computes the metrics (or an :class:`Outcome`); called only on a miss,
+            ``fn()`` computes the metrics (or an `Outcome`); called only on a miss,
             and its wall time is stored as ``cost_s``.
         campaign : str or None
             Campaign to list the evaluation under, hit or miss.
@@ -475,7 +475,7 @@ class EvaluationStore:
         """Create campaign ``name``, or return it if it exists with the same method/settings,
         and (``lease``) take its exclusive lease for this store object.
 
-        The lease is held until :meth:`release_campaign` or :meth:`close` and refreshed with
+        The lease is held until `release_campaign` or `close` and refreshed with
         every result written for the campaign; starting it again from the same object is a
         no-op. Evaluations may still be listed under any campaign without a lease
         (``put(..., campaign=...)``): the lease keeps two *runs* apart.

@@ -1,14 +1,14 @@
 """Threads of one process: the one BLAS thread limit, batch threads, and the batches' pools.
 
-* :func:`blas_limit` — threadpoolctl's limits are process-wide, so two limiters that concurrent
+* `blas_limit` — threadpoolctl's limits are process-wide, so two limiters that concurrent
   threads enter and leave undo each other out of order. This is the only limiter: the first holder
   enters it, the last one leaves it, and both happen under one lock (its count is never read
   without it). A holder that asks for another number while the limit is held shares the held one.
-* :func:`batch_thread` / :func:`in_batch_thread` — a thread that runs part of a batch says so
+* `batch_thread` / `in_batch_thread` — a thread that runs part of a batch says so
   (a thread-local flag, not a thread name); a batch started inside one runs in that thread
   alone, so batches nested in batches never oversubscribe N × N threads nor wait on their own pool.
-* :func:`run_chunks` — ``[fn(part) for part in parts]`` on a persistent pool of ``n`` threads
-  (:func:`batch_pool`); when one part raises, the parts not started are cancelled and the running
+* `run_chunks` — ``[fn(part) for part in parts]`` on a persistent pool of ``n`` threads
+  (`batch_pool`); when one part raises, the parts not started are cancelled and the running
   ones finish before the error leaves (so none runs on after its caller's BLAS limit is released).
   The pools are shut down at interpreter exit and made anew in a forked child.
 """
@@ -66,7 +66,7 @@ def blas_limit(n: int | None = 1) -> Iterator[None]:
 
 
 def blas_limit_active() -> bool:
-    """Whether some thread holds :func:`blas_limit` now."""
+    """Whether some thread holds `blas_limit` now."""
     with _BLAS_LOCK:
         return _blas_count > 0
 

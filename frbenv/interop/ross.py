@@ -1,22 +1,22 @@
 """frbenv rotors in and out of ROSS (``ross-rotordynamics``, the ``[ross]`` extra; docs/ross.md).
 
-:func:`to_ross` builds a ``ross.Rotor`` of a design: the same Timoshenko shaft elements (material,
+`to_ross` builds a ``ross.Rotor`` of a design: the same Timoshenko shaft elements (material,
 diameters, lengths, Cowper shear, rotary inertia, gyroscopics), the disks, every linear bearing as a
 constant ``BearingElement``, every floating ring as a ROSS ``PointMass`` (mass ``ring_mass`` in x, y
 and z) on a node of its own after the shaft nodes, its inner film as a speed-dependent
 ``BearingElement`` from the journal node to the ring node (``n_link``) and its outer film as one from
 the ring node to the ground. The film coefficients are frbenv's own linearisation
-(:func:`frbenv.linear.system.film_equilibria`) at each of ``speeds_rpm``, each with the ring speed of
+(`frbenv.linear.system.film_equilibria`) at each of ``speeds_rpm``, each with the ring speed of
 its torque balance at that speed; ROSS evaluates them at the rotor speed, exactly at the tabulated
 speeds and by PCHIP in between. ROSS's damped modes of the result are frbenv's
 (``stability(design, speed_rpm, model=LinearModel(reduce=False))``; tests/interop/test_ross.py).
 
-:func:`from_ross` turns a ROSS rotor back into a :class:`~frbenv.model.design.Design`: shaft and
+`from_ross` turns a ROSS rotor back into a `Design`: shaft and
 disks from the ROSS elements, constant bearings as ``linear`` bearings, the floating ring bearings
-from its arguments (or, for a rotor of :func:`to_ross`, from its film elements); ``design.to_toml``
+from its arguments (or, for a rotor of `to_ross`, from its film elements); ``design.to_toml``
 writes it. ``frb import-ross`` does the same from a Python function that builds the ROSS rotor.
 
-ROSS is imported inside these functions only (:mod:`frbenv.interop.ross_compat`).
+ROSS is imported inside these functions only (`frbenv.interop.ross_compat`).
 """
 from __future__ import annotations
 
@@ -57,7 +57,7 @@ def _speeds(speeds_rpm) -> np.ndarray:
 
 
 def ring_node(design: Design, bearing: str) -> int:
-    """The ROSS node of a floating ring bearing's ring in :func:`to_ross`'s rotor: ``n_nodes + i``
+    """The ROSS node of a floating ring bearing's ring in `to_ross`'s rotor: ``n_nodes + i``
     for the i-th floating ring bearing (ring nodes follow the shaft nodes, in bearing order)."""
     names = [b.name for b in design.floating_ring_bearings]
     if bearing not in names:
@@ -67,12 +67,12 @@ def ring_node(design: Design, bearing: str) -> int:
 
 def film_tables(design: Design, speeds_rpm, model=None) -> dict:
     """frbenv's film coefficients of every fluid-film bearing at ``speeds_rpm`` (rpm), the tables that
-    :func:`to_ross` hands to ROSS.
+    `to_ross` hands to ROSS.
 
     Returns ``{bearing name: {"inner": {kxx..cyy: array}, "outer": {...}, "ring_speed_ratio": array}}``
     for floating rings (semi-floating: ratio 0) and ``{name: {"film": {...}}}`` for plain journals;
     N/m and N s/m, force on the journal ΔF = −K Δq − C Δq̇ (inner film: q = journal − ring).
-    ``model``: a :class:`frbenv.linear.system.LinearModel` (film model, pressure torque, load scale,
+    ``model``: a `frbenv.linear.system.LinearModel` (film model, pressure torque, load scale,
     fixed ring speed ratio); default ``LinearModel(reduce=False)``.
     """
     from frbenv.linear.system import LinearModel, film_equilibria, prepare
@@ -131,15 +131,15 @@ def to_ross(design: Design, speeds_rpm=None, *, model=None):
     """The ROSS rotor of ``design``, its fluid films tabulated at ``speeds_rpm`` (rpm, > 0, rising).
 
     ROSS node numbers: shaft nodes ``0 .. n_nodes - 1`` as frbenv's; the ring of the i-th floating
-    ring bearing on node ``n_nodes + i`` (:func:`ring_node`). Element tags: the bearing's name for a
+    ring bearing on node ``n_nodes + i`` (`ring_node`). Element tags: the bearing's name for a
     linear or plain journal bearing; ``"<name> ring"``, ``"<name> inner film"``, ``"<name> outer film"``
     for a floating ring. The film elements carry ``frbenv_bearing`` (the frbenv bearing),
     ``frbenv_film`` ("inner", "outer", "film"), ``frbenv_ring_speed_ratio`` (per speed) and
-    ``frbenv_oil``, which :func:`from_ross` reads back. ``rotor.max_w`` is the design's top speed.
+    ``frbenv_oil``, which `from_ross` reads back. ``rotor.max_w`` is the design's top speed.
 
     ``speeds_rpm`` is required when the design has fluid-film bearings (ROSS evaluates the tables
     at the rotor speed; outside them it extrapolates linearly and warns). ``model``: the film
-    switches of :class:`frbenv.linear.system.LinearModel` (see :func:`film_tables`).
+    switches of `frbenv.linear.system.LinearModel` (see `film_tables`).
 
     Raises ``DesignError`` for what ROSS cannot express (structural damping ``alpha_1_s`` on a design
     with disks), ``InputError`` for bad speeds, ``RossMissingError`` without ROSS.
@@ -317,7 +317,7 @@ def _oil_row(oil) -> dict | None:
 
 def from_ross(rotor, *, bearings: Iterable = (), oil=None, name: str | None = None,
               max_speed_rpm: float | None = None, unbalance: Iterable = (), stations: Mapping | None = None) -> Design:
-    """A frbenv :class:`~frbenv.model.design.Design` of a ROSS rotor (``design.to_toml(path)`` writes it).
+    """A frbenv `Design` of a ROSS rotor (``design.to_toml(path)`` writes it).
 
     Parameters
     ----------
@@ -329,10 +329,10 @@ def from_ross(rotor, *, bearings: Iterable = (), oil=None, name: str | None = No
         bearing on that node is replaced, and with it whatever it links to (a ring point mass and its
         bearing to the ground). Other ROSS bearings with constant coefficients become ``linear``
         bearings named by their tag; speed-dependent or linked ones must be replaced here (refused,
-        naming them, otherwise). The film elements of a rotor of :func:`to_ross` are read back as
+        naming them, otherwise). The film elements of a rotor of `to_ross` are read back as
         the frbenv bearings they came from.
     oil : frbenv Oil or ``[oil]`` table, optional
-        Required with fluid-film bearings (default: the oil :func:`to_ross` attached, if any).
+        Required with fluid-film bearings (default: the oil `to_ross` attached, if any).
     name, max_speed_rpm : optional
         Design name (default the rotor's tag) and top speed, rpm (default ``rotor.max_w``, rad/s).
     unbalance : iterable of ``[[unbalance]]`` tables, optional

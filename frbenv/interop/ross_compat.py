@@ -1,7 +1,7 @@
 """What differs between the ROSS releases frbenv supports, in one place (docs/ross.md).
 
 ROSS (``ross-rotordynamics`` on PyPI) is imported here and nowhere else in frbenv, and only when a
-function of :mod:`frbenv.interop.ross` is called: importing frbenv never imports ROSS.
+function of `frbenv.interop.ross` is called: importing frbenv never imports ROSS.
 
 * ROSS 2.3 (the newest on Python 3.11-3.12) names the axis of a speed-dependent bearing table
   ``frequency``, ROSS 3.x (Python >= 3.13) ``speed``. Both evaluate such a table at the rotor speed in
@@ -37,7 +37,7 @@ class RossMissingError(FrbError, ImportError):
 
 
 def import_ross():
-    """The ``ross`` module, imported quietly, or :class:`RossMissingError` naming the extra to install.
+    """The ``ross`` module, imported quietly, or `RossMissingError` naming the extra to install.
 
     ROSS's import prints a REFPROP banner from a C library on file descriptor 1: it is sent to
     stderr for the duration of the import, so that ``--json`` output stays clean.
@@ -126,7 +126,7 @@ def lateral_dofs(rotor) -> np.ndarray:
     """Indices into a ROSS rotor's matrices of frbenv's DOFs, in frbenv's order: ``[x, y, alpha,
     beta]`` of each shaft node, then ``[x, y]`` of each point mass in the order of
     ``rotor.point_mass_elements`` (frbenv's floating rings, in bearing order, for a rotor of
-    :func:`frbenv.interop.ross.to_ross`)."""
+    `frbenv.interop.ross.to_ross`)."""
     nd = int(rotor.number_dof)
     if nd != 6:
         raise RossMissingError(f"this ROSS rotor has {nd} DOFs per node; frbenv maps ROSS's 6-DOF rotors")

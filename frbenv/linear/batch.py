@@ -3,9 +3,9 @@
 ``screen_batch(design, values, speed_rpm)`` gives ``[evaluate_point(design, v, speed_rpm) for v in
 values]``, bit for bit (tests/frbenv/test_linear_batch.py), computed on ``threads`` Python threads
 over contiguous chunks of the batch. What makes threads pay: the speed-independent rotor is
-assembled once for the batch (:func:`frbenv.linear.system.prepare`), the film equilibria are numba
+assembled once for the batch (`frbenv.linear.system.prepare`), the film equilibria are numba
 kernels that release the GIL, and the eigen-solution is NumPy's LAPACK driver, which releases it
-too; one BLAS thread per analysis for the whole batch (:func:`frbenv.infra.threads.blas_limit`).
+too; one BLAS thread per analysis for the whole batch (`frbenv.infra.threads.blas_limit`).
 The Python between them (parameters, assembly, labels) still takes turns.
 
 Thread count: ``threads``, else the ``NUMBA_NUM_THREADS`` environment variable, else the cores
@@ -62,15 +62,15 @@ def _rows(values, names) -> list[dict]:
 def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndarray, speed_rpm, *,
                  names: Sequence[str] | None = None, band_hz=None, model=None, threads: int | None = None,
                  frozen=None, progress=None, _stacklevel: int = 3) -> list:
-    """Linear point metrics (:class:`frbenv.linear.PointMetrics`) of ``design`` with each of
+    """Linear point metrics (`frbenv.linear.PointMetrics`) of ``design`` with each of
     ``values`` ({parameter: value}, or an (N, d) array with ``names``) applied, at ``speed_rpm``
     (rpm: one speed, or one per point), modes in ``band_hz``; ``model`` a
-    :class:`~frbenv.linear.system.LinearModel` (None: the defaults); ``frozen`` the design's
-    prepared rotor (:func:`frbenv.linear.system.prepare`; None: prepared here). Equal to
-    :func:`~frbenv.linear.point_metrics` of :func:`~frbenv.linear.stability` at each point, bit for bit.
+    `LinearModel` (None: the defaults); ``frozen`` the design's
+    prepared rotor (`frbenv.linear.system.prepare`; None: prepared here). Equal to
+    `point_metrics` of `stability` at each point, bit for bit.
     Undamped local modes are left out of the metrics unless ``model.include_undamped``, with one
-    :class:`~frbenv.linear.labels.UndampedModeWarning` for the batch where that changed a point's
-    min log dec (:func:`frbenv.linear.points.warn_left_out`).
+    `UndampedModeWarning` for the batch where that changed a point's
+    min log dec (`frbenv.linear.points.warn_left_out`).
     ``progress(n)`` (optional) is called in this thread as each chunk of ``n`` points is done."""
     from frbenv.linear.modes import _check_speed
     from frbenv.linear.point_kernel import compiled_covers
@@ -126,8 +126,8 @@ def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndar
 
 
 def _kernel_inputs(frozen, points, speeds, band_hz, model) -> dict:
-    """The arrays of :func:`frbenv.linear.point_kernel.points_kernel` for these points: each ring's
-    inputs as :func:`frbenv.films.state.ring_inputs` gives them to the ring equilibrium, the bands, the
+    """The arrays of `frbenv.linear.point_kernel.points_kernel` for these points: each ring's
+    inputs as `frbenv.films.state.ring_inputs` gives them to the ring equilibrium, the bands, the
     frozen shaft matrices and the labels' geometry."""
     from frbenv.films.state import fixed_ring_speed_ratio, ring_inputs
     from frbenv.linear.modes import label_geometry
@@ -203,7 +203,7 @@ def _kernel_chunk(frozen, points, speeds, band_hz, model, inputs) -> list:
 
 
 def _node_station(frozen, node: int) -> str:
-    """:func:`frbenv.linear.labels.mode_station` of a mode moving most at shaft ``node``."""
+    """`frbenv.linear.labels.mode_station` of a mode moving most at shaft ``node``."""
     from frbenv.linear.labels import mode_station
     from frbenv.rotor import DOF_PER_NODE
     unit = np.zeros(frozen.rotor.n_dof)

@@ -1,21 +1,21 @@
 """Mode labels: whirl sense, mode family (cylindrical, conical, bending, ring) and undamped local modes.
 
-Families (:func:`label_modes`), tested in this order:
+Families (`label_modes`), tested in this order:
 
-* ``ring``: the rings together carry more than :data:`RING_ENERGY_SHARE` (half) of the mode's
+* ``ring``: the rings together carry more than `RING_ENERGY_SHARE` (half) of the mode's
   kinetic energy, vᴴMv over the rings' DOFs against all DOFs (the ring named is the one with the
   largest share);
 * ``bending``: the shaft line's circular whirl amplitudes deviate from their least-squares rigid
-  line a + b·z by more than :data:`BENDING_RESIDUAL` of their norm (an overhung wheel pivoting on a
+  line a + b·z by more than `BENDING_RESIDUAL` of their norm (an overhung wheel pivoting on a
   flexing stub is bending: its strain energy dominates);
 * ``cylindrical`` / ``conical``: the journals of the two outermost bearings whirl in / out of phase.
 
-Undamped local modes (:func:`undamped_local`): modes that no film (and no other damping of the
+Undamped local modes (`undamped_local`): modes that no film (and no other damping of the
 model) damps, e.g. a wheel-nose mode whose journals barely move. A mode is one where both
 
-* its log decrement is within :data:`UNDAMPED_LOGDEC` of zero, |δ| < 5e-3, and
+* its log decrement is within `UNDAMPED_LOGDEC` of zero, |δ| < 5e-3, and
 * the log decrement that the model's damping alone gives it to first order,
-  δ_C = π Re(uᴴCu) / (ω uᴴMu) (:func:`damping_logdec`; the gyroscopic ΩG is skew and drops out),
+  δ_C = π Re(uᴴCu) / (ω uᴴMu) (`damping_logdec`; the gyroscopic ΩG is skew and drops out),
   is below the same 5e-3: the films dissipate nothing in it, so it is insensitive to film damping.
 
 A film whirl at its onset also has δ ≈ 0, but there the films dissipate a lot (δ_C ≫ 1e-2) and the
@@ -114,7 +114,7 @@ def damping_logdec(eigenvalues: np.ndarray, system_vectors: np.ndarray, M: np.nd
 
 
 def undamped_local(logdec: np.ndarray, damping_logdec: np.ndarray) -> np.ndarray:
-    """True for the undamped local modes: |δ| and δ_C both below :data:`UNDAMPED_LOGDEC`."""
+    """True for the undamped local modes: |δ| and δ_C both below `UNDAMPED_LOGDEC`."""
     return (np.abs(logdec) < UNDAMPED_LOGDEC) & (np.abs(damping_logdec) < UNDAMPED_LOGDEC)
 
 
@@ -129,7 +129,7 @@ def mode_station(design: Design, vector: np.ndarray, node_z_m: np.ndarray) -> st
 
 
 def warn_undamped(modes: list[dict], what: str, option: str, stacklevel: int = 3) -> None:
-    """An :class:`UndampedModeWarning` naming ``modes`` ({frequency_hz, station, logdec}), what they
+    """An `UndampedModeWarning` naming ``modes`` ({frequency_hz, station, logdec}), what they
     were left out of, structural damping as the remedy and ``option`` to include them."""
     if not modes:
         return

@@ -1,9 +1,9 @@
 """The one first-order eigenproblem of the linear screen, as the compiled points solve it: the state
 matrix from a Cholesky factor of M (LAPACK ``dpotrf``/``dpotrs``, upper, on a column-major copy) and
 its eigen-solve (``dgeev``, the work size from a workspace query), both SciPy's LAPACK through the
-compiled points' binding (:mod:`frbenv.linear.point_kernel`), called from Python without the GIL.
+compiled points' binding (`frbenv.linear.point_kernel`), called from Python without the GIL.
 
-:func:`frbenv.linear.modes.damped_modes` (the Python path) and the compiled points are thus one
+`frbenv.linear.modes.damped_modes` (the Python path) and the compiled points are thus one
 computation, bit for bit, on any wheels (tests/frbenv/test_point_kernel.py). Through NumPy and SciPy's
 own Python functions they are not on Python 3.13's: NumPy 2.5 bundles another OpenBLAS release than
 SciPy 1.18, whose ``dgeev`` rounds differently (``numpy.linalg.eig``), and SciPy 1.18's

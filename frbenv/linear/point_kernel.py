@@ -1,17 +1,17 @@
 """The linear screen of many design points in one compiled, GIL-free call.
 
 One call does, for every point: both films' static equilibrium of every floating ring (the same
-numba kernel as :func:`frbenv.films.short_ring.ring_equilibrium_short`), the assembly of
-:func:`frbenv.linear.system.assemble_system`, the first-order state matrix of
-:func:`frbenv.linear.modes.damped_modes` (Cholesky of M with LAPACK ``dpotrf``/``dpotrs``) and its
+numba kernel as `frbenv.films.short_ring.ring_equilibrium_short`), the assembly of
+`frbenv.linear.system.assemble_system`, the first-order state matrix of
+`frbenv.linear.modes.damped_modes` (Cholesky of M with LAPACK ``dpotrf``/``dpotrs``) and its
 eigenvalues (LAPACK ``dgeev``), all through SciPy's ``cython_lapack`` — the routines, the order of
 operations and the work sizes of the Python path, so the eigenvalues, log decrements, frequencies
 and film powers are the Python path's bit for bit (tests/frbenv/test_point_kernel.py).
 
-Mode labels (:func:`frbenv.linear.labels.label_modes`: the rings' energy share, rigid-line residual, phase
-of the outermost journals) and the undamped-local test (:func:`frbenv.linear.labels.undamped_local`:
+Mode labels (`frbenv.linear.labels.label_modes`: the rings' energy share, rigid-line residual, phase
+of the outermost journals) and the undamped-local test (`frbenv.linear.labels.undamped_local`:
 |δ| and the first-order damping log dec δ_C = π Re(uᴴCu) / (ω uᴴMu) below ``_UNDAMPED_LOGDEC``; for
-those modes the node that moves most, :func:`frbenv.linear.labels.mode_station`) need eigenvectors
+those modes the node that moves most, `frbenv.linear.labels.mode_station`) need eigenvectors
 only for the modes inside the band. ``dgeev`` without
 vectors costs half of it with them, so each in-band mode's vector is found by two steps of inverse
 iteration on the quadratic pencil λ²M + λC + K at its computed eigenvalue (LAPACK ``zgetrf``). The labels are ratios and
@@ -20,20 +20,20 @@ above ``_RESIDUAL_MAX`` or an eigenvalue closer than ``_GAP_MIN`` relative to an
 solved again with ``dgeev``'s own eigenvectors (``vectors="all"``, the Python path's exact vectors).
 
 "Bit for bit" rests on two things the tests check on the installed wheels (they would catch a
-change): the Python path solving with these same routines (:mod:`frbenv.linear.lapack`, since NumPy's
+change): the Python path solving with these same routines (`frbenv.linear.lapack`, since NumPy's
 and SciPy's OpenBLAS builds do not round ``dgeev`` alike on every release), and the labels' thresholds
 (ring energy share 0.5, rigid-line residual 0.35, the phase sign, |δ_C| = 5e-3) not being met within
 rounding by any mode, where two accurate vectors could fall on either side. The kernel is cached with numba's
 ``cache=True``, which watches this file only: after editing the ring kernel it calls
-(:mod:`frbenv.films.short_ring`), delete ``frbenv/linear/__pycache__/*.nb*``.
+(`frbenv.films.short_ring`), delete ``frbenv/linear/__pycache__/*.nb*``.
 
 Covered: floating ring bearings with short films, fixed film temperature rises, ring speed from the
 torque balance or fixed, plus linear bearings in the rotor; systems of up to 37 DOFs (first-order
 size ≤ ``_STATE_MAX``, the baseline's reduced model has 36). Up to that size ``dhseqr`` runs the
 unblocked ``dlahqr``, whose eigenvalues are the same with or without vectors (tested); above it the multishift QR with aggressive early deflation is
 not, so larger systems (e.g. ``LinearModel(reduce=False)``) stay on the Python path. Anything else (plain journals, fdm films,
-thermal or semi-floating rings) stays on :func:`frbenv.linear.modes.stability`
-(:func:`compiled_covers`).
+thermal or semi-floating rings) stays on `frbenv.linear.modes.stability`
+(`compiled_covers`).
 """
 from __future__ import annotations
 
@@ -77,7 +77,7 @@ _zgetrs = _lapack("zgetrs", 9)    # (trans, n, nrhs, a, lda, ipiv, b, ldb, info)
 
 
 def compiled_covers(design, model, n_dof: int) -> bool:
-    """True where :func:`points_kernel` computes this design and linear model (``n_dof`` system
+    """True where `points_kernel` computes this design and linear model (``n_dof`` system
     DOFs) as the Python path does, bit for bit."""
     from frbenv.model.design import FloatingRingBearing, is_semi_floating
     if model.film_model not in (None, "short") or 2 * n_dof > _STATE_MAX:
@@ -129,7 +129,7 @@ def _geev(a_t, m, want_vectors, wr, wi, vr_t):
 # one point
 @njit(cache=True, nogil=True)
 def _assemble(film_in, eq, omega, Ms, Ks, Cs, Gs, jrows, M, C, K):
-    """:func:`frbenv.linear.system.assemble_system` into M, C, K (zeroed), same operations."""
+    """`frbenv.linear.system.assemble_system` into M, C, K (zeroed), same operations."""
     n_s = Ms.shape[0]
     M[:, :] = 0.0
     C[:, :] = 0.0
@@ -256,7 +256,7 @@ def _pencil_vector(lam, M, C, K, u):
 @njit(cache=True, nogil=True)
 def _label(u, M, T, Q, n1, n2, n_rings):
     """Shape code of the mode with system-coordinate displacement vector ``u``:
-    :func:`frbenv.linear.modes.label_modes`, the same tests on the same (scale-free) quantities."""
+    `frbenv.linear.modes.label_modes`, the same tests on the same (scale-free) quantities."""
     n = M.shape[0]
     n_s = n - 2 * n_rings
     n_full = T.shape[0]
@@ -315,7 +315,7 @@ def _label(u, M, T, Q, n1, n2, n_rings):
 @njit(cache=True, nogil=True)
 def _damping_logdec(u, M, C, w):
     """δ_C = π Re(uᴴCu) / (|ω| max(Re uᴴMu, 1e-300)) of the mode u at ω = ``w`` rad/s:
-    :func:`frbenv.linear.labels.damping_logdec` (scale-free)."""
+    `frbenv.linear.labels.damping_logdec` (scale-free)."""
     n = M.shape[0]
     kinetic = 0.0
     dissipation = 0.0
@@ -333,7 +333,7 @@ def _damping_logdec(u, M, C, w):
 @njit(cache=True, nogil=True)
 def _moving_node(u, T):
     """The shaft node whose translation |(x, y)| is largest in the mode u (system coordinates):
-    the node of :func:`frbenv.linear.labels.mode_station`."""
+    the node of `frbenv.linear.labels.mode_station`."""
     n_s = T.shape[1]
     best, node = -1.0, 0
     for k in range(T.shape[0] // 4):

@@ -1,14 +1,14 @@
 """Linear point metrics: what maps, environments and searches keep of one linear evaluation.
 
-:func:`metrics_of_modes` is the one definition (minimum log dec in the band, per family, the
-limiting mode, the three least stable, the films' power); :func:`point_metrics` applies it to a
-:class:`frbenv.linear.Stability`, :func:`evaluate_point` to a design point through the compiled
-screen (:mod:`frbenv.linear.point_kernel`, bit-identical) where it covers the design.
+`metrics_of_modes` is the one definition (minimum log dec in the band, per family, the
+limiting mode, the three least stable, the films' power); `point_metrics` applies it to a
+`frbenv.linear.Stability`, `evaluate_point` to a design point through the compiled
+screen (`frbenv.linear.point_kernel`, bit-identical) where it covers the design.
 
-Undamped local modes (:func:`frbenv.linear.labels.undamped_local`: modes no film damps) are left out
+Undamped local modes (`frbenv.linear.labels.undamped_local`: modes no film damps) are left out
 of every metric unless ``LinearModel(include_undamped=True)``, and listed in ``undamped_modes``. A
 point whose band holds undamped local modes only has no damped mode to rate: ``min_logdec`` = +inf
-there, as for a band holding no mode (docs/linear.md). :func:`warn_left_out` warns once per batch
+there, as for a band holding no mode (docs/linear.md). `warn_left_out` warns once per batch
 where leaving them out changed a point's ``min_logdec``.
 """
 from __future__ import annotations
@@ -43,7 +43,7 @@ class PointMetrics:
 
 
 def point_metrics(result: Stability, include_undamped: bool = False) -> PointMetrics:
-    """Reduce a :class:`Stability` to the metrics of maps and environments (its undamped local
+    """Reduce a `Stability` to the metrics of maps and environments (its undamped local
     modes left out unless ``include_undamped``)."""
     power = float(sum(eq.power_loss_w for eq in result.equilibria)) if result.equilibria else 0.0
     station = result.station if result.station.size == result.logdec.size else None
@@ -87,9 +87,9 @@ def metrics_of_modes(speed_rpm: float, band: tuple[float, float], frequency_hz: 
 def evaluate_point(design: Design, values: dict, speed_rpm: float, *, band_hz=None, model=None,
                    frozen=None) -> PointMetrics:
     """Linear metrics of ``design`` with the named parameters ``values`` applied (frbenv.model.parameters):
-    :func:`point_metrics` of :func:`stability`, computed by the compiled kernel of
-    :mod:`frbenv.linear.point_kernel` where it covers the design (same numbers, bit for bit).
-    Undamped local modes are left out (:func:`warn_left_out`) unless ``model`` is a
+    `point_metrics` of `stability`, computed by the compiled kernel of
+    `frbenv.linear.point_kernel` where it covers the design (same numbers, bit for bit).
+    Undamped local modes are left out (`warn_left_out`) unless ``model`` is a
     ``LinearModel(include_undamped=True)``."""
     from frbenv.linear.batch import screen_batch
     return screen_batch(design, [values], speed_rpm, band_hz=band_hz, model=model, threads=1, frozen=frozen,
@@ -97,8 +97,8 @@ def evaluate_point(design: Design, values: dict, speed_rpm: float, *, band_hz=No
 
 
 def stability_point(point: Design, speed_rpm: float, *, band_hz=None, model=None, frozen=None) -> PointMetrics:
-    """:func:`point_metrics` of :func:`stability` of the design ``point`` (the Python path of
-    :func:`evaluate_point`; ``frozen`` the prepared rotor of ``point``, any films)."""
+    """`point_metrics` of `stability` of the design ``point`` (the Python path of
+    `evaluate_point`; ``frozen`` the prepared rotor of ``point``, any films)."""
     import dataclasses as _dc
 
     from frbenv.linear.system import prepare
@@ -116,7 +116,7 @@ _WARNED_LOCK = threading.Lock()
 
 
 def warn_left_out(design: Design, points, stacklevel: int = 3) -> None:
-    """One :class:`~frbenv.linear.labels.UndampedModeWarning` for a batch of :class:`PointMetrics`
+    """One `UndampedModeWarning` for a batch of `PointMetrics`
     of ``design`` where leaving its undamped local modes out changed ``min_logdec`` (one of them had
     the least log dec, or they were all the band held): their frequency range, station and largest
     |log dec|, structural damping as the remedy. Once per design and stations in a process (the

@@ -1,6 +1,6 @@
 """Linear rotor–bearing system: FE rotor, linear bearings and floating rings on linearised films.
 
-Model (defaults of the linear screen, each switchable through :class:`LinearModel`):
+Model (defaults of the linear screen, each switchable through `LinearModel`):
 
 * each floating ring bearing adds a 2-DOF ring mass ``[x, y]`` (appended after the shaft DOFs in
   bearing order), joined to its journal node by the inner film's K, C (relative coordinates
@@ -19,7 +19,7 @@ Model (defaults of the linear screen, each switchable through :class:`LinearMode
   moves no log dec below running speed by more than 1e-3 against the full model.
 
 ``include_undamped`` is no model switch but what the linear point metrics (min log dec of maps and
-environments, :mod:`frbenv.linear.points`) count: undamped local modes are left out unless it is
+environments, `frbenv.linear.points`) count: undamped local modes are left out unless it is
 True. It is a field here so that it travels with the model into the evaluation store's key.
 """
 from __future__ import annotations
@@ -169,17 +169,17 @@ def _prepare(design: Design, model: LinearModel) -> FrozenRotor:
 
 def film_equilibria(frozen: FrozenRotor, speed_rpm: float, model: LinearModel = LinearModel()) -> tuple:
     """Static equilibrium of every fluid-film bearing at ``speed_rpm``: a
-    :class:`frbenv.films.ring.RingEquilibrium` per FRB (ring speed, both films' ε, K, C), a
-    :class:`frbenv.films.ring.FilmState` per plain journal bearing. Film model: ``model.film_model``, else
+    `frbenv.films.ring.RingEquilibrium` per FRB (ring speed, both films' ε, K, C), a
+    `frbenv.films.ring.FilmState` per plain journal bearing. Film model: ``model.film_model``, else
     the bearing's ``film_model``; "fdm" linearises the finite-difference films of
-    :mod:`frbenv.films.fdm` by perturbation (grid ``model.fdm_grid``, feed from the bearing).
+    `frbenv.films.fdm` by perturbation (grid ``model.fdm_grid``, feed from the bearing).
 
     A bearing with ``thermal = "lumped"`` takes its thermal state at this speed
-    (:func:`frbenv.thermal.bearing_thermal_state`, same load and pressure-torque switch): with short
+    (`frbenv.thermal.bearing_thermal_state`, same load and pressure-torque switch): with short
     films and the torque balance its equilibrium (temperatures, viscosities and ring speed solved
     together); with a fixed ``ring_speed_ratio`` or fdm films, that state's viscosities. A
     semi-floating bearing (``type = "semi_floating"``, always short films) gives the centred-damper
-    linearisation of :func:`frbenv.films.damper.semi_floating_equilibrium` (ring spin 0)."""
+    linearisation of `frbenv.films.damper.semi_floating_equilibrium` (ring spin 0)."""
     from frbenv.films.ring import film_equilibrium, ring_equilibrium
     from frbenv.model.oil import film_viscosities_pa_s
     design = frozen.design

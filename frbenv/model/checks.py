@@ -25,8 +25,8 @@ def real(value, name: str, *, low: float | None = None, high: float | None = Non
     """``value`` as a float, checked: a real number (not bool), finite unless ``finite=False``, and
     inside [``low``, ``high``] (``low_open``/``high_open`` exclude the bound).
 
-    Raises :class:`~frbenv.model.errors.InputTypeError` or
-    :class:`~frbenv.model.errors.InputError` with a message that starts with ``name``.
+    Raises `InputTypeError` or
+    `InputError` with a message that starts with ``name``.
 
     >>> real(np.int64(3), "speed_rpm", low=0.0, low_open=True)      # doctest: +SKIP
     3.0

@@ -1,6 +1,6 @@
 """Design files: the TOML schema of docs/design-file.md as frozen dataclasses.
 
-A :class:`Design` describes one machine: shaft elements, rigid disks, bearings (floating ring or
+A `Design` describes one machine: shaft elements, rigid disks, bearings (floating ring or
 linear), oil, unbalance planes and named output stations. All values are SI; names carry units.
 
 >>> design = load_design()                          # the embedded baseline turbocharger
@@ -149,7 +149,7 @@ class SemiFloatingRingBearing(FloatingRingBearing):
     anti-rotation pin): inner film = the journal against the stationary ring, outer film = a
     squeeze-film damper (``damper_film`` "pi", cavitated, or "full" 2π; optional end seals of axial
     length ``damper_seal_length_m`` and leakage gap ``damper_seal_gap_m``, frbenv.films.damper).
-    A subclass of :class:`FloatingRingBearing`: the ring's translation DOFs, clearance multipliers
+    A subclass of `FloatingRingBearing`: the ring's translation DOFs, clearance multipliers
     and geometry are those of a floating ring; its spin is fixed at 0 (docs/semi_floating.md)."""
 
     damper_film: str = "pi"
@@ -160,7 +160,7 @@ class SemiFloatingRingBearing(FloatingRingBearing):
     @property
     def damper_seal(self) -> float:
         """Seal parameter β of the outer film (0: open ends), β = 6 ℓ_s c³ / (L g_s³)
-        (:func:`frbenv.films.damper.seal_parameter`)."""
+        (`frbenv.films.damper.seal_parameter`)."""
         if self.damper_seal_length_m is None:
             return 0.0
         return 6.0 * self.damper_seal_length_m * self.outer_clearance_m ** 3 / (
@@ -518,7 +518,7 @@ def _oil(ctx: _Ctx, raw: Any) -> Oil:
 
 
 def parse_design(data: Mapping[str, Any], source: str = "<design>") -> Design:
-    """Build and validate a :class:`Design` from TOML data; errors name ``source``, table and field."""
+    """Build and validate a `Design` from TOML data; errors name ``source``, table and field."""
     ctx = _Ctx(source)
     top = _check_table(ctx, "top level", dict(data), _TOP, _REQUIRED_TOP)
     if not top["name"].strip():

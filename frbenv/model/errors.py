@@ -1,6 +1,6 @@
-"""The errors of frbenv: one base class, :class:`FrbError`, for every user-data and domain error.
+"""The errors of frbenv: one base class, `FrbError`, for every user-data and domain error.
 
-The ``frb`` command turns any :class:`FrbError` (and ``OSError``) into ``frb CMD: error: ...`` and
+The ``frb`` command turns any `FrbError` (and ``OSError``) into ``frb CMD: error: ...`` and
 exit status 2; anything else is a bug and keeps its traceback. Each class also derives from the
 built-in exception a caller would expect (``ValueError``, ``TypeError``, ...), so ``except
 ValueError`` keeps working.

@@ -1,6 +1,6 @@
 """Oil feed of the films: feed holes or grooves at a film's mid-plane, a floating ring bearing's
 ``[bearing.feed]`` table, supply pressures and the ring's centrifugal head (data model; the
-finite-difference film :mod:`frbenv.films.fdm` solves with them)."""
+finite-difference film `frbenv.films.fdm` solves with them)."""
 from __future__ import annotations
 
 import math
@@ -57,7 +57,7 @@ _FEED_KEYS = {"type", "n_holes", "hole_diameter_m", "angle_deg", "pressure_pa", 
 
 
 def feed_from_table(table: Mapping[str, Any], where: str = "[bearing.feed]") -> Feed:
-    """A :class:`Feed` from a TOML table; unknown keys and bad values raise naming ``where``."""
+    """A `Feed` from a TOML table; unknown keys and bad values raise naming ``where``."""
     if not isinstance(table, Mapping):
         raise InputError(f"{where}: must be a table, got {type(table).__name__}")
     unknown = set(table) - _FEED_KEYS
@@ -138,7 +138,7 @@ class BearingFeed:
     its bore). ``pressure_pa``: gauge supply pressure of both (a film's own ``pressure_pa``
     overrides it); None takes the oil's ``inlet_pressure_pa``. ``ring_centrifugal``: the inner
     supply is lowered by the centrifugal head of the spinning ring's radial holes
-    (:func:`inner_supply_pressure_pa`, density ``oil_density_kg_m3``).
+    (`inner_supply_pressure_pa`, density ``oil_density_kg_m3``).
     """
 
     inner: Feed | None = None
@@ -198,7 +198,7 @@ _BEARING_FEED_KEYS = {"inner", "outer", "pressure_pa", "ring_centrifugal", "oil_
 
 
 def bearing_feed_from_table(table: Mapping[str, Any], where: str = "[bearing.feed]") -> BearingFeed:
-    """A :class:`BearingFeed` from the ``feed`` table of a floating ring bearing.
+    """A `BearingFeed` from the ``feed`` table of a floating ring bearing.
 
     Raises ValueError/TypeError naming ``where`` and the field for unknown keys or bad values.
     """

@@ -1,17 +1,17 @@
 """Lubricant viscosity against temperature: named grades, Vogel and Walther (ASTM D341) fits.
 
-An oil is any object with the fields of :class:`frbenv.model.design.Oil` (this module does not import
-``design``): exactly one of ``grade`` (a key of :data:`GRADES`), ``vogel`` = {a_pa_s, b_k, c_c}
+An oil is any object with the fields of `frbenv.model.design.Oil` (this module does not import
+``design``): exactly one of ``grade`` (a key of `GRADES`), ``vogel`` = {a_pa_s, b_k, c_c}
 or ``walther`` = {a, b, density_kg_m3}, plus ``inlet_temperature_c``,
 ``inner_film_temperature_rise_k`` and ``outer_film_temperature_rise_k``.
 
 * Vogel: μ(T) = a_pa_s · exp(b_k / (T_C + c_c)), Pa s.
 * Walther (ASTM D341): log10 log10(ν + 0.7) = a − b · log10(T_K), ν in cSt (mm²/s);
   μ = ρ ν. A user ``walther`` table has a constant density; the multigrade entries of
-  :data:`GRADES` carry a density at 15 °C (15.6 °C for 10W-30) and a thermal expansion coefficient.
+  `GRADES` carry a density at 15 °C (15.6 °C for 10W-30) and a thermal expansion coefficient.
 
 Temperatures outside the valid range of a named grade's fit give an
-:class:`OilTemperatureWarning`; temperatures where a fit is undefined (at or below the Vogel
+`OilTemperatureWarning`; temperatures where a fit is undefined (at or below the Vogel
 pole T = −c_c, at or below 0 K) raise ``ValueError``. User-supplied coefficients carry no valid
 range, so they are never warned about.
 
@@ -332,7 +332,7 @@ def _finite_attr(oil, name, default=None):
 def film_viscosities_pa_s(oil) -> tuple[float, float]:
     """(μ_inner, μ_outer) in Pa s at the film temperatures (inlet + rises).
 
-    Warns with :class:`OilTemperatureWarning` when a film temperature is outside the fit's range.
+    Warns with `OilTemperatureWarning` when a film temperature is outside the fit's range.
     """
     model = viscosity_model(oil)
     t_i, t_o = film_temperatures_c(oil)

@@ -73,7 +73,7 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
 
 def check_values(values: Mapping[str, float]) -> dict[str, float]:
     """``values`` checked without a design: known names, finite numbers, multipliers > 0 (the
-    checks of :func:`apply_parameters`, which a batch runs on every point before any work)."""
+    checks of `apply_parameters`, which a batch runs on every point before any work)."""
     out = {}
     for name, value in values.items():
         if name not in PARAMETERS:

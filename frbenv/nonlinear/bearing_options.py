@@ -1,14 +1,14 @@
 """Per-bearing options of the run-up model: thermal film viscosities along the speed and the
 semi-floating rings.
 
-**Thermal rings** (``thermal = "lumped"``, :mod:`frbenv.thermal`): the film temperatures are taken
+**Thermal rings** (``thermal = "lumped"``, `frbenv.thermal`): the film temperatures are taken
 quasi-static along the speed. Before the run, the lumped thermal state of every thermal bearing
 (gravity share of the FE static reactions, scaled by the run's gravity; the run's pressure-torque
 switch) is computed on a speed grid spanning the run's speed range, spacing at most
-:data:`THERMAL_GRID_RPM`; the viscosities between grid speeds are interpolated linearly in
+`THERMAL_GRID_RPM`; the viscosities between grid speeds are interpolated linearly in
 ln μ. The kernels' viscosities ``bpar[k, B_MU_I]``, ``bpar[k, B_MU_O]`` are set before every
 integration segment to the interpolated values at the speed of the segment's middle time, with
-segments at most :data:`THERMAL_SEGMENT_RPM` of speed change long (and as many as the solver's
+segments at most `THERMAL_SEGMENT_RPM` of speed change long (and as many as the solver's
 chunks otherwise). The ring spin stays the run-up's own state (its torque balance with the
 current viscosities). Bearings with ``thermal = "off"`` keep the fixed rises: their parameters
 are the same floats as without this module (designs without thermal bearings are untouched).
@@ -17,8 +17,8 @@ are the same floats as without this module (designs without thermal bearings are
 kept (zero start, zero derivative: its polar inertia is packed as +inf, so the torque gives
 Ω̇_r = T/∞ = 0), the inner film is the journal against the stationary ring and the outer film the
 short-bearing π-film at zero spin, i.e. the π-film squeeze damper of
-:func:`frbenv.films.damper.squeeze_film_force` without seals. The full 2π film and end seals are
-not in the run-up kernels (refused, :func:`check_semi_floating`). A squeeze film has no static
+`frbenv.films.damper.squeeze_film_force` without seals. The full 2π film and end seals are
+not in the run-up kernels (refused, `check_semi_floating`). A squeeze film has no static
 stiffness: the start state has the semi-floating rings **centred at rest** (the rotor in
 equilibrium on their inner films); from there the ring is free to sink or be lifted by the whirl.
 """
@@ -98,7 +98,7 @@ class ThermalTable:
 
 
 def thermal_table(design, speeds_rpm, gravity_m_s2: float, pressure_torque: bool) -> ThermalTable | None:
-    """The :class:`ThermalTable` of the run's speed range, or None without thermal bearings."""
+    """The `ThermalTable` of the run's speed range, or None without thermal bearings."""
     frbs = design.floating_ring_bearings
     rows = tuple(k for k, b in enumerate(frbs) if getattr(b, "thermal", "off") == "lumped")
     if not rows:

@@ -1,26 +1,26 @@
 """The static equilibrium the run-up starts from: state y (velocities zero, no unbalance) of the
-packed model (:mod:`frbenv.nonlinear.model`) at one speed, found by a Newton on the modal
+packed model (`frbenv.nonlinear.model`) at one speed, found by a Newton on the modal
 coordinates, the ring positions and (torque balance) the ring speeds with the run-up's own films.
 
 The Newton starts from the linear screen's static solution: the FE static deflection with every
-fluid-film bearing pinned (:func:`frbenv.rotor.static_deflection`, the loads of
-``frbenv.linear.system.prepare``) and each ring at its :func:`frbenv.films.ring.ring_equilibrium`
+fluid-film bearing pinned (`frbenv.rotor.static_deflection`, the loads of
+``frbenv.linear.system.prepare``) and each ring at its `frbenv.films.ring.ring_equilibrium`
 under that reaction (as ``frbenv.linear.system.film_equilibria``), the journals moved there by a
-rigid-body motion (:func:`_guess`).
+rigid-body motion (`_guess`).
 
 * One or two floating ring bearings (plus any linear bearings): one Newton at the full weight
-  from that guess (:func:`_equilibrium`; two film bearings share the weight as a statically
+  from that guess (`_equilibrium`; two film bearings share the weight as a statically
   determinate beam, so the guess is close).
 * Three or more: the pinned reactions are those of infinitely stiff supports; on its films the
   rotor shares its weight otherwise (the shaft is stiffer than the films) and no rigid line puts
   three journals at their rings' equilibria, so a Newton at the full weight from there fails
-  (singular once a film clamps). :func:`_equilibrium_continued` takes the same guess at a small
+  (singular once a film clamps). `_equilibrium_continued` takes the same guess at a small
   fraction ``S0`` of the weight (films nearly centred and nearly linear, the guess close), then
   follows the equilibrium in the load fraction s → 1 (gravity of the shaft and of the rings
   scaled together; secant predictor, the same Newton as corrector, the step halved when it
   fails). The last Newton is at the full weight with the model as packed.
 
-An equilibrium that cannot be found raises :class:`~frbenv.model.errors.ConvergenceError` (a
+An equilibrium that cannot be found raises `ConvergenceError` (a
 message, never a traceback, at the CLI; a singular Newton matrix too); prepare._start_state then
 tries other start speeds.
 """
@@ -60,7 +60,7 @@ def static_equilibrium(model: _Model, design: Design, speed_rpm: float, ring_rat
 def _equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: tuple | None,
                  film_models: tuple | None = None, fdm_opts: FdmOptions | None = None,
                  pressure_torque: bool = True):
-    """(y, ring equilibria of the guess): one Newton at the full weight from :func:`_guess`.
+    """(y, ring equilibria of the guess): one Newton at the full weight from `_guess`.
 
     Initial guess of every ring from the ring equilibrium of its film model (fdm: the same grid
     and cavitation); the Newton on the whole model then uses the run-up's own films."""

@@ -2,20 +2,20 @@
 
 Each floating ring translates between its inner film (shaft in the ring bore, the journal − ring
 coordinates) and its outer film (ring in the housing). Forces come from the short-bearing π-film
-(:func:`frbenv.films.short.short_bearing_force`, with its analytic Jacobian) or from the
-finite-difference Reynolds film (:func:`frbenv.films.fdm_kernels.fdm_film_force`, Jacobian by
-forward differences, :func:`fdm_jacobian`) when ``frpar[k, F_IS_FDM]`` is set.
+(`frbenv.films.short.short_bearing_force`, with its analytic Jacobian) or from the
+finite-difference Reynolds film (`frbenv.films.fdm_kernels.fdm_film_force`, Jacobian by
+forward differences, `fdm_jacobian`) when ``frpar[k, F_IS_FDM]`` is set.
 
-The implicit stage of a ring (:func:`ring_newton`, :func:`ring_newton_fdm`) is a Newton solve on
+The implicit stage of a ring (`ring_newton`, `ring_newton_fdm`) is a Newton solve on
 its position p (2 unknowns; the velocity v = (p − a_p)/g is eliminated):
 
     R(p) = v − a_v − g a(p, v),   ∂R/∂p = I/g − g ∂a/∂p − ∂a/∂v,
 
-a = (F_outer − F_inner)/m_r − g ŷ. Both share the update :func:`_newton_update`, the contact
-distance of the quadratic convergence test and :func:`_accept` (see docs/runup.md). Parameter rows
-are read by the named indices of :mod:`frbenv.nonlinear.layout`. The kernels taking the fdm
+a = (F_outer − F_inner)/m_r − g ŷ. Both share the update `_newton_update`, the contact
+distance of the quadratic convergence test and `_accept` (see docs/runup.md). Parameter rows
+are read by the named indices of `frbenv.nonlinear.layout`. The kernels taking the fdm
 arrays as a named tuple are compiled without reference counting (``_nrt=False``; they allocate
-nothing), see :mod:`frbenv.nonlinear.stepper_kernels`.
+nothing), see `frbenv.nonlinear.stepper_kernels`.
 """
 from __future__ import annotations
 
@@ -66,7 +66,7 @@ def film_pair(xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp):
 def ring_torque(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp):
     """Film torque on the ring, N m: inner film's bearing torque + outer film's journal torque.
 
-    The same formula as :func:`frbenv.films.short.film_torques` (Couette of the full film and the
+    The same formula as `frbenv.films.short.film_torques` (Couette of the full film and the
     pressure term −½ (r × F)_z, ε clamped at EPS_MAX; docs/validation.md §4), evaluated with
     forces already known.
     """
@@ -275,7 +275,7 @@ def ring_newton(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fcache)
 @njit(cache=True, _nrt=False)
 def ring_newton_fdm(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fcache,
                     first_stage, fdm):
-    """Ring k's implicit stage with FDM films: :func:`ring_newton` with FDM forces.
+    """Ring k's implicit stage with FDM films: `ring_newton` with FDM forces.
 
     The residual takes the FDM forces (2 film solves per iteration). The Newton matrix takes its
     film Jacobians by mode ``frpar[k, F_JACOBIAN]``: JAC_SHORT the short-bearing closed form at
@@ -370,7 +370,7 @@ def ring_newton_fdm(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fca
 # ---------------------------------------------------------------------------------------------
 # compile only what a run needs: the fdm calls of derivs and of the stage, by the type of ``fdm``
 def fdm_pair_any(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, fdm):
-    """:func:`fdm_pair` in kernels; with ``fdm`` a layout.ShortFilms (every film short: never
+    """`fdm_pair` in kernels; with ``fdm`` a layout.ShortFilms (every film short: never
     called) a stub that returns NaN forces, so the FDM code is not compiled."""
     raise NotImplementedError("a numba overload: call it from a kernel")
 
@@ -389,8 +389,8 @@ def _fdm_pair_any(k, xj, yj, vxj, vyj, xr, yr, vxr, vyr, om, omr, bp, fdm):
 
 def ring_newton_fdm_any(z, a, g, k, nm, om, omr, bp, phx, phy, grav, tol, maxit, fcache,
                         first_stage, fdm):
-    """:func:`ring_newton_fdm` in kernels; a stub returning −1 for layout.ShortFilms (as
-    :func:`fdm_pair_any`)."""
+    """`ring_newton_fdm` in kernels; a stub returning −1 for layout.ShortFilms (as
+    `fdm_pair_any`)."""
     raise NotImplementedError("a numba overload: call it from a kernel")
 
 

@@ -1,10 +1,10 @@
 """The run-up model at constant speed as a flow map: y(t0) → y(t0 + T), for steady responses.
 
-:class:`Flow` packs a design once (the model of :func:`frbenv.nonlinear.runup.simulate`, at one
+`Flow` packs a design once (the model of `frbenv.nonlinear.runup.simulate`, at one
 speed) and integrates it from any state with the same IMEX stepper and settings. Without
 unbalance the system is autonomous; with unbalance the forcing phase is Ω t, so ``t0`` matters.
-The state is the kernels' (:mod:`frbenv.nonlinear.layout`): ``[η, η̇, ring (x, y, ẋ, ẏ)..., Ω_r...]``
-in modal coordinates; :meth:`Flow.physical` turns output rows into station, journal and ring
+The state is the kernels' (`frbenv.nonlinear.layout`): ``[η, η̇, ring (x, y, ẋ, ẏ)..., Ω_r...]``
+in modal coordinates; `Flow.physical` turns output rows into station, journal and ring
 displacements.
 """
 from __future__ import annotations
@@ -31,7 +31,7 @@ _NEWTON_TOL = 1e-3
 
 
 class FlowResult:
-    """One integration of a :class:`Flow`: end state, status, output rows and step counts."""
+    """One integration of a `Flow`: end state, status, output rows and step counts."""
 
     __slots__ = ("y", "t_s", "rows", "status", "stop_reason", "t_stop_s", "steps", "rejected",
                  "peak_eccentricity")
@@ -56,7 +56,7 @@ class FlowResult:
 class Flow:
     """The run-up model of ``design`` at the constant speed ``speed_rpm`` (rpm > 0).
 
-    Keywords are those of :func:`frbenv.nonlinear.runup.simulate` that describe the model
+    Keywords are those of `frbenv.nonlinear.runup.simulate` that describe the model
     (``unbalance_scale`` defaults to 0 here: the autonomous system). ``newton_tol``: tolerance of
     the ring Newton solves as a fraction of the ring position atol (simulate's 1e-3; shooting with
     finite-difference monodromies wants a smoother flow map, e.g. 1e-7). Attributes: ``y_eq`` (the
@@ -103,7 +103,7 @@ class Flow:
     @property
     def y_eq(self) -> np.ndarray:
         """The static equilibrium of the model at this speed (kernel state; of a flow from
-        :meth:`at_speed`, computed when first read)."""
+        `at_speed`, computed when first read)."""
         if self._y_eq is None:
             self._y_eq = np.asarray(self._S.equilibrium(self.speed_rpm), dtype=float).copy()
         return self._y_eq
@@ -207,7 +207,7 @@ class Flow:
     # variational equations (frbenv.nonlinear.variational_kernels)
     @property
     def tangent_supported(self) -> bool:
-        """True when :meth:`tangent` applies: fixed steps, short-bearing films, explicit journal loads."""
+        """True when `tangent` applies: fixed steps, short-bearing films, explicit journal loads."""
         fdm = self._args[2]
         return (bool(self.solver.fixed_step_s) and not self.model.ipar[lay.P_IMPLICIT_JOURNALS]
                 and not np.any(fdm.frpar[:, lay.F_IS_FDM] != 0.0))
@@ -226,9 +226,9 @@ class Flow:
     def tangent(self, y0: np.ndarray, duration_s: float, *, t0: float = 0.0,
                 directions: np.ndarray | None = None) -> tuple[FlowResult, np.ndarray]:
         """Integrate from ``y0`` at ``t0`` for ``duration_s`` (s) with the variational equations of
-        the discrete flow map beside the state (fixed steps only, :attr:`tangent_supported`).
+        the discrete flow map beside the state (fixed steps only, `tangent_supported`).
 
-        Returns (result, M): the integration (no output rows; ``result.y`` as :meth:`integrate`'s
+        Returns (result, M): the integration (no output rows; ``result.y`` as `integrate`'s
         to rounding) and M = ∂y(t0 + T)/∂y0 @ ``directions`` ((n, k), default the identity:
         the full Jacobian). After a stop (contact) M is that at the start of the failed step.
         """
@@ -280,7 +280,7 @@ class Flow:
 
     def eccentricities(self, rows: np.ndarray) -> np.ndarray:
         """(len(rows), n_r, 2) film eccentricity ratios (inner, outer) of output rows (or states
-        passed through :meth:`state_rows`)."""
+        passed through `state_rows`)."""
         nm, nr = self.nm, self.nr
         rows = np.atleast_2d(rows)
         out = np.zeros((len(rows), nr, 2))

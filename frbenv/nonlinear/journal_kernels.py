@@ -17,7 +17,7 @@ journal and ring positions u = (q, p) (4 n_r): residuals
 
 and Newton with the analytic short-bearing Jacobians (J = ∂F/∂x + ∂F/∂ẋ / g), the 4n_r system
 solved by Gaussian elimination with partial pivoting. Convergence as the ring solve of
-:mod:`~frbenv.nonlinear.film_kernels` (update below tol, the quadratic test after one update, the
+`film_kernels` (update below tol, the quadratic test after one update, the
 contraction-rate test). Short-bearing films only.
 """
 from __future__ import annotations

@@ -1,10 +1,10 @@
 """Layouts of the arrays the run-up kernels read and write: named indices and argument groups.
 
-The kernels (:mod:`~frbenv.nonlinear.film_kernels`, :mod:`~frbenv.nonlinear.rhs_kernels`,
-:mod:`~frbenv.nonlinear.stepper_kernels`) take their inputs in a few named tuples (numba types
+The kernels (`film_kernels`, `rhs_kernels`,
+`stepper_kernels`) take their inputs in a few named tuples (numba types
 them as records: ``m.bpar`` costs nothing) and read the packed parameter rows by the module-level
-index constants below (numba folds them to literals), as :mod:`frbenv.films.fdm_kernels` does with
-``G_NTH`` etc. :mod:`~frbenv.nonlinear.model` fills them from a design.
+index constants below (numba folds them to literals), as `frbenv.films.fdm_kernels` does with
+``G_NTH`` etc. `model` fills them from a design.
 
 State vector (n = 2 n_m + 5 n_r), modal coordinates of the free–free rotor (docs/architecture.md):
 
@@ -90,7 +90,7 @@ R_ECC, R_RING, R_FILM = range(3)
 
 
 class ModelArrays(NamedTuple):
-    """The packed model (see :func:`frbenv.nonlinear.model._pack`)."""
+    """The packed model (see `frbenv.nonlinear.model._pack`)."""
 
     ipar: np.ndarray     # (NP,) int64
     fpar: np.ndarray     # (NFP,)

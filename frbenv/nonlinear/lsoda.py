@@ -1,4 +1,4 @@
-"""The run-up integrated by SciPy: :func:`solve_ivp_runup`, the cross-check of the IMEX stepper and
+"""The run-up integrated by SciPy: `solve_ivp_runup`, the cross-check of the IMEX stepper and
 the reference route of benchmarks/bench_runup.py."""
 from __future__ import annotations
 
@@ -30,11 +30,11 @@ def solve_ivp_runup(design: Design, start_rpm: float, stop_rpm: float, duration_
                     method: str = "LSODA", solver: SolverSettings = DEFAULT_SOLVER,
                     **options) -> RunUp:
     """The same run-up (same model, equilibrium, tolerances per component, output grid) integrated
-    by :func:`scipy.integrate.solve_ivp` driving the numba right-hand side ``rhs``.
+    by `scipy.integrate.solve_ivp` driving the numba right-hand side ``rhs``.
 
     A cross-check and the benchmark's reference route; no contact detection. ``method`` is the
-    SciPy method ("LSODA", "Radau", "BDF", ...). Of ``solver`` (:class:`SolverSettings`) it takes
-    ``rtol``, ``atol`` (per component as in :func:`~frbenv.nonlinear.runup.simulate`),
+    SciPy method ("LSODA", "Radau", "BDF", ...). Of ``solver`` (`SolverSettings`) it takes
+    ``rtol``, ``atol`` (per component as in `simulate`),
     ``samples_per_rev`` and ``max_step_s`` (SciPy's ``max_step``; None: unbounded); the tableau,
     ``implicit_modes``, ``max_steps`` and ``fdm_jacobian`` do not apply, and ``fixed_step_s``
     must be None. ``options`` are the model options of ``simulate`` (``unbalance_scale``,

@@ -1,8 +1,8 @@
 """The run-up model packed for the kernels: a design, its modal basis and its films as the arrays of
-:mod:`frbenv.nonlinear.layout`; the speed profile; the initial perturbation (the static equilibrium
-the run starts from: :mod:`frbenv.nonlinear.equilibrium`).
+`frbenv.nonlinear.layout`; the speed profile; the initial perturbation (the static equilibrium
+the run starts from: `frbenv.nonlinear.equilibrium`).
 
-The model (paper Eq. 6) is described in :mod:`frbenv.nonlinear.runup` and docs/runup.md; DOF order
+The model (paper Eq. 6) is described in `frbenv.nonlinear.runup` and docs/runup.md; DOF order
 and sign conventions in docs/architecture.md.
 """
 from __future__ import annotations
@@ -90,8 +90,8 @@ FDM_JACOBIANS = {"short": lay.JAC_SHORT, "fd-stage": lay.JAC_FD_STAGE, "fd-step"
 class FdmOptions:
     """Finite-difference film options of a run-up (bearings with film_model "fdm").
 
-    ``grid`` (n_θ, n_z) and ``cavitation`` as in :func:`frbenv.films.fdm.make_grid`; ``jacobian``
-    the Newton matrix of the implicit ring solve (:data:`FDM_JACOBIANS`); ``sor_tol`` the SOR stop
+    ``grid`` (n_θ, n_z) and ``cavitation`` as in `frbenv.films.fdm.make_grid`; ``jacobian``
+    the Newton matrix of the implicit ring solve (`FDM_JACOBIANS`); ``sor_tol`` the SOR stop
     of films with feed holes (the ring Newton needs forces to ~1e-10 relative); ``refresh_rate``
     the contraction above which "fd-reuse" recomputes its Jacobian; ``newton_tol_factor``
     multiplies the ring Newton tolerance (1e-3 atol; measured: ×10 saves 16 % of the film

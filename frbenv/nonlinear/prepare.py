@@ -1,7 +1,7 @@
 """One run-up prepared and finished: validated arguments → packed model, equilibrium start state,
-tolerances per state component and output grid (:func:`_setup`); the kernels' output rows → a
-:class:`~frbenv.nonlinear.result.RunUp` (:func:`_finish`). Shared by :func:`frbenv.nonlinear.runup.simulate`
-and :func:`frbenv.nonlinear.lsoda.solve_ivp_runup`.
+tolerances per state component and output grid (`_setup`); the kernels' output rows → a
+`RunUp` (`_finish`). Shared by `frbenv.nonlinear.runup.simulate`
+and `frbenv.nonlinear.lsoda.solve_ivp_runup`.
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The result of a run-up: :class:`RunUp` (time history at a fixed output rate) and :class:`Contact`.
+"""The result of a run-up: `RunUp` (time history at a fixed output rate) and `Contact`.
 
 Layout and units: docs/runup.md ("Result"); DOF and sign conventions: docs/architecture.md.
 """
@@ -89,7 +89,7 @@ class RunUp:
 
     @property
     def default_station(self) -> str | int:
-        """The station analysed when none is named (see :func:`default_station`)."""
+        """The station analysed when none is named (see `default_station`)."""
         return default_station(self.station_names, self.station_nodes)
 
     @property
@@ -98,7 +98,7 @@ class RunUp:
         return self.stop_reason == "completed"
 
     def failure(self) -> SimulationError | None:
-        """The :class:`~frbenv.model.errors.SimulationError` of a run that stopped for a numerical
+        """The `SimulationError` of a run that stopped for a numerical
         reason ("max_steps", "diverged", "newton_failed"), with time, speed, bearing and film; None
         for a completed run or a contact (see ``contact``). A run stopped by Ctrl-C
         ("interrupted") raises KeyboardInterrupt here: a caller scoring runs must not score it."""
@@ -160,7 +160,7 @@ class RunUp:
 
     @classmethod
     def load(cls, path: str | Path) -> "RunUp":
-        """Read a result written by :meth:`save` (files written before ``stop_reason`` existed
+        """Read a result written by `save` (files written before ``stop_reason`` existed
         load as "completed").
 
         Raises

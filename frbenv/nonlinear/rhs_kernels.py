@@ -1,19 +1,19 @@
 """Numba kernels of the run-up's right-hand side: speed profile, f_E and f_I, the full rhs.
 
-State y (:mod:`frbenv.nonlinear.layout`, docs/architecture.md for the DOF order). Equations
-(docs/validation.md §6, :mod:`frbenv.rotor`):
+State y (`frbenv.nonlinear.layout`, docs/architecture.md for the DOF order). Equations
+(docs/validation.md §6, `frbenv.rotor`):
 
     η̈ + (C_m + Ω G_m) η̇ + (Λ + Ω̇ G_m) η = Φᵀ (f_grav + f_unb + f_lin + Σ F_inner)
     m_r r̈ = F_outer(r, ṙ; Ω_r) − F_inner(j − r, j̇ − ṙ; Ω, Ω_r) − m_r g ŷ      (each ring)
     I_r Ω̇_r = T_bearing,inner + T_journal,outer                                (each ring)
 
 Additive split f = f_E + f_I (Kennedy & Carpenter 2003): f_I holds the ring translations (solved
-by :mod:`frbenv.nonlinear.film_kernels`) and, optionally, the diagonal modal part (η̇ and
+by `frbenv.nonlinear.film_kernels`) and, optionally, the diagonal modal part (η̇ and
 −Λη − c η̇); everything else is explicit.
 
-:func:`derivs` is compiled without numba's reference counting (``_nrt=False``; it allocates
+`derivs` is compiled without numba's reference counting (``_nrt=False``; it allocates
 nothing): its named-tuple arguments would otherwise cost an incref/decref of every member array
-per call (see :mod:`frbenv.nonlinear.stepper_kernels`).
+per call (see `frbenv.nonlinear.stepper_kernels`).
 """
 from __future__ import annotations
 

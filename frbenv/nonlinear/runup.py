@@ -2,15 +2,15 @@
 
 Model (paper Eq. 6; conventions and DOF order in docs/architecture.md)
 ----------------------------------------------------------------------
-* Shaft: the free–free FE rotor of :func:`frbenv.rotor.assemble` (no bearing stiffness) in modal
+* Shaft: the free–free FE rotor of `frbenv.rotor.assemble` (no bearing stiffness) in modal
   coordinates: the four rigid-body modes plus the free–free bending modes of each plane up to a
   cut-off (default 3× the design's top speed frequency; 18 modes on the baseline), mass-normalised,
   ``q = Φ η``. Equations ``η̈ + (C_m + Ω G_m) η̇ + (Λ + Ω̇ G_m) η = Φᵀ f`` with the gyroscopic
   matrix G of the rotor (the Ω̇ term from the disk angular momentum, docs/validation.md §6).
 * Each floating ring: translations x, y (mass ``ring_mass``) between the inner film (shaft in the
   ring bore) and the outer film (ring in the housing), both the nonlinear short-bearing π-film of
-  :func:`frbenv.films.short.short_bearing_force` (``film_model="short"``) or the finite-difference
-  Reynolds film of :func:`frbenv.films.fdm_kernels.fdm_film` (``film_model="fdm"``: per bearing
+  `frbenv.films.short.short_bearing_force` (``film_model="short"``) or the finite-difference
+  Reynolds film of `frbenv.films.fdm_kernels.fdm_film` (``film_model="fdm"``: per bearing
   from the design, or for all by ``simulate(..., film_model=...)``; feeds and supply pressures
   from the bearing's ``feed``); its spin Ω_r from ``I_r Ω̇_r`` = inner-film bearing torque +
   outer-film journal torque (Couette + pressure terms, docs/validation.md §4; fdm: the FDM friction
@@ -18,13 +18,13 @@ Model (paper Eq. 6; conventions and DOF order in docs/architecture.md)
 * Thermal rings (``thermal = "lumped"``): film viscosities quasi-static along the speed, updated
   between integration segments; semi-floating rings (``type = "semi_floating"``): ring spin held at
   0, outer film the π-film squeeze damper, start centred at rest
-  (:mod:`~frbenv.nonlinear.bearing_options`, docs/thermal.md §7, docs/semi_floating.md).
+  (`bearing_options`, docs/thermal.md §7, docs/semi_floating.md).
 * Loads: gravity (−y) on shaft and rings; the design's unbalance planes with the run-up term
   F = U (φ̇² cos(φ+φ₀) + φ̈ sin(φ+φ₀), φ̇² sin(φ+φ₀) − φ̈ cos(φ+φ₀)) (docs/validation.md §6), scaled by
   ``unbalance_scale``; linear bearings of the design as −K q − C q̇ at their node.
 * Start: the static equilibrium of this model at the start speed (Newton on the modal coordinates,
-  ring positions and ring speeds, from :func:`frbenv.films.ring.ring_equilibrium` as initial guess;
-  three or more floating ring bearings: by continuation in the weight, :mod:`~frbenv.nonlinear.equilibrium`).
+  ring positions and ring speeds, from `frbenv.films.ring.ring_equilibrium` as initial guess;
+  three or more floating ring bearings: by continuation in the weight, `equilibrium`).
 
 Integrator and why
 ------------------
@@ -52,14 +52,14 @@ Measured on the baseline 10→220 krpm over 2 s (benchmarks/bench_runup.py): see
 of a result for the step counts and benchmarks/RESULTS.md for the figures behind the choice;
 the API in docs/runup.md.
 
-Modules: this one (:func:`simulate`), :mod:`~frbenv.nonlinear.settings` (:class:`SolverSettings`),
-:mod:`~frbenv.nonlinear.prepare` (arguments → model, start state, tolerances, output grid → result),
-:mod:`~frbenv.nonlinear.model` (the design packed for the kernels, equilibrium),
-:mod:`~frbenv.nonlinear.modal_basis`, :mod:`~frbenv.nonlinear.tableaux`,
-:mod:`~frbenv.nonlinear.result` (:class:`RunUp`), :mod:`~frbenv.nonlinear.lsoda` (the SciPy
-cross-check) and the numba kernels :mod:`~frbenv.nonlinear.film_kernels`,
-:mod:`~frbenv.nonlinear.rhs_kernels`, :mod:`~frbenv.nonlinear.stepper_kernels` (array layouts in
-:mod:`~frbenv.nonlinear.layout`).
+Modules: this one (`simulate`), `settings` (`SolverSettings`),
+`prepare` (arguments → model, start state, tolerances, output grid → result),
+`model` (the design packed for the kernels, equilibrium),
+`modal_basis`, `tableaux`,
+`result` (`RunUp`), `lsoda` (the SciPy
+cross-check) and the numba kernels `film_kernels`,
+`rhs_kernels`, `stepper_kernels` (array layouts in
+`layout`).
 """
 from __future__ import annotations
 
@@ -105,7 +105,7 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
     """Nonlinear run-up of ``design`` from ``start_rpm`` to ``stop_rpm`` in ``duration_s``.
 
     The keywords describe the model; how it is integrated (tolerances, tableau, step limits,
-    output rate) is ``solver`` (:class:`SolverSettings`). See docs/runup.md.
+    output rate) is ``solver`` (`SolverSettings`). See docs/runup.md.
 
     Parameters
     ----------
@@ -121,7 +121,7 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
         (linear between its points). ``start_rpm``/``stop_rpm`` are then only checked.
     unbalance_scale : float
         Multiplies every unbalance of the design (≥ 0). Default
-        :data:`~frbenv.nonlinear.settings.DEFAULT_UNBALANCE_SCALE` (1.0, the design's unbalance;
+        `DEFAULT_UNBALANCE_SCALE` (1.0, the design's unbalance;
         ``frb runup`` uses the same; the paper screens with 1/4 of the limits: pass 0.25).
     contact_limit : float
         Eccentricity ratio at which a film is taken as touching; the run stops there and
@@ -130,19 +130,19 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
         "torque": ring spin from its torque balance (a state); a float in (0, 1] (or one per
         floating ring bearing) fixes Ω_r/Ω.
     n_modes, cutoff_hz : optional
-        Modal reduction (see :func:`modal_basis`); default cut-off 3× the top speed frequency of
+        Modal reduction (see `modal_basis`); default cut-off 3× the top speed frequency of
         the design (``max_speed_rpm``) or of the run, whichever is higher. ``n_modes="all"``: the
         unreduced model.
     static_correction : bool
         Add the residual-flexibility vectors of the bearing and unbalance nodes to the modes
-        (see :func:`modal_basis`). Measured on the baseline (25→30 krpm, unbalance, against
+        (see `modal_basis`). Measured on the baseline (25→30 krpm, unbalance, against
         ``n_modes="all"``): 18 modes without correction 1.3 % largest station error, with it
         (30 modes) 0.07 %, at 3× the steps (the correction vectors are stiff at the journals,
         where the film forces act explicitly); default False.
     perturbation : float or (dq, dv) arrays, optional
         Initial deviation from the equilibrium: a float gives random journal and ring displacements
         of that many inner/outer clearances (``seed``); a pair gives displacements and velocities
-        in the DOF layout of :func:`frbenv.linear.stability` (shaft DOFs, then each ring's x, y),
+        in the DOF layout of `frbenv.linear.stability` (shaft DOFs, then each ring's x, y),
         projected onto the modes.
     seed : int, optional
         Seed of the random perturbation.
@@ -151,7 +151,7 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
     film_model : None, "short" or "fdm"
         Film model of every floating ring bearing; None (default): each bearing's ``film_model``
         of the design. "fdm": both films of a ring from the finite-difference Reynolds solver of
-        :mod:`frbenv.films.fdm_kernels` (forces, and the ring torque from its friction torques;
+        `frbenv.films.fdm_kernels` (forces, and the ring torque from its friction torques;
         feeds and supply pressures from the bearing's ``feed`` table, the inner supply lowered by
         the ring's centrifugal head; ring feed holes are taken at ring angle 0, i.e. the hole
         pattern does not turn with the ring). The Newton matrix of its ring solve is
@@ -160,12 +160,12 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
         Grid (n_θ, n_z) and cavitation ("gumbel", "reynolds", "none") of the fdm films.
     pressure_torque : bool
         Include the pressure torques −½ (r × F)_z of both films in the ring torque balance (default
-        True), as ``pressure_torque`` of :func:`frbenv.films.ring.ring_equilibrium` and the linear
+        True), as ``pressure_torque`` of `frbenv.films.ring.ring_equilibrium` and the linear
         screen; False: Couette torques only (start equilibrium too). Short-bearing films only.
     solver : SolverSettings
         Integrator settings: ``rtol``, ``atol``, ``samples_per_rev``, ``method``,
         ``implicit_modes``, ``fixed_step_s``, ``max_step_s``, ``max_steps``, ``fdm_jacobian``
-        (defaults and units in :class:`SolverSettings`).
+        (defaults and units in `SolverSettings`).
     progress : bool
         Show a progress bar (tqdm) over simulated time.
     resume : RunUp, optional

@@ -1,7 +1,7 @@
-"""How a run-up is integrated: :class:`SolverSettings` (tolerances, tableau, step limits, output rate).
+"""How a run-up is integrated: `SolverSettings` (tolerances, tableau, step limits, output rate).
 
 The model of the run-up (design, speeds, films, loads) is given to
-:func:`frbenv.nonlinear.runup.simulate` as keywords; everything that only changes how accurately
+`frbenv.nonlinear.runup.simulate` as keywords; everything that only changes how accurately
 and how fast that model is integrated is in this one frozen object (docs/runup.md).
 """
 from __future__ import annotations
@@ -50,10 +50,10 @@ class SolverSettings:
         Treat the diagonal modal terms implicitly (default True) or explicitly.
     implicit_journals : "auto", True or False
         Treat the inner-film loads on the journals implicitly, in one Newton solve with the rings
-        (:mod:`frbenv.nonlinear.journal_kernels`; short films and implicit modes only), or
+        (`frbenv.nonlinear.journal_kernels`; short films and implicit modes only), or
         explicitly as the baseline needs. "auto" (default) measures at the start equilibrium the
         journal's film eigenvalue λ_J = max |eig(Φ_J Φ_Jᵀ C_inner)| (1/s) and goes implicit when
-        it exceeds :data:`JOURNAL_STIFF_1_S` (2e5 1/s: the explicit stability limit h ≈ 3/λ_J then
+        it exceeds `JOURNAL_STIFF_1_S` (2e5 1/s: the explicit stability limit h ≈ 3/λ_J then
         falls below 15 µs, the baseline's typical step); baseline 3.2e4 1/s (explicit), the light-
         journal Jeffcott rotor of the tests 5.9e6 1/s at 600 rpm (implicit).
     fixed_step_s : float or None

@@ -1,21 +1,21 @@
-"""Numba kernels of the run-up's IMEX Runge–Kutta stepper: :func:`advance` and its pieces.
+"""Numba kernels of the run-up's IMEX Runge–Kutta stepper: `advance` and its pieces.
 
-One step of :func:`advance` (the tableau of :mod:`frbenv.nonlinear.tableaux`, f = f_E + f_I of
-:mod:`frbenv.nonlinear.rhs_kernels`):
+One step of `advance` (the tableau of `frbenv.nonlinear.tableaux`, f = f_E + f_I of
+`frbenv.nonlinear.rhs_kernels`):
 
-1. :func:`_stage` for stages 2..s: the explicit sum a = y + h Σ (a_E K_E + a_I K_I), then the
-   implicit rows in closed form (:func:`_modal_implicit`) and the ring Newton solves of
-   :mod:`frbenv.nonlinear.film_kernels`; stage values of the implicit rows give
+1. `_stage` for stages 2..s: the explicit sum a = y + h Σ (a_E K_E + a_I K_I), then the
+   implicit rows in closed form (`_modal_implicit`) and the ring Newton solves of
+   `frbenv.nonlinear.film_kernels`; stage values of the implicit rows give
    f_I = (z − a)/(hγ) exactly (no amplification of the Newton residual by the stiff ring films);
-2. :func:`_solution_and_error`: the solution and the RMS norm of the embedded error estimate;
-3. rejected steps (:func:`_reject`); an accepted one: :func:`_locate_contact` (the event: the
-   dense output is checked inside the step, a crossing is bisected), :func:`_write_outputs`
-   (quintic Hermite rows at the output times) and the PI controller (:func:`_next_step`).
+2. `_solution_and_error`: the solution and the RMS norm of the embedded error estimate;
+3. rejected steps (`_reject`); an accepted one: `_locate_contact` (the event: the
+   dense output is checked inside the step, a crossing is bisected), `_write_outputs`
+   (quintic Hermite rows at the output times) and the PI controller (`_next_step`).
 
 Kernels allocate nothing; the caller passes all work arrays (layout.Work, layout.Record).
 
-:func:`advance` is compiled without numba's reference counting (``_nrt=False``, as
-:func:`frbenv.nonlinear.rhs_kernels.derivs`): it allocates nothing, and with NRT on, every named
+`advance` is compiled without numba's reference counting (``_nrt=False``, as
+`frbenv.nonlinear.rhs_kernels.derivs`): it allocates nothing, and with NRT on, every named
 tuple handed to a helper costs an incref/decref of each of its member arrays per call (measured:
 +25 % wall time of a baseline run-up; without NRT the grouped arguments cost nothing).
 """

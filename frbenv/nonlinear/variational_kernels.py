@@ -1,7 +1,7 @@
 """Numba kernels of the variational equations of the run-up stepper: the Jacobian of the discrete
 flow map y(t) → y(t + T), integrated beside the state.
 
-Each step is taken by :func:`frbenv.nonlinear.stepper_kernels.advance` itself (one fixed step per
+Each step is taken by `frbenv.nonlinear.stepper_kernels.advance` itself (one fixed step per
 call, so the state's arithmetic is the stepper's), then differentiated exactly: with the stage
 values z_i = a_i + hγ K_I,i rebuilt from the step's stage derivatives,
 
@@ -11,14 +11,14 @@ values z_i = a_i + hγ K_I,i rebuilt from the step's stage derivatives,
 (stage 1: dZ = V, dK = J(y) V), the derivative of the step with the implicit stages solved exactly
 (the Newton tolerance of the shooting flow, 1e-7 × atol, is far below what a monodromy resolves).
 The Jacobians are analytic: the short-bearing film Jacobians of
-:func:`frbenv.films.short.short_bearing_force_jacobian` (position, velocity and ∂F/∂(Ω_j + Ω_b)),
-the ring torque of :func:`frbenv.nonlinear.film_kernels.ring_torque` differentiated by hand (its ε
+`frbenv.films.short.short_bearing_force_jacobian` (position, velocity and ∂F/∂(Ω_j + Ω_b)),
+the ring torque of `frbenv.nonlinear.film_kernels.ring_torque` differentiated by hand (its ε
 clamp through the radial projection's chain rule), and the linear modal rows. The implicit solve
 follows the stepper's structure: diagonal modal rows in closed form, then each ring's 2 × 2
 position system (the ring Newton matrix). Short-bearing films and explicit journal loads only
-(``P_IMPLICIT_JOURNALS`` = 0); the callers check (:meth:`frbenv.nonlinear.flow.Flow.tangent`).
+(``P_IMPLICIT_JOURNALS`` = 0); the callers check (`frbenv.nonlinear.flow.Flow.tangent`).
 
-Work arrays (:class:`TangentWork`) are passed in; the kernels allocate nothing.
+Work arrays (`TangentWork`) are passed in; the kernels allocate nothing.
 """
 from __future__ import annotations
 
@@ -52,7 +52,7 @@ _FX, _FY, _XX, _XY, _YX, _YY, _VXX, _VXY, _VYX, _VYY, _WX, _WY = range(12)
 
 
 class TangentWork(NamedTuple):
-    """Work arrays of :func:`advance_tangent` for ``nc`` directions (V is (n, nc), one a column;
+    """Work arrays of `advance_tangent` for ``nc`` directions (V is (n, nc), one a column;
     every inner loop runs over the directions, contiguous)."""
 
     y0: np.ndarray       # (n,) state at the start of the step
@@ -84,7 +84,7 @@ def _clamp(X, Y):
 
 @njit(cache=True)
 def torque_partials(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp, out, o):
-    """Partials of :func:`frbenv.nonlinear.film_kernels.ring_torque` (N m per m, per rad/s, per N)
+    """Partials of `frbenv.nonlinear.film_kernels.ring_torque` (N m per m, per rad/s, per N)
     into out[o + TQ_*]."""
     pt = bp[B_PTORQUE]
     ci = bp[B_C_I]
@@ -160,7 +160,7 @@ def _journal(V, px, py, nm, tmp):
 @njit(cache=True)
 def jvp(V, dE, dI, om, dom, m, vj, tmp):
     """dE = J_E V and dI = J_I V ((n, nc) each) at the state whose film Jacobians are vj
-    (:func:`film_jacobians`); om, dom: Ω (rad/s), Ω̇ (rad/s²)."""
+    (`film_jacobians`); om, dom: Ω (rad/s), Ω̇ (rad/s²)."""
     nm = m.ipar[P_NM]
     nr = m.ipar[P_NR]
     fixed = m.ipar[P_FIXED_RATIO]
@@ -406,7 +406,7 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w):
 @njit(cache=True)
 def advance_tangent(t_end, h_fixed, st, y, f0, tab, ctl, m, prof, fdm, rec, w, V, tw):
     """Integrate from st[ST_T] to t_end in fixed steps of h_fixed (s), one
-    :func:`~frbenv.nonlinear.stepper_kernels.advance` call per step, carrying the directions V
+    `advance` call per step, carrying the directions V
     (n, nc; one a column) along: on return V = (∂y(t_end)/∂y(t0)) V. Returns advance's status
     (V then holds the directions at the start of the failed step)."""
     n = y.shape[0]

@@ -87,7 +87,7 @@ def logdec_vs_speed(result: Campbell, *, ax: Axes | None = None, title: str | No
                     ylim: tuple[float, float] | None = LOGDEC_PLOT_RANGE) -> Figure:
     """Log decrement of each mode vs speed, coloured by family; undamped local modes as crosses.
 
-    The axis is clipped to ``ylim`` (default :data:`LOGDEC_PLOT_RANGE`, widened to the least log dec
+    The axis is clipped to ``ylim`` (default `LOGDEC_PLOT_RANGE`, widened to the least log dec
     if that is lower, so no instability is hidden): an overdamped ring mode (δ in the hundreds) would
     flatten the region around zero. Points beyond are drawn on the edge as triangles and the title
     says how many and their largest δ. ``ylim=None``: no clipping."""

@@ -1,6 +1,6 @@
 """Run-up figures: 3D waterfall, speed–frequency map, displacement vs speed, orbits, measured vs simulated.
 
-Each function takes results of :mod:`frbenv.signal.spectra` (or a RunUp-like object) and an optional
+Each function takes results of `frbenv.signal.spectra` (or a RunUp-like object) and an optional
 ``ax``/``axes``, and returns the figure. matplotlib is imported here only, with the non-interactive
 Agg backend unless a session is interactive or a backend was chosen.
 """
@@ -132,7 +132,7 @@ def waterfall_map(wf: Waterfall, *, ax=None, regimes: RegimeSummary | None = Non
 def displacement_vs_speed(envelopes, *, ax=None, normalise: bool = True, labels=None, title: str | None = None):
     """Peak-to-peak displacement vs speed of one or several run-ups (the paper's Fig. 4).
 
-    ``envelopes``: an :class:`~frbenv.signal.spectra.Envelope` or a sequence of them; ``labels`` override
+    ``envelopes``: an `Envelope` or a sequence of them; ``labels`` override
     their own labels; ``normalise`` divides each by its own maximum.
     """
     env = [envelopes] if isinstance(envelopes, Envelope) else list(envelopes)
@@ -160,7 +160,7 @@ def orbits(source, speeds_rpm, *, station="compressor_nose", n_revolutions: floa
     """Orbits (y vs x, µm, mean removed) over ``n_revolutions`` around each of ``speeds_rpm``.
 
     ``source``: a RunUp-like object (``t_s``, ``speed_rpm``, ``displacement(station, 'x'|'y')``) or a
-    two-channel :class:`~frbenv.signal.spectra.Probe`.
+    two-channel `Probe`.
     """
     speeds = np.atleast_1d(np.asarray(speeds_rpm, dtype=float))
     if speeds.ndim != 1 or speeds.size == 0:
@@ -204,7 +204,7 @@ def orbits(source, speeds_rpm, *, station="compressor_nose", n_revolutions: floa
 def compare(measured: Waterfall, simulated: Waterfall, *, score: float | None = None, axes=None,
             max_frequency_hz: float | None = None, orders=(0.5, 1.0), log: bool = True, title: str | None = None):
     """Measured and simulated waterfall maps side by side, each normalised to its own maximum
-    (the paper's Figs. 5 and 6), with :func:`frbenv.signal.spectra.similarity` in the title."""
+    (the paper's Figs. 5 and 6), with `frbenv.signal.spectra.similarity` in the title."""
     _check_wf(measured, "measured")
     _check_wf(simulated, "simulated")
     if score is None:
@@ -242,7 +242,7 @@ def write_report(source, out_dir, *, station="compressor_nose", direction: str |
     Parameters
     ----------
     source : RunUp-like, Probe or path
-        What to analyse (:func:`frbenv.signal.spectra.analyse`; paths via :func:`frbenv.signal.spectra.load_source`).
+        What to analyse (`frbenv.signal.spectra.analyse`; paths via `frbenv.signal.spectra.load_source`).
     out_dir : path
         Created if missing.
     station, direction : str
@@ -256,7 +256,7 @@ def write_report(source, out_dir, *, station="compressor_nose", direction: str |
     clearance_m : float, optional
         Reference clearance of the regime identification (``frb runup``: the smallest inner
         clearance): a sub-synchronous line of ≥ 10 % of it is never "synchronous only"
-        (:class:`frbenv.signal.peaks.RegimeThresholds`).
+        (`frbenv.signal.peaks.RegimeThresholds`).
     thresholds : RegimeThresholds, optional
         All thresholds of the regime identification (``clearance_m`` overrides its clearance).
     """

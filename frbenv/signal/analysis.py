@@ -1,8 +1,8 @@
 """One call for a run-up or a probe record: waterfall, regime summary and displacement envelope of
-one station (:func:`analyse`, :class:`RunUpSpectra`).
+one station (`analyse`, `RunUpSpectra`).
 
 Plain arrays in, frozen dataclasses out, so a simulated run-up (``frbenv.nonlinear.runup.RunUp``,
-duck-typed) and a measured probe record (:func:`frbenv.signal.probe.read_probe`) go through the same
+duck-typed) and a measured probe record (`frbenv.signal.probe.read_probe`) go through the same
 code. No matplotlib here (see ``frbenv.plots.runup``).
 """
 from __future__ import annotations
@@ -42,7 +42,7 @@ def _signal(source, station, direction: str) -> np.ndarray:
 
 def analyse(source, *, station=None, direction: str | None = "x", n_bins: int = 100,
             thresholds: RegimeThresholds | None = None, label: str = "", **waterfall_kw) -> RunUpSpectra:
-    """Waterfall, regime summary and envelope of a run-up (RunUp-like) or a :class:`Probe`.
+    """Waterfall, regime summary and envelope of a run-up (RunUp-like) or a `Probe`.
 
     From a simulated run-up (attributes of docs/runup.md) the ring speed (mean over the floating
     ring bearings of ``ring_speed_ratio`` × speed), the first and last journals (mode shape) and

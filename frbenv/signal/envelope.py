@@ -89,7 +89,7 @@ def displacement_envelope(t_s, speed_rpm, signal, *, n_bins: int = 100, detrend:
     n_bins : int
         Speed bins between the lowest and highest speed; bins with fewer than 3 samples are left out.
     detrend : bool
-        Subtract the quasi-static position first (:func:`quasi_static`, a Hann-weighted moving
+        Subtract the quasi-static position first (`quasi_static`, a Hann-weighted moving
         average over 10 revolutions at the lowest speed), so the drift of the journal's static
         position does not count as vibration. (A straight line fitted per bin would tilt by several
         % on bins holding only a few cycles.)

@@ -1,6 +1,6 @@
 """Peak tracking on a waterfall: the synchronous (1X) line and the dominant sub-synchronous peaks of
 every segment, their mode shape from the phase between the journals, and every threshold used
-(:class:`RegimeThresholds`)."""
+(`RegimeThresholds`)."""
 from __future__ import annotations
 
 import math
@@ -151,7 +151,7 @@ def _sub_candidates(wf: Waterfall, j: int, th: RegimeThresholds, global_max: flo
 
     ``sync_um``: the segment's 1X amplitude; with it the largest local maximum is kept also when it
     exceeds ``sub_over_sync`` × 1X or ``clearance_fraction`` × ``clearance_m`` (see
-    :class:`RegimeThresholds`).
+    `RegimeThresholds`).
     """
     f, a = wf.frequency_hz, wf.amplitude_um[j]
     fr, res = wf.speed_hz[j], wf.resolution_hz[j]
@@ -255,14 +255,14 @@ def track_peaks(wf: Waterfall, *, ring_speed_rpm=None, journals=None,
         Compressor-side and turbine-side journal displacements (per-sample arrays, m, both real or
         both complex x + iy like the station signal; or waterfalls built with ``like=wf``). The
         phase Δφ of compressor minus turbine side at each peak gives the mode shape: in phase →
-        cylindrical, anti-phase → conical (see :class:`RegimeThresholds`).
+        cylindrical, anti-phase → conical (see `RegimeThresholds`).
     thresholds : RegimeThresholds, optional
 
     Returns
     -------
     Peaks
         1X frequency from a parabola through the log amplitudes, 1X and sub-synchronous amplitudes
-        from the energy of the main lobe (:meth:`Waterfall.band_amplitude_um`), so a line smeared
+        from the energy of the main lobe (`Waterfall.band_amplitude_um`), so a line smeared
         by the speed sweep still gives its amplitude.
     """
     if not isinstance(wf, Waterfall):

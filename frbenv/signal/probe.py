@@ -1,5 +1,5 @@
-"""Measured probe records: :class:`Probe` (RunUp-like), CSV/NPZ reading and writing, and
-:func:`load_source` (a probe file or a simulated run-up NPZ)."""
+"""Measured probe records: `Probe` (RunUp-like), CSV/NPZ reading and writing, and
+`load_source` (a probe file or a simulated run-up NPZ)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -142,7 +142,7 @@ def read_probe(path) -> Probe:
 
 
 def write_probe(path, t_s, speed_rpm, *, displacement_m=None, x_m=None, y_m=None, ring_speed_rpm=None) -> Path:
-    """Write a probe record as CSV or NPZ (by suffix) in the layout :func:`read_probe` reads, in m."""
+    """Write a probe record as CSV or NPZ (by suffix) in the layout `read_probe` reads, in m."""
     p = Path(path)
     cols = {"time_s": _as_1d("t_s", t_s), "speed_rpm": _as_1d("speed_rpm", speed_rpm)}
     if displacement_m is not None:
@@ -171,7 +171,7 @@ def write_probe(path, t_s, speed_rpm, *, displacement_m=None, x_m=None, y_m=None
 
 
 def load_source(path):
-    """A probe CSV/NPZ (:class:`Probe`) or a simulated run-up NPZ (``frbenv.nonlinear.runup.RunUp.load``)."""
+    """A probe CSV/NPZ (`Probe`) or a simulated run-up NPZ (``frbenv.nonlinear.runup.RunUp.load``)."""
     p = _existing_file(path)
     if p.suffix.lower() == ".npz":
         with open_npz(p) as z:

@@ -7,7 +7,7 @@ conical mode, Sub 2 = inner-film whirl of the cylindrical mode (often after a ju
 Sub 3 = outer-film whirl at a low frequency near ½Ω_r at high speed, Sub 1/2 = inner-film whirl
 whose mode shape is mixed or unknown, CLC (critical limit cycle) = inner- and outer-film whirls
 locked at one frequency with large amplitude (``PHYSICS``; docs/runup.md, "Regime labels"). Every
-threshold used is a field of :class:`~frbenv.signal.peaks.RegimeThresholds` and is written into the
+threshold used is a field of `RegimeThresholds` and is written into the
 JSON summary. A segment is "synchronous only" only if no sub-synchronous line passed; a line larger
 than the segment's 1X (or 10 % of a given clearance) always passes.
 """
@@ -268,7 +268,7 @@ def _shape_states(shapes: list[str], amps: list[float], hold: int) -> list[str]:
 
 def _peak_labels(peaks: Peaks, track: np.ndarray, outer: dict, th: RegimeThresholds) -> np.ndarray:
     """Label of every tracked peak: "Sub 3" along an outer-film track; along an inner-film track
-    "Sub 1" (conical) or "Sub 2" (cylindrical) by :func:`_shape_states` (hysteresis of
+    "Sub 1" (conical) or "Sub 2" (cylindrical) by `_shape_states` (hysteresis of
     ``shape_switch_segments``), "Sub 1/2" where no definite shape has been seen."""
     n, m = track.shape
     plabel = np.full((n, m), "", dtype=object)
@@ -402,9 +402,9 @@ def identify_regimes(wf: Waterfall, *, ring_speed_rpm=None, journals=None, films
                      thresholds: RegimeThresholds | None = None) -> RegimeSummary:
     """Label Sub 1 / Sub 2 / Sub 3 / synchronous per segment, contiguous regimes, jumps and CLC.
 
-    Rules (thresholds from :class:`RegimeThresholds`, all in the JSON; docs/runup.md "Regime labels"):
+    Rules (thresholds from `RegimeThresholds`, all in the JSON; docs/runup.md "Regime labels"):
 
-    1. Peaks: :func:`track_peaks` (a segment's largest sub-synchronous line is always kept when it
+    1. Peaks: `track_peaks` (a segment's largest sub-synchronous line is always kept when it
        exceeds its 1X or 10 % of ``thresholds.clearance_m``); a weaker peak at 2f, 3f, Ω − f or
        Ω − 2f of the segment's largest sub-synchronous peak f (within 3 % or 2 resolution bins) is
        a harmonic or combination tone of that limit cycle and gets no label; the others, from
@@ -435,7 +435,7 @@ def identify_regimes(wf: Waterfall, *, ring_speed_rpm=None, journals=None, films
     ring_speed_rpm : array, optional
         Mean ring speed per sample or per segment, rpm.
     journals : (signal, signal), optional
-        Compressor- and turbine-side journal displacement, per sample (see :func:`track_peaks`).
+        Compressor- and turbine-side journal displacement, per sample (see `track_peaks`).
     films : sequence of FilmSignals
         Per floating ring bearing, for the CLC check.
     thresholds : RegimeThresholds, optional

@@ -1,5 +1,5 @@
 """Waterfall (short-time Fourier transform) of a displacement signal over a run-up: variable-length
-segments that follow the speed sweep, amplitude-correct spectra (:class:`Waterfall`, :func:`waterfall`)."""
+segments that follow the speed sweep, amplitude-correct spectra (`Waterfall`, `waterfall`)."""
 from __future__ import annotations
 
 import math
@@ -92,7 +92,7 @@ class Waterfall:
     def lobe_amplitude_um(self, j: int, f_peak: float, half_hz: float) -> float:
         """Amplitude of the spectral line at ``f_peak`` (Hz) of segment j from the energy of its lobe, µm.
 
-        As :meth:`band_amplitude_um` over [f_peak − half_hz, f_peak + half_hz], but the band stops,
+        As `band_amplitude_um` over [f_peak − half_hz, f_peak + half_hz], but the band stops,
         on either side, where the spectrum rises again after falling below half the line's height:
         the skirt of a larger neighbouring line (a whirl 5 resolution bins below a weak 1X) is not
         counted as energy of this one, while a line smeared flat by the speed sweep keeps all of it.
@@ -139,7 +139,7 @@ def _get_window(name: str, n: int) -> np.ndarray:
 
 def _segments(speed_rpm: np.ndarray, fs: float, *, max_speed_change: float, max_sweep_bins: float,
               min_resolution_hz: float | None, overlap: float) -> tuple[np.ndarray, np.ndarray]:
-    """Variable-length segments [start, stop): see :func:`waterfall` for the rules."""
+    """Variable-length segments [start, stop): see `waterfall` for the rules."""
     n = len(speed_rpm)
     cap = max(MIN_SEGMENT_SAMPLES, int(SEGMENT_CAP_FRACTION * n))
     b = max(1, n // 8192)                                  # block extremes: cheap range max/min

@@ -2,7 +2,7 @@
 heat through the ring, to the shaft and the housing, carried away by the oil), solved with the ring
 torque balance (docs/thermal.md).
 
-Layer: above :mod:`frbenv.films`, below :mod:`frbenv.linear` and :mod:`frbenv.nonlinear`.
+Layer: above `frbenv.films`, below `frbenv.linear` and `frbenv.nonlinear`.
 """
 from frbenv.thermal.curve import ThermalCurve, bearing_loads_n, film_viscosities_pa_s, thermal_curve, thermal_state
 from frbenv.thermal.inputs import DEFAULTS, SOURCES, ThermalInputs, thermal_inputs

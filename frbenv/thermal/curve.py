@@ -1,7 +1,7 @@
 """Design-level thermal API: a bearing's state at a speed, curves over speed, film viscosities.
 
 Static loads are the gravity shares of the FE static reactions (floating ring bearings as pinned
-supports), as the linear screen takes them (:func:`frbenv.rotor.static_deflection`).
+supports), as the linear screen takes them (`frbenv.rotor.static_deflection`).
 """
 from __future__ import annotations
 
@@ -98,7 +98,7 @@ def _speeds(speeds_rpm) -> np.ndarray:
 
 
 def thermal_curve(design, speeds_rpm, *, model: str | None = None, pressure_torque: bool = True) -> ThermalCurve:
-    """:func:`thermal_state` of every floating ring bearing at every speed of ``speeds_rpm``."""
+    """`thermal_state` of every floating ring bearing at every speed of ``speeds_rpm``."""
     s = _speeds(speeds_rpm)
     model = _mode(model)
     loads = bearing_loads_n(design)
@@ -121,8 +121,8 @@ def film_viscosities_pa_s(design, speed_rpm: float, *, model: str | None = None,
                           pressure_torque: bool = True) -> dict[str, tuple[float, float]]:
     """(μ_inner, μ_outer), Pa s, of every floating ring bearing at ``speed_rpm``, by name: the
     lumped thermal balance for bearings with ``thermal = "lumped"``, the fixed rises otherwise
-    (equal to :func:`frbenv.model.oil.film_viscosities_pa_s` of the design's oil). Semi-floating
-    rings are left out (no thermal model), here and in :func:`thermal_curve`."""
+    (equal to `frbenv.model.oil.film_viscosities_pa_s` of the design's oil). Semi-floating
+    rings are left out (no thermal model), here and in `thermal_curve`."""
     loads = bearing_loads_n(design)
     out = {}
     for b in _spinning(design):

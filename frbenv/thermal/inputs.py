@@ -1,7 +1,7 @@
 """Inputs of the lumped thermal model of a floating ring bearing, with their defaults and sources.
 
 A floating ring bearing's optional ``heat_transfer`` table (docs/design-file.md, docs/thermal.md)
-overrides any of the defaults below; :func:`thermal_inputs` reads it. SI units, °C only in the
+overrides any of the defaults below; `thermal_inputs` reads it. SI units, °C only in the
 names that say so.
 """
 from __future__ import annotations
@@ -85,8 +85,8 @@ class ThermalInputs:
 
 
 def thermal_inputs(bearing, oil, overrides: Mapping[str, float] | None = None) -> ThermalInputs:
-    """The :class:`ThermalInputs` of ``bearing``: :data:`DEFAULTS`, then its ``heat_transfer`` table,
-    then ``overrides``; unknown keys raise :class:`~frbenv.model.errors.InputError` naming them."""
+    """The `ThermalInputs` of ``bearing``: `DEFAULTS`, then its ``heat_transfer`` table,
+    then ``overrides``; unknown keys raise `InputError` naming them."""
     values: dict[str, Any] = dict(DEFAULTS)
     for where, table in (("heat_transfer", getattr(bearing, "heat_transfer", None)), ("overrides", overrides)):
         if table is None:

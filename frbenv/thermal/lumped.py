@@ -3,17 +3,17 @@ ring torque balance (docs/thermal.md).
 
 Nodes: inner film T_i, outer film T_o, ring T_r (a linear node, eliminated). At a rotor speed Ω and
 a static load, with ε, λ = Ω_r/Ω and the film powers P_i, P_o of the short-bearing ring
-equilibrium (:func:`frbenv.films.short_ring.ring_equilibrium_short` at μ_i = μ(T_i), μ_o = μ(T_o)):
+equilibrium (`frbenv.films.short_ring.ring_equilibrium_short` at μ_i = μ(T_i), μ_o = μ(T_o)):
 
     inner:  P_i = ṁ_i c_p (T_i − T_in) + G_s (T_i − T_s) + G_r (T_i − T_o)
     outer:  P_o + G_r (T_i − T_o) = ṁ_o c_p (T_o − T_in) + G_h (T_o − T_h)
 
-ṁ = ρ (Q_leak + Q_supply) (:func:`film_flows`); G_s, G_h: film-side h_f = Nu k_oil / c in series with
+ṁ = ρ (Q_leak + Q_supply) (`film_flows`); G_s, G_h: film-side h_f = Nu k_oil / c in series with
 the shaft / housing coefficients; G_r = 1/(R_ir + R_ro), the ring wall's conduction split at the
-geometric-mean radius in series with the film-side coefficients (:func:`conductances`). The
+geometric-mean radius in series with the film-side coefficients (`conductances`). The
 temperatures are the root of these two residuals, found by Newton's method with a central-difference
 Jacobian (each evaluation solves the ring torque balance anew); the energy balance then closes to
-rounding (:attr:`HeatBalance.residual_w`).
+rounding (`HeatBalance.residual_w`).
 """
 from __future__ import annotations
 
@@ -275,9 +275,9 @@ def bearing_thermal_state(bearing, oil, speed_rpm: float, load_n, *, model: str 
         Static load on the journal, N (the gravity share: (0, −m g)).
     model : {"lumped", "off"}, optional
         Default: the bearing's ``thermal`` option. "off": film temperatures = inlet + the oil's
-        fixed rises, the equilibrium of :func:`frbenv.films.ring.ring_equilibrium` (short films).
+        fixed rises, the equilibrium of `frbenv.films.ring.ring_equilibrium` (short films).
     inputs : ThermalInputs, optional
-        Default :func:`frbenv.thermal.inputs.thermal_inputs` of the bearing.
+        Default `frbenv.thermal.inputs.thermal_inputs` of the bearing.
     pressure_torque : bool
         Pressure torques in the torque balance and in the film powers.
 
@@ -293,7 +293,7 @@ def bearing_thermal_state(bearing, oil, speed_rpm: float, load_n, *, model: str 
     Notes
     -----
     Films are the short-bearing model whatever the bearing's ``film_model``. Viscosity fits warn
-    (:class:`~frbenv.model.oil.OilTemperatureWarning`) once, at the converged temperatures.
+    (`OilTemperatureWarning`) once, at the converged temperatures.
     """
     mode = getattr(bearing, "thermal", "off") if model is None else model
     if mode not in MODES:

@@ -1,5 +1,5 @@
 """The header's list of background jobs and its Cancel button (a queued job is cancelled, a child
-command such as ``frb optimize`` is terminated; see :meth:`frbenv.ui.jobs.JobManager.cancel`)."""
+command such as ``frb optimize`` is terminated; see `frbenv.ui.jobs.JobManager.cancel`)."""
 from __future__ import annotations
 
 from dash import Input, Output, State, html, no_update

@@ -24,7 +24,7 @@ STEADY_METRIC = "steady_point"
 
 
 def nonlinear_map_from_records(records) -> dict:
-    """A stored nonlinear map (its points, settings ``metric`` = :data:`STEADY_METRIC`) as the
+    """A stored nonlinear map (its points, settings ``metric`` = `STEADY_METRIC`) as the
     page's dict: the two parameters that vary are the axes, the points fill the grid (NaN if absent)."""
     from frbenv.bifurcation.maps import FIELDS, steady_values_um
     from frbenv.model.errors import InputError

@@ -1,6 +1,6 @@
 """The rotor drawn to scale: plain shapes (mm) from a design, no plotting library.
 
-z along the shaft from the compressor nose (mm), r radial (mm, + up). :func:`rotor_shapes` gives
+z along the shaft from the compressor nose (mm), r radial (mm, + up). `rotor_shapes` gives
 shaft sections (rectangles of the outer and inner diameters), disks at their nodes (an equivalent
 solid disk of steel density: its radius from the polar inertia, r = sqrt(2 Ip / m), and its
 thickness from the mass), the floating ring bearings (ring between journal + inner clearance and

@@ -1,7 +1,7 @@
 """Background jobs of the web interface: a pool of worker processes and child ``frb`` commands,
 polled by the page (``dcc.Interval``); nothing is ever unpickled from a file.
 
-:class:`JobManager` owns a :class:`concurrent.futures.ProcessPoolExecutor` (spawn start method:
+`JobManager` owns a `concurrent.futures.ProcessPoolExecutor` (spawn start method:
 the server's threads are never forked) and any subprocess it launches. A job has an id, a kind, a
 label, a state (``queued``, ``running``, ``done``, ``failed``, ``cancelled``), its elapsed time (s),
 an optional progress fraction (a function polled in the server process, e.g. results found in the
@@ -11,7 +11,7 @@ Jobs wait in the manager's own queue and go to the pool only when a worker is fr
 is really waiting (and can be cancelled) and a running one is really running. A worker process that
 dies (killed, out of memory) breaks a ``ProcessPoolExecutor`` for good: the jobs it was running are
 reported failed ("the worker process died"), a fresh pool replaces it and the queued jobs run there.
-:meth:`JobManager.cancel` cancels a queued job or terminates a child command; a computation already
+`JobManager.cancel` cancels a queued job or terminates a child command; a computation already
 running in a worker runs to its end.
 """
 from __future__ import annotations

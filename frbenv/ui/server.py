@@ -1,8 +1,8 @@
 """The Dash app of ``frb ui`` and its server: state, job manager, access checks, start and clean stop.
 
-:func:`serve` runs Werkzeug's threaded WSGI server in the main thread until SIGINT or SIGTERM,
+`serve` runs Werkzeug's threaded WSGI server in the main thread until SIGINT or SIGTERM,
 then stops the workers and returns 0 (the port is released when the socket closes). Every request
-passes :class:`frbenv.ui.security.Guard` first (token, Host, Origin); the URL printed at launch
+passes `frbenv.ui.security.Guard` first (token, Host, Origin); the URL printed at launch
 carries the token.
 """
 from __future__ import annotations

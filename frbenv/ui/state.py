@@ -1,4 +1,4 @@
-"""What the single-user server of ``frb ui`` holds between callbacks (:class:`UiState`). Every field
+"""What the single-user server of ``frb ui`` holds between callbacks (`UiState`). Every field
 is declared here; the class has ``__slots__``, so a callback cannot attach a new attribute."""
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ __all__ = ["UiState"]
 @dataclass(slots=True, eq=False)
 class UiState:
     """The design (text, object, file), the store, the work folder, the job manager, the jobs each
-    tab follows and the results shown in the page. Build it with :meth:`open`."""
+    tab follows and the results shown in the page. Build it with `open`."""
 
     design_path: str | None               # the design file the editor saves to by default (None: the baseline)
     design: Design

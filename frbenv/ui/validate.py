@@ -47,7 +47,7 @@ def _header(line: str) -> tuple[str, bool] | None:
 
 
 def locate_field_error(message: str, text: str) -> FieldError:
-    """Find the line of ``text`` (TOML) that a :class:`~frbenv.model.errors.DesignError` message
+    """Find the line of ``text`` (TOML) that a `DesignError` message
     names: ``[[table]] #i ... field 'f'``, ``[table] ... field 'f'`` or TOML's ``at line N``."""
     m = _LINE.search(message)
     if m:
