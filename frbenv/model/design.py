@@ -20,6 +20,9 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from frbenv.model.checks import real
+from frbenv.model.design_tables import (_DAMPING, _DISK, _FRB, _HEAT, _LINEAR, _MATERIAL, _OIL, _PLAIN,
+                                          _REQUIRED_TOP, _SEMI, _SHAFT, _TOP, _UNBALANCE, _VOGEL, _WALTHER, _Ctx,
+                                          _check_table, _positive)
 from frbenv.model.errors import DesignError
 from frbenv.model.toml_writer import design_to_dict, dumps_toml
 
@@ -31,7 +34,7 @@ BASELINE = "baseline"
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Material:
-    """Isotropic elastic material."""
+    """Isotropic elastic material (``[material]``): Young's modulus, Pa; Poisson ratio; density, kg/m³."""
 
     youngs_modulus_pa: float
     poisson_ratio: float
@@ -54,7 +57,7 @@ class ShaftElement:
 
 @dataclass(frozen=True)
 class Disk:
-    """Rigid disk lumped at a shaft node."""
+    """Rigid disk lumped at shaft node ``node``: mass, kg; diametral and polar inertia, kg m²."""
 
     node: int
     mass_kg: float
@@ -212,7 +215,30 @@ class Unbalance:
 
 @dataclass(frozen=True)
 class Design:
-    """A whole machine (docs/design-file.md)."""
+    """A whole machine: one design file (docs/design-file.md), frozen, SI inside.
+
+    Build one with `load_design` (or `parse_design` from TOML data); change it with
+    `with_clearances` and `replace_bearing`, which return new designs.
+
+    Parameters
+    ----------
+    name : str
+    max_speed_rpm : float
+        Top speed of the machine, rpm.
+    material : Material
+        Shaft material (an element may give its own).
+    shaft : tuple of ShaftElement
+        From the compressor nose (node 0) on; element i joins nodes i and i + 1.
+    disks, bearings, unbalance : tuples of Disk, bearings, Unbalance
+    oil : Oil or None
+        Required with fluid-film bearings.
+    stations : mapping str -> int
+        Named output nodes (``compressor_nose``, bearing names, ...).
+    structural_damping : mapping or None
+        ``{alpha_1_s, beta_s}``: C = α M + β K.
+    tip_clearance_m : mapping str -> float
+        Radial wheel tip clearance of named stations, m (`frbenv.model.tip`).
+    """
 
     name: str
     max_speed_rpm: float
@@ -255,7 +281,28 @@ class Design:
         """The design with clearance multipliers applied to every FRB (or to one, by name or index).
 
         Multipliers refer to this design's clearances: ``with_clearances(1.2, 1.1)`` of the nominal
-        design gives inner clearances 1.2× and outer 1.1× nominal.
+        design gives inner clearances 1.2× and outer 1.1× nominal. Semi-floating rings count as
+        floating rings; linear and plain bearings are left as they are.
+
+        Parameters
+        ----------
+        inner, outer : float
+            Multipliers (> 0) of the inner and outer film clearances.
+        bearing : str or int, optional
+            Only this bearing (name or index in ``bearings``); default: every floating ring.
+
+        Returns
+        -------
+        Design
+
+        Raises
+        ------
+        InputError
+            A multiplier is not a finite number > 0.
+        ValueError
+            No bearing ``bearing`` in the design.
+        DesignError
+            A new clearance is 10 % of the journal radius or more (not a film clearance).
 
         Examples
         --------
@@ -315,82 +362,6 @@ class Design:
 # --------------------------------------------------------------------------------------------
 # loading and validation
 # --------------------------------------------------------------------------------------------
-_TOP = {"name": str, "max_speed_rpm": float, "material": dict, "shaft": list, "disk": list,
-        "bearing": list, "oil": dict, "unbalance": list, "stations": dict, "structural_damping": dict,
-        "tip_clearance_m": dict}
-_REQUIRED_TOP = ("name", "max_speed_rpm", "material", "shaft")
-_MATERIAL = {"youngs_modulus_pa": float, "poisson_ratio": float, "density_kg_m3": float}
-_SHAFT = {"length_m": float, "outer_diameter_m": float, "inner_diameter_m": float, "material": dict}
-_DISK = {"name": str, "node": int, "mass_kg": float, "diametral_inertia_kgm2": float,
-         "polar_inertia_kgm2": float}
-_FRB = {"type": str, "name": str, "node": int, "journal_radius_m": float, "inner_clearance_m": float,
-        "outer_clearance_m": float, "inner_length_m": float, "outer_length_m": float,
-        "ring_outer_radius_m": float, "ring_mass_kg": float, "ring_polar_inertia_kgm2": float,
-        "ring_density_kg_m3": float, "film_model": str, "feed": dict, "thermal": str, "heat_transfer": dict}
-_SEMI = {**{k: v for k, v in _FRB.items() if k not in ("film_model", "feed", "thermal", "heat_transfer")},
-         "damper_film": str, "damper_seal_length_m": float, "damper_seal_gap_m": float}
-#: [bearing.heat_transfer] of frbenv.thermal (docs/thermal.md); all optional, in these units
-_HEAT = {k: float for k in ("oil_specific_heat_j_kgk", "oil_density_kg_m3", "oil_conductivity_w_mk", "film_nusselt",
-                            "ring_conductivity_w_mk", "shaft_htc_w_m2k", "housing_htc_w_m2k", "shaft_temperature_c",
-                            "housing_temperature_c")}
-_PLAIN = {"type": str, "name": str, "node": int, "journal_radius_m": float, "clearance_m": float,
-          "length_m": float}
-_LINEAR = {"type": str, "name": str, "node": int, "stiffness_n_m": list, "damping_ns_m": list}
-_OIL = {"grade": str, "vogel": dict, "walther": dict, "inlet_temperature_c": float,
-        "inlet_pressure_pa": float, "inner_film_temperature_rise_k": float,
-        "outer_film_temperature_rise_k": float}
-_VOGEL = {"a_pa_s": float, "b_k": float, "c_c": float}
-_WALTHER = {"a": float, "b": float, "density_kg_m3": float}
-_UNBALANCE = {"node": int, "magnitude_kgm": float, "phase_deg": float}
-_DAMPING = {"alpha_1_s": float, "beta_s": float}
-
-
-class _Ctx:
-    """Where a value sits in a file, for messages: 'file: [[bearing]] #1 'name': field'."""
-
-    def __init__(self, source: str):
-        self.source = source
-
-    def fail(self, where: str, message: str) -> DesignError:
-        return DesignError(f"{self.source}: {where}: {message}")
-
-
-def _check_table(ctx: _Ctx, where: str, table: Any, schema: dict, required: tuple[str, ...]) -> dict:
-    if not isinstance(table, dict):
-        raise ctx.fail(where, f"must be a table, got {type(table).__name__}")
-    for key in table:
-        if key not in schema:
-            raise ctx.fail(where, f"unknown field {key!r} (allowed: {', '.join(sorted(schema))})")
-    for key in required:
-        if key not in table:
-            raise ctx.fail(where, f"missing field {key!r}")
-    out = {}
-    for key, value in table.items():
-        kind = schema[key]
-        if kind is float:
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ctx.fail(where, f"field {key!r} must be a number, got {type(value).__name__} {value!r}")
-            value = float(value)
-            if not math.isfinite(value):
-                raise ctx.fail(where, f"field {key!r} must be finite, got {value!r}")
-        elif kind is int:
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ctx.fail(where, f"field {key!r} must be an integer, got {type(value).__name__} {value!r}")
-        elif not isinstance(value, kind):
-            raise ctx.fail(where, f"field {key!r} must be a {kind.__name__}, got {type(value).__name__} {value!r}")
-        out[key] = value
-    return out
-
-
-def _positive(ctx: _Ctx, where: str, table: dict, *keys: str, allow_zero: bool = False) -> None:
-    for key in keys:
-        if key in table and table[key] is not None:
-            v = table[key]
-            if (v < 0) if allow_zero else (v <= 0):
-                rule = ">= 0" if allow_zero else "> 0"
-                raise ctx.fail(where, f"field {key!r} must be {rule}, got {v!r}")
-
-
 def _material(ctx: _Ctx, where: str, raw: Any) -> Material:
     t = _check_table(ctx, where, raw, _MATERIAL, tuple(_MATERIAL))
     _positive(ctx, where, t, "youngs_modulus_pa", "density_kg_m3")
@@ -619,7 +590,26 @@ def validate(design: Design) -> Design:
 
 
 def load_design(path: str | Path | None = None) -> Design:
-    """Load a design file; ``None`` (or ``"baseline"``) gives the embedded baseline turbocharger.
+    """Load and validate a design file (TOML; its fields: docs/design-file.md).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The file; ``None`` (or ``"baseline"``) gives the embedded baseline turbocharger.
+
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    DesignError
+        A folder, not UTF-8 text, not TOML, or a table or field the schema refuses (the message
+        names file, table and field).
+    TypeError
+        ``path`` is neither a path nor None.
 
     Examples
     --------
