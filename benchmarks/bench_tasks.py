@@ -41,11 +41,13 @@ SEARCHES = ("random", "sobol", "grid", "bo", "tpe", "gp")
 
 
 def methods_of(task_id: str, wanted) -> list[str]:
-    """The methods run on ``task_id``: the searches, mfbo on the multi-fidelity task, the policies on the
-    contextual and the tabular tasks."""
+    """The methods run on ``task_id``: the searches, mfbo on the multi-fidelity task, linear-first on the
+    steady tasks, the policies on the contextual and the tabular tasks."""
     out = list(SEARCHES)
     if "MultiFidelity" in task_id:
         out.append("mfbo")
+    if "Steady" in task_id or "MultiFidelity" in task_id:
+        out.append("linear-first")        # the paper's method: a steady task's linear screen first
     out += ["ppo", "sac"]
     return [m for m in out if wanted is None or m in wanted]
 
@@ -129,23 +131,28 @@ def report(no_record: bool) -> None:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import NullFormatter
         tasks = sorted({t for t, _ in rows})
+        colours = {m: f"C{k}" for k, m in enumerate(SEARCHES + ("mfbo", "linear-first", "ppo", "sac"))}
         fig, axes = plt.subplots(2, len(tasks), figsize=(3.2 * len(tasks), 6), squeeze=False)
         for j, tid in enumerate(tasks):
             for m in sorted({m for t, m in rows if t == tid}):
                 runs = rows[(tid, m)][1]
                 for i, key in enumerate(("evaluations", "cost")):
                     x, y = _curves(runs, key)
-                    axes[i, j].plot(x, y, marker="." if m in ("sac", "ppo") else None, label=m)
+                    axes[i, j].plot(x, y, marker="." if m in ("sac", "ppo") else None, label=m,
+                                    color=colours.get(m))
             axes[0, j].set_title(tid.split("/")[-1], fontsize=8)
-            axes[0, j].set_xscale("log")
-            axes[1, j].set_xscale("log")
+            for ax in axes[:, j]:
+                ax.set_xscale("log")
+                ax.xaxis.set_minor_formatter(NullFormatter())
             axes[1, j].set_xlabel("nominal cost per context (s)")
             axes[0, j].set_xlabel("evaluations (policies: training steps)")
         axes[0, 0].set_ylabel("median normalised score")
         axes[1, 0].set_ylabel("median normalised score")
-        axes[0, -1].legend(fontsize=7)
-        fig.tight_layout()
+        handles = {m: h for ax in axes.ravel() for h, m in zip(*ax.get_legend_handles_labels())}
+        fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=len(handles), fontsize=7)
+        fig.tight_layout(rect=(0, 0.05, 1, 1))
         fig.savefig(ROOT / "tasks_regret.png", dpi=90)
         fig, ax = plt.subplots(figsize=(5, 3.6))
         taus = np.linspace(0, 1.05, 106)

@@ -44,6 +44,25 @@ def test_a_search_run_traces_its_incumbent_and_scores_it():
     assert grid["x"] == [0.78, 0.84] and grid["regret"] == 0.0                    # the corner optimum is on it
 
 
+def test_linear_first_measures_the_linear_screens_best_design_first():
+    """The paper's method: the first steady evaluation is the linear grid's largest min log dec (on the
+    baseline the corner of the largest clearances, the opposite of the steady optimum), charged with
+    the 9 x 9 linear screen; its score is no better than random search's here (the proxy misleads)."""
+    from frbenv import load_design
+    from frbenv.linear import evaluate_point
+    (c,) = run_method("Steady2D-v0", "linear-first", 0, budget=1)["per_context"]
+    assert c["x"] == [1.65, 1.40]
+    assert c["trace_nominal_cost_s"] == pytest.approx([81 * 0.003 + 1.1])
+    design = load_design()
+    def logdec(i, o):
+        return evaluate_point(design, {"inner": i, "outer": o, "inlet_temperature_c": 105.0}, 220_000.0).min_logdec
+    best = logdec(1.65, 1.40)
+    assert all(best > logdec(i, o) for i, o in ((0.78, 0.84), (1.215, 1.12), (1.65, 0.84), (0.78, 1.40)))
+    assert run_method("Steady2D-v0", "linear-first", 5, budget=30)["score"] < 0.9    # BO: 1.000 (bench_tasks)
+    with pytest.raises(ValueError, match="needs a steady task"):
+        run_method("Linear2D-v0", "linear-first", 0, budget=2)
+
+
 def test_the_benchmark_resumes_from_its_runs_file(tmp_path, monkeypatch):
     out = tmp_path / "runs.json"
     row = run_benchmark("Steady2DSAE30-v0", "sobol", seeds=2, budget=4, out=out)

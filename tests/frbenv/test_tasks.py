@@ -115,6 +115,15 @@ def test_tabular_agrees_with_live_within_the_uncertainty_at_held_out_points():
     node = [float(axes[0][20]), float(axes[1][12])]
     live, tab = task.live(node), task.objective(node, "tabular")
     assert live["amplitude_um"] == pytest.approx(tab["amplitude_um"], rel=1e-9)
+    ctask = Task("SteadyContextual-v0")            # the contextual table at a held-out context (about 2 s)
+    ctx = ctask.heldout_contexts[1]
+    (ax0, ax1) = ctask.table.axes
+    x = [ax0[3] + 0.4 * (ax0[1] - ax0[0]), ax1[6] + 0.7 * (ax1[1] - ax1[0])]
+    tab, live = ctask.objective(x, "tabular", ctx), ctask.live(x, ctx)
+    assert tab["feasible"] == live["feasible"]
+    if live["feasible"]:
+        gap = abs(tab["amplitude_um"] - live["amplitude_um"])
+        assert gap <= tab["amplitude_uncertainty_um"] + live["amplitude_uncertainty_um"], (x, tab, live)
 
 
 def test_seeded_reset_and_splits():
