@@ -5,11 +5,17 @@ import sys
 
 import pytest
 
+from frbenv.envs.design_env import ClearanceDesignEnv
 from frbenv.envs.registration import make_env
+from frbenv.envs.tuning_env import ClearanceTuningEnv
+from frbenv.linear.batch import screen_batch
 from frbenv.linear.modes import stability
+from frbenv.linear.points import evaluate_point
 from frbenv.model.design import Design, load_design
+from frbenv.nonlinear.runup import simulate
 
-OBJECTS = [load_design, Design.with_clearances, stability, make_env]
+OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, screen_batch, simulate, make_env,
+           ClearanceDesignEnv, ClearanceTuningEnv]
 
 
 @pytest.mark.parametrize("obj", OBJECTS, ids=lambda o: o.__qualname__)

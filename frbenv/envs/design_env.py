@@ -124,6 +124,14 @@ class ClearanceDesignEnv(ClearanceEnvBase):
 
     ## Version History
     * v0: initial release
+
+    Examples
+    --------
+    >>> env = ClearanceDesignEnv(context="nominal")        # fidelity "linear", the context fixed
+    >>> obs, info = env.reset(seed=0)
+    >>> obs, reward, terminated, truncated, info = env.step([0.0, 0.0])    # the middle of the domain
+    >>> round(info["parameters"]["inner"], 3), round(float(reward), 1), terminated   # min log dec, 220 krpm
+    (1.215, -2.6, True)
     """
 
     def __init__(self, **kwargs):

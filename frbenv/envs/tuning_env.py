@@ -112,6 +112,16 @@ class ClearanceTuningEnv(ClearanceEnvBase):
 
     ## Version History
     * v0: initial release
+
+    Examples
+    --------
+    >>> env = ClearanceTuningEnv(context="nominal")
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, env.action_space.shape
+    ((17,), (2,))
+    >>> obs, reward, terminated, truncated, info = env.step([0.5, -0.5])   # one bounded move
+    >>> sorted(info["parameters"]), terminated, truncated
+    (['inner', 'outer'], False, False)
     """
 
     _needs_linear = True          # the observation's features: the linear screen at the top speed

@@ -339,7 +339,16 @@ def from_ross(rotor, *, bearings: Iterable = (), oil=None, name: str | None = No
     stations : mapping name -> node, optional
         Default: ``nose`` (node 0), ``tail`` (last node) and each bearing's name at its node.
 
-    Raises ``DesignError`` naming the ROSS element or the field that frbenv cannot take.
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    DesignError
+        Naming the ROSS element or the field that frbenv cannot take.
+    InputTypeError
+        ``rotor`` is not a ``ross.Rotor``.
     """
     for attr in ("shaft_elements", "disk_elements", "bearing_elements"):
         if not hasattr(rotor, attr):

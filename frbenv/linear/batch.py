@@ -62,16 +62,52 @@ def _rows(values, names) -> list[dict]:
 def screen_batch(design: Design, values: Sequence[Mapping[str, float]] | np.ndarray, speed_rpm, *,
                  names: Sequence[str] | None = None, band_hz=None, model=None, threads: int | None = None,
                  frozen=None, progress=None, _stacklevel: int = 3) -> list:
-    """Linear point metrics (`frbenv.linear.PointMetrics`) of ``design`` with each of
-    ``values`` ({parameter: value}, or an (N, d) array with ``names``) applied, at ``speed_rpm``
-    (rpm: one speed, or one per point), modes in ``band_hz``; ``model`` a
-    `LinearModel` (None: the defaults); ``frozen`` the design's
-    prepared rotor (`frbenv.linear.system.prepare`; None: prepared here). Equal to
-    `point_metrics` of `stability` at each point, bit for bit.
-    Undamped local modes are left out of the metrics unless ``model.include_undamped``, with one
-    `UndampedModeWarning` for the batch where that changed a point's
-    min log dec (`frbenv.linear.points.warn_left_out`).
-    ``progress(n)`` (optional) is called in this thread as each chunk of ``n`` points is done."""
+    """Linear point metrics of ``design`` at many parameter points, on threads.
+
+    Equal to `point_metrics` of `stability` at each point, bit for bit. Undamped local modes are
+    left out of the metrics unless ``model.include_undamped``, with one `UndampedModeWarning` for
+    the batch where that changed a point's min log dec (`frbenv.linear.points.warn_left_out`).
+
+    Parameters
+    ----------
+    design : Design
+    values : sequence of mapping, or (N, d) array
+        ``{parameter: value}`` per point (`frbenv.model.parameters`; ``inner``/``outer`` are
+        multipliers of the nominal clearances), or an array whose columns are ``names``.
+    speed_rpm : float or sequence of float
+        One speed for all points, or one per point, rpm.
+    names : sequence of str, optional
+        The parameters of the columns of an array ``values``.
+    band_hz : (float, float), optional
+        Frequency band of the modes counted, Hz (default: 1 Hz to the running speed).
+    model : LinearModel, optional
+        Film model options (None: the defaults).
+    threads : int, optional
+        Worker threads (default `default_threads`).
+    frozen : optional
+        The design's prepared rotor (`frbenv.linear.system.prepare`; None: prepared here).
+    progress : callable, optional
+        ``progress(n)``, called in this thread as each chunk of ``n`` points is done.
+
+    Returns
+    -------
+    list of PointMetrics
+        In the order of ``values``.
+
+    Raises
+    ------
+    ValueError
+        An unknown parameter or a value out of its range; `InputError` (a ``ValueError``) for values
+        not finite, an array without ``names``, a negative speed or a speed count neither one nor one per point.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> points = screen_batch(load_design(), [{"inner": 1.0, "outer": 1.0}, {"inner": 1.2, "outer": 1.1}],
+    ...                       220_000, threads=1)
+    >>> [round(p.min_logdec, 1) for p in points]
+    [-2.9, -2.6]
+    """
     from frbenv.linear.modes import _check_speed
     from frbenv.linear.point_kernel import compiled_covers
     from frbenv.linear.system import LinearModel, prepare

@@ -28,10 +28,29 @@ __all__ = ["PointMetrics", "evaluate_point", "metrics_of_modes", "point_metrics"
 
 @dataclass(frozen=True)
 class PointMetrics:
-    """What a map or an environment keeps of one linear evaluation. The metrics count the modes
-    in the band, the undamped local modes only with ``LinearModel(include_undamped=True)``;
-    ``undamped_modes`` lists the undamped local modes in the band, counted or not, each
-    (frequency_hz, logdec, station)."""
+    """What a map or an environment keeps of one linear evaluation.
+
+    The metrics count the damped modes in the band, the undamped local modes only with
+    ``LinearModel(include_undamped=True)``.
+
+    Attributes
+    ----------
+    min_logdec : float
+        Least log decrement in the band (negative: unstable; +inf if the band holds no mode).
+    family_min_logdec : dict
+        Least log decrement of each mode family (``cylindrical``, ``conical``, ``bending``, ``ring``).
+    limiting_family : str
+        Family of the least stable mode.
+    limiting_frequency_hz : float
+        Damped natural frequency of the least stable mode, Hz.
+    power_loss_w : float
+        Friction power of the films at the ring equilibria, W.
+    least_stable : tuple
+        Up to three ``(frequency_ratio, logdec, family)`` of the least stable modes in the band
+        (frequency over running speed).
+    undamped_modes : tuple
+        ``(frequency_hz, logdec, station)`` of the undamped local modes in the band, counted or not.
+    """
 
     min_logdec: float
     family_min_logdec: dict
@@ -43,8 +62,19 @@ class PointMetrics:
 
 
 def point_metrics(result: Stability, include_undamped: bool = False) -> PointMetrics:
-    """Reduce a `Stability` to the metrics of maps and environments (its undamped local
-    modes left out unless ``include_undamped``)."""
+    """Reduce a `Stability` to the metrics of maps and environments.
+
+    Parameters
+    ----------
+    result : Stability
+        The damped modes of one design at one speed (`frbenv.linear.stability`).
+    include_undamped : bool
+        Count the undamped local modes (default: left out).
+
+    Returns
+    -------
+    PointMetrics
+    """
     power = float(sum(eq.power_loss_w for eq in result.equilibria)) if result.equilibria else 0.0
     station = result.station if result.station.size == result.logdec.size else None
     return metrics_of_modes(result.speed_rpm, result.band, result.frequency_hz, result.logdec, result.shape, power,
@@ -86,11 +116,44 @@ def metrics_of_modes(speed_rpm: float, band: tuple[float, float], frequency_hz: 
 
 def evaluate_point(design: Design, values: dict, speed_rpm: float, *, band_hz=None, model=None,
                    frozen=None) -> PointMetrics:
-    """Linear metrics of ``design`` with the named parameters ``values`` applied (frbenv.model.parameters):
+    """Linear metrics of ``design`` with the named parameters ``values`` applied.
+
     `point_metrics` of `stability`, computed by the compiled kernel of
     `frbenv.linear.point_kernel` where it covers the design (same numbers, bit for bit).
     Undamped local modes are left out (`warn_left_out`) unless ``model`` is a
-    ``LinearModel(include_undamped=True)``."""
+    ``LinearModel(include_undamped=True)``.
+
+    Parameters
+    ----------
+    design : Design
+    values : dict
+        Named parameters (`frbenv.model.parameters`): ``inner`` and ``outer`` are multipliers of
+        the nominal clearances, ``inlet_temperature_c`` is in °C, ...
+    speed_rpm : float
+        Shaft speed, rpm.
+    band_hz : (float, float), optional
+        Frequency band of the modes counted, Hz (default: 1 Hz to the running speed).
+    model : LinearModel, optional
+        Film model options (default ``LinearModel()``).
+    frozen : optional
+        The design's prepared rotor (`frbenv.linear.system.prepare`), to skip preparing it again.
+
+    Returns
+    -------
+    PointMetrics
+
+    Raises
+    ------
+    ValueError
+        An unknown parameter or a value out of its range; a negative speed (`InputError`).
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> p = evaluate_point(load_design(), {"inner": 1.2, "outer": 1.1}, 220_000)
+    >>> round(p.min_logdec, 1), p.limiting_family          # negative: unstable
+    (-2.6, 'cylindrical')
+    """
     from frbenv.linear.batch import screen_batch
     return screen_batch(design, [values], speed_rpm, band_hz=band_hz, model=model, threads=1, frozen=frozen,
                         _stacklevel=4)[0]

@@ -194,6 +194,13 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
         speed), an output above ``solver.max_output_bytes``, a ``resume`` run of other arguments.
     frbenv.model.errors.ConvergenceError
         No static equilibrium to start from at any start speed up to the top one.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> r = simulate(load_design(), 50_000, 50_000, 0.01)      # 10 ms at a constant 50 krpm
+    >>> r.stop_reason, len(r.t_s), r.displacement("compressor_nose", "x").shape
+    ('completed', 251, (251,))
     """
     t_wall = time.perf_counter()
     S = _setup(design, start_rpm, stop_rpm, duration_s, solver=solver, profile=profile,

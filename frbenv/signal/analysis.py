@@ -47,9 +47,36 @@ def analyse(source, *, station=None, direction: str | None = "x", n_bins: int = 
     From a simulated run-up (attributes of docs/runup.md) the ring speed (mean over the floating
     ring bearings of ``ring_speed_ratio`` × speed), the first and last journals (mode shape) and
     each bearing's film whirls and eccentricities (CLC) are used too; a probe gives only what it
-    holds (ring speed if it has the column). ``direction``: "x", "y" or "xy" (complex, forward and
-    backward whirl); for a single-channel probe None. ``station`` None: ``compressor_nose`` if the
-    run-up has it, else its first station (frbenv.nonlinear.result.default_station).
+    holds (ring speed if it has the column).
+
+    Parameters
+    ----------
+    source : RunUp, Probe, str or Path
+        A run-up (`frbenv.runup.simulate`), a probe record, or a file of either (`load_source`:
+        probe CSV/NPZ, or a saved run-up NPZ).
+    station : str, optional
+        Station whose displacement is analysed; None: ``compressor_nose`` if the run-up has it,
+        else its first station (`frbenv.nonlinear.result.default_station`).
+    direction : "x", "y", "xy" or None
+        "xy": the complex signal x + iy (forward and backward whirl); None for a single-channel probe.
+    n_bins : int
+        Speed bins of the displacement envelope.
+    thresholds : RegimeThresholds, optional
+        Regime detection thresholds (default ``RegimeThresholds()``).
+    label : str
+        Name carried to plots ("simulated", "measured", ...).
+    **waterfall_kw
+        Passed to `waterfall` (window, overlap, frequency range, ...).
+
+    Returns
+    -------
+    RunUpSpectra
+        ``waterfall``, ``regimes`` (`RegimeSummary`), ``envelope``, ``station``, ``direction``.
+
+    Raises
+    ------
+    TypeError
+        ``source`` has no ``t_s``, ``speed_rpm`` and ``displacement``.
     """
     if isinstance(source, (str, Path)):
         source = load_source(source)
