@@ -131,19 +131,46 @@ def evaluate(model, n_contexts: int = 20, *, fidelity: str | None = None, contex
              grid: int | None = None, polish: bool = True, optimum_results: Sequence | None = None,
              ctxs: Sequence[Mapping] | None = None, deterministic: bool = True,
              progress: bool = False, trust_file: bool = False, regret: str | None = None) -> EvaluationReport:
-    """Evaluate a saved policy (path, run directory or `agents.train.Agent`).
-
-    A path is read with `agents.train.load_agent` (nothing unpickled; ``trust_file`` as there).
-    ``fidelity``: what the policy acts on ("linear", "surrogate" or "steady"; "nonlinear" is the
-    deprecated name of "steady"; default: "steady" for a policy trained there, else "linear");
-    ``regret``: the objective regret is measured on, "linear" or "steady" (default: "steady" for a
-    policy trained at the steady fidelity, else "linear"); ``grid``: the optimum's grid points per
-    axis (`optimum_grid`: by default about 441 points in all linear, 21 per axis in 2-D, 8 in
-    3-D, 5 in 4-D; about 50 steady, 7, 4, 3; refused beyond `MAX_OPTIMUM_POINTS`).
+    """Evaluate a saved policy on held-out contexts: its regret against each context's optimum.
 
     ``optimum_results``/``ctxs`` reuse precomputed optima and contexts (a benchmark compares
     several methods on the same ones); otherwise ``n_contexts`` contexts are drawn from
     ``context_seed`` and their optima computed with ``grid`` (and ``polish``, linear only).
+
+    Parameters
+    ----------
+    model : path, run directory, Agent or PolicyFunction
+        A path is read with `agents.train.load_agent` (nothing unpickled; ``trust_file`` as there).
+    n_contexts : int
+        Contexts drawn when ``ctxs`` is not given.
+    fidelity : {"linear", "surrogate", "steady"}, optional
+        What the policy acts on ("nonlinear": deprecated name of "steady"); default "steady" for
+        a policy trained there, else "linear".
+    context_seed : int
+        Seed of the contexts (`contexts`).
+    grid : int, optional
+        The optimum's grid points per axis (`optimum_grid`: by default about 441 points in all
+        linear, 21 per axis in 2-D, 8 in 3-D, 5 in 4-D; about 50 steady, 7, 4, 3; refused beyond
+        `MAX_OPTIMUM_POINTS`).
+    polish : bool
+        Polish the linear optimum off the grid (`agents.search.dense_optimum`).
+    optimum_results, ctxs : sequence, optional
+        Precomputed optima and contexts.
+    deterministic : bool
+        Act with the policy's deterministic action.
+    progress : bool
+        A progress bar over the contexts.
+    trust_file : bool
+        See `agents.files.load_model`.
+    regret : {"linear", "steady"}, optional
+        The objective the regret is measured on (default: "steady" for a policy trained at the
+        steady fidelity, else "linear").
+
+    Returns
+    -------
+    EvaluationReport
+        Regret, reward and random-design statistics (mean, std, min, max), the optima and the
+        evaluations spent per context (``as_dict()``: the JSON of ``frb evaluate --json``).
     """
     from .search import ContextProblem
     from .train import ENV_FIDELITY, Agent, load_agent, training_fidelity
@@ -256,15 +283,43 @@ def score(policy, task=None, *, contexts="heldout", env: str = "design", fidelit
     """Regret of any callable ``policy(observation) -> action``.
 
     With ``task`` (a benchmark task's id or `frbenv.evaluation.tasks.Task`): at the task's fixed
-    ``contexts`` ("heldout", the default, "train" or a list), the policy's design scored at ``fidelity``
-    (default the task's: tabular on the steady tasks; "live" recomputes it) against the task's
-    reference, with normalised scores (random 0, optimum 1): a dict
-    (`frbenv.evaluation.tasks.scoring.score_policy`).
-
+    ``contexts``, the policy's design scored at ``fidelity`` against the task's reference, with
+    normalised scores (random 0, optimum 1; `frbenv.evaluation.tasks.scoring.score_policy`).
     Without: on ``n_contexts`` contexts drawn as `evaluate` draws them, exactly as it scores a
-    trained SB3 run (the same contexts for the same ``context_seed``, the same optimum, a random-design
-    baseline beside it); ``kwargs`` as `evaluate`'s (``grid``, ``regret``, ``context_seed``,
-    ``ctxs``, ``optimum_results``, ...); ``fidelity`` default "linear". An EvaluationReport."""
+    trained SB3 run (the same contexts for the same ``context_seed``, the same optimum, a
+    random-design baseline beside it).
+
+    Parameters
+    ----------
+    policy : callable
+        ``policy(observation) -> action`` (observation and action as the environment's spaces).
+    task : str or Task, optional
+        A benchmark task.
+    contexts : "heldout", "train" or list
+        With ``task``: the task's contexts scored (default "heldout").
+    env : {"design", "tuning"}
+        Without ``task``: the environment.
+    fidelity : str, optional
+        With ``task``: default the task's (tabular on the steady tasks; "live" recomputes it);
+        without: default "linear".
+    env_kwargs : mapping, optional
+        Without ``task``: environment arguments.
+    n_contexts : int
+        Without ``task``: contexts drawn.
+    **kwargs
+        Without ``task``: as `evaluate`'s (``grid``, ``regret``, ``context_seed``, ``ctxs``,
+        ``optimum_results``, ...).
+
+    Returns
+    -------
+    dict or EvaluationReport
+        With ``task`` the task's score dict, else an `EvaluationReport`.
+
+    Raises
+    ------
+    TypeError
+        ``policy`` is not callable, or environment options are given with a ``task``.
+    """
     if not callable(policy):
         raise TypeError(f"policy must be a callable observation -> action, got {type(policy).__name__}")
     if task is not None:

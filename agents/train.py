@@ -384,8 +384,17 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
           verbose: int = 0, trust_file: bool = False) -> TrainResult:
     """Train ``algo`` ("sac" or "ppo") on ``env`` ("design" or "tuning") at ``fidelity``.
 
+    Needs the ``[rl]`` extra (stable-baselines3, torch). The hyperparameters are the
+    RL-Zoo-style YAML entry of the environment (`hyperparams`); the run directory ``out`` gets
+    ``model.zip``, ``best_model.zip`` (EvalCallback), the VecNormalize statistics and
+    ``config.json`` (read back by `load_agent`).
+
     Parameters
     ----------
+    algo : {"sac", "ppo"}
+    env : {"design", "tuning"} or a full Gymnasium id
+    fidelity : {"linear", "surrogate", "steady"}
+        The reward the policy trains on ("nonlinear": deprecated name of "steady").
     timesteps : int, optional
         Environment steps (default: the YAML's ``n_timesteps``).
     seed : int
@@ -407,8 +416,36 @@ def train(algo: str = "sac", env: str = "design", fidelity: str = "linear", *, t
         steps before updating.
     trust_file : bool
         For ``init_model``: see `agents.files.load_model` (runs code from the file).
+    out : str or Path
+        Run directory.
+    hyperparams_path : path, optional
+        Another YAML file of hyperparameters (default ``agents/hyperparams/<algo>.yml``).
+    eval_freq, n_eval_episodes : int, optional
+        EvalCallback schedule (default: the YAML's).
+    surrogate_grid : int, optional
+        ``grid`` of `fit_default_surrogate`.
+    progress : bool
+        SB3's progress bar.
     callback : SB3 callback, optional
         Extra callback (after the EvalCallback).
+    verbose : int
+        SB3's verbosity.
+
+    Returns
+    -------
+    TrainResult
+        Paths written, timesteps, wall time (s), linear evaluations spent and the best mean
+        evaluation reward.
+
+    Raises
+    ------
+    ValueError
+        An unknown algorithm, env or fidelity, a seed < 0, timesteps < 1, ``env_kwargs`` setting
+        ``fidelity`` or ``surrogate``, or a surrogate without ``fidelity="surrogate"``.
+    FileNotFoundError
+        No ``init_model`` or hyperparameter file there.
+    InputError
+        ``init_model`` was trained with another algorithm.
     """
     from stable_baselines3.common.callbacks import CallbackList, EvalCallback
     from stable_baselines3.common.utils import set_random_seed

@@ -449,11 +449,13 @@ class BayesianOptimizer(ScalarDesign):
 
     Examples
     --------
-    >>> opt = BayesianOptimizer([(0.78, 1.65), (0.84, 1.40)], names=("inner", "outer"), budget=20, seed=1)
-    >>> while not opt.done:                                     # doctest: +SKIP
+    >>> f = lambda x: -(x[0] - 1.2) ** 2 - (x[1] - 1.1) ** 2     # stands in for a min log dec
+    >>> opt = BayesianOptimizer([(0.78, 1.65), (0.84, 1.40)], names=("inner", "outer"), budget=12, seed=1)
+    >>> while not opt.done:
     ...     x = opt.ask()
-    ...     opt.tell(x, min_logdec(x))
-    >>> opt.best.x, opt.best.y                                  # doctest: +SKIP
+    ...     _ = opt.tell(x, f(x))                               # the Evaluation it records
+    >>> round(opt.best.x[0], 1), round(opt.best.x[1], 1)
+    (1.2, 1.1)
     """
 
     def __init__(self, bounds, *, maximize=True, acquisition="logei", kappa=2.0, xi=0.0, target=None,

@@ -176,6 +176,25 @@ def optimize(
     Returns
     -------
     CampaignResult
+        ``best`` (the point by name and its value), ``n_evaluations``, ``wall_s``, ``stop_reason``,
+        ``history`` and the method's ``extra`` (robust: the tolerance box's corners).
+
+    Raises
+    ------
+    ValueError
+        An unknown ``method``, a ``budget`` that is not an integer >= 1, or a method's missing
+        argument (robust: ``tolerance``; constrained: ``constraint_max``; multifidelity:
+        ``low_fidelity``, and no ``history``).
+
+    Examples
+    --------
+    >>> f = lambda x: -(x[0] - 0.3) ** 2 - (x[1] - 0.7) ** 2
+    >>> r = optimize(f, [(0, 1), (0, 1)], method="grid", budget=25, names=["inner", "outer"])
+    >>> r.best["inner"], r.best["outer"], r.n_evaluations       # the 5 x 5 grid's best point
+    (0.25, 0.75, 25)
+    >>> r = optimize(f, [(0, 1), (0, 1)], method="bo", budget=12, seed=0)
+    >>> round(r.best["x0"], 1), round(r.best["x1"], 1)
+    (0.3, 0.7)
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")

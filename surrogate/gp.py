@@ -167,8 +167,11 @@ class GPSurrogate(RegressorMixin, BaseEstimator):
     --------
     >>> import numpy as np
     >>> X = np.random.default_rng(0).uniform(size=(20, 2))
-    >>> gp = GPSurrogate(random_state=0).fit(X, np.sin(3 * X[:, 0]) + X[:, 1])
+    >>> y = np.sin(6 * X[:, 0]) + X[:, 1] ** 2
+    >>> gp = GPSurrogate(random_state=0).fit(X, y)
     >>> mean, std = gp.predict(X[:2], return_std=True)
+    >>> bool(np.allclose(mean, y[:2], atol=1e-3)), mean.shape, std.shape    # it interpolates its data
+    (True, (2,), (2,))
     """
 
     def __init__(

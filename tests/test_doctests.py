@@ -13,9 +13,12 @@ from frbenv.linear.modes import stability
 from frbenv.linear.points import evaluate_point
 from frbenv.model.design import Design, load_design
 from frbenv.nonlinear.runup import simulate
+from surrogate.bo import BayesianOptimizer
+from surrogate.campaign import optimize
+from surrogate.gp import GPSurrogate
 
 OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, screen_batch, simulate, make_env,
-           ClearanceDesignEnv, ClearanceTuningEnv]
+           ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate]
 
 
 @pytest.mark.parametrize("obj", OBJECTS, ids=lambda o: o.__qualname__)
