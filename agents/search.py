@@ -199,8 +199,8 @@ def dense_optimum(problem: ContextProblem, grid: int = 21, *, polish: bool = Tru
     """Per-context reference optimum: a ``grid``-per-axis full grid, then bounded L-BFGS-B (finite
     differences) from the ``n_polish`` best grid points.
 
-    A 21 × 21 grid plus polish costs about 450–550 evaluations (≈ 1–2 s at the linear fidelity on
-    one core); the polish moves the optimum off the grid where it lies inside the box or on an
+    A 21 × 21 grid plus polish costs the 441 grid points and a few L-BFGS-B evaluations (measured:
+    benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted"); the polish moves the optimum off the grid where it lies inside the box or on an
     edge. Corners are on the grid. ``workers`` is accepted for future parallel grids and unused.
     """
     from scipy.optimize import minimize

@@ -9,8 +9,8 @@ reward is the task's value at ``fidelity``:
 * ``"tabular"`` (steady tasks' default): the shipped reference table interpolated (through the
   objective's surrogate fidelity, `TabularSurrogate`):
   microseconds a step, so 10⁵–10⁶ steps take minutes;
-* ``"steady"`` or ``"linear"``: the metric computed live (about 1-3 s or 3 ms a step), ``"live"``
-  meaning the task's own metric.
+* ``"steady"`` or ``"linear"``: the metric computed live (seconds or milliseconds a step:
+  benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted"), ``"live"`` meaning the task's own metric.
 
 The reward is the same on both (the live environment's raw reward: −A / amplitude_ref_m, or the
 contact penalty −10 where infeasible; the min log dec on linear tasks). ``info["task"]`` adds the

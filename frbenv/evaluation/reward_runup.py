@@ -24,8 +24,8 @@ RUNUP_REWARD_VERSION = "frbenv.envs/1"
 class RunupSettings:
     """The run-up behind the ``runup`` fidelity and its reward (frbenv.evaluation.objective docstring).
 
-    A 0.3 s run-up over the top 10 % of the speed costs about 0.3–1 s of wall time on the
-    baseline (benchmarks/bench_env.py); ``runup`` passes further keyword arguments to
+    The cost of the default 0.3 s run-up over the top 10 % of the speed: benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted"
+    (and benchmarks/bench_env.py). ``runup`` passes further keyword arguments to
     `frbenv.nonlinear.runup.simulate` (e.g. ``{"rtol": 1e-5}``, ``{"contact_limit": 0.95}``).
     """
 

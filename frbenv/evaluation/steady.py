@@ -16,8 +16,8 @@ converged measurement with its uncertainty (frbenv.bifurcation.settled, ``settle
 amplitude_ref_m as the nonlinear fidelity's (default 2 (c_i + c_o) of the first FRB at nominal
 clearances). A film contact anywhere on the sweep, a numerical stop of the sweep, or a whirl that has
 not settled is infeasible: ``value`` None, the reward ``contact_penalty`` and ``terminated``.
-Cost: about 1 s per design on one core (2026-12-17, a slow day): the Hopf scan on the compiled
-linear screen ≈ 0.25 s, then ≈ 0.15 s per sweep speed (docs/rl.md: shorter sweeps).
+Cost: the Hopf scan on the compiled linear screen, then one settled measurement per sweep speed
+(docs/rl.md: shorter sweeps); measured figures in benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted".
 """
 from __future__ import annotations
 

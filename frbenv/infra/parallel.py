@@ -38,11 +38,11 @@ Start method of the process pool
 --------------------------------
 The default is ``"forkserver"`` (``"spawn"`` where forkserver does not exist): workers start
 from a clean single-threaded process, so threads of the caller (tqdm's monitor, torch,
-OpenMP, Dask) cannot deadlock them; Python 3.14 makes it the Linux default. It costs
-~0.7 s per pool on this machine (each worker imports numpy + numba and loads cached
-kernels), and ``fn``, ``initializer`` and the items must be importable or picklable by
+OpenMP, Dask) cannot deadlock them; Python 3.14 makes it the Linux default. It costs about a
+second per pool (each worker imports numpy + numba and loads cached kernels; measured:
+benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted"), and ``fn``, ``initializer`` and the items must be importable or picklable by
 reference: module-level functions, with the usual ``if __name__ == "__main__":`` guard in
-scripts. ``start_method="fork"`` starts workers in ~10 ms and inherits kernels already
+scripts. ``start_method="fork"`` starts workers an order of magnitude faster and inherits kernels already
 compiled in the caller (numba + fork is fine); use it for short batches from a
 single-threaded caller on Linux. When the caller is not a script file (notebook, REPL,
 ``python -c``, stdin), its functions can only reach workers by fork, so fork is chosen.
@@ -310,7 +310,8 @@ def run_tasks(fn: Callable[[Any], Any], items: Iterable, *, workers: int | None 
         process for ``workers=None``): warm-up, e.g. compiling numba kernels.
     chunksize : int
         Items sent to a worker at a time. 1 (default) persists each result as it
-        finishes; for millisecond tasks 16-64 amortises the ~0.1-0.2 ms per-task overhead.
+        finishes; for millisecond tasks 16-64 amortises the per-task overhead (benchmarks/RESULTS.md,
+        section "Costs and accuracies that docstrings quoted").
     start_method : {"forkserver", "spawn", "fork"} or None
         Process-pool start method; None: see the module notes.
 

@@ -110,8 +110,8 @@ class Flow:
 
     def at_speed(self, speed_rpm: float) -> "Flow":
         """The same model at another constant speed ``speed_rpm`` (rpm > 0) without a new setup
-        (continuation changes the speed at every Newton step; a setup costs ~0.06 s on the baseline,
-        this ~1e-4 s): the packed model shared (modal basis, bearings, the implicit-journal choice of
+        (continuation changes the speed at every Newton step; this costs well under a hundredth of a
+        setup: benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted"): the packed model shared (modal basis, bearings, the implicit-journal choice of
         this flow), the speed profile and the speed-proportional tolerances (velocities, ring spins) at
         the new speed, ``y_eq`` computed when first read. It integrates as ``Flow(design, speed_rpm,
         ...)`` with this flow's keywords does (tests/frbenv/test_arclength.py), except that a new Flow

@@ -94,8 +94,8 @@ class FdmOptions:
     the Newton matrix of the implicit ring solve (`FDM_JACOBIANS`); ``sor_tol`` the SOR stop
     of films with feed holes (the ring Newton needs forces to ~1e-10 relative); ``refresh_rate``
     the contraction above which "fd-reuse" recomputes its Jacobian; ``newton_tol_factor``
-    multiplies the ring Newton tolerance (1e-3 atol; measured: ×10 saves 16 % of the film
-    solves and doubles the deviation from a tight reference, so 1 is the default).
+    multiplies the ring Newton tolerance (1e-3 atol; default 1: a larger factor saves few film
+    solves and costs accuracy, benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted").
     """
 
     grid: tuple = (48, 12)

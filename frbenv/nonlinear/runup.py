@@ -135,10 +135,9 @@ def simulate(design: Design, start_rpm: float, stop_rpm: float, duration_s: floa
         unreduced model.
     static_correction : bool
         Add the residual-flexibility vectors of the bearing and unbalance nodes to the modes
-        (see `modal_basis`). Measured on the baseline (25→30 krpm, unbalance, against
-        ``n_modes="all"``): 18 modes without correction 1.3 % largest station error, with it
-        (30 modes) 0.07 %, at 3× the steps (the correction vectors are stiff at the journals,
-        where the film forces act explicitly); default False.
+        (see `modal_basis`): more accurate against ``n_modes="all"`` at about 3× the steps (the
+        correction vectors are stiff at the journals, where the film forces act explicitly;
+        measured: benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted"); default False.
     perturbation : float or (dq, dv) arrays, optional
         Initial deviation from the equilibrium: a float gives random journal and ring displacements
         of that many inner/outer clearances (``seed``); a pair gives displacements and velocities
