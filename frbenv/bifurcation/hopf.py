@@ -39,7 +39,8 @@ ROOT_LOGDEC_TOL = 0.02
 
 @dataclass(frozen=True)
 class HopfPoint:
-    """One Hopf point: speed (rpm), mode family (linear screen label), whirl frequency (Hz),
+    """One Hopf point: speed (rpm), mode family (the energy family of frbenv.linear.labels.energy_families;
+    the scan itself follows the linear screen's labels), whirl frequency (Hz),
     "destabilising" / "restabilising" with rising speed, and "supercritical" / "subcritical"
     (or "not computed" / "unknown")."""
 
@@ -95,6 +96,18 @@ def _family_logdec(design, rpm, family, band):
     local = {"frequency_hz": float(s.frequency_hz[j]), "station": str(s.station[j]), "logdec": float(s.logdec[j]),
              "speed_rpm": float(rpm)} if s.undamped[j] else None
     return float(s.logdec[j]), float(s.frequency_hz[j]), local
+
+
+def _reported_family(design, rpm, family, frequency_hz) -> str:
+    """The energy family (``Stability.family``, frbenv.linear.labels.energy_families) of the mode
+    of screen family ``family`` nearest ``frequency_hz`` at ``rpm``: what the Hopf point reports
+    (``family`` itself if the screen has no such mode there)."""
+    from frbenv.linear import stability
+    s = stability(design, rpm)
+    sel = np.flatnonzero(s.shape == family)
+    if not sel.size or not math.isfinite(frequency_hz):
+        return family
+    return str(s.families[sel[np.argmin(np.abs(s.frequency_hz[sel] - frequency_hz))]])
 
 
 def _model_field(design, rpm):
@@ -238,7 +251,8 @@ def hopf_points(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
             direction = "destabilising" if g[i] > 0 else "restabilising"
             crit, l1, at = (_criticality(design, root, f_hz) if criticality
                             else ("not computed", math.nan, math.nan))
-            out.append(HopfPoint(speed_rpm=float(root), family=fam, frequency_hz=f_hz,
+            out.append(HopfPoint(speed_rpm=float(root), family=_reported_family(design, root, fam, f_hz),
+                                 frequency_hz=f_hz,
                                  direction=direction, criticality=crit, lyapunov=l1, model_speed_rpm=float(at),
                                  band=label))
     warn_undamped(left_out, "the Hopf points", "include_undamped=True")

@@ -42,7 +42,7 @@ def cmd_modal(args) -> int:
     if counted.any():
         j = int(np.flatnonzero(counted)[np.argmin(result.logdec[counted])])
         print(f"min log dec in ({result.band[0]:g}, {result.band[1]:g}] Hz: {result.logdec[j]:.4f} "
-              f"(mode {j}, {result.shape[j]} {result.whirl[j]}, {result.frequency_hz[j]:.1f} Hz)"
+              f"(mode {j}, {result.families[j]} {result.whirl[j]}, {result.frequency_hz[j]:.1f} Hz)"
               + ("" if args.include_undamped or not undamped else ", undamped local modes left out"))
     for m in undamped:
         print(f"undamped local mode {m['frequency_hz']:.1f} Hz at {m['station']}: log dec {m['logdec']:.2e}")

@@ -10,6 +10,9 @@ Families (`label_modes`), tested in this order:
   flexing stub is bending: its strain energy dominates);
 * ``cylindrical`` / ``conical``: the journals of the two outermost bearings whirl in / out of phase.
 
+These are the linear screen's labels (the point metrics, the compiled screen). The family the
+reports print is read from the modal energy distribution (:func:`energy_families`, docs/linear.md).
+
 Undamped local modes (`undamped_local`): modes that no film (and no other damping of the
 model) damps, e.g. a wheel-nose mode whose journals barely move. A mode is one where both
 
@@ -32,12 +35,16 @@ import numpy as np
 from frbenv.model.design import Design, FloatingRingBearing
 from frbenv.rotor import DOF_PER_NODE
 
-__all__ = ["BENDING_RESIDUAL", "RING_ENERGY_SHARE", "UNDAMPED_LOGDEC", "UndampedModeWarning", "damping_logdec",
-           "label_geometry", "label_modes", "undamped_local", "warn_undamped", "whirl_direction"]
+__all__ = ["BENDING_RESIDUAL", "FLEX_KINETIC_BENDING", "FLEX_KINETIC_RIGID", "RING_ENERGY_SHARE", "SHAFT_STRAIN_SHARE", "UNDAMPED_LOGDEC", "UndampedModeWarning",
+           "damping_logdec", "energy_families", "label_geometry", "label_modes", "undamped_local", "warn_undamped",
+           "whirl_direction"]
 
 BENDING_RESIDUAL = 0.35   # rigid-line fit residual (fraction of shaft amplitude) above which a mode is 'bending'
 RING_ENERGY_SHARE = 0.5   # kinetic-energy share of all rings above which a mode is a 'ring' mode
 UNDAMPED_LOGDEC = 5e-3    # |δ| and δ_C below this: an undamped local mode
+SHAFT_STRAIN_SHARE = 0.5  # shaft's share of the restoring energy above which the reported family is 'bending' ...
+FLEX_KINETIC_RIGID = 0.1  # ... unless the shaft's flexible kinetic share is below this (a rigid shape)
+FLEX_KINETIC_BENDING = 0.5  # flexible kinetic share above which it is 'bending' whatever the strain share
 
 
 class UndampedModeWarning(UserWarning):
@@ -102,6 +109,78 @@ def label_modes(vectors: np.ndarray, whirl: np.ndarray, design: Design, node_z_m
         names = np.array([b.name for b in frbs], dtype=object)
         rings[is_ring] = names[top[is_ring]]
     return shapes, rings
+
+
+def _rigid_basis(node_z_m: np.ndarray, M_shaft: np.ndarray) -> np.ndarray:
+    """Rigid-body motions of the shaft line about its centre of mass: x, y translations, then the
+    tilts θy (x = (z − z_c) θy) and θx (y = −(z − z_c) θx); (n_shaft_dof, 4), M-orthogonal pairs."""
+    n = len(node_z_m)
+    R = np.zeros((DOF_PER_NODE * n, 4))
+    R[0::DOF_PER_NODE, 0] = 1.0
+    R[1::DOF_PER_NODE, 1] = 1.0
+    mass = R[:, 0] @ M_shaft @ R[:, 0]
+    z_c = float((R[:, 0] @ M_shaft)[0::DOF_PER_NODE] @ node_z_m) / mass
+    R[0::DOF_PER_NODE, 2], R[3::DOF_PER_NODE, 2] = node_z_m - z_c, 1.0
+    R[1::DOF_PER_NODE, 3], R[2::DOF_PER_NODE, 3] = -(node_z_m - z_c), 1.0
+    return R
+
+
+def energy_families(eigenvalues: np.ndarray, system_vectors: np.ndarray, E: np.ndarray, M: np.ndarray,
+                    K: np.ndarray, rotor, node_z_m: np.ndarray, speed_rad_s: float, n_rings: int,
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The family an engineer reads, from the modal energy distribution: (family, shaft strain
+    share, flexible kinetic share, tilt share) per mode.
+
+    * ``ring``: the rings carry more than :data:`RING_ENERGY_SHARE` of the kinetic energy (as
+      :func:`label_modes`);
+    * ``bending``: the shaft's strain energy U_s = Re(vᴴK_s v) (K_s the FE shaft's stiffness, v the
+      full shaft shape) is more than :data:`SHAFT_STRAIN_SHARE` of the mode's restoring energy
+      U_s + |U_b| + max(W_g, 0), with U_b = Re(uᴴKu) − U_s the films' and other supports' and
+      W_g = −ωΩ Im(vᴴGv) the wheels' gyroscopic stiffening (> 0 for forward whirl: from
+      uᴴ(λ²M + λΩG + K)u = 0 at λ ≈ iω, ω²uᴴMu ≈ U_s + U_b + W_g; a forward conical mode at speed is
+      held by its wheels' gyroscopics, not by the shaft, even where the soft films store little),
+      and the shape is not rigid: the flexible part of the shaft's kinetic energy (what its
+      M-orthogonal projection on the rigid-body motions leaves) is at least
+      :data:`FLEX_KINETIC_RIGID`. A heavily damped mode held by the films' damping rather than their
+      stiffness can show a large strain share on a rigid shape. A flexible kinetic share above
+      :data:`FLEX_KINETIC_BENDING` is ``bending`` whatever the strain share;
+    * ``conical`` / ``cylindrical``: otherwise a rigid-body mode, ``conical`` where the tilt about the
+      shaft's centre of mass carries more than half the kinetic energy of the shaft's rigid-body part
+      (the projection on translation and tilt), ``cylindrical`` where translation does.
+
+    ``system_vectors``, ``M`` and ``K``: the modes and the system's matrices in its (possibly
+    reduced) coordinates, ``E`` their expansion to full DOFs, ``rotor`` the FE rotor
+    (:class:`frbenv.rotor.Rotor`: M, K, G over the full shaft DOFs). Only labels: the point metrics
+    (frbenv.linear.points) use :func:`label_modes`, as the compiled screen does.
+    """
+    u = system_vectors
+    if u.shape[1] == 0:
+        return np.array([], dtype=object), np.array([]), np.array([]), np.array([])
+    n_sh = rotor.K.shape[0]
+    v = E[:n_sh] @ u                 # the full shaft shape of u (same scale: the shares are ratios)
+    strain = np.real(np.sum(np.conj(v) * (rotor.K @ v), axis=0))
+    support = np.real(np.sum(np.conj(u) * (K @ u), axis=0)) - strain
+    gyro = -eigenvalues.imag * speed_rad_s * np.imag(np.sum(np.conj(v) * (rotor.G @ v), axis=0))
+    restoring = np.maximum(strain + np.abs(support) + np.maximum(gyro, 0.0), 1e-300)
+    share = strain / restoring
+    R = _rigid_basis(node_z_m, rotor.M)
+    RM = R.T @ rotor.M
+    q = np.linalg.solve(RM @ R, RM @ v)                              # (4, n_modes)
+    G4 = RM @ R
+    trans = np.real(np.sum(np.conj(q[:2]) * (G4[:2, :2] @ q[:2]), axis=0))
+    tilt = np.real(np.sum(np.conj(q[2:]) * (G4[2:, 2:] @ q[2:]), axis=0))
+    tilt_share = tilt / np.maximum(trans + tilt, 1e-300)
+    shaft_kinetic = np.maximum(np.real(np.sum(np.conj(v) * (rotor.M @ v), axis=0)), 1e-300)
+    flex = np.clip(1.0 - (trans + tilt) / shaft_kinetic, 0.0, 1.0)
+    bending = ((share > SHAFT_STRAIN_SHARE) & (flex >= FLEX_KINETIC_RIGID)) | (flex > FLEX_KINETIC_BENDING)
+    family = np.where(bending, "bending", np.where(tilt_share > 0.5, "conical", "cylindrical")).astype(object)
+    if n_rings:
+        n_sys = M.shape[0] - 2 * n_rings
+        MU = M @ u
+        kinetic = np.maximum(np.real(np.sum(np.conj(u) * MU, axis=0)), 1e-300)
+        ring = np.real(np.sum(np.conj(u[n_sys:]) * MU[n_sys:], axis=0))
+        family[ring / kinetic > RING_ENERGY_SHARE] = "ring"
+    return family, share, flex, tilt_share
 
 
 def damping_logdec(eigenvalues: np.ndarray, system_vectors: np.ndarray, M: np.ndarray, C: np.ndarray) -> np.ndarray:

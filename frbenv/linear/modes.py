@@ -16,12 +16,12 @@ from numpy.typing import ArrayLike
 
 from frbenv.infra.threads import blas_limit
 from frbenv.linear.labels import (BENDING_RESIDUAL, RING_ENERGY_SHARE, UNDAMPED_LOGDEC, UndampedModeWarning,
-                                  damping_logdec, label_geometry, label_modes, mode_station, undamped_local,
-                                  whirl_direction)
+                                  damping_logdec, energy_families, label_geometry, label_modes, mode_station,
+                                  undamped_local, whirl_direction)
 from frbenv.model.checks import integer, real
 from frbenv.model.design import Design
 from frbenv.rotor import DOF_PER_NODE
-from frbenv.model.units import RAD_S_TO_HZ
+from frbenv.model.units import RAD_S_TO_HZ, RPM_TO_RAD_S
 
 if TYPE_CHECKING:  # pragma: no cover
     from frbenv.linear.points import PointMetrics
@@ -39,6 +39,12 @@ class Stability:
 
     ``vectors[:, j]`` is the displacement part of mode j over all DOFs (shaft DOFs in the order of
     docs/architecture.md (conventions), then each ring's [x, y]), normalised to unit largest shaft translation.
+
+    Two labellings: ``shape``, the linear screen's (the point metrics' per-family minima, the
+    compiled screen's; frbenv.linear.labels.label_modes), and ``family``, the one reports print,
+    from the modal energy distribution (frbenv.linear.labels.energy_families: the shaft's share of
+    the restoring energy ``shaft_strain_share``, the flexible share of the shaft's kinetic energy
+    ``flex_share``, the tilt's share of its rigid-body part ``tilt_share``). :attr:`families` is ``family``, or ``shape`` where it was not computed.
     """
 
     speed_rpm: float
@@ -54,6 +60,15 @@ class Stability:
     damping_logdec: np.ndarray = field(default_factory=lambda: np.array([]))  # δ_C (frbenv.linear.labels)
     undamped: np.ndarray = field(default_factory=lambda: np.array([], dtype=bool))  # undamped local modes
     station: np.ndarray = field(default_factory=lambda: np.array([], dtype=object))  # undamped modes: where they move most
+    family: np.ndarray = field(default_factory=lambda: np.array([], dtype=object))   # energy family (reports)
+    shaft_strain_share: np.ndarray = field(default_factory=lambda: np.array([]))   # shaft's share of restoring energy
+    flex_share: np.ndarray = field(default_factory=lambda: np.array([]))           # flexible share of shaft KE
+    tilt_share: np.ndarray = field(default_factory=lambda: np.array([]))           # tilt's share of rigid-body KE
+
+    @property
+    def families(self) -> np.ndarray:
+        """The energy family of each mode (``family``), ``shape`` where it was not computed."""
+        return self.family if self.family.size == self.shape.size else self.shape
 
     @property
     def speed_hz(self) -> float:
@@ -85,11 +100,11 @@ class Stability:
 
     def undamped_modes(self, in_band: bool = True) -> list[dict]:
         """The undamped local modes (in the band, or all listed): frequency (Hz), log dec, whirl,
-        family and station."""
+        family (the energy family) and station."""
         sel = self._undamped() & (self.in_band() if in_band else True)
         return [{"frequency_hz": float(self.frequency_hz[j]), "logdec": float(self.logdec[j]),
                  "damping_logdec": float(self.damping_logdec[j]), "whirl": str(self.whirl[j]),
-                 "shape": str(self.shape[j]), "station": str(self.station[j]) if self.station.size else ""}
+                 "shape": str(self.families[j]), "station": str(self.station[j]) if self.station.size else ""}
                 for j in np.flatnonzero(sel)]
 
     @property
@@ -109,12 +124,18 @@ class Stability:
         return out
 
     def to_json_dict(self) -> dict:
-        """The layout of ``frb modal --json`` (docs/architecture.md (public API))."""
+        """The layout of ``frb modal --json`` (docs/architecture.md (public API)): ``shape`` is the
+        energy family, ``screen_shape`` the linear screen's label, with the two energy shares."""
         modes = []
+        fam = self.families
         for j in range(len(self.eigenvalues)):
             mode = {"frequency_hz": float(self.frequency_hz[j]), "logdec": float(self.logdec[j]),
                     "eigenvalue": [float(self.eigenvalues[j].real), float(self.eigenvalues[j].imag)],
-                    "whirl": str(self.whirl[j]), "shape": str(self.shape[j])}
+                    "whirl": str(self.whirl[j]), "shape": str(fam[j]), "screen_shape": str(self.shape[j])}
+            if self.shaft_strain_share.size:
+                mode["shaft_strain_share"] = float(self.shaft_strain_share[j])
+                mode["flex_share"] = float(self.flex_share[j])
+                mode["tilt_share"] = float(self.tilt_share[j])
             if self.ring.size and self.ring[j]:
                 mode["ring"] = str(self.ring[j])
             if self.undamped.size:
@@ -203,12 +224,17 @@ def _bool(value, name: str) -> bool:
     return bool(value)
 
 
-def _solve(design, speed_rpm, M, C, K, E, node_z_m, band_hz, max_frequency_hz, equilibria=()) -> Stability:
+def _solve(design, speed_rpm, M, C, K, E, node_z_m, band_hz, max_frequency_hz, equilibria=(),
+           rotor=None) -> Stability:
     lam, Vr = damped_modes(M, C, K, max_frequency_hz=max_frequency_hz)
     n_shaft = DOF_PER_NODE * len(node_z_m)
     V = _normalise(E @ Vr, n_shaft)
     whirl = whirl_direction(V, len(node_z_m))
     shape, ring = label_modes(V, whirl, design, node_z_m, Vr, M)
+    family = share = flex = tilt = np.array([])
+    if rotor is not None:
+        family, share, flex, tilt = energy_families(lam, Vr, E, M, K, rotor, node_z_m, speed_rpm * RPM_TO_RAD_S,
+                                              len(design.floating_ring_bearings))
     ld, ld_c = logdec(lam), damping_logdec(lam, Vr, M, C)
     undamped = undamped_local(ld, ld_c)
     station = np.full(V.shape[1], "", dtype=object)
@@ -217,7 +243,8 @@ def _solve(design, speed_rpm, M, C, K, E, node_z_m, band_hz, max_frequency_hz, e
     return Stability(speed_rpm=speed_rpm, eigenvalues=lam, frequency_hz=lam.imag * RAD_S_TO_HZ,
                      logdec=ld, whirl=whirl, shape=shape, vectors=V, ring=ring,
                      band_hz=band_hz, equilibria=tuple(equilibria), damping_logdec=ld_c,
-                     undamped=undamped, station=station)
+                     undamped=undamped, station=station, family=family, shaft_strain_share=share,
+                     flex_share=flex, tilt_share=tilt)
 
 
 @_single_blas_thread
@@ -236,10 +263,12 @@ def stability(design: Design, speed_rpm: float, *, band_hz: tuple[float, float] 
     >>> round(s.min_logdec, 2), str(s.shape[s.least_stable]), str(s.whirl[s.least_stable])
     (-2.86, 'cylindrical', 'forward')
     """
-    from frbenv.linear.system import LinearModel, system_matrices
+    from frbenv.linear.system import LinearModel, prepare, system_matrices
     speed_rpm = _check_speed(speed_rpm)
-    M, C, K, E, node_z_m, equilibria = system_matrices(design, speed_rpm, model or LinearModel(), frozen)
-    return _solve(design, speed_rpm, M, C, K, E, node_z_m, band_hz, max_frequency_hz, equilibria)
+    model = model or LinearModel()
+    frozen = frozen or prepare(design, model)
+    M, C, K, E, node_z_m, equilibria = system_matrices(design, speed_rpm, model, frozen)
+    return _solve(design, speed_rpm, M, C, K, E, node_z_m, band_hz, max_frequency_hz, equilibria, frozen.rotor)
 
 
 # --------------------------------------------------------------------------------------------
@@ -341,8 +370,8 @@ class Campbell:
 
 def campbell(design: Design, speeds_rpm: ArrayLike, *, n_modes: int = 12, max_frequency_hz: float = math.inf,
              progress: bool = False, pressure_torque: bool = True) -> Campbell:
-    """Modes at each speed of ``speeds_rpm`` (the lowest ``n_modes`` by damped frequency);
-    ``pressure_torque`` as :func:`modal`'s."""
+    """Modes at each speed of ``speeds_rpm`` (the lowest ``n_modes`` by damped frequency), with
+    their energy family (``Stability.family``) as ``shape``; ``pressure_torque`` as :func:`modal`'s."""
     integer(n_modes, "n_modes", low=1)
     speeds = np.asarray(speeds_rpm, dtype=float)
     if speeds.ndim != 1 or speeds.size < 2:
@@ -361,7 +390,7 @@ def campbell(design: Design, speeds_rpm: ArrayLike, *, n_modes: int = 12, max_fr
         m = modal(design, float(s), max_frequency_hz=max_frequency_hz, pressure_torque=pressure_torque)
         k = min(n_modes, len(m.eigenvalues))
         f[i, :k], ld[i, :k] = m.frequency_hz[:k], m.logdec[:k]
-        wh[i, :k], sh[i, :k] = m.whirl[:k], m.shape[:k]
+        wh[i, :k], sh[i, :k] = m.whirl[:k], m.families[:k]     # the energy family: what the reports print
         und[i, :k], st[i, :k] = m.undamped[:k], m.station[:k]
     return Campbell(speed_rpm=speeds, frequency_hz=f, logdec=ld, whirl=wh, shape=sh, undamped=und, station=st)
 
