@@ -26,6 +26,7 @@ hooks:
   - docs/hooks/offline.py
   - docs/hooks/markdown.py
   - docs/hooks/changelog.py
+  - docs/hooks/task_pages.py     # one generated page per benchmark task id
 
 validation:
   omitted_files: warn         # every page of docs/ is in the nav
@@ -97,7 +98,15 @@ nav:
       - Overview: rl.md
       - frbenv/ClearanceDesign-v0: envs/ClearanceDesign-v0.md
       - frbenv/ClearanceTuning-v0: envs/ClearanceTuning-v0.md
-      - Benchmark tasks: tasks.md
+      - Benchmark tasks:
+          - Overview: tasks.md
+          - frbenv/Linear2D-v0: envs/tasks/Linear2D-v0.md
+          - frbenv/Linear4DContextual-v0: envs/tasks/Linear4DContextual-v0.md
+          - frbenv/Steady2D-v0: envs/tasks/Steady2D-v0.md
+          - frbenv/SteadyContextual-v0: envs/tasks/SteadyContextual-v0.md
+          - frbenv/MultiFidelity2D-v0: envs/tasks/MultiFidelity2D-v0.md
+          - frbenv/Steady2DHeavyWheels-v0: envs/tasks/Steady2DHeavyWheels-v0.md
+          - frbenv/Steady2DSAE30-v0: envs/tasks/Steady2DSAE30-v0.md
   - Agents and the RL benchmark: agents.md
   - Web interface: ui.md
   - frbenv for ROSS users: ross.md

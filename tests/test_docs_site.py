@@ -34,10 +34,18 @@ def _nav_pages(nav) -> list[str]:
     return out
 
 
+def _generated_pages() -> set[str]:
+    """The pages docs/hooks/task_pages.py generates at build time: one per benchmark task id."""
+    from frbenv.evaluation.tasks import TASKS
+    return {f"envs/tasks/{tid.split('/')[-1]}.md" for tid in TASKS}
+
+
 def test_every_nav_page_exists_and_every_page_is_in_the_nav():
     pages = _nav_pages(_config()["nav"])
     assert len(pages) == len(set(pages)), "a page is twice in the nav"
-    assert [p for p in pages if not (DOCS / p).is_file()] == []
+    generated = _generated_pages()
+    assert generated <= set(pages), "a benchmark task's generated page is not in the nav"
+    assert [p for p in pages if not (DOCS / p).is_file() and p not in generated] == []
     on_disk = {p.relative_to(DOCS).as_posix() for p in DOCS.rglob("*.md")} \
         | {p.relative_to(DOCS).as_posix() for p in (DOCS / "tutorials").glob("*.py")}
     on_disk = {p for p in on_disk if not p.startswith(EXCLUDED)}
