@@ -8,6 +8,9 @@ import pytest
 from frbenv.envs.design_env import ClearanceDesignEnv
 from frbenv.envs.registration import make_env
 from frbenv.envs.tuning_env import ClearanceTuningEnv
+from frbenv.evaluation.objective import Objective
+from frbenv.evaluation.spaces import design_space
+from frbenv.films.short import short_bearing_force
 from frbenv.linear.batch import screen_batch
 from frbenv.linear.modes import stability
 from frbenv.linear.points import evaluate_point
@@ -17,7 +20,7 @@ from surrogate.bo import BayesianOptimizer
 from surrogate.campaign import optimize
 from surrogate.gp import GPSurrogate
 
-OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, screen_batch, simulate, make_env,
+OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, short_bearing_force, Objective, design_space, screen_batch, simulate, make_env,
            ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate]
 
 

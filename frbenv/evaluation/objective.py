@@ -107,6 +107,36 @@ class Objective:
     or `frbenv.infra.store.EvaluationStore`), in the shared SQLite store (linear points and
     run-ups). A result's ``cost_s`` is the wall time it took when it was computed, also when it
     comes from a cache; `stats` counts what this process actually computed and spent.
+
+    Parameters
+    ----------
+    design : Design, path or None
+        The machine (None: the embedded baseline); it needs a floating ring bearing.
+    space : Box
+        The design space (`design_space`): its parameters are the keys of ``values``.
+    fidelity : {"linear", "runup", "steady", "surrogate"}
+        The metric behind the reward (module docstring; "nonlinear": deprecated name of "runup").
+    **options
+        ``speeds``, ``family``, ``band_hz``, ``power_weight``, ``power_budget``,
+        ``power_budget_penalty``, ``tolerance``, ``surrogate``, ``surrogate_inputs``,
+        ``surrogate_kappa``, ``runup``, ``steady``, ``reward_scale``, ``reward_offset``,
+        ``cache_size``, ``store``, ``blas_threads``, ``pressure_torque``, ``bearing_type``,
+        ``thermal``: as the environment's arguments of the same names (`frbenv.envs.ClearanceDesignEnv`,
+        its Arguments table).
+
+    Raises
+    ------
+    TypeError, ValueError
+        An argument of the wrong type or value; the message names it.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> obj = Objective(load_design(), design_space(None))       # linear: min log dec at the top speed
+    >>> out = obj.evaluate({"inner": 1.2, "outer": 1.1},
+    ...                    {"inlet_temperature_c": 105.0, "speed_rpm": 220_000.0, "unbalance_scale": 1.0})
+    >>> round(out["reward"], 1), out["terminated"]
+    (-2.6, False)
     """
 
     def __init__(self, design, space: Box, *, fidelity: str = "linear", speeds: Sequence[float] = (1.0,),
@@ -509,7 +539,18 @@ class Objective:
 
     def evaluate(self, values: Mapping[str, float], context: Mapping[str, float], *,
                  need_linear: bool = False) -> dict:
-        """Reward of the design ``values`` ({parameter: value}) at ``context``.
+        """Reward of the design ``values`` at ``context``.
+
+        Parameters
+        ----------
+        values : mapping
+            ``{parameter: value}`` of every parameter of ``space``, in its units (clearances as
+            multipliers of the nominal ones).
+        context : mapping
+            ``inlet_temperature_c`` (°C), ``speed_rpm`` (the top speed, rpm) and
+            ``unbalance_scale`` (× the design's unbalance), those not in the design space.
+        need_linear : bool
+            Add the linear metrics at the top speed.
 
         Returns
         -------
@@ -519,6 +560,11 @@ class Objective:
             ``metrics`` (nested dicts, fresh objects), ``cost_s`` (wall time of the evaluations
             behind it when they were computed, s). ``need_linear`` adds the linear metrics at the
             top speed (the observation features of the tuning environment).
+
+        Raises
+        ------
+        ValueError
+            ``values`` or ``context`` lack a name.
         """
         missing = [n for n in self.space.names if n not in values]
         if missing:

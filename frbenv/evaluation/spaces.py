@@ -146,9 +146,31 @@ def resolve_design(design) -> Design:
 
 
 def design_space(spec=None) -> Box:
-    """The design space from ``None`` (inner and outer clearance multipliers over the paper's
-    domain), a sequence of parameter names (their default ranges, frbenv.model.parameters) or a mapping
-    {name: (low, high) or None (default range)}."""
+    """The design space of an environment or objective.
+
+    Parameters
+    ----------
+    spec : None, sequence of str or mapping
+        None: the inner and outer clearance multipliers over the paper's domain; a sequence of
+        parameter names (`frbenv.model.parameters`, their default ranges); or a mapping
+        ``{name: (low, high) or None (default range)}``.
+
+    Returns
+    -------
+    Box
+
+    Raises
+    ------
+    ValueError
+        No parameter, an unknown one, or a range with low >= high (or low <= 0 for a ratio).
+    TypeError
+        ``spec`` is neither a sequence of names nor a mapping.
+
+    Examples
+    --------
+    >>> design_space(None)
+    Box(names=('inner', 'outer'), low=(0.78, 0.84), high=(1.65, 1.4), units=('-', '-'))
+    """
     if spec is None:
         spec = DEFAULT_DESIGN_SPACE
     if isinstance(spec, str):
@@ -180,9 +202,25 @@ def nominal_context(design: Design) -> dict[str, float]:
 
 
 def context_space(spec, design: Design, space: Box) -> Box:
-    """The context box from ``None`` (defaults of the module), "nominal" (all fixed at
-    `nominal_context`) or a mapping {name: (low, high) | value (fixed) | None (default)}.
-    The oil inlet temperature leaves the context when it is a design parameter."""
+    """The context box of an environment or objective.
+
+    The oil inlet temperature leaves the context when it is a design parameter.
+
+    Parameters
+    ----------
+    spec : None, "nominal" or mapping
+        None: the module's default ranges (`CONTEXT_NAMES`: oil inlet temperature, °C; top speed,
+        rpm; unbalance scale); "nominal": all fixed at `nominal_context`; or a mapping
+        ``{name: (low, high) | value (fixed) | None (default)}``.
+    design : Design
+        Its top speed and oil give the default ranges.
+    space : Box
+        The design space (`design_space`).
+
+    Returns
+    -------
+    Box
+    """
     nominal = nominal_context(design)
     default = {"inlet_temperature_c": DEFAULT_TEMPERATURE_RANGE_C,
                "speed_rpm": tuple(f * design.max_speed_rpm for f in DEFAULT_SPEED_FRACTION),

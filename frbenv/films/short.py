@@ -131,6 +131,15 @@ def short_bearing_force(x, y, vx, vy, omega_journal, omega_bearing, mu, radius, 
     References
     ----------
     Adiletta, Guido & Rossi (1996), Nonlinear Dynamics 10; docs/validation.md §1.
+
+    Examples
+    --------
+    A 5 mm journal at half its 10 µm clearance below the centre (ε = 0.5), spinning at 20 000 rad/s
+    in a film 4 mm long of 0.01 Pa s; the film pushes it up and, along the spin, sideways:
+
+    >>> fx, fy = short_bearing_force(0.0, -5e-6, 0.0, 0.0, 20_000.0, 0.0, 0.01, 5e-3, 4e-3, 10e-6)
+    >>> round(fx, 1), round(fy, 1)                              # N
+    (386.9, 284.4)
     """
     ic = 1.0 / clearance
     X, Y, rho, _ = _clamped(x * ic, y * ic)
