@@ -15,12 +15,14 @@ from frbenv.linear.batch import screen_batch
 from frbenv.linear.modes import stability
 from frbenv.linear.points import evaluate_point
 from frbenv.model.design import Design, load_design
+from frbenv.model.oil import film_viscosities_pa_s
 from frbenv.nonlinear.runup import simulate
 from surrogate.bo import BayesianOptimizer
 from surrogate.campaign import optimize
 from surrogate.gp import GPSurrogate
 
-OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, short_bearing_force, Objective, design_space, screen_batch, simulate, make_env,
+OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, film_viscosities_pa_s,
+           short_bearing_force, Objective, design_space, screen_batch, simulate, make_env,
            ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate]
 
 

@@ -255,7 +255,24 @@ def _finite(table: str, d: Any, key: str) -> float:
 
 
 def viscosity_model(oil) -> VogelFit | WaltherFit:
-    """The viscosity fit of ``oil`` (a named grade or the oil's own coefficients)."""
+    """The viscosity fit of ``oil`` (a named grade or the oil's own coefficients).
+
+    Parameters
+    ----------
+    oil : Oil or mapping
+        Exactly one of ``grade`` (`GRADES`), ``vogel``, ``walther``.
+
+    Returns
+    -------
+    VogelFit or WaltherFit
+
+    Raises
+    ------
+    ValueError
+        Not exactly one of them, an unknown grade, or non-positive coefficients.
+    TypeError
+        ``grade`` is not a string.
+    """
     given = {k: getattr(oil, k, None) for k in ("grade", "vogel", "walther")}
     given = {k: v for k, v in given.items() if v is not None}
     if len(given) != 1:
@@ -315,7 +332,17 @@ def viscosity_pa_s(oil, temperature_c):
 
 
 def film_temperatures_c(oil) -> tuple[float, float]:
-    """(inner, outer) film temperatures, °C: inlet + the design's temperature rises."""
+    """(inner, outer) film temperatures, °C: inlet + the design's temperature rises.
+
+    Parameters
+    ----------
+    oil : Oil
+
+    Returns
+    -------
+    (float, float)
+        Inner and outer film temperatures, °C.
+    """
     t_in = _finite_attr(oil, "inlet_temperature_c")
     rise_i = _finite_attr(oil, "inner_film_temperature_rise_k", default=0.0)
     rise_o = _finite_attr(oil, "outer_film_temperature_rise_k", default=0.0)
@@ -332,7 +359,28 @@ def _finite_attr(oil, name, default=None):
 def film_viscosities_pa_s(oil) -> tuple[float, float]:
     """(μ_inner, μ_outer) in Pa s at the film temperatures (inlet + rises).
 
-    Warns with `OilTemperatureWarning` when a film temperature is outside the fit's range.
+    Parameters
+    ----------
+    oil : Oil
+
+    Returns
+    -------
+    (float, float)
+        Inner and outer film viscosities, Pa s.
+
+    Warns
+    -----
+    OilTemperatureWarning
+        A film temperature is outside the fit's range.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> oil = load_design().oil                         # SAE 20 at 105 °C, films 20 K and 10 K warmer
+    >>> film_temperatures_c(oil)
+    (125.0, 115.0)
+    >>> [round(mu * 1e3, 2) for mu in film_viscosities_pa_s(oil)]      # mPa s
+    [3.47, 4.22]
     """
     model = viscosity_model(oil)
     t_i, t_o = film_temperatures_c(oil)

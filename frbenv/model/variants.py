@@ -44,8 +44,27 @@ def _floating(b: SemiFloatingRingBearing) -> FloatingRingBearing:
 
 
 def with_bearing_options(design: Design, *, bearing_type: str | None = None, thermal: str | None = None) -> Design:
-    """``design`` with every ring bearing of ``bearing_type`` and ``thermal`` (module docstring);
-    the design itself when both are None or already so."""
+    """``design`` with every ring bearing of ``bearing_type`` and ``thermal`` (module docstring).
+
+    Parameters
+    ----------
+    design : Design
+    bearing_type : {"floating_ring", "semi_floating"}, optional
+        Every ring bearing floating or semi-floating (same geometry); None: as the design has it.
+    thermal : {"off", "lumped"}, optional
+        The lumped thermal model of every floating ring bearing; None: as the design has it.
+
+    Returns
+    -------
+    Design
+        The design itself when both are None or already so.
+
+    Raises
+    ------
+    InputError
+        An unknown option, a design without ring bearings, or a semi-floating ring asked to be
+        thermal (or one with an fdm film, a feed or heat-transfer table).
+    """
     if bearing_type is not None and bearing_type not in BEARING_TYPES:
         raise InputError(f"bearing_type must be one of {', '.join(BEARING_TYPES)}, got {bearing_type!r}")
     if thermal is not None and thermal not in THERMAL_MODES:

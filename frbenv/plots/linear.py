@@ -45,6 +45,20 @@ def campbell(result: Campbell, *, ax: Axes | None = None, orders: tuple[float, .
     """Campbell diagram: damped frequencies vs speed, forward (filled) / backward (open), 1X line.
 
     Marker colour is the mode family; unstable points (log dec < 0) are outlined in red.
+
+    Parameters
+    ----------
+    result : Campbell
+        From `frbenv.linear.campbell`.
+    ax : matplotlib Axes, optional
+        Draw into it (default: a new figure).
+    orders : tuple of float
+        Excitation orders drawn as lines (frequency = order × speed).
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     fig, ax = _fig_ax(ax)
     s = result.speed_rpm / 1000.0
@@ -90,7 +104,22 @@ def logdec_vs_speed(result: Campbell, *, ax: Axes | None = None, title: str | No
     The axis is clipped to ``ylim`` (default `LOGDEC_PLOT_RANGE`, widened to the least log dec
     if that is lower, so no instability is hidden): an overdamped ring mode (δ in the hundreds) would
     flatten the region around zero. Points beyond are drawn on the edge as triangles and the title
-    says how many and their largest δ. ``ylim=None``: no clipping."""
+    says how many and their largest δ.
+
+    Parameters
+    ----------
+    result : Campbell
+        From `frbenv.linear.campbell`.
+    ax : matplotlib Axes, optional
+        Draw into it (default: a new figure).
+    title : str, optional
+    ylim : (float, float) or None
+        Log dec axis range; None: no clipping.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = _fig_ax(ax)
     s = result.speed_rpm / 1000.0
     finite = np.isfinite(result.logdec)
@@ -128,8 +157,20 @@ _AXIS_LABELS = {"inner": "inner clearance multiplier", "outer": "outer clearance
 def logdec_map(result: LogDecMap, *, points: np.ndarray | None = None, title: str | None = None) -> Figure:
     """Paper Fig. 3 style: 3D surface (left) and filled contour (right) of min log dec.
 
-    x is ``result.x_name`` (inner clearance by default), y ``result.y_name``; ``points`` (n, 2)
-    are evaluated designs to overlay (e.g. from a search), the best grid point is starred.
+    The best grid point is starred.
+
+    Parameters
+    ----------
+    result : LogDecMap
+        From `frbenv.linear.logdec_map`: x is ``result.x_name`` (the inner clearance multiplier by
+        default), y ``result.y_name``.
+    points : (n, 2) array, optional
+        Evaluated designs to overlay (e.g. from a search), in the map's axes.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     plt = _plt()
     fig = plt.figure(figsize=(12.5, 5.0), layout="constrained")
@@ -158,7 +199,18 @@ def logdec_map(result: LogDecMap, *, points: np.ndarray | None = None, title: st
 
 
 def family_maps(result: LogDecMap, *, title: str | None = None) -> Figure:
-    """Min log dec of each mode family (one panel each) and the limiting family."""
+    """Min log dec of each mode family (one panel each) and the limiting family.
+
+    Parameters
+    ----------
+    result : LogDecMap
+        From `frbenv.linear.logdec_map`.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     plt = _plt()
     fams = sorted(result.family_min_logdec)
     n = len(fams) + 1
