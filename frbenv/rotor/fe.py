@@ -33,7 +33,18 @@ _T_YZ = np.diag([1.0, -1.0, 1.0, -1.0])
 
 
 def cowper_shear_factor(outer_diameter_m: float, inner_diameter_m: float, poisson_ratio: float) -> float:
-    """Cowper (1966) shear factor κ of a hollow circular section."""
+    """Cowper (1966) shear factor κ of a hollow circular section.
+
+    Parameters
+    ----------
+    outer_diameter_m, inner_diameter_m : float
+        Diameters, m (inner 0: a solid section).
+    poisson_ratio : float
+
+    Returns
+    -------
+    float
+    """
     m = inner_diameter_m / outer_diameter_m
     m2 = m * m
     nu = poisson_ratio
@@ -51,6 +62,8 @@ class Section:
 
 
 def section(element: ShaftElement, material: Material) -> Section:
+    """Section properties of ``element`` in ``material``: area, second moment, the Cowper shear
+    factor κ and the Timoshenko shear parameter φ = 12 E I / (κ G A L²)."""
     do, di, length = element.outer_diameter_m, element.inner_diameter_m, element.length_m
     area = np.pi / 4.0 * (do**2 - di**2)
     second = np.pi / 64.0 * (do**4 - di**4)
@@ -162,7 +175,26 @@ class Rotor:
 
 
 def assemble(design: Design) -> Rotor:
-    """Assemble M, K, G (and structural C) of the shaft and disks of ``design``."""
+    """Assemble M, K, G (and structural C) of the shaft and disks of ``design``.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    Rotor
+        Free–free matrices over the shaft DOFs (four per node, `DOF_PER_NODE`; order of
+        docs/architecture.md), SI: M in kg (kg m² for rotations), K in N/m, G per rad/s of spin,
+        C = α M + β K from ``structural_damping`` (zero without); no bearings.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> rotor = assemble(load_design())
+    >>> rotor.M.shape, round(float(rotor.node_z_m[-1]), 3)        # 17 nodes, 117 mm long
+    ((68, 68), 0.117)
+    """
     n_nodes = design.n_nodes
     n = DOF_PER_NODE * n_nodes
     M = np.zeros((n, n))
@@ -188,7 +220,19 @@ def assemble(design: Design) -> Rotor:
 
 
 def linear_bearing_matrices(design: Design, n_dof: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Stiffness and damping of the design's ``linear`` bearings on the shaft DOFs."""
+    """Stiffness and damping of the design's ``linear`` bearings on the shaft DOFs.
+
+    Parameters
+    ----------
+    design : Design
+    n_dof : int, optional
+        Size of the matrices (default: the shaft DOFs); larger for a system with ring DOFs.
+
+    Returns
+    -------
+    K, C : ndarray (n_dof, n_dof)
+        N/m and N s/m.
+    """
     n = n_dof or DOF_PER_NODE * design.n_nodes
     K = np.zeros((n, n))
     C = np.zeros((n, n))
@@ -220,7 +264,33 @@ def static_deflection(design: Design, rotor: Rotor | None = None, *,
     Linear bearings act through their stiffness (symmetric part is not assumed: the full 2×2 is
     used); fluid-film (floating ring, plain journal) bearings are pinned supports (x = y = 0 at their node), so the weight is
     shared as by a statically (in)determinate beam. Any number of supports is handled by Lagrange
-    multipliers; a rotor that is not held (fewer than two supports without stiffness) raises.
+    multipliers.
+
+    Parameters
+    ----------
+    design : Design
+    rotor : Rotor, optional
+        ``assemble(design)``, if already at hand.
+    g_m_s2 : float
+        Gravity along −y, m/s².
+
+    Returns
+    -------
+    StaticSolution
+        ``displacement_m`` over the shaft DOFs and ``reactions_n``: each bearing's force on the
+        shaft, (x, y), N, by bearing name.
+
+    Raises
+    ------
+    DesignError
+        The rotor is not held by its bearings (fewer than two supports without stiffness).
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> s = static_deflection(load_design())
+    >>> {name: round(fy, 2) for name, (fx, fy) in s.reactions_n.items()}    # N, upward
+    {'compressor_side': 0.97, 'turbine_side': 7.31}
     """
     rotor = rotor or assemble(design)
     n = rotor.n_dof

@@ -22,7 +22,17 @@ _FIELDS = ("ring_speed_ratio", "inner_temperature_c", "outer_temperature_c", "ri
 
 
 def bearing_loads_n(design) -> dict[str, tuple[float, float]]:
-    """Static load on each floating ring bearing's journal, N, by bearing name (gravity shares)."""
+    """Static load on each floating ring bearing's journal, N, by bearing name (gravity shares).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    dict
+        ``{bearing name: (fx, fy)}``, N (the weight share: fy < 0).
+    """
     if not design.floating_ring_bearings:
         return {}
     static = static_deflection(design)
@@ -56,9 +66,30 @@ def _mode(model):
 
 def thermal_state(design, bearing_index: int | str, speed_rpm: float, *, model: str | None = None,
                   pressure_torque: bool = True) -> ThermalState:
-    """Thermal state of one floating ring bearing of ``design`` (index among its floating ring
-    bearings, or name) at ``speed_rpm`` under its gravity share. ``model``: None (the bearing's
-    ``thermal`` option), "lumped" or "off" (the fixed rises of ``[oil]``)."""
+    """Thermal state of one floating ring bearing of ``design`` at ``speed_rpm`` under its gravity share.
+
+    Parameters
+    ----------
+    design : Design
+    bearing_index : int or str
+        Index among the design's floating ring bearings, or the bearing's name.
+    speed_rpm : float
+        Shaft speed, rpm.
+    model : {None, "lumped", "off"}
+        None: the bearing's ``thermal`` option; "off": the fixed rises of ``[oil]``.
+    pressure_torque : bool
+        Pressure torques in the ring torque balance.
+
+    Returns
+    -------
+    ThermalState
+        Film and ring temperatures (°C), viscosities (Pa s), ring speed ratio, power loss (W).
+
+    Warns
+    -----
+    OilTemperatureWarning
+        A film temperature is outside the oil fit's range (the viscosity is extrapolated).
+    """
     b = _bearing(design, bearing_index)
     loads = bearing_loads_n(design)
     return bearing_thermal_state(b, design.oil, speed_rpm, loads[b.name], model=_mode(model),
@@ -98,7 +129,20 @@ def _speeds(speeds_rpm) -> np.ndarray:
 
 
 def thermal_curve(design, speeds_rpm, *, model: str | None = None, pressure_torque: bool = True) -> ThermalCurve:
-    """`thermal_state` of every floating ring bearing at every speed of ``speeds_rpm``."""
+    """`thermal_state` of every floating ring bearing at every speed of ``speeds_rpm``.
+
+    Parameters
+    ----------
+    design : Design
+    speeds_rpm : sequence of float
+        Shaft speeds, rpm.
+    model, pressure_torque
+        As in `thermal_state`.
+
+    Returns
+    -------
+    ThermalCurve
+    """
     s = _speeds(speeds_rpm)
     model = _mode(model)
     loads = bearing_loads_n(design)
@@ -122,7 +166,28 @@ def film_viscosities_pa_s(design, speed_rpm: float, *, model: str | None = None,
     """(μ_inner, μ_outer), Pa s, of every floating ring bearing at ``speed_rpm``, by name: the
     lumped thermal balance for bearings with ``thermal = "lumped"``, the fixed rises otherwise
     (equal to `frbenv.model.oil.film_viscosities_pa_s` of the design's oil). Semi-floating
-    rings are left out (no thermal model), here and in `thermal_curve`."""
+    rings are left out (no thermal model), here and in `thermal_curve`.
+
+    Parameters
+    ----------
+    design : Design
+    speed_rpm : float
+        Shaft speed, rpm.
+    model, pressure_torque
+        As in `thermal_state`.
+
+    Returns
+    -------
+    dict
+        ``{bearing name: (μ_inner, μ_outer)}``, Pa s.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> mu = film_viscosities_pa_s(load_design(), 200_000)      # the baseline: fixed rises
+    >>> {name: round(m[0] * 1e3, 2) for name, m in mu.items()}     # inner films, mPa s
+    {'compressor_side': 3.47, 'turbine_side': 3.47}
+    """
     loads = bearing_loads_n(design)
     out = {}
     for b in _spinning(design):

@@ -85,8 +85,26 @@ class ThermalInputs:
 
 
 def thermal_inputs(bearing, oil, overrides: Mapping[str, float] | None = None) -> ThermalInputs:
-    """The `ThermalInputs` of ``bearing``: `DEFAULTS`, then its ``heat_transfer`` table,
-    then ``overrides``; unknown keys raise `InputError` naming them."""
+    """The `ThermalInputs` of ``bearing``: `DEFAULTS`, then its ``heat_transfer`` table, then ``overrides``.
+
+    Parameters
+    ----------
+    bearing : FloatingRingBearing
+    oil : Oil
+    overrides : mapping, optional
+        Fields of `ThermalInputs` (SI, temperatures in °C).
+
+    Returns
+    -------
+    ThermalInputs
+
+    Raises
+    ------
+    InputError
+        Unknown keys (named).
+    InputTypeError
+        A table that is not a mapping of numbers.
+    """
     values: dict[str, Any] = dict(DEFAULTS)
     for where, table in (("heat_transfer", getattr(bearing, "heat_transfer", None)), ("overrides", overrides)):
         if table is None:

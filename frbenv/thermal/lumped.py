@@ -71,7 +71,18 @@ def _series(*g: float) -> float:
 
 
 def conductances(bearing, inputs: ThermalInputs) -> Conductances:
-    """Shaft, housing and ring conductances of ``bearing`` (docs/thermal.md §1)."""
+    """Shaft, housing and ring conductances of ``bearing`` (docs/thermal.md §1).
+
+    Parameters
+    ----------
+    bearing : FloatingRingBearing
+    inputs : ThermalInputs
+
+    Returns
+    -------
+    Conductances
+        W/K (the ring's radial resistances in K/W).
+    """
     ri, ci, li = bearing.journal_radius_m, bearing.inner_clearance_m, bearing.inner_length_m
     ro, co, lo = bearing.ring_outer_radius_m, bearing.outer_clearance_m, bearing.outer_length_m
     a_i = 2.0 * math.pi * ri * li
