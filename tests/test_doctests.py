@@ -18,6 +18,9 @@ from frbenv.model.design import Design, load_design
 from frbenv.model.oil import film_viscosities_pa_s
 from frbenv.nonlinear.runup import simulate
 from frbenv.rotor.fe import assemble, static_deflection
+from frbenv.signal.peaks import shape_from_phase
+from frbenv.signal.series import sample_rate_hz
+from frbenv.signal.waterfall import waterfall
 from frbenv.thermal.curve import film_viscosities_pa_s as thermal_film_viscosities
 from surrogate.bo import BayesianOptimizer
 from surrogate.campaign import optimize
@@ -25,7 +28,8 @@ from surrogate.gp import GPSurrogate
 
 OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, film_viscosities_pa_s,
            short_bearing_force, assemble, static_deflection,
-           thermal_film_viscosities, Objective, design_space, screen_batch, simulate, make_env,
+           thermal_film_viscosities, Objective, design_space, screen_batch, simulate, waterfall,
+           sample_rate_hz, shape_from_phase, make_env,
            ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate]
 
 

@@ -41,6 +41,23 @@ def quasi_static(t_s, speed_rpm, signal, *, window_s: float | None = None) -> np
     ``window_s`` default: 10 revolutions at the lowest speed (speeds below 5 % of the top count as
     5 %), capped at a quarter of the record. Components with ≥ 2 cycles in the window pass the
     Hann average with ≤ 2.7 % (its first sidelobe), 1X with ≥ 10 cycles with ≪ 1 %.
+
+    Parameters
+    ----------
+    t_s, speed_rpm, signal : array
+        Uniformly sampled times (s), shaft speed (rpm) and the signal (any unit).
+    window_s : float, optional
+        Fit window, s (> 0).
+
+    Returns
+    -------
+    ndarray
+        The drifting position, in the signal's unit.
+
+    Raises
+    ------
+    ValueError
+        ``window_s`` <= 0.
     """
     t = _as_1d("t_s", t_s)
     speed = _as_1d("speed_rpm", speed_rpm)

@@ -229,7 +229,25 @@ def _journal_spectra(wf: Waterfall, journals):
 
 
 def shape_from_phase(phase_deg: float, thresholds: RegimeThresholds | None = None) -> str:
-    """'cylindrical' (|Δφ| ≤ 60°), 'conical' (|Δφ| ≥ 120°) or 'mixed'; '' for NaN (thresholds settable)."""
+    """Mode shape of a whirl from the phase between the two journals.
+
+    Parameters
+    ----------
+    phase_deg : float
+        Phase Δφ between the two journals' whirl (compressor- minus turbine-side journal), degrees.
+    thresholds : RegimeThresholds, optional
+        ``cylindrical_max_phase_deg`` (60) and ``conical_min_phase_deg`` (120).
+
+    Returns
+    -------
+    str
+        'cylindrical' (|Δφ| ≤ 60°), 'conical' (|Δφ| ≥ 120°), 'mixed' between, '' for NaN.
+
+    Examples
+    --------
+    >>> shape_from_phase(30.0), shape_from_phase(-150.0), shape_from_phase(90.0)
+    ('cylindrical', 'conical', 'mixed')
+    """
     th = thresholds or RegimeThresholds()
     if not np.isfinite(phase_deg):
         return ""

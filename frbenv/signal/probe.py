@@ -142,7 +142,30 @@ def read_probe(path) -> Probe:
 
 
 def write_probe(path, t_s, speed_rpm, *, displacement_m=None, x_m=None, y_m=None, ring_speed_rpm=None) -> Path:
-    """Write a probe record as CSV or NPZ (by suffix) in the layout `read_probe` reads, in m."""
+    """Write a probe record as CSV or NPZ (by suffix) in the layout `read_probe` reads, in m.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``.csv`` or ``.npz``.
+    t_s, speed_rpm : array
+        Uniformly sampled times, s, and shaft speed, rpm.
+    displacement_m : array, optional
+        One displacement channel, m; or
+    x_m, y_m : array, optional
+        Two channels, m.
+    ring_speed_rpm : array, optional
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ValueError
+        Neither ``displacement_m`` nor both ``x_m`` and ``y_m``, arrays of other lengths than
+        ``t_s``, or an unknown suffix.
+    """
     p = Path(path)
     cols = {"time_s": _as_1d("t_s", t_s), "speed_rpm": _as_1d("speed_rpm", speed_rpm)}
     if displacement_m is not None:
@@ -171,7 +194,22 @@ def write_probe(path, t_s, speed_rpm, *, displacement_m=None, x_m=None, y_m=None
 
 
 def load_source(path):
-    """A probe CSV/NPZ (`Probe`) or a simulated run-up NPZ (``frbenv.nonlinear.runup.RunUp.load``)."""
+    """Read a probe CSV/NPZ (`read_probe`) or a simulated run-up NPZ (``RunUp.load``).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Probe or RunUp
+        A run-up when the NPZ holds ``station_xy_m``.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    """
     p = _existing_file(path)
     if p.suffix.lower() == ".npz":
         with open_npz(p) as z:

@@ -53,8 +53,27 @@ def _check_series(t_s, speed_rpm, signal_m):
 def sample_rate_hz(t_s) -> float:
     """Sampling rate of a uniformly sampled time vector (least-squares fit of t against index).
 
-    Raises ValueError when the times are not increasing or a sample lies more than a quarter of a
-    sampling interval off the uniform grid (gaps, jitter): resample such records first.
+    Parameters
+    ----------
+    t_s : array
+        Times, s.
+
+    Returns
+    -------
+    float
+        Samples per second, Hz.
+
+    Raises
+    ------
+    ValueError
+        The times are not increasing or a sample lies more than a quarter of a sampling interval
+        off the uniform grid (gaps, jitter): resample such records first.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(sample_rate_hz(np.arange(0.0, 0.1, 1e-4)))
+    10000
     """
     t = np.asarray(t_s, dtype=float)
     d = np.diff(t)

@@ -37,6 +37,27 @@ def similarity(waterfall_a: Waterfall, waterfall_b: Waterfall, *, n_speed: int =
     the FFT bins of each cell, linear in speed), each is normalised to its own maximum (as the
     paper's Figs. 5 and 6 are drawn) and the score is their Pearson correlation, clipped at 0.
     1 = the same map up to scale; shifting or removing a component lowers it.
+
+    Parameters
+    ----------
+    waterfall_a, waterfall_b : Waterfall
+        From `frbenv.signal.waterfall.waterfall` (each with at least 2 segments).
+    n_speed, n_frequency : int
+        Cells of the common grid.
+    speed_range_rpm, frequency_range_hz : (float, float), optional
+        Limit the comparison (default: the common ranges).
+
+    Returns
+    -------
+    float
+        In [0, 1].
+
+    Raises
+    ------
+    TypeError
+        An argument is not a Waterfall.
+    ValueError
+        Fewer than 2 segments, no common speed range, or a bad frequency range.
     """
     for name, w in (("waterfall_a", waterfall_a), ("waterfall_b", waterfall_b)):
         if not isinstance(w, Waterfall):

@@ -294,6 +294,18 @@ def waterfall(t_s, speed_rpm, signal_m, *, max_speed_change: float = 0.02, min_r
     Returns
     -------
     Waterfall
+
+    Examples
+    --------
+    A 10 µm synchronous component of a run-up from 30 to 60 krpm in 0.5 s, sampled at 10 kHz:
+
+    >>> import numpy as np
+    >>> t = np.arange(0.0, 0.5, 1e-4)
+    >>> speed = np.linspace(30_000, 60_000, t.size)
+    >>> x = 10e-6 * np.cos(2 * np.pi * np.cumsum(speed / 60.0) * 1e-4)
+    >>> wf = waterfall(t, speed, x)
+    >>> round(float(wf.amplitude_um.max()), 1)                  # µm, amplitude-correct
+    10.0
     """
     t, speed, x = _check_series(t_s, speed_rpm, signal_m)
     fs = sample_rate_hz(t)
