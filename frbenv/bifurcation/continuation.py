@@ -347,6 +347,8 @@ class _SweepRun:
     state: np.ndarray | None       # the kernel state at the last speed
     speed_rpm: float
     t_s: float = 0.0               # its time (the forcing phase is Ω t)
+    #: stations with a wheel tip clearance -> the largest radial excursion (m) of each speed's record
+    excursion_m: dict = field(default_factory=dict)
 
 
 def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: str | None = None,
@@ -361,8 +363,11 @@ def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: s
     :class:`~frbenv.bifurcation.settled.SettledSettings`); elsewhere the state is carried on for
     ``carry_s`` and one ``chunk_s`` read. ``start``: kernel state at the first speed (default: its
     equilibrium + a ``kick_m`` ring kick) at time ``t0_s``. Returns the Sweep in ``.result`` and the
-    last state in ``.state`` (to sweep back), ``.t_s`` its time."""
+    last state in ``.state`` (to sweep back), ``.t_s`` its time; for the stations with a wheel tip
+    clearance (``design.tip_clearance_m``) ``.excursion_m``: the largest radial excursion √(x² + y²)
+    (m) of each speed's record (frbenv.model.tip), NaN past a stop."""
     from frbenv.bifurcation.settled import SettledSettings, measure
+    from frbenv.model.tip import max_excursion_m
     from frbenv.nonlinear.flow import Flow
     from frbenv.nonlinear.result import default_station
     if not isinstance(design, Design):
@@ -408,6 +413,8 @@ def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: s
     # mode, which grows by a few % per 0.1 s at 45 krpm from 0.1 µm: over the longest record, 0.64 s
     # after a whirl dies out, it passes 1 %)
     floor_m = 2e-2 * design.floating_ring_bearings[0].inner_clearance_m if n_r else 1e-9
+    tips = [name for name in design.tip_clearance_m if name in stations]
+    excursion = {name: nan.copy() for name in tips}
     for i, rpm in enumerate(speeds):
         flow = Flow(design, float(rpm), unbalance_scale=unbalance_scale, contact_limit=contact_limit)
         if y is None:
@@ -438,6 +445,8 @@ def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: s
         ratio[i] = flow.ring_speed_ratio(rows).mean(axis=0)
         xj = rows[:, :flow.nm] @ flow.model.phib[0, 0]
         freq[i] = _dominant_hz(xj, m.dt_s) if np.ptp(xj) > floor_m else 0.0
+        for name in tips:
+            excursion[name][i] = max_excursion_m(rows[:, :flow.nm] @ flow.station_rows(stations[name]).T)
         y, t = m.y, m.t_s
         prev_rpm = rpm
     res = Sweep(direction=direction, speed_rpm=speeds, orbit_size_m=size, frequency_hz=freq,
@@ -445,4 +454,5 @@ def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: s
                 failed=failed, measured_station=station, uncertainty_m=unc, settled=settled,
                 converged=converged, record_s=rec_s, slow_hz=slow)
     stopped = contact is not None or failed is not None
-    return _SweepRun(result=res, state=None if stopped else y, speed_rpm=float(prev_rpm), t_s=t)
+    return _SweepRun(result=res, state=None if stopped else y, speed_rpm=float(prev_rpm), t_s=t,
+                     excursion_m=excursion)

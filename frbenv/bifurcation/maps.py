@@ -83,7 +83,12 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
       and ``range_converged`` per sweep speed (rising; the top's is the top value); a contact on the
       run-down is the point's contact; the max eccentricity covers both ways;
     * max_eccentricity, first_hopf_rpm (nan if none), criticality, whirl_onset_rpm (nan if none),
-      contact_rpm (nan if none), wall_s."""
+      contact_rpm (nan if none), wall_s;
+    * only for a design with wheel tip clearances (``tip_clearance_m``; its store key then carries them,
+      frbenv.model.identity.steady_point_spec): ``tip_margins``, station → the smallest tip margin
+      over the sweep's records (and the run-down's with ``report="range"``): tip clearance − the
+      largest radial excursion √(x² + y²) of the station, at the speed where it is largest
+      (:meth:`frbenv.model.tip.TipMargin.to_dict`, m; ``rub`` when ≤ 0)."""
     from frbenv.bifurcation.continuation import sweep
     from frbenv.bifurcation.hopf import hopf_points
     from frbenv.bifurcation.settled import SettledSettings
@@ -106,7 +111,7 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
     floor = 1e-3 * d.floating_ring_bearings[0].inner_clearance_m * 1e6
     whirl = np.flatnonzero(np.nan_to_num(pp) > max(floor, 0.05))
     ecc = np.nanmax(s.max_eccentricity) if np.isfinite(s.max_eccentricity).any() else math.nan
-    extra = {}
+    extra, down = {}, None
     if report == "range":
         extra, down = _range_metrics(d, speeds, run, station, settled, unbalance_scale)
         if down is not None:
@@ -114,6 +119,8 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
                                     failed=s.failed if s.failed is not None else down.failed)
             if np.isfinite(down.max_eccentricity).any():
                 ecc = float(np.nanmax([ecc, np.nanmax(down.max_eccentricity)]))
+    if d.tip_clearance_m:
+        extra = {**extra, "tip_margins": _tip_margins(d, speeds, run, down if report == "range" else None)}
     top = {"top_uncertainty_um": float(s.uncertainty_m[-1] * 1e6), "top_settled": bool(s.settled[-1]),
            "top_converged": bool(s.converged[-1]), "top_record_s": float(s.record_s[-1]),
            "top_slow_hz": float(s.slow_hz[-1])}
@@ -129,6 +136,17 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
             "whirl_onset_rpm": float(speeds[whirl[0]]) if whirl.size else math.nan,
             "contact_rpm": math.nan if s.contact is None else float(s.contact),
             "wall_s": time.perf_counter() - t0}
+
+
+def _tip_margins(d: Design, speeds: np.ndarray, run, down) -> dict:
+    """``tip_margins`` of :func:`steady_point`: over the sweep's speeds, then the run-down's (``down``)."""
+    from frbenv.model.tip import largest_excursion_margins
+    at = [float(v) for v in speeds]
+    exc = {k: list(v) for k, v in run.excursion_m.items()}
+    if down is not None:
+        at += [float(v) for v in down.speed_rpm]
+        exc = {k: v + list(down.excursion_m.get(k, [math.nan] * down.speed_rpm.size)) for k, v in exc.items()}
+    return {k: m.to_dict() for k, m in largest_excursion_margins(d, exc, at).items()}
 
 
 def _range_metrics(d: Design, speeds: np.ndarray, run, station: str, settled, unbalance_scale: float):

@@ -41,6 +41,7 @@ import numpy as np
 
 from frbenv.bifurcation.settled import SettledSettings, measure
 from frbenv.model.design import Design
+from frbenv.model.tip import max_excursion_m
 from frbenv.signal.orbit import orbit_size
 
 __all__ = ["DOMINANCE_MARGIN", "Rundown", "rundown"]
@@ -57,7 +58,9 @@ class Rundown:
     """The run-down's speeds (rpm, falling, the top speed excluded) and what was found at each: orbit
     size at the station (m), its uncertainty (m, NaN where dominated), whether it was measured to a
     value (False: dominated, a screened size), converged, settled; the largest film eccentricity
-    (n, n_r, 2); the contact speed (rpm) or a numerical stop, which end the run-down."""
+    (n, n_r, 2); the contact speed (rpm) or a numerical stop, which end the run-down; for the stations
+    with a wheel tip clearance the largest radial excursion (m) over each speed's records (the screen
+    and any measurement after it, frbenv.model.tip), NaN past a stop."""
 
     speed_rpm: np.ndarray
     size_m: np.ndarray
@@ -68,6 +71,7 @@ class Rundown:
     max_eccentricity: np.ndarray
     contact: float | None
     failed: str | None
+    excursion_m: dict = dataclasses.field(default_factory=dict)
 
 
 def _growing(z: np.ndarray, rtol: float) -> bool:
@@ -96,6 +100,11 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
     y, t, prev = np.asarray(start, dtype=float).copy(), float(t_s), float(from_rpm)
     contact = failed = None
     flow = None
+    tips = [name for name in design.tip_clearance_m if name in design.stations]
+    excursion = {name: np.full(n, np.nan) for name in tips}
+
+    def excursions(rows):               # the largest radial excursion of each tip station in a record
+        return [max_excursion_m(rows[:, :flow.nm] @ flow.station_rows(design.stations[name]).T) for name in tips]
     for i, rpm in enumerate(speeds):        # one setup; the lower speeds share its packed model (Flow.at_speed)
         flow = Flow(design, float(rpm), unbalance_scale=unbalance_scale, contact_limit=contact_limit) \
             if flow is None else flow.at_speed(float(rpm))
@@ -109,10 +118,12 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
             dominated = st.size_m <= floor_m or (
                 st.size_m < (1.0 - margin) * (best - best_unc) and not _growing(xy[:, 0] + 1j * xy[:, 1], s.trend_rtol))
             ecc_i = flow.eccentricities(m.rows).max(axis=0)
+            exc_i = excursions(m.rows)
             if not st.periodic and not dominated:        # it may hold the largest whirl: measure it
                 m = measure(flow, m.y, m.t_s, rows_at, rest, floor_m, below_m=best - best_unc)
                 if m.stop_reason == "completed":
                     ecc_i = np.maximum(ecc_i, flow.eccentricities(m.rows).max(axis=0))
+                    exc_i = np.maximum(exc_i, excursions(m.rows))
         if m.stop_reason != "completed":
             if m.stop_reason == "contact":
                 contact = float(rpm)
@@ -121,6 +132,8 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
             break
         st = m.settled
         ecc[i] = ecc_i
+        for name, e in zip(tips, exc_i):
+            excursion[name][i] = e
         size[i] = st.size_m
         measured[i] = st.periodic or not dominated
         unc[i] = st.uncertainty_m if measured[i] else math.nan
@@ -129,4 +142,4 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
             best, best_unc = st.size_m, st.uncertainty_m
         y, t, prev = m.y.copy(), m.t_s, float(rpm)
     return Rundown(speed_rpm=speeds, size_m=size, uncertainty_m=unc, measured=measured, converged=converged,
-                   settled=settled, max_eccentricity=ecc, contact=contact, failed=failed)
+                   settled=settled, max_eccentricity=ecc, contact=contact, failed=failed, excursion_m=excursion)

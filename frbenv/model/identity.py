@@ -57,10 +57,15 @@ def steady_point_spec(design: Design, values: Mapping[str, float], top_rpm: floa
     """Store key triple of the steady point metrics (frbenv.bifurcation.maps.steady_point, whose
     ``steady_point_key`` calls this with its ``version``) of ``design`` with ``values``, swept to
     ``top_rpm`` (rpm) at the ``fractions`` of it; ``measurement`` every other number of the metric
-    (the settled measurement's settings, the reported speeds) as plain data."""
+    (the settled measurement's settings, the reported speeds) as plain data. A design with wheel tip
+    clearances (``tip_clearance_m``) adds them to the settings, since its metrics then carry the tip
+    margins (frbenv.model.tip): a point stored before they did is not read back; a design without
+    one keeps its key."""
     point_hash, parameters = point_identity(design, values)
     settings = {"station": str(station), "fractions": [float(f) for f in fractions],
                 "unbalance_scale": float(unbalance_scale), "criticality": bool(criticality),
                 "measurement": dict(measurement)}
+    if design.tip_clearance_m:
+        settings["tip_clearance_m"] = {str(k): float(v) for k, v in sorted(design.tip_clearance_m.items())}
     return _steady_spec(design_hash=design.hash, point_hash=point_hash, parameters=parameters, top_rpm=top_rpm,
                         settings=settings, metric_version=version)

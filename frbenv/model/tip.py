@@ -12,8 +12,10 @@ station's node (rigid wheel, no wheel tilt or blade deflection, the housing conc
 bearing centre line); the margin is therefore an upper bound on the real gap.
 
 Pure: numbers in, numbers out. ``frb runup`` calls :func:`tip_margins` with its run-up's record;
-any other record of station displacements can be given the same way (steady points store orbit
-sizes, not displacements, so they report no margin yet).
+any other record of station displacements can be given the same way. Steady points
+(``frbenv.bifurcation.maps.steady_point``) keep the largest excursion of each speed's record
+(the settled record each measurement kept, after its settling) and report
+:func:`largest_excursion_margins` of them: the smallest margin over the sweep (and the run-down).
 """
 from __future__ import annotations
 
@@ -22,7 +24,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["TipMargin", "tip_margins"]
+__all__ = ["TipMargin", "largest_excursion_margins", "max_excursion_m", "tip_margins"]
 
 
 @dataclass(frozen=True)
@@ -95,4 +97,44 @@ def tip_margins(design, station_xy_m, station_names: Sequence[str] | None = None
         at = None if speeds is None or len(speeds) != len(r) else float(speeds[i])
         out[name] = TipMargin(station=name, tip_clearance_m=float(c), max_excursion_m=rmax,
                               margin_m=float(c) - rmax, index=i, speed_rpm=at)
+    return out
+
+
+def max_excursion_m(xy_m) -> float:
+    """Largest radial excursion max √(x² + y²) (m) of a record ``xy_m`` of shape (n, 2), m; NaN if empty."""
+    xy = np.asarray(xy_m, dtype=float).reshape(-1, 2)
+    return float(np.max(np.hypot(xy[:, 0], xy[:, 1]))) if len(xy) else float("nan")
+
+
+def largest_excursion_margins(design, excursion_m: Mapping[str, Sequence[float]],
+                              speed_rpm: Sequence[float]) -> dict[str, TipMargin]:
+    """Tip margins from the largest excursion at each of several speeds (a steady point's sweep).
+
+    Parameters
+    ----------
+    design : frbenv.model.design.Design
+        Its ``tip_clearance_m`` (m, by station name); stations without one are skipped.
+    excursion_m : mapping str -> sequence of float
+        Station name → the largest radial excursion (m) of the record at each speed (NaN: no record).
+    speed_rpm : sequence of float
+        The speed of each entry, rpm.
+
+    Returns
+    -------
+    dict
+        Station name → :class:`TipMargin` at the speed of the largest excursion (``index`` its
+        position in ``speed_rpm``), for the stations with a tip clearance and at least one record.
+    """
+    clearances: Mapping[str, float] = getattr(design, "tip_clearance_m", None) or {}
+    speeds = [float(v) for v in speed_rpm]
+    out = {}
+    for name, c in clearances.items():
+        r = np.asarray(excursion_m.get(name, ()), dtype=float)
+        if r.size != len(speeds):
+            raise ValueError(f"station {name!r}: {r.size} excursions for {len(speeds)} speeds")
+        if not np.isfinite(r).any():
+            continue
+        i = int(np.nanargmax(r))
+        out[name] = TipMargin(station=name, tip_clearance_m=float(c), max_excursion_m=float(r[i]),
+                              margin_m=float(c) - float(r[i]), index=i, speed_rpm=speeds[i])
     return out
