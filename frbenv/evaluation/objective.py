@@ -116,13 +116,15 @@ class Objective:
         The design space (`design_space`): its parameters are the keys of ``values``.
     fidelity : {"linear", "runup", "steady", "surrogate"}
         The metric behind the reward (module docstring; "nonlinear": deprecated name of "runup").
-    **options
-        ``speeds``, ``family``, ``band_hz``, ``power_weight``, ``power_budget``,
-        ``power_budget_penalty``, ``tolerance``, ``surrogate``, ``surrogate_inputs``,
-        ``surrogate_kappa``, ``runup``, ``steady``, ``reward_scale``, ``reward_offset``,
-        ``cache_size``, ``store``, ``blas_threads``, ``pressure_torque``, ``bearing_type``,
-        ``thermal``: as the environment's arguments of the same names (`frbenv.envs.ClearanceDesignEnv`,
-        its Arguments table).
+    speeds, family, band_hz, power_weight, power_budget, power_budget_penalty, tolerance : optional
+        As the environment's arguments of the same names (`frbenv.envs.ClearanceDesignEnv`, its
+        Arguments table).
+    surrogate, surrogate_inputs, surrogate_kappa, runup, steady, reward_scale, reward_offset : optional
+        As the environment's.
+    cache_size, store, blas_threads, pressure_torque, bearing_type, thermal : optional
+        As the environment's.
+    nonlinear : optional
+        Deprecated name of ``runup``.
 
     Raises
     ------
