@@ -6,10 +6,10 @@ import sys
 import pytest
 
 from frbenv.envs.design_env import ClearanceDesignEnv
-from frbenv.envs.registration import make_env
+from frbenv.envs.registration import make_env, register_envs
 from frbenv.envs.tuning_env import ClearanceTuningEnv
 from frbenv.evaluation.objective import Objective
-from frbenv.evaluation.spaces import design_space
+from frbenv.evaluation.spaces import design_space, nominal_context
 from frbenv.films.short import short_bearing_force
 from frbenv.linear.batch import screen_batch
 from frbenv.linear.modes import stability
@@ -28,8 +28,8 @@ from surrogate.gp import GPSurrogate
 
 OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, film_viscosities_pa_s,
            short_bearing_force, assemble, static_deflection,
-           thermal_film_viscosities, Objective, design_space, screen_batch, simulate, waterfall,
-           sample_rate_hz, shape_from_phase, make_env,
+           thermal_film_viscosities, Objective, design_space, nominal_context, screen_batch, simulate, waterfall,
+           sample_rate_hz, shape_from_phase, register_envs, make_env,
            ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate]
 
 

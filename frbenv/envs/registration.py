@@ -32,9 +32,20 @@ _SPECS = {
 
 
 def register_envs() -> tuple[str, ...]:
-    """Register ``frbenv/ClearanceDesign-v0``, ``frbenv/ClearanceTuning-v0`` and the benchmark tasks
-    (once per process; later calls do nothing). Returns the two environments' ids (`ENV_IDS`;
-    the tasks' are `TASK_IDS`)."""
+    """Register ``frbenv/ClearanceDesign-v0``, ``frbenv/ClearanceTuning-v0`` and the benchmark tasks.
+
+    Once per process; later calls do nothing (``import frbenv`` calls it).
+
+    Returns
+    -------
+    tuple of str
+        The two environments' ids (`ENV_IDS`; the tasks' are `TASK_IDS`).
+
+    Examples
+    --------
+    >>> register_envs()
+    ('frbenv/ClearanceDesign-v0', 'frbenv/ClearanceTuning-v0')
+    """
     from gymnasium.envs.registration import register, registry
     for env_id, spec in _SPECS.items():
         if env_id not in registry:
@@ -48,6 +59,18 @@ def make_env(env_id: str = DESIGN_ID, **kwargs):
     A module-level function, so ``functools.partial(make_env, env_id, **kwargs)`` is an env
     factory that worker processes (AsyncVectorEnv, SB3 SubprocVecEnv with forkserver or spawn)
     can unpickle and run without registering anything first.
+
+    Parameters
+    ----------
+    env_id : str
+        ``frbenv/ClearanceDesign-v0``, ``frbenv/ClearanceTuning-v0`` or a benchmark task's id.
+    **kwargs
+        The environment's arguments (its page's Arguments table).
+
+    Returns
+    -------
+    gymnasium.Env
+        Wrapped as ``gymnasium.make`` wraps it (``env.unwrapped`` is the frbenv class).
 
     Examples
     --------

@@ -75,9 +75,16 @@ class RunupSettings:
 
 def runup_reward_key(point: Design, s: RunupSettings, start_rpm: float, stop_rpm: float, unbalance_scale: float,
                      *, amplitude_ref_m: float, pressure_torque: bool) -> tuple[dict, str, dict]:
-    """``(design, fidelity, settings)`` of the store key of `runup_reward`: every setting that
-    changes its value and `RUNUP_REWARD_VERSION` (the store's fidelity column keeps its old
-    name, "nonlinear", so stored entries stay found)."""
+    """``(design, fidelity, settings)`` of the store key of `runup_reward`.
+
+    Every setting that changes its value and `RUNUP_REWARD_VERSION` (the store's fidelity column
+    keeps its old name, "nonlinear", so stored entries stay found). Arguments as `runup_reward`'s.
+
+    Returns
+    -------
+    (dict, str, dict)
+        For `frbenv.infra.store.evaluation_key`.
+    """
     return (point.to_dict(), "nonlinear",
             {"source": RUNUP_REWARD_VERSION, "kind": "runup_reward", "start_rpm": float(start_rpm),
              "stop_rpm": float(stop_rpm), "unbalance_scale": float(unbalance_scale),
@@ -86,16 +93,45 @@ def runup_reward_key(point: Design, s: RunupSettings, start_rpm: float, stop_rpm
 
 
 def runup_value(metrics: Mapping) -> float | None:
-    """What an optimiser or environment is told of stored run-up reward metrics: ``value``, None when
-    infeasible (a film contact or a numerical stop)."""
+    """What an optimiser or environment is told of stored run-up reward metrics.
+
+    Parameters
+    ----------
+    metrics : mapping
+        As `runup_reward` returns them.
+
+    Returns
+    -------
+    float or None
+        ``value``; None when infeasible (a film contact or a numerical stop).
+    """
     v = metrics.get("value")
     return None if v is None else float(v)
 
 
 def runup_reward(point: Design, s: RunupSettings, start_rpm: float, stop_rpm: float, unbalance_scale: float, *,
                  amplitude_ref_m: float, pressure_torque: bool) -> dict:
-    """Run-up metrics and value of the ``runup`` fidelity (frbenv.evaluation.objective docstring):
-    ``s`` the RunupSettings, speeds in rpm, ``amplitude_ref_m`` in m; ``value`` None on contact."""
+    """Run-up metrics and value of the ``runup`` fidelity (`frbenv.evaluation.objective` docstring).
+
+    Parameters
+    ----------
+    point : Design
+        The design with its parameters applied.
+    s : RunupSettings
+    start_rpm, stop_rpm : float
+        The run-up's speeds, rpm.
+    unbalance_scale : float
+        × the design's unbalance.
+    amplitude_ref_m : float
+        The orbit size that scores −1, m.
+    pressure_torque : bool
+        Pressure torques in the ring torque balance.
+
+    Returns
+    -------
+    dict
+        The run-up metrics and ``value`` (None on contact or a numerical stop).
+    """
     from frbenv.signal.envelope import quasi_static
     from frbenv.signal.orbit import orbit_size
     from frbenv.signal.series import UM_TO_M

@@ -17,7 +17,13 @@ _WARM: set = set()
 
 
 def warm_up(fidelity: str = "linear") -> None:
-    """Compile or load (numba ``cache=True``) the kernels a fidelity needs, once per process."""
+    """Compile or load (numba ``cache=True``) the kernels a fidelity needs, once per process.
+
+    Parameters
+    ----------
+    fidelity : str
+        A name of `FIDELITIES` (or a deprecated one).
+    """
     fidelity = canonical_fidelity(fidelity)
     if "linear" not in _WARM:
         from frbenv.linear import warm_up as linear_warm_up

@@ -80,8 +80,25 @@ class Box:
 
 
 def canonical_fidelity(fidelity: str, *, stacklevel: int = 3) -> str:
-    """The fidelity's one name (`FIDELITIES`): a deprecated name (`DEPRECATED_FIDELITIES`)
-    is mapped to it with a DeprecationWarning; anything else is refused with the names."""
+    """The fidelity's one name (`FIDELITIES`).
+
+    Parameters
+    ----------
+    fidelity : str
+        A name of `FIDELITIES`, or a deprecated one (`DEPRECATED_FIDELITIES`), mapped with a
+        ``DeprecationWarning``.
+    stacklevel : int
+        Of the warning.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        Anything else (the message lists the names).
+    """
     if fidelity in DEPRECATED_FIDELITIES:
         import warnings
         new = DEPRECATED_FIDELITIES[fidelity]
@@ -131,7 +148,23 @@ def _range(name: str, spec) -> tuple[float, float]:
 
 
 def resolve_design(design) -> Design:
-    """A Design from None (the embedded baseline), a path, or a Design; it needs an FRB."""
+    """A Design from None (the embedded baseline), a path, or a Design.
+
+    Parameters
+    ----------
+    design : None, str, Path or Design
+
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    TypeError
+        Anything else.
+    ValueError
+        A design without a floating ring bearing or without ``[oil]``.
+    """
     if design is None:
         design = load_design()
     elif isinstance(design, (str, os.PathLike)):
@@ -196,7 +229,23 @@ def design_space(spec=None) -> Box:
 
 
 def nominal_context(design: Design) -> dict[str, float]:
-    """The design's own operating point: its oil inlet temperature, its top speed, unbalance 1."""
+    """The design's own operating point: its oil inlet temperature, its top speed, unbalance 1.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    dict
+        ``{"inlet_temperature_c": °C, "speed_rpm": rpm, "unbalance_scale": 1.0}``.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> nominal_context(load_design())
+    {'inlet_temperature_c': 105.0, 'speed_rpm': 220000.0, 'unbalance_scale': 1.0}
+    """
     return {"inlet_temperature_c": float(design.oil.inlet_temperature_c),
             "speed_rpm": float(design.max_speed_rpm), "unbalance_scale": 1.0}
 
@@ -262,8 +311,20 @@ def context_space(spec, design: Design, space: Box) -> Box:
 
 
 def nominal_values(design: Design, space: Box) -> dict[str, float]:
-    """The design's own values of the design parameters (multipliers 1, its ring radius ratio and
-    oil inlet temperature)."""
+    """The design's own values of the design parameters.
+
+    Parameters
+    ----------
+    design : Design
+    space : Box
+        The design space (`design_space`).
+
+    Returns
+    -------
+    dict
+        ``{parameter: value}``: multipliers 1, the design's ring radius ratio and oil inlet
+        temperature (°C).
+    """
     out = {}
     for name in space.names:
         if name == "ring_radius_ratio":

@@ -87,7 +87,21 @@ class SteadySettings:
 
 
 def steady_value(metrics: Mapping, settings: SteadySettings, amplitude_ref_m: float) -> float | None:
-    """The ``steady`` value of stored steady point metrics, −A / amplitude_ref_m
-    (`steady_amplitude`); None when infeasible."""
+    """The ``steady`` value of stored steady point metrics, −A / amplitude_ref_m.
+
+    Parameters
+    ----------
+    metrics : mapping
+        A steady point's metrics (`frbenv.bifurcation.maps.steady_point`).
+    settings : SteadySettings
+        Its ``over`` picks A (`steady_amplitude`): at the top speed or the largest over the sweep.
+    amplitude_ref_m : float
+        The orbit size that scores −1, m.
+
+    Returns
+    -------
+    float or None
+        None when infeasible (a contact, a numerical stop, an unsettled whirl).
+    """
     got = steady_amplitude(metrics, settings.over)
     return None if got is None else -got[0] * 1e-6 / amplitude_ref_m

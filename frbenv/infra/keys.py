@@ -138,7 +138,18 @@ def check_settings(settings: Any) -> dict:
 
 
 def design_hash(design: dict) -> str:
-    """sha256 (hex) of the canonical JSON of ``design`` alone."""
+    """sha256 (hex) of the canonical JSON of ``design`` alone.
+
+    Parameters
+    ----------
+    design : dict
+        A design's plain-data form (``Design.to_dict()``).
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
     return sha256(canonical_json(check_design(design)))
 
 

@@ -25,7 +25,18 @@ __all__ = ["default_threads", "screen_batch"]
 
 
 def default_threads() -> int:
-    """``NUMBA_NUM_THREADS`` if set, else the cores this process may use."""
+    """``NUMBA_NUM_THREADS`` if set, else the cores this process may use.
+
+    Returns
+    -------
+    int
+        At least 1.
+
+    Raises
+    ------
+    InputError
+        ``NUMBA_NUM_THREADS`` is set but not an integer.
+    """
     env = os.environ.get("NUMBA_NUM_THREADS")
     if env:
         try:
