@@ -136,7 +136,30 @@ def log_expected_improvement(mean, std, best, *, xi=0.0, maximize=True):
 
 
 def probability_of_improvement(mean, std, best, *, xi=0.0, maximize=True):
-    """P(y > best + ξ) (or P(y < best − ξ) when minimising) under the Gaussian posterior."""
+    """P(y > best + ξ) (or P(y < best − ξ) when minimising) under the Gaussian posterior.
+
+    Parameters
+    ----------
+    mean, std : array
+        Posterior mean and standard deviation at the candidates.
+    best : float
+        Best value so far.
+    xi : float
+        Required improvement ξ (≥ 0).
+    maximize : bool
+        Sense.
+
+    Returns
+    -------
+    ndarray
+        In [0, 1].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> probability_of_improvement(np.array([0.0, 1.0]), np.array([1.0, 1e-9]), 0.0)
+    array([0.5, 1. ])
+    """
     imp, std = _improvement(mean, std, best, xi, maximize)
     out = (imp > 0).astype(float)
     pos = std > 0
@@ -145,7 +168,19 @@ def probability_of_improvement(mean, std, best, *, xi=0.0, maximize=True):
 
 
 def upper_confidence_bound(mean, std, *, kappa=2.0):
-    """UCB = μ + κσ (Srinivas et al. 2010, with κ = √β)."""
+    """UCB = μ + κσ (Srinivas et al. 2010, with κ = √β).
+
+    Parameters
+    ----------
+    mean, std : array
+        Posterior mean and standard deviation.
+    kappa : float
+        κ ≥ 0.
+
+    Returns
+    -------
+    ndarray
+    """
     mean, std = _check_mean_std(mean, std)
     kappa = _check_scalar(kappa, "kappa")
     if np.any(kappa < 0):
@@ -154,7 +189,19 @@ def upper_confidence_bound(mean, std, *, kappa=2.0):
 
 
 def lower_confidence_bound(mean, std, *, kappa=2.0):
-    """LCB = μ − κσ."""
+    """LCB = μ − κσ.
+
+    Parameters
+    ----------
+    mean, std : array
+        Posterior mean and standard deviation.
+    kappa : float
+        κ ≥ 0.
+
+    Returns
+    -------
+    ndarray
+    """
     mean, std = _check_mean_std(mean, std)
     kappa = _check_scalar(kappa, "kappa")
     if np.any(kappa < 0):
@@ -165,7 +212,17 @@ def lower_confidence_bound(mean, std, *, kappa=2.0):
 def probability_of_feasibility(mean, std, threshold):
     """P(g <= threshold) = Φ((threshold − μ)/σ) for a constraint g modelled by a GP.
 
-    Where std = 0 it is 1 if μ <= threshold, else 0.
+    Parameters
+    ----------
+    mean, std : array
+        The constraint GP's posterior mean and standard deviation.
+    threshold : float
+        Upper limit of g.
+
+    Returns
+    -------
+    ndarray
+        In [0, 1]; where std = 0, 1 if μ <= threshold, else 0.
     """
     mean, std = _check_mean_std(mean, std)
     threshold = _check_scalar(threshold, "threshold")
@@ -177,7 +234,15 @@ def probability_of_feasibility(mean, std, threshold):
 
 
 def log_probability_of_feasibility(mean, std, threshold):
-    """log P(g <= threshold), stable far into the infeasible side (log Φ via `log_ndtr`)."""
+    """log P(g <= threshold), stable far into the infeasible side (log Φ via ``log_ndtr``).
+
+    Parameters are those of `probability_of_feasibility`.
+
+    Returns
+    -------
+    ndarray
+        ≤ 0.
+    """
     mean, std = _check_mean_std(mean, std)
     threshold = _check_scalar(threshold, "threshold")
     margin = np.broadcast_to(threshold - mean, mean.shape)

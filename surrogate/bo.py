@@ -596,7 +596,14 @@ def maximize(fn: Callable, bounds, *, budget: int = 30, seed: int | None = None,
 
 def minimize(fn: Callable, bounds, *, budget: int = 30, seed: int | None = None, callback=None,
              batch_size: int = 1, executor=None, **kwargs) -> OptimizationResult:
-    """Minimise ``fn(x) -> float`` over the box with `BayesianOptimizer` (see `maximize`)."""
+    """Minimise ``fn(x) -> float`` over the box with `BayesianOptimizer`.
+
+    Parameters and result as `maximize`'s, with the sense reversed.
+
+    Returns
+    -------
+    OptimizationResult
+    """
     opt = BayesianOptimizer(bounds, maximize=False, budget=budget, seed=seed, **kwargs)
     wall = run(opt, fn, callback=callback, batch_size=batch_size, executor=executor)
     return opt.result(wall)

@@ -57,8 +57,25 @@ def pareto_front(Y, *, maximize=True) -> np.ndarray:
 def hypervolume_2d(Y, reference, *, maximize=True) -> float:
     """Area dominated by the points of Y (two objectives) and bounded by ``reference``.
 
-    ``reference`` must be worse than every point counted (points not better in both objectives
-    than the reference add nothing).
+    Parameters
+    ----------
+    Y : array (n, 2)
+        Objective values.
+    reference : (float, float)
+        Worse than every point counted (points not better in both objectives than the reference
+        add nothing).
+    maximize : bool
+        Sense of both objectives.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> hypervolume_2d(np.array([[1.0, 2.0], [2.0, 1.0]]), (0.0, 0.0))
+    3.0
     """
     Y = np.asarray(Y, dtype=float)
     if Y.ndim != 2 or Y.shape[1] != 2:

@@ -38,8 +38,22 @@ MAX_TRAINING_SAMPLES = 300
 
 
 def space_filling_subset(X, m: int, *, keep=()) -> np.ndarray:
-    """Indices of ``m`` rows of ``X`` chosen by greedy farthest-point sampling in the unit cube
-    of ``X``'s own range, starting from the rows ``keep`` (e.g. the best point); sorted."""
+    """Indices of ``m`` rows of ``X`` chosen by greedy farthest-point sampling.
+
+    Parameters
+    ----------
+    X : array (n, d)
+        Distances are taken in the unit cube of ``X``'s own range.
+    m : int
+        Rows to choose.
+    keep : sequence of int
+        Rows chosen first (e.g. the best point).
+
+    Returns
+    -------
+    ndarray of int
+        Sorted.
+    """
     X = np.asarray(X, dtype=float)
     n = len(X)
     if m >= n:
@@ -508,8 +522,22 @@ def load(path) -> GPSurrogate:
     The file is data only (NPZ read with ``allow_pickle=False``, JSON metadata); the GP is rebuilt
     with the saved hyperparameters held fixed and refitted to the saved training data, so nothing
     from the file is executed. Files of older frbenv versions (joblib, i.e. pickles) and anything
-    else are refused with `frbenv.model.errors.InputError` (unpickling would run code from
-    the file); a missing file raises FileNotFoundError.
+    else are refused (unpickling would run code from the file).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    GPSurrogate
+
+    Raises
+    ------
+    InputError
+        Not a file of `GPSurrogate.save` (e.g. an old joblib pickle).
+    FileNotFoundError
+        No such file.
     """
     from ._gpfile import read
 
@@ -608,7 +636,21 @@ def map_training_data(maps, *, nonfinite="raise"):
 
 
 def records_training_data(records, *, input_names=None):
-    """Training arrays from store records ``[{"x": [...] or {name: value}, "y": float}, ...]``."""
+    """Training arrays from store records.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        ``[{"x": [...] or {name: value}, "y": float}, ...]``.
+    input_names : sequence of str, optional
+        Column order of X for records with named ``x``.
+
+    Returns
+    -------
+    X : ndarray (n, d)
+    y : ndarray (n,)
+    names : tuple of str
+    """
     if isinstance(records, (str, bytes)) or not isinstance(records, Sequence) or len(records) == 0:
         raise ValueError("records must be a non-empty sequence of {'x': ..., 'y': ...} dicts")
     rows, ys = [], []

@@ -43,19 +43,67 @@ def _check_tolerance(tolerance, bounds):
 
 
 def corner_names(d: int) -> list[str]:
-    """Corner labels in order: ``MM, MX, XM, XX`` for d = 2 (M = minus tolerance, X = plus)."""
+    """Corner labels in order: ``MM, MX, XM, XX`` for d = 2 (M = minus tolerance, X = plus).
+
+    Parameters
+    ----------
+    d : int
+        Inputs.
+
+    Returns
+    -------
+    list of str
+        2^d labels.
+
+    Examples
+    --------
+    >>> corner_names(2)
+    ['MM', 'MX', 'XM', 'XX']
+    """
     return ["".join(c) for c in itertools.product("MX", repeat=d)]
 
 
 def tolerance_box(x, tolerance) -> tuple[np.ndarray, np.ndarray]:
-    """``(x − t, x + t)``."""
+    """``(x − t, x + t)``.
+
+    Parameters
+    ----------
+    x : array (d,)
+        Centre, in the inputs' units.
+    tolerance : float or array (d,)
+        Half-widths t.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        Lower and upper corners.
+    """
     x = np.asarray(x, dtype=float)
     t = np.broadcast_to(np.asarray(tolerance, dtype=float), x.shape)
     return x - t, x + t
 
 
 def tolerance_corners(x, tolerance) -> dict[str, np.ndarray]:
-    """The box's corners by name (``MM``, ``MX``, ``XM``, ``XX`` in 2-D; 2^d in general) and ``centre``."""
+    """The box's corners by name (``MM``, ``MX``, ``XM``, ``XX`` in 2-D; 2^d in general) and ``centre``.
+
+    Parameters
+    ----------
+    x : array (d,)
+        Centre, in the inputs' units (clearance multipliers for frbenv).
+    tolerance : float or array (d,)
+        Half-widths.
+
+    Returns
+    -------
+    dict
+        ``{label: point}``, labels of `corner_names`, then ``centre``.
+
+    Examples
+    --------
+    >>> c = tolerance_corners([1.2, 1.1], 0.05)
+    >>> list(c), [round(float(v), 2) for v in c["MX"]]
+    (['MM', 'MX', 'XM', 'XX', 'centre'], [1.15, 1.15])
+    """
     x = np.asarray(x, dtype=float)
     t = np.broadcast_to(np.asarray(tolerance, dtype=float), x.shape)
     out = {}
@@ -72,6 +120,19 @@ def box_offsets(tolerance, n_per_dim=None, *, max_points=1024) -> np.ndarray:
 
     ``n_per_dim`` defaults to 9 in 1-D, 5 in 2-D and 3 above. The grid always holds the corners
     and the centre.
+
+    Parameters
+    ----------
+    tolerance : float or array (d,)
+        Half-widths t.
+    n_per_dim : int, optional
+        Grid levels per input.
+    max_points : int
+        Largest full grid.
+
+    Returns
+    -------
+    ndarray (n, d)
     """
     t = np.atleast_1d(np.asarray(tolerance, dtype=float))
     d = t.size

@@ -22,15 +22,19 @@ from frbenv.signal.peaks import shape_from_phase
 from frbenv.signal.series import sample_rate_hz
 from frbenv.signal.waterfall import waterfall
 from frbenv.thermal.curve import film_viscosities_pa_s as thermal_film_viscosities
+from surrogate.acquisition import probability_of_improvement
 from surrogate.bo import BayesianOptimizer
 from surrogate.campaign import optimize
+from surrogate.constrained import hypervolume_2d
 from surrogate.gp import GPSurrogate
+from surrogate.robust import corner_names, tolerance_corners
 
 OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, film_viscosities_pa_s,
            short_bearing_force, assemble, static_deflection,
            thermal_film_viscosities, Objective, design_space, nominal_context, screen_batch, simulate, waterfall,
            sample_rate_hz, shape_from_phase, register_envs, make_env,
-           ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate]
+           ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate,
+           probability_of_improvement, corner_names, tolerance_corners, hypervolume_2d]
 
 
 @pytest.mark.parametrize("obj", OBJECTS, ids=lambda o: o.__qualname__)
