@@ -29,7 +29,21 @@ CONTEXT_SEED = 123_456
 
 
 def contexts(env_kwargs: Mapping | None, n: int, seed: int = CONTEXT_SEED, env: str = "design") -> list[dict]:
-    """``n`` operating contexts as the environment draws them (``reset(seed=seed + i)``)."""
+    """``n`` operating contexts as the environment draws them (``reset(seed=seed + i)``).
+
+    Parameters
+    ----------
+    env_kwargs : mapping or None
+        The environment's arguments.
+    n : int
+    seed : int
+    env : {"design", "tuning"}
+
+    Returns
+    -------
+    list of dict
+        ``{"inlet_temperature_c": °C, "speed_rpm": rpm, "unbalance_scale": ...}`` each.
+    """
     from .train import env_id
     import frbenv.envs as fe
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
@@ -64,7 +78,24 @@ def optima(env_kwargs: Mapping | None, ctxs: Sequence[Mapping], *, grid: int = 2
 
 
 def regret_stats(regret) -> dict:
-    """Median, quartiles, IQR, mean, min and max of per-context regrets."""
+    """Median, quartiles, IQR, mean, min and max of per-context regrets.
+
+    Parameters
+    ----------
+    regret : array
+        One regret per context.
+
+    Returns
+    -------
+    dict
+        ``median``, ``q1``, ``q3``, ``iqr``, ``mean``, ``max``, ``min``.
+
+    Examples
+    --------
+    >>> s = regret_stats([0.1, 0.2, 0.3, 0.4])
+    >>> round(s["median"], 3), round(s["iqr"], 3)
+    (0.25, 0.15)
+    """
     r = np.asarray(regret, dtype=float)
     q1, med, q3 = np.percentile(r, [25, 50, 75])
     return {"median": float(med), "q1": float(q1), "q3": float(q3), "iqr": float(q3 - q1), "mean": float(r.mean()),

@@ -262,6 +262,20 @@ def load_model(path, config: Mapping | None = None, *, env=None, trust_file: boo
     to continue training on (``--init-model``). ``trust_file``: let SB3 unpickle the entries frbenv
     cannot rebuild, and load with an SB3 whose ``.pth`` reading is not verifiably weights-only
     (this runs code from the file: only for files you made yourself).
+
+    Parameters
+    ----------
+    path : str or Path
+        ``model.zip`` or ``best_model.zip`` of a run.
+    config : mapping, optional
+        The run's config.json (read next to ``path`` when None).
+    env : optional
+        The environment to continue training on (``--init-model``).
+    trust_file : bool
+
+    Returns
+    -------
+    stable_baselines3 model
     """
     import pickle  # noqa: F401 - for pickle.UnpicklingError only: nothing here unpickles
 

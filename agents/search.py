@@ -146,7 +146,18 @@ def _result(method: str, problem: ContextProblem, X, y, t0: float) -> SearchResu
 def bo_search(problem: ContextProblem, budget: int = 20, *, seed: int = 0, **bo_kwargs) -> SearchResult:
     """Per-context Bayesian optimisation (`surrogate.BayesianOptimizer`, log-EI, Sobol start).
 
-    ``bo_kwargs`` go to the optimiser (``n_initial``, ``acquisition``, ``exploit_every``, ...).
+    Parameters
+    ----------
+    problem : ContextProblem
+    budget : int
+        Evaluations.
+    seed : int
+    **bo_kwargs
+        To the optimiser (``n_initial``, ``acquisition``, ``exploit_every``, ...).
+
+    Returns
+    -------
+    SearchResult
     """
     from sklearn.exceptions import ConvergenceWarning
     from surrogate.bo import BayesianOptimizer
@@ -167,7 +178,19 @@ def bo_search(problem: ContextProblem, budget: int = 20, *, seed: int = 0, **bo_
 
 
 def random_search(problem: ContextProblem, budget: int = 20, *, seed: int = 0) -> SearchResult:
-    """Uniform random designs (``numpy.random.default_rng(seed)``), best of ``budget``."""
+    """Uniform random designs (``numpy.random.default_rng(seed)``), best of ``budget``.
+
+    Parameters
+    ----------
+    problem : ContextProblem
+    budget : int
+        Evaluations.
+    seed : int
+
+    Returns
+    -------
+    SearchResult
+    """
     budget = _check_budget(budget)
     problem = problem.fork()
     t0 = time.perf_counter()
@@ -180,7 +203,17 @@ def random_search(problem: ContextProblem, budget: int = 20, *, seed: int = 0) -
 def grid_search(problem: ContextProblem, budget: int = 20, *, seed: int | None = None) -> SearchResult:
     """A full factorial grid of ``floor(budget^(1/d))`` points per axis (edges included), best of it.
 
-    ``seed`` is accepted for a uniform signature and ignored (the grid is deterministic).
+    Parameters
+    ----------
+    problem : ContextProblem
+    budget : int
+        At most this many evaluations.
+    seed : optional
+        Accepted for a uniform signature and ignored (the grid is deterministic).
+
+    Returns
+    -------
+    SearchResult
     """
     budget = _check_budget(budget)
     problem = problem.fork()
@@ -201,7 +234,28 @@ def dense_optimum(problem: ContextProblem, grid: int = 21, *, polish: bool = Tru
 
     A 21 × 21 grid plus polish costs the 441 grid points and a few L-BFGS-B evaluations (measured:
     benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted"); the polish moves the optimum off the grid where it lies inside the box or on an
-    edge. Corners are on the grid. ``workers`` is accepted for future parallel grids and unused.
+    edge. Corners are on the grid.
+
+    Parameters
+    ----------
+    problem : ContextProblem
+    grid : int
+        Points per axis (>= 2).
+    polish : bool
+        Run the L-BFGS-B polish.
+    n_polish : int
+        Grid points it starts from.
+    workers : optional
+        Accepted for future parallel grids and unused.
+
+    Returns
+    -------
+    SearchResult
+
+    Raises
+    ------
+    ValueError
+        ``grid`` is not an integer >= 2.
     """
     from scipy.optimize import minimize
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:

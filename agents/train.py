@@ -73,7 +73,27 @@ _ACTIVATIONS = {"nn.ReLU": "ReLU", "nn.Tanh": "Tanh", "nn.ELU": "ELU", "nn.Leaky
 # hyperparameters
 # --------------------------------------------------------------------------------------------
 def env_id(env: str) -> str:
-    """``"design"``/``"tuning"`` (or a full id) → the Gymnasium id."""
+    """``"design"``/``"tuning"`` (or a full id) → the Gymnasium id.
+
+    Parameters
+    ----------
+    env : str
+        ``"design"``, ``"tuning"`` or one of their ids.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        Anything else.
+
+    Examples
+    --------
+    >>> env_id("design"), env_id("tuning")
+    ('frbenv/ClearanceDesign-v0', 'frbenv/ClearanceTuning-v0')
+    """
     if env in ENVS:
         return ENVS[env]
     if env in ENVS.values():
@@ -140,7 +160,29 @@ def _normalize_kwargs(spec) -> dict | None:
 
 
 def hyperparams(algo: str, env: str, path: str | Path | None = None) -> dict:
-    """The YAML entry of ``env`` for ``algo`` (``agents/hyperparams/<algo>.yml`` unless ``path``)."""
+    """The YAML entry of ``env`` for ``algo`` (RL-Zoo style).
+
+    Parameters
+    ----------
+    algo : {"sac", "ppo"}
+    env : str
+        ``"design"``, ``"tuning"`` or their ids (`env_id`).
+    path : str or Path, optional
+        The YAML file (default ``agents/hyperparams/<algo>.yml``).
+
+    Returns
+    -------
+    dict
+        The entry, with ``policy``, ``n_envs`` and ``env_kwargs`` filled in.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        An unknown algorithm or env, no entry for the env, or a malformed ``policy_kwargs`` or
+        ``normalize``.
+    """
     import yaml
     algo = _check_algo(algo)
     eid = env_id(env)
@@ -247,8 +289,22 @@ def fit_default_surrogate(env_kwargs: Mapping | None = None, *, grid: int | None
     * more design parameters: a scrambled Sobol sample of ``n_points`` (default 48 per input)
       over design space × context box.
 
-    The GP is seeded with ``seed``; its metadata records the sample and the fit. Returns the model
-    and the number of linear evaluations it cost.
+    The GP is seeded with ``seed``; its metadata records the sample and the fit.
+
+    Parameters
+    ----------
+    env_kwargs : mapping, optional
+        The environment's arguments (design, design space, context, ...).
+    grid : int, optional
+        Map points per axis (2-D design space).
+    n_points : int, optional
+        Sobol points (more design parameters).
+    seed : int
+
+    Returns
+    -------
+    (GPSurrogate, int)
+        The model and the number of linear evaluations it cost.
     """
     from scipy.stats import qmc
     from surrogate import GPSurrogate
@@ -649,8 +705,25 @@ def load_agent(path: str | Path, *, trust_file: bool = False) -> Agent:
 
     Nothing from the run's files is unpickled (`agents.files.load_model`; the statistics are
     ``vecnormalize.npz``); ``trust_file`` lets SB3 unpickle what frbenv cannot rebuild from
-    config.json (runs code from the file: only for files you made yourself). Refusals raise
-    `frbenv.model.errors.InputError`.
+    config.json (runs code from the file: only for files you made yourself).
+
+    Parameters
+    ----------
+    path : str or Path
+        A run directory or a ``.zip`` model in one.
+    trust_file : bool
+        See `agents.files.load_model`.
+
+    Returns
+    -------
+    Agent
+
+    Raises
+    ------
+    FileNotFoundError
+        No such model file.
+    InputError
+        A refusal: files frbenv cannot rebuild without unpickling, missing statistics, ...
     """
     from .files import load_model, read_run_config, read_vecnormalize
     path = Path(path)

@@ -5,6 +5,8 @@ import sys
 
 import pytest
 
+from agents.evaluate import regret_stats
+from agents.train import env_id
 from frbenv.envs.design_env import ClearanceDesignEnv
 from frbenv.envs.registration import make_env, register_envs
 from frbenv.envs.tuning_env import ClearanceTuningEnv
@@ -34,7 +36,7 @@ OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, film_
            thermal_film_viscosities, Objective, design_space, nominal_context, screen_batch, simulate, waterfall,
            sample_rate_hz, shape_from_phase, register_envs, make_env,
            ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate,
-           probability_of_improvement, corner_names, tolerance_corners, hypervolume_2d]
+           probability_of_improvement, corner_names, tolerance_corners, hypervolume_2d, env_id, regret_stats]
 
 
 @pytest.mark.parametrize("obj", OBJECTS, ids=lambda o: o.__qualname__)
