@@ -57,8 +57,31 @@ def _speeds(speeds_rpm) -> np.ndarray:
 
 
 def ring_node(design: Design, bearing: str) -> int:
-    """The ROSS node of a floating ring bearing's ring in `to_ross`'s rotor: ``n_nodes + i``
-    for the i-th floating ring bearing (ring nodes follow the shaft nodes, in bearing order)."""
+    """The ROSS node of a floating ring bearing's ring in `to_ross`'s rotor.
+
+    Parameters
+    ----------
+    design : Design
+    bearing : str
+        A floating ring bearing's name.
+
+    Returns
+    -------
+    int
+        ``n_nodes + i`` for the i-th floating ring bearing (ring nodes follow the shaft nodes, in
+        bearing order).
+
+    Raises
+    ------
+    InputError
+        ``bearing`` is not a floating ring bearing of the design.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> ring_node(load_design(), "compressor_side"), ring_node(load_design(), "turbine_side")
+    (17, 18)
+    """
     names = [b.name for b in design.floating_ring_bearings]
     if bearing not in names:
         raise InputError(f"bearing {bearing!r} is not a floating ring bearing of {design.name!r} ({names})")
@@ -69,11 +92,33 @@ def film_tables(design: Design, speeds_rpm, model=None) -> dict:
     """frbenv's film coefficients of every fluid-film bearing at ``speeds_rpm`` (rpm), the tables that
     `to_ross` hands to ROSS.
 
-    Returns ``{bearing name: {"inner": {kxx..cyy: array}, "outer": {...}, "ring_speed_ratio": array}}``
+    The tables: ``{bearing name: {"inner": {kxx..cyy: array}, "outer": {...}, "ring_speed_ratio": array}}``
     for floating rings (semi-floating: ratio 0) and ``{name: {"film": {...}}}`` for plain journals;
     N/m and N s/m, force on the journal ΔF = −K Δq − C Δq̇ (inner film: q = journal − ring).
-    ``model``: a `frbenv.linear.system.LinearModel` (film model, pressure torque, load scale,
-    fixed ring speed ratio); default ``LinearModel(reduce=False)``.
+    Needs no ROSS.
+
+    Parameters
+    ----------
+    design : Design
+    speeds_rpm : sequence of float
+        Shaft speeds, rpm.
+    model : LinearModel, optional
+        Film model, pressure torque, load scale, fixed ring speed ratio
+        (`frbenv.linear.system.LinearModel`); default ``LinearModel(reduce=False)``.
+
+    Returns
+    -------
+    dict
+        As above, arrays over ``speeds_rpm``.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> t = film_tables(load_design(), [100_000, 200_000])
+    >>> list(t["compressor_side"]), list(t["compressor_side"]["inner"])[:4]
+    (['inner', 'outer', 'ring_speed_ratio'], ['kxx', 'kxy', 'kyx', 'kyy'])
+    >>> [round(float(r), 2) for r in t["compressor_side"]["ring_speed_ratio"]]    # ring / shaft speed
+    [0.27, 0.27]
     """
     from frbenv.linear.system import LinearModel, film_equilibria, prepare
     if not isinstance(design, Design):
@@ -141,8 +186,26 @@ def to_ross(design: Design, speeds_rpm=None, *, model=None):
     at the rotor speed; outside them it extrapolates linearly and warns). ``model``: the film
     switches of `frbenv.linear.system.LinearModel` (see `film_tables`).
 
-    Raises ``DesignError`` for what ROSS cannot express (structural damping ``alpha_1_s`` on a design
-    with disks), ``InputError`` for bad speeds, ``RossMissingError`` without ROSS.
+    Parameters
+    ----------
+    design : Design
+    speeds_rpm : sequence of float, optional
+        Speeds of the film tables, rpm (> 0, rising); required with fluid-film bearings.
+    model : LinearModel, optional
+        Film switches (see `film_tables`).
+
+    Returns
+    -------
+    ross.Rotor
+
+    Raises
+    ------
+    DesignError
+        What ROSS cannot express (structural damping ``alpha_1_s`` on a design with disks).
+    InputError
+        Bad speeds.
+    RossMissingError
+        ROSS is not installed (the ``[ross]`` extra).
     """
     if not isinstance(design, Design):
         raise InputTypeError(f"to_ross: design must be a frbenv Design, got {type(design).__name__}")
