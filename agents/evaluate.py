@@ -60,9 +60,34 @@ def contexts(env_kwargs: Mapping | None, n: int, seed: int = CONTEXT_SEED, env: 
 
 def optima(env_kwargs: Mapping | None, ctxs: Sequence[Mapping], *, grid: int = 21, polish: bool = True,
            progress: bool = False, fidelity: str = "linear") -> list:
-    """The reference optimum at each context, as SearchResults: `agents.search.dense_optimum`
-    of the linear objective, or (``fidelity="steady"``) `agents.search.grid_optimum` of the
-    steady nonlinear objective."""
+    """The reference optimum at each context.
+
+    Parameters
+    ----------
+    env_kwargs : mapping or None
+        The environment's arguments (``surrogate`` and ``fidelity`` are ignored).
+    ctxs : sequence of mapping
+        Contexts (`contexts`).
+    grid : int
+        Points per axis.
+    polish : bool
+        Linear only: polish off the grid.
+    progress : bool
+        A progress bar.
+    fidelity : {"linear", "steady"}
+        `agents.search.dense_optimum` of the linear objective, or `agents.search.grid_optimum`
+        of the steady nonlinear one.
+
+    Returns
+    -------
+    list of SearchResult
+        One per context.
+
+    Raises
+    ------
+    ValueError
+        Another fidelity.
+    """
     from .search import ContextProblem, dense_optimum, grid_optimum
     if fidelity not in ("linear", "steady"):
         raise ValueError(f"optima: fidelity must be 'linear' or 'steady', got {fidelity!r}")
@@ -140,9 +165,28 @@ POINT_COST_S = {"linear": 0.003, "steady": 1.0}
 
 
 def optimum_grid(regret: str, dim: int, grid: int | None, n_contexts: int) -> int:
-    """Points per axis of the per-context optimum's grid: ``grid``, or the default for the dimension
-    (`OPTIMUM_POINTS` in all); refused, with the work it would take, beyond
-    `MAX_OPTIMUM_POINTS` per context."""
+    """Points per axis of the per-context optimum's grid.
+
+    Parameters
+    ----------
+    regret : {"linear", "steady"}
+        The fidelity the optimum is found at.
+    dim : int
+        Design parameters.
+    grid : int or None
+        Given points per axis; None: the default for the dimension (`OPTIMUM_POINTS` in all).
+    n_contexts : int
+        For the estimate of the work a refusal states.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    InputError
+        More than `MAX_OPTIMUM_POINTS` points per context (with the work it would take).
+    """
     from frbenv.model.errors import InputError
     if grid is None:
         grid = max(3, round(OPTIMUM_POINTS[regret] ** (1.0 / dim)))

@@ -142,7 +142,18 @@ def sb3_config(model, policy) -> dict:
     """The ``sb3`` section of config.json: what `load_model` rebuilds SB3's pickled entries from.
 
     Entries that cannot be written as plain data (a callable schedule, a custom class) are left
-    out; loading a model that needs them is then refused (or needs ``trust_file``)."""
+    out; loading a model that needs them is then refused (or needs ``trust_file``).
+
+    Parameters
+    ----------
+    model : stable_baselines3 model
+    policy : str
+        The policy name (``"MlpPolicy"``).
+
+    Returns
+    -------
+    dict
+    """
     import stable_baselines3
     classes = _class_modules()
     cfg: dict[str, Any] = {"version": stable_baselines3.__version__}
@@ -210,7 +221,12 @@ def _custom_objects(cls, cfg: Mapping, where: str) -> dict:
 def sb3_loads_weights_only() -> bool:
     """True when the installed SB3 reads every ``.pth`` of a model archive with
     ``torch.load(..., weights_only=True)`` (checked in its source: the flag was added, reverted and
-    re-added across SB3 releases)."""
+    re-added across SB3 releases).
+
+    Returns
+    -------
+    bool
+    """
     import inspect
 
     from stable_baselines3.common import save_util
@@ -223,7 +239,22 @@ def sb3_loads_weights_only() -> bool:
 
 
 def read_run_config(model_path: Path) -> dict:
-    """The config.json next to ``model_path`` (a ``frb train`` run directory)."""
+    """The config.json next to ``model_path`` (a ``frb train`` run directory).
+
+    Parameters
+    ----------
+    model_path : Path
+        A model file of the run.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    InputError
+        No config.json there, not JSON, or not a frbenv agents run config.
+    """
     cfg_path = model_path.parent / "config.json"
     if not cfg_path.is_file():
         raise InputError(f"{model_path}: no config.json next to the model (not a `frb train` run directory)")
@@ -349,7 +380,22 @@ class VecNormalizeStats:
 
 
 def save_vecnormalize(vn, path) -> Path:
-    """Write the statistics and settings of VecNormalize ``vn`` to ``path`` (NPZ, no pickle)."""
+    """Write the statistics and settings of VecNormalize ``vn`` to ``path`` (NPZ, no pickle).
+
+    Parameters
+    ----------
+    vn : stable_baselines3 VecNormalize
+    path : str or Path
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InputError
+        Dict observations (not supported by the run files).
+    """
     path = Path(path)
     if vn.norm_obs and isinstance(vn.obs_rms, dict):
         raise InputError("VecNormalize of Dict observations: not supported by the frbenv run files")
@@ -368,7 +414,23 @@ def save_vecnormalize(vn, path) -> Path:
 
 
 def read_vecnormalize(path) -> VecNormalizeStats:
-    """Read `save_vecnormalize`'s file (``numpy.load(allow_pickle=False)``)."""
+    """Read `save_vecnormalize`'s file (``numpy.load(allow_pickle=False)``).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    VecNormalizeStats
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    InputError
+        A pickle (older frbenv versions) or not a valid statistics file.
+    """
     from stable_baselines3.common.running_mean_std import RunningMeanStd
     path = Path(path)
     if not path.is_file():

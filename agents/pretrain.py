@@ -19,9 +19,23 @@ __all__ = ["Curve", "RegretTracker", "evaluations_to_reach", "policy_regret", "s
 
 
 def policy_regret(agent_or_model, env, ctxs: Sequence[Mapping], optimum_values: Sequence[float]) -> np.ndarray:
-    """Regret of a deterministic one-shot policy at each context (``env``: a linear design env).
+    """Regret of a deterministic one-shot policy at each context.
 
-    ``agent_or_model``: an `agents.train.Agent` or an SB3 model (no observation normalisation).
+    Parameters
+    ----------
+    agent_or_model : Agent or SB3 model
+        An `agents.train.Agent`, or an SB3 model (no observation normalisation).
+    env : gymnasium.Env
+        A linear design environment.
+    ctxs : sequence of mapping
+        Contexts, set through ``reset(options={"context": ...})``.
+    optimum_values : sequence of float
+        The optimum at each context.
+
+    Returns
+    -------
+    ndarray
+        Optimum − reward per context.
     """
     out = []
     for i, (c, opt) in enumerate(zip(ctxs, optimum_values)):
@@ -53,7 +67,27 @@ class Curve:
 
 def RegretTracker(curve: Curve, env, ctxs, optimum_values, every: int, offset_evaluations: int = 0,
                   linear_training: bool = True):
-    """SB3 callback recording ``curve`` at the start and every ``every`` steps (and at the end)."""
+    """SB3 callback recording ``curve`` at the start and every ``every`` steps (and at the end).
+
+    Parameters
+    ----------
+    curve : Curve
+        Appended to.
+    env : gymnasium.Env
+        The linear design environment the regret is measured on (`policy_regret`).
+    ctxs, optimum_values : sequence
+        Contexts and their optima.
+    every : int
+        Training steps between checkpoints.
+    offset_evaluations : int
+        Linear evaluations charged before this run (e.g. a surrogate's map).
+    linear_training : bool
+        The run trains on the linear fidelity (its steps are charged as evaluations).
+
+    Returns
+    -------
+    stable_baselines3 BaseCallback
+    """
     from stable_baselines3.common.callbacks import BaseCallback
 
     class Tracker(BaseCallback):
@@ -82,7 +116,19 @@ def RegretTracker(curve: Curve, env, ctxs, optimum_values, every: int, offset_ev
 
 
 def evaluations_to_reach(curve: Curve, target: float) -> int | None:
-    """Linear evaluations at the first checkpoint whose median regret is ≤ ``target`` (None: never)."""
+    """Linear evaluations at the first checkpoint whose median regret is ≤ ``target``.
+
+    Parameters
+    ----------
+    curve : Curve
+    target : float
+        Median regret.
+
+    Returns
+    -------
+    int or None
+        None: never reached.
+    """
     for e, m in zip(curve.evaluations, curve.median):
         if m <= target:
             return int(e)
@@ -96,10 +142,34 @@ def sample_efficiency(env_kwargs: Mapping | None, ctxs: Sequence[Mapping], optim
                       progress: bool = False) -> dict:
     """Linear-only training vs surrogate pre-training + linear fine-tuning, same seed.
 
-    ``linear_run``: an already recorded ``(TrainResult, Curve)`` of the linear-only route (the
-    benchmark reuses its one-shot policy's run). Returns both curves, the regret the linear-only
-    route ends at, the evaluations each route needs to reach it and ``targets``, and the gain
-    (linear-only evaluations / pre-trained evaluations, charged the surrogate's map).
+    Parameters
+    ----------
+    env_kwargs : mapping or None
+        The design environment's arguments.
+    ctxs, optimum_values : sequence
+        Held-out contexts and their optima.
+    out : str or Path
+        Directory of the runs.
+    algo : {"sac", "ppo"}
+    linear_steps, surrogate_steps, finetune_steps : int
+        Training steps of the linear-only route, the pre-training and the fine-tuning.
+    every : int
+        Steps between regret checkpoints.
+    seed : int
+    surrogate : optional
+        The pre-training surrogate (default: `agents.train.fit_default_surrogate`).
+    targets : sequence of float
+        Median regrets to reach.
+    linear_run : (TrainResult, Curve), optional
+        An already recorded linear-only route (the benchmark reuses its one-shot policy's run).
+    progress : bool
+
+    Returns
+    -------
+    dict
+        Both curves, the regret the linear-only route ends at, the evaluations each route needs
+        to reach it and ``targets``, and the gain (linear-only evaluations / pre-trained
+        evaluations, charged the surrogate's map).
     """
     from .train import fit_default_surrogate, train
     import frbenv.envs as fe

@@ -215,7 +215,29 @@ def _json_env_kwargs(kwargs: Mapping) -> dict:
 
 
 def make_env_fn(eid: str, fidelity: str, env_kwargs: Mapping | None = None, surrogate=None):
-    """A zero-argument env factory (Monitor-wrapped) for SB3's vector environments."""
+    """A zero-argument env factory (Monitor-wrapped) for SB3's vector environments.
+
+    Parameters
+    ----------
+    eid : str
+        Gymnasium id (`env_id`).
+    fidelity : {"linear", "surrogate", "steady"}
+        The training fidelity.
+    env_kwargs : mapping, optional
+        The environment's arguments.
+    surrogate : optional
+        Required for ``fidelity="surrogate"``.
+
+    Returns
+    -------
+    callable
+        ``make() -> Monitor(env)``.
+
+    Raises
+    ------
+    ValueError
+        ``fidelity="surrogate"`` without a surrogate.
+    """
     from stable_baselines3.common.monitor import Monitor
     import frbenv.envs as fe
     kw = dict(env_kwargs or {})

@@ -123,8 +123,13 @@ def expected_improvement(mean, std, best, *, xi=0.0, maximize=True):
 def log_expected_improvement(mean, std, best, *, xi=0.0, maximize=True):
     """log EI, numerically stable for very negative z (Ament et al. 2023).
 
-    Same arguments as `expected_improvement`. Returns log σ + log h(z) where std > 0; where std = 0
-    it is log(max(μ − best − ξ, 0)), which is −inf when there is no improvement.
+    Parameters are those of `expected_improvement`.
+
+    Returns
+    -------
+    ndarray
+        log σ + log h(z) where std > 0; where std = 0, log(max(μ − best − ξ, 0)), which is −inf
+        when there is no improvement.
     """
     imp, std = _improvement(mean, std, best, xi, maximize)
     out = np.full(imp.shape, -np.inf)

@@ -13,7 +13,7 @@ from frbenv.envs.tuning_env import ClearanceTuningEnv
 from frbenv.evaluation.objective import Objective
 from frbenv.evaluation.spaces import design_space, nominal_context
 from frbenv.films.short import short_bearing_force
-from frbenv.interop.ross import film_tables, ring_node
+from frbenv.interop.ross import film_tables, ring_node, ross_unbalance
 from frbenv.linear.batch import screen_batch
 from frbenv.linear.modes import stability
 from frbenv.linear.points import evaluate_point
@@ -38,7 +38,7 @@ OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, film_
            sample_rate_hz, shape_from_phase, register_envs, make_env,
            ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate,
            probability_of_improvement, corner_names, tolerance_corners, hypervolume_2d, env_id, regret_stats,
-           film_tables, ring_node]
+           film_tables, ring_node, ross_unbalance]
 
 
 @pytest.mark.parametrize("obj", OBJECTS, ids=lambda o: o.__qualname__)

@@ -258,6 +258,22 @@ def couette_torque(eccentricity, omega_journal, omega_bearing, mu, radius, lengt
 
     The torque ON THE JOURNAL is −T and on the bearing +T (N m); ε is clamped to ``EPS_MAX``.
     docs/validation.md §4.
+
+    Parameters
+    ----------
+    eccentricity : float
+        ε = e / c.
+    omega_journal, omega_bearing : float
+        Surface spins, rad/s.
+    mu : float
+        Viscosity, Pa s.
+    radius, length, clearance : float
+        m.
+
+    Returns
+    -------
+    float
+        T, N m.
     """
     e = min(abs(eccentricity), EPS_MAX)
     return (2.0 * math.pi * mu * radius ** 3 * length * (omega_journal - omega_bearing)

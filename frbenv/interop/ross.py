@@ -266,7 +266,30 @@ def to_ross(design: Design, speeds_rpm=None, *, model=None):
 
 def ross_unbalance(design: Design) -> tuple[list[int], list[float], list[float]]:
     """The design's ``[[unbalance]]`` as ROSS's ``run_unbalance_response`` takes it: (nodes,
-    magnitudes kg m, phases rad). Both put the force U Ω² (cos(Ωt + φ), sin(Ωt + φ)) on the node."""
+    magnitudes kg m, phases rad). Both put the force U Ω² (cos(Ωt + φ), sin(Ωt + φ)) on the node.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    (list of int, list of float, list of float)
+        Nodes, magnitudes (kg m), phases (rad).
+
+    Raises
+    ------
+    InputTypeError
+        ``design`` is not a Design.
+
+    Examples
+    --------
+    >>> import math
+    >>> from frbenv import load_design
+    >>> nodes, magnitudes, phases = ross_unbalance(load_design())
+    >>> nodes, [round(math.degrees(p)) for p in phases]
+    ([0, 3, 13, 16], [0, 90, 180, 270])
+    """
     if not isinstance(design, Design):
         raise InputTypeError(f"ross_unbalance: design must be a frbenv Design, got {type(design).__name__}")
     return ([u.node for u in design.unbalance], [u.magnitude_kgm for u in design.unbalance],
@@ -277,7 +300,17 @@ def ross_dof_index(rotor) -> np.ndarray:
     """Indices into ROSS's matrices (``rotor.M()``, ``rotor.K(speed)``, ...) and response vectors of
     frbenv's full DOFs in frbenv's order: ``[x, y, θx, θy]`` = ROSS ``[x, y, alpha, beta]`` of each
     shaft node, then ``[x, y]`` of each ring (point mass) in bearing order. ``rotor.M()[np.ix_(i, i)]``
-    is frbenv's M of ``system_matrices(design, speed, LinearModel(reduce=False))``."""
+    is frbenv's M of ``system_matrices(design, speed, LinearModel(reduce=False))``.
+
+    Parameters
+    ----------
+    rotor : ross.Rotor
+        A rotor of `to_ross`.
+
+    Returns
+    -------
+    ndarray of int
+    """
     return lateral_dofs(rotor)
 
 

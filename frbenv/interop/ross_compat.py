@@ -41,6 +41,16 @@ def import_ross():
 
     ROSS's import prints a REFPROP banner from a C library on file descriptor 1: it is sent to
     stderr for the duration of the import, so that ``--json`` output stays clean.
+
+    Returns
+    -------
+    module
+        ``ross``.
+
+    Raises
+    ------
+    RossMissingError
+        ROSS is not installed (the ``[ross]`` extra).
     """
     if "ross" in sys.modules:
         rs = sys.modules["ross"]

@@ -37,8 +37,33 @@ def solve_ivp_runup(design: Design, start_rpm: float, stop_rpm: float, duration_
     ``rtol``, ``atol`` (per component as in `simulate`),
     ``samples_per_rev`` and ``max_step_s`` (SciPy's ``max_step``; None: unbounded); the tableau,
     ``implicit_modes``, ``max_steps`` and ``fdm_jacobian`` do not apply, and ``fixed_step_s``
-    must be None. ``options`` are the model options of ``simulate`` (``unbalance_scale``,
-    ``ring_speed``, ``n_modes``, ...).
+    must be None.
+
+    Parameters
+    ----------
+    design : Design
+    start_rpm, stop_rpm : float
+        Speeds at t = 0 and t = ``duration_s``, rpm.
+    duration_s : float
+        Simulated time, s.
+    method : str
+        The `scipy.integrate.solve_ivp` method.
+    solver : SolverSettings
+    **options
+        The model options of `simulate` (``unbalance_scale``, ``ring_speed``, ``n_modes``, ...).
+
+    Returns
+    -------
+    RunUp
+
+    Raises
+    ------
+    TypeError
+        An unknown option or a ``solver`` that is not a SolverSettings.
+    InputError
+        ``solver.fixed_step_s`` given.
+    SimulationError
+        SciPy's integration failed.
     """
     import scipy.integrate
     t_wall = time.perf_counter()

@@ -112,6 +112,17 @@ def element_matrices(element: ShaftElement, material: Material) -> tuple[np.ndar
 
     Local DOF order ``[x1, y1, θx1, θy1, x2, y2, θx2, θy2]``. G is per rad/s of spin and
     skew-symmetric; for a disk it reduces to G[θx, θy] = Ip, G[θy, θx] = −Ip.
+
+    Parameters
+    ----------
+    element : ShaftElement
+    material : Material
+        The element's (or the design's) material.
+
+    Returns
+    -------
+    M, K, G : ndarray (8, 8)
+        kg (kg m² for rotations), N/m, and G per rad/s of spin.
     """
     mat = element.material or material
     sec = section(element, mat)
@@ -131,7 +142,17 @@ def element_matrices(element: ShaftElement, material: Material) -> tuple[np.ndar
 
 
 def disk_matrices(disk: Disk) -> tuple[np.ndarray, np.ndarray]:
-    """Mass and gyroscopic matrices (4×4) of a rigid disk, DOFs ``[x, y, θx, θy]``."""
+    """Mass and gyroscopic matrices (4×4) of a rigid disk, DOFs ``[x, y, θx, θy]``.
+
+    Parameters
+    ----------
+    disk : Disk
+
+    Returns
+    -------
+    M, G : ndarray (4, 4)
+        kg and kg m² (G per rad/s of spin).
+    """
     M = np.diag([disk.mass_kg, disk.mass_kg, disk.diametral_inertia_kgm2, disk.diametral_inertia_kgm2])
     G = np.zeros((4, 4))
     G[2, 3] = disk.polar_inertia_kgm2

@@ -101,6 +101,15 @@ def read_probe(path) -> Probe:
     optional ``ring_speed_rpm``. CSV: comma-separated, one header line, lines starting with '#'
     ignored. Times must be uniformly sampled.
 
+    Parameters
+    ----------
+    path : str or Path
+        ``.csv`` or ``.npz``.
+
+    Returns
+    -------
+    Probe
+
     Raises
     ------
     FileNotFoundError

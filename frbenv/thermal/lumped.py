@@ -112,6 +112,26 @@ def film_flows(eccentricity: float, omega_sum: float, mu: float, radius: float, 
     h̄³ = c³(1 + 1.5 ε²): a groove of width w (``feed`` None: a line groove, w = 0)
     Q = π R h̄³ p / (3 μ ℓ), ℓ = (L − w)/2; ``n`` holes of diameter d, each a radial source to the
     lands, Q = n π h̄³ p / (6 μ ln(L/d)), at most the groove flow with w = d.
+
+    Parameters
+    ----------
+    eccentricity : float
+        ε = e / c.
+    omega_sum : float
+        ω̄ = Ω_journal + Ω_bearing, rad/s.
+    mu : float
+        Viscosity, Pa s.
+    radius, length, clearance : float
+        m.
+    supply_pa : float
+        Gauge supply pressure, Pa.
+    feed : optional
+        The film's feed (groove width or holes, `frbenv.model.feed`); None: a line groove.
+
+    Returns
+    -------
+    (float, float)
+        Side leakage and supply flow, m³/s.
     """
     eps = min(max(eccentricity, 0.0), 1.0)
     leak = eps * clearance * radius * length * abs(omega_sum)
