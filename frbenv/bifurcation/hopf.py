@@ -22,6 +22,7 @@ short films on the linear screen's rotor for plain journal bearings. Cost: one F
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,11 +80,15 @@ def _band_at(band, rpm) -> tuple[float, float]:
     return band if band is not None else (1.0, max(rpm / 60.0, 1.0))
 
 
+_LAST = threading.local()      # the last Stability of _family_logdec in this thread: (design, rpm, Stability)
+
+
 def _family_logdec(design, rpm, family, band):
     """(log dec, frequency Hz, the undamped-local record or None) of the family's least damped mode
     in ``band`` (as :func:`_family_table`)."""
     from frbenv.linear import stability
     s = stability(design, rpm)
+    _LAST.value = (design, rpm, s)              # for _reported_family at the same root
     lo, hi = _band_at(band, rpm)
     sel = (s.shape == family) & (s.frequency_hz > lo) & (s.frequency_hz <= hi)
     if not sel.any():
@@ -103,7 +108,8 @@ def _reported_family(design, rpm, family, frequency_hz) -> str:
     of screen family ``family`` nearest ``frequency_hz`` at ``rpm``: what the Hopf point reports
     (``family`` itself if the screen has no such mode there)."""
     from frbenv.linear import stability
-    s = stability(design, rpm)
+    last = getattr(_LAST, "value", None)
+    s = last[2] if last is not None and last[0] is design and last[1] == rpm else stability(design, rpm)
     sel = np.flatnonzero(s.shape == family)
     if not sel.size or not math.isfinite(frequency_hz):
         return family
