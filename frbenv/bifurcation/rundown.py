@@ -27,9 +27,12 @@ one record of ``min_record_s`` (:func:`frbenv.bifurcation.settled.measure` with 
 
 So a speed costs 0.12 s of simulated time unless it may hold the largest whirl. ``margin`` (default
 :data:`DOMINANCE_MARGIN`) covers what a short record of a modulated whirl misses of its converged size.
-Cost on the baseline (benchmarks/RESULTS.md, bench_range): 1.9–2.4x the top-speed metric over runs
-on a shared machine, a value on 11 or 12 of 12 designs where the way up with every speed converged
-gives 7 (a lower speed whose quasi-periodic whirl still drifts at the cap makes the range unsettled).
+Cost on the baseline (benchmarks/RESULTS.md, bench_range): 1.9–2.4x the top-speed metric in wall
+time over runs on a shared machine, 2.17x in CPU time (2026-12-24), a value on 11 or 12 of 12 designs
+where the way up with every speed converged gives 7 (a lower speed whose quasi-periodic whirl still
+drifts at the cap makes the range unsettled). The run-down's integration alone is 0.95x the top-speed
+metric's CPU: below 2x only with shorter run-down records (new numbers) or cheaper orbit-size
+statistics in :func:`frbenv.bifurcation.settled.measure`.
 """
 from __future__ import annotations
 

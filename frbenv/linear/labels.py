@@ -128,8 +128,9 @@ def _rigid_basis(node_z_m: np.ndarray, M_shaft: np.ndarray) -> np.ndarray:
 def energy_families(eigenvalues: np.ndarray, system_vectors: np.ndarray, E: np.ndarray, M: np.ndarray,
                     K: np.ndarray, rotor, node_z_m: np.ndarray, speed_rad_s: float, n_rings: int,
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The family an engineer reads, from the modal energy distribution: (family, shaft strain
-    share, flexible kinetic share, tilt share) per mode.
+    """The family an engineer reads, from the modal energy distribution.
+
+    Tested in this order:
 
     * ``ring``: the rings carry more than :data:`RING_ENERGY_SHARE` of the kinetic energy (as
       :func:`label_modes`);
@@ -148,10 +149,39 @@ def energy_families(eigenvalues: np.ndarray, system_vectors: np.ndarray, E: np.n
       shaft's centre of mass carries more than half the kinetic energy of the shaft's rigid-body part
       (the projection on translation and tilt), ``cylindrical`` where translation does.
 
-    ``system_vectors``, ``M`` and ``K``: the modes and the system's matrices in its (possibly
-    reduced) coordinates, ``E`` their expansion to full DOFs, ``rotor`` the FE rotor
-    (:class:`frbenv.rotor.Rotor`: M, K, G over the full shaft DOFs). Only labels: the point metrics
-    (frbenv.linear.points) use :func:`label_modes`, as the compiled screen does.
+    Only labels: the point metrics (frbenv.linear.points) use :func:`label_modes`, as the compiled
+    screen does.
+
+    Parameters
+    ----------
+    eigenvalues : numpy.ndarray
+        The modes' eigenvalues λ = σ + iω (1/s), shape (n_modes,).
+    system_vectors : numpy.ndarray
+        Their displacement eigenvectors u in the system's (possibly reduced) coordinates, the rings'
+        [x, y] last, shape (n_sys, n_modes).
+    E : numpy.ndarray
+        Expansion from the system's coordinates to full DOFs, shape (n_full, n_sys).
+    M, K : numpy.ndarray
+        The system's mass and stiffness matrices, shape (n_sys, n_sys).
+    rotor : frbenv.rotor.Rotor
+        The FE rotor: its M, K, G over the full shaft DOFs.
+    node_z_m : numpy.ndarray
+        Axial positions of the shaft nodes, m.
+    speed_rad_s : float
+        Rotor speed Ω, rad/s.
+    n_rings : int
+        Number of floating rings.
+
+    Returns
+    -------
+    family : numpy.ndarray of str
+        ``ring``, ``bending``, ``conical`` or ``cylindrical`` per mode.
+    shaft_strain_share : numpy.ndarray
+        U_s / (U_s + |U_b| + max(W_g, 0)) per mode.
+    flex_share : numpy.ndarray
+        Flexible share of the shaft's kinetic energy per mode.
+    tilt_share : numpy.ndarray
+        Tilt's share of the kinetic energy of the shaft's rigid-body part per mode.
     """
     u = system_vectors
     if u.shape[1] == 0:

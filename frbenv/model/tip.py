@@ -101,7 +101,18 @@ def tip_margins(design, station_xy_m, station_names: Sequence[str] | None = None
 
 
 def max_excursion_m(xy_m) -> float:
-    """Largest radial excursion max √(x² + y²) (m) of a record ``xy_m`` of shape (n, 2), m; NaN if empty."""
+    """Largest radial excursion of a record.
+
+    Parameters
+    ----------
+    xy_m : array_like, shape (n, 2)
+        Shaft displacement (x, y) of a station from the bearing centre line, m.
+
+    Returns
+    -------
+    float
+        max √(x² + y²) over the record, m; NaN for an empty record.
+    """
     xy = np.asarray(xy_m, dtype=float).reshape(-1, 2)
     return float(np.max(np.hypot(xy[:, 0], xy[:, 1]))) if len(xy) else float("nan")
 
