@@ -17,7 +17,7 @@ from frbenv.interop.ross import film_tables, ring_node, ross_unbalance
 from frbenv.linear.batch import screen_batch
 from frbenv.linear.modes import stability
 from frbenv.linear.points import evaluate_point
-from frbenv.model.design import Design, load_design
+from frbenv.model.design import Design, FloatingRingBearing, load_design
 from frbenv.model.oil import film_viscosities_pa_s
 from frbenv.nonlinear.runup import simulate
 from frbenv.rotor.fe import assemble, static_deflection
@@ -32,7 +32,7 @@ from surrogate.constrained import hypervolume_2d
 from surrogate.gp import GPSurrogate
 from surrogate.robust import corner_names, tolerance_corners
 
-OBJECTS = [load_design, Design.with_clearances, stability, evaluate_point, film_viscosities_pa_s,
+OBJECTS = [load_design, Design.with_clearances, FloatingRingBearing, stability, evaluate_point, film_viscosities_pa_s,
            short_bearing_force, assemble, static_deflection,
            thermal_film_viscosities, Objective, design_space, nominal_context, screen_batch, simulate, waterfall,
            sample_rate_hz, shape_from_phase, register_envs, make_env,

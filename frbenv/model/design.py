@@ -44,7 +44,17 @@ class Material:
 
 @dataclass(frozen=True)
 class ShaftElement:
-    """Hollow circular Timoshenko beam element; node i is its left end (z from the compressor nose)."""
+    """Hollow circular Timoshenko beam element; node i is its left end (z from the compressor nose).
+
+    Parameters
+    ----------
+    length_m, outer_diameter_m : float
+        m (> 0).
+    inner_diameter_m : float
+        Bore, m (0: solid; smaller than the outer diameter).
+    material : Material, optional
+        None: the design's ``[material]``.
+    """
 
     length_m: float
     outer_diameter_m: float
@@ -71,6 +81,35 @@ class FloatingRingBearing:
     Outer film: radius ``ring_outer_radius_m``, clearance ``outer_clearance_m``, length ``outer_length_m``.
     Ring mass and polar inertia are taken from the file or, when absent, from the geometry: a ring of
     bore ``journal_radius_m``, outer radius ``ring_outer_radius_m`` and width ``outer_length_m``.
+    Maps, environments and searches change the clearances by multipliers (`with_clearances`).
+
+    Parameters
+    ----------
+    name : str
+    node : int
+        Shaft node of the journal.
+    journal_radius_m, inner_clearance_m, outer_clearance_m, inner_length_m, outer_length_m : float
+        m; a clearance is below 10 % of the journal radius.
+    ring_outer_radius_m : float
+        m.
+    ring_mass_kg, ring_polar_inertia_kgm2 : float, optional
+        kg, kg m² (default: from the geometry and ``ring_density_kg_m3``).
+    ring_density_kg_m3 : float
+        kg/m³ (bronze by default).
+    film_model : {"short", "fdm"}
+        Closed-form short-bearing films, or the finite-difference Reynolds solver.
+    feed : BearingFeed, optional
+        The ``[bearing.feed]`` table (`frbenv.model.feed`): holes or grooves, supply pressures.
+    thermal : {"off", "lumped"}
+        Fixed film rises of ``[oil]``, or the lumped thermal model (`frbenv.thermal`).
+    heat_transfer : mapping, optional
+        ``[bearing.heat_transfer]`` inputs of the thermal model.
+
+    Examples
+    --------
+    >>> ring = load_design().floating_ring_bearings[0]
+    >>> ring.name, round(ring.inner_clearance_m * 1e6, 1), round(ring.outer_clearance_m * 1e6, 1)   # µm
+    ('compressor_side', 15.0, 45.0)
     """
 
     name: str
@@ -114,7 +153,17 @@ class FloatingRingBearing:
 
 @dataclass(frozen=True)
 class LinearBearing:
-    """Linear bearing: film force on the shaft F = −K q − C q̇, q = (x, y) of the node."""
+    """Linear bearing: film force on the shaft F = −K q − C q̇, q = (x, y) of the node.
+
+    Parameters
+    ----------
+    name : str
+    node : int
+    stiffness_n_m : 2×2 tuple
+        K, N/m (the full matrix: cross-coupling allowed).
+    damping_ns_m : 2×2 tuple
+        C, N s/m.
+    """
 
     name: str
     node: int
@@ -129,6 +178,13 @@ class PlainJournalBearing:
 
     Used for verification against the classical rigid-rotor stability thresholds (docs/validation.md §3)
     and for machines with plain bearings; film viscosity at inlet + the inner-film rise.
+
+    Parameters
+    ----------
+    name : str
+    node : int
+    journal_radius_m, clearance_m, length_m : float
+        m.
     """
 
     name: str
@@ -182,6 +238,19 @@ class Oil:
 
     ``vogel`` = {a_pa_s, b_k, c_c}: μ = a·exp(b/(T_C + c)).
     ``walther`` = {a, b, density_kg_m3}: log10 log10(ν_cSt + 0.7) = a − b·log10(T_K).
+
+    Parameters
+    ----------
+    inlet_temperature_c : float
+        Oil supply temperature, °C.
+    inlet_pressure_pa : float
+        Supply gauge pressure, Pa.
+    inner_film_temperature_rise_k, outer_film_temperature_rise_k : float
+        Film temperature above the inlet, K (without the thermal model).
+    grade : str, optional
+        A named grade (`frbenv.model.oil.GRADES`).
+    vogel, walther : mapping, optional
+        The oil's own viscosity fit.
     """
 
     inlet_temperature_c: float
@@ -203,7 +272,16 @@ class Oil:
 
 @dataclass(frozen=True)
 class Unbalance:
-    """Unbalance U = m·e at a node, phase from +x toward +y at rotation angle zero."""
+    """Unbalance U = m·e at a node, phase from +x toward +y at rotation angle zero.
+
+    Parameters
+    ----------
+    node : int
+    magnitude_kgm : float
+        U, kg m.
+    phase_deg : float
+        Degrees.
+    """
 
     node: int
     magnitude_kgm: float
