@@ -1,7 +1,8 @@
-"""The baseline diagram ``frb bifurcation --speeds 40000:220000``: pseudo-arclength continuation against
-the natural-parameter continuation of an earlier commit, side by side.
+"""The baseline diagram ``frb bifurcation --speeds 40000:220000``: today's code against an earlier
+commit (the pseudo-arclength continuation before its speed-up, 4c9433a, by default; 281b301 is the
+natural-parameter continuation), side by side.
 
-    python benchmarks/bench_continuation.py [--rounds 1] [--old-rev 281b301] [--old-src DIR]
+    python benchmarks/bench_continuation.py [--rounds 1] [--old-rev 4c9433a] [--old-src DIR]
 
 One BLAS thread, fresh processes alternately (new, old, new, old, ...), each the whole command
 (Hopf scan, branch, sweeps, figures, JSON) after one warm-up run of each code (numba caches
@@ -9,7 +10,9 @@ compiled); wall and CPU time (user + system of the child) of each. The old code 
 <old-rev> frbenv`` unpacked in ``--old-src`` (default a temporary folder) unless given. From the JSON
 of the last runs: orbits, folds, flagged jumps, the traced frequency's continuity (the largest
 relative frequency step of an unflagged step, and against its arclength step for the new code) and
-where each branch ends.
+where each branch ends; and the folds and events of the two matched by kind (folds to
+``FOLD_TOL_RPM``, events, interpolated between orbits, to ``EVENT_TOL_RPM``), those without a match
+listed.
 """
 from __future__ import annotations
 
@@ -33,6 +36,48 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import git_rev, record  # noqa: E402
 
 ARGS = ["bifurcation", "--speeds", "40000:220000", "--json", "--quiet"]
+#: a fold of the old run and one of the new are the same within this (rpm; both located on the curve)
+FOLD_TOL_RPM = 20.0
+#: events (multiplier crossings, interpolated in log|mu| between neighbouring orbits) within this (rpm)
+EVENT_TOL_RPM = 1000.0
+
+
+def _match(old: list[float], new: list[float], tol: float) -> tuple[list, list, list]:
+    """(pairs (old, new) within tol, nearest first; old unmatched; new unmatched)."""
+    cand = sorted((abs(a - b), i, j) for i, a in enumerate(old) for j, b in enumerate(new) if abs(a - b) <= tol)
+    used_i, used_j, pairs = set(), set(), []
+    for _, i, j in cand:
+        if i not in used_i and j not in used_j:
+            used_i.add(i)
+            used_j.add(j)
+            pairs.append((old[i], new[j]))
+    return (sorted(pairs), [v for i, v in enumerate(old) if i not in used_i],
+            [v for j, v in enumerate(new) if j not in used_j])
+
+
+def _compare(old: dict, new: dict) -> list[str]:
+    """The folds and the events (by kind; those that change the orbit's stability apart) of two runs."""
+    out = []
+    fo = sorted(x["speed_rpm"] for x in old["folds"] if "after" in x)
+    fn = sorted(x["speed_rpm"] for x in new["folds"] if "after" in x)
+    pairs, lo, ln = _match(fo, fn, FOLD_TOL_RPM)
+    worst = max((abs(a - b) for a, b in pairs), default=0.0)
+    out.append(f"folds: old {len(fo)}, new {len(fn)}, matched {len(pairs)} (largest difference {worst:.2f} rpm, "
+               f"tolerance {FOLD_TOL_RPM:g}); old only {[round(v) for v in lo]}, new only {[round(v) for v in ln]}")
+    for changes in (True, False):
+        for kind in ("neimark-sacker", "period-doubling", "branch point"):
+            so = sorted(x["speed_rpm"] for x in old["secondary"]
+                        if x["kind"].startswith(kind) and bool(x.get("changes_stability")) == changes)
+            sn = sorted(x["speed_rpm"] for x in new["secondary"]
+                        if x["kind"].startswith(kind) and bool(x.get("changes_stability")) == changes)
+            if not so and not sn:
+                continue
+            pairs, lo, ln = _match(so, sn, EVENT_TOL_RPM)
+            worst = max((abs(a - b) for a, b in pairs), default=0.0)
+            out.append(f"{kind} ({'changes the stability' if changes else 'on an unstable orbit'}): old {len(so)}, "
+                       f"new {len(sn)}, matched {len(pairs)} (largest difference {worst:.0f} rpm, tolerance "
+                       f"{EVENT_TOL_RPM:g}); old only {[round(v) for v in lo]}, new only {[round(v) for v in ln]}")
+    return out
 
 
 def _run(src: Path, out: Path) -> tuple[float, float, dict]:
@@ -79,7 +124,8 @@ def _summary(data: dict) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=1)
-    ap.add_argument("--old-rev", default="281b301", help="the commit of 'today's code' (natural continuation)")
+    ap.add_argument("--old-rev", default="4c9433a", help="the commit of 'today's code' (4c9433a: pseudo-arclength "
+                                                       "before its speed-up; 281b301: natural continuation)")
     ap.add_argument("--old-src", default=None)
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_cont_"))
@@ -99,13 +145,15 @@ def main() -> None:
             times[name].append((wall, cpu))
             last[name] = data
     med = {k: (statistics.median(w for w, _ in v), statistics.median(c for _, c in v)) for k, v in times.items()}
-    lines = [f"- new: {git_rev()} (pseudo-arclength), old: {a.old_rev} (natural continuation); {a.rounds} round(s), "
+    lines = [f"- new: {git_rev()}, old: {a.old_rev}; {a.rounds} round(s), "
              "fresh processes alternately after one warm-up run each",
              f"- wall: new {med['new'][0]:.1f} s, old {med['old'][0]:.1f} s (ratio new/old {med['new'][0] / med['old'][0]:.2f}); "
              f"CPU: new {med['new'][1]:.1f} s, old {med['old'][1]:.1f} s (ratio {med['new'][1] / med['old'][1]:.2f})",
              f"- branch work of the new code: {json.dumps(last['new']['branches'][0].get('stats', {}))}",
+             f"- branch work of the old code: {json.dumps(last['old']['branches'][0].get('stats', {}))}",
              "- new:"] + [f"  - {x}" for x in _summary(last["new"])] + ["- old:"] + [f"  - {x}" for x in _summary(last["old"])]
-    record("bifurcation: the baseline diagram, pseudo-arclength vs natural continuation", lines)
+    lines += ["- folds and events, old against new:"] + [f"  - {x}" for x in _compare(last["old"], last["new"])]
+    record(f"bifurcation: the baseline diagram, {git_rev()} against {a.old_rev}", lines)
 
 
 if __name__ == "__main__":

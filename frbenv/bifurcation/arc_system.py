@@ -212,7 +212,8 @@ class _System:
 
     def correct(self, x, row, rhs, J, tol, max_iter=MAX_CORRECTOR):
         """Newton on [F(x); row·x − rhs] = 0 from ``x`` with the (N, N+1) matrix ``J`` (None: exact at
-        x; else the last orbit's exact one, a chord): Broyden updates while each step cuts ‖F‖ by
+        x; else a chord: the last orbits' exact ones, extrapolated): a Newton step below the tolerance
+        is taken without its residual (``last_F`` None); Broyden updates while each step cuts ‖F‖ by
         ``CONTRACTION`` or more (a residual costs ~1/10 of an exact Jacobian on the rotor), an exact
         Jacobian when one does not; a trial is accepted only if it lowers ‖F‖. Returns (x, J,
         iterations, reason: "" if converged); ``self.exact`` keeps the last exact (x, J, arc Jacobians)."""
@@ -233,6 +234,11 @@ class _System:
             except np.linalg.LinAlgError:
                 return x, J, it, "singular Newton matrix"
             f0 = float(np.linalg.norm(F))
+            if self.converged(dx, F, x, tol):
+                # the step itself is below the tolerance: x + dx is taken without its residual (the
+                # orbit's exact Jacobian, taken next, evaluates it)
+                self.last_F = None
+                return x + dx, J, it, ""
             taken = None
             for lam in ((1.0, 0.5, 0.25) if fresh else (1.0,)):   # a stale matrix: refresh rather than damp
                 xn = x + lam * dx
@@ -315,6 +321,8 @@ def _point(sys_, x, J, s, orient, iterations, *, exact=True, jump=False, correct
     if exact:
         if sys_.near_exact(x, 0.0):
             _, J, blocks = sys_.exact
+            if F is None:
+                F = sys_.residual(x)
         else:
             F, J, blocks = sys_.jacobian(x)
             sys_.exact = (x.copy(), J, blocks)

@@ -19,10 +19,15 @@ period and parameter). On a flat branch Δs ≈ Δp/p_ref.
 * **Predictor**: the secant (``predictor="tangent"``: the tangent of the last orbit, the null vector
   of its exact Jacobian); the tangent when the secant and the new orbit's tangent disagree by more
   than ``ANGLE_TARGET_RAD``, after a flagged jump, and when the secant's corrector fails.
-* **Corrector**: Newton on the extended system from the exact Jacobian of the last orbit (a chord;
-  arc Jacobians from the family's variational equations, ∂/∂p by a forward difference), Broyden
-  updates while each step halves ‖F‖, one fresh exact Jacobian when a step does not (then the step
-  is halved instead); a trial is accepted only if it lowers ‖F‖.
+* **Corrector**: Newton on the extended system from the exact Jacobians of the last two orbits
+  extrapolated linearly along the branch to the predictor (a chord; arc Jacobians from the family's
+  variational equations, ∂/∂p by a forward difference), Broyden updates while each step halves ‖F‖,
+  one fresh exact Jacobian when a step does not (then the step is halved instead); a trial is
+  accepted only if it lowers ‖F‖; a Newton step below the tolerance is taken without its residual
+  (the orbit's exact Jacobian evaluates it).
+* **Refinement**: where a multiplier pair crosses the unit circle and changes between real and
+  complex within a step, orbits are added between (:mod:`frbenv.bifurcation.arc_refine`), so that
+  the crossing's kind is determined by neighbouring orbits.
 * **Step control**: Δs × ``ANGLE_TARGET_RAD``/α (α the step's turning angle: its secant against its
   predictor, and the tangents at its two ends; within [0.5, ``MAX_GROWTH``]), shrunk by
   ``NEWTON_TARGET``/iterations when the corrector needed more, no growth right after a rejected
@@ -52,6 +57,7 @@ import numpy as np
 
 from frbenv.bifurcation.arc_system import (ArcBranch, ArcPoint, _fill_stability, _locate_fold, _point, _start_states,
                                            _System)
+from frbenv.bifurcation.arc_refine import refine_crossings
 from frbenv.bifurcation.families import Family, FieldFamily
 from frbenv.model.errors import ConvergenceError, InputError
 
@@ -156,7 +162,7 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
                     ds: float = 0.02, ds_min: float = 1e-4, ds_max: float = 0.1, max_points: int = 400,
                     tol: float = 1e-7, on_point=None, locate_folds: bool = True,
                     min_size: float | None = None, exact_every: int = 1, predictor: str = "secant",
-                    extrapolate: bool = True) -> ArcBranch:
+                    extrapolate: bool = True, refine: bool = True) -> ArcBranch:
     """Follow the branch of periodic orbits from ``start`` (with its ``system``, from
     :func:`first_point` or :func:`hopf_start`) along its tangent, by pseudo-arclength continuation
     (module docstring), until the parameter leaves [``p_min``, ``p_max``] (the last orbit is solved at
@@ -168,7 +174,9 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
     Broyden matrix in between; afterwards every orbit where the stability may change gets its
     multipliers (:func:`_fill_stability`), so that each change is bracketed by neighbouring orbits.
     ``extrapolate``: the corrector's chord is the exact Jacobians of the last two orbits extrapolated
-    to the predictor (:func:`_chord`; False: the last orbit's)."""
+    to the predictor (:func:`_chord`; False: the last orbit's). ``refine``: orbits added where a
+    multiplier pair crosses the unit circle and changes between real and complex within a step
+    (:func:`frbenv.bifurcation.arc_refine.refine_crossings`; ``on_point`` is not called for them)."""
     t0 = time.perf_counter()
     if not p_min < p_max:
         raise InputError(f"p_min {p_min!r} must be below p_max {p_max!r}")
@@ -289,6 +297,8 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
         rejected_before = rejected
         ds = min(ds_max, max(ds_min, ds * grow))
     pts = _fill_stability(sys_, pts)
+    if refine:
+        pts, folds, jumps = refine_crossings(sys_, pts, folds, jumps, tol)
     return ArcBranch(points=tuple(pts), folds=tuple(folds), jumps=tuple(jumps), end=end, steps=steps,
                      rejected=rejected, residuals=sys_.residuals, jacobians=sys_.jacobians,
                      wall_s=time.perf_counter() - t0, max_correction=max_corr, rejected_by=reject_reasons)

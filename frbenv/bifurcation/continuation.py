@@ -59,6 +59,7 @@ class Branch:
     jumps: tuple = ()                  # flagged branch jumps: dicts speed_rpm, from_rpm, index, period_change
     located_folds: tuple = ()          # folds located on the branch: dicts speed_rpm, period_s, frequency_hz, after
     stats: dict = field(default_factory=dict)    # continuation work (steps, rejected, residuals, jacobians)
+    parent: dict | None = None         # a doubled-period branch: the period-doubling point (branch, speed_rpm, ...)
 
     @property
     def speed_rpm(self) -> np.ndarray:
@@ -76,7 +77,8 @@ class Branch:
                 "max_floquet_modulus": [_largest_nontrivial(c.floquet_multipliers, c.trivial_index)[0] for c in cs],
                 "method": self.method, "origin": self.origin, "arclength": list(self.arclength),
                 "dspeed_ds_rpm": list(self.dp_ds), "jumps": [dict(j) for j in self.jumps],
-                "folds": [dict(f) for f in self.located_folds], "stats": dict(self.stats)}
+                "folds": [dict(f) for f in self.located_folds], "stats": dict(self.stats),
+                "parent": None if self.parent is None else dict(self.parent)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -225,7 +227,7 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
                 min_step_rpm: float = 1250.0, sweeps: bool = True, sweep_step_rpm: float = 5000.0,
                 settled=None, contact_limit: float = 0.98, hopf_step_rpm: float = 2000.0, branches: bool = True,
                 all_hopf: bool = False, continuation: str = "arclength", tori: bool = True,
-                progress: bool = False) -> Bifurcation:
+                period_doubling: bool = False, progress: bool = False) -> Bifurcation:
     """Bifurcation diagram of ``design`` between ``start_rpm`` and ``stop_rpm`` (module docstring).
 
     ``continuation``: "arclength" (pseudo-arclength from each Hopf point,
@@ -241,7 +243,9 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     objective's band, (1 Hz, running speed], on a grid refined where the least damped log dec
     changes fast. ``tori``: the settled torus (:func:`~frbenv.bifurcation.torus.settled_torus`)
     TORUS_OFFSET_RPM above each Neimark–Sacker point where a complex pair leaves the unit circle with
-    rising speed (at most MAX_TORI, TORUS_SPACING_RPM apart). Raises InputError for bad inputs or a design without floating rings.
+    rising speed (at most MAX_TORI, TORUS_SPACING_RPM apart). ``period_doubling`` (arclength only):
+    also the doubled-period branches where a stable orbit period-doubles (``Branch.parent`` the
+    located point; :mod:`frbenv.bifurcation.period_doubling`). Raises InputError for bad inputs or a design without floating rings.
     """
     from frbenv.bifurcation.events import branch_events
     from frbenv.bifurcation.hopf import hopf_points
@@ -254,6 +258,8 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     min_step = real(min_step_rpm, "min_step_rpm", low=0.0, low_open=True, high=step)
     if continuation not in ("arclength", "natural"):
         raise InputError(f"continuation must be 'arclength' or 'natural', got {continuation!r}")
+    if period_doubling and continuation != "arclength":
+        raise InputError("period_doubling needs continuation='arclength'")
     from frbenv.bifurcation.settled import SettledSettings
     settled = SettledSettings(settle_s=0.04, max_record_s=0.16) if settled is None else settled
     lc_kw = {"contact_limit": real(contact_limit, "contact_limit", low=0.0, low_open=True, high=0.99)}
@@ -263,7 +269,8 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     for hp in (sources if branches else []):
         if continuation == "arclength":
             from frbenv.bifurcation.rotor_branch import arclength_branches
-            traced += arclength_branches(design, hp, lo, hi, step_rpm=step, lc_kw=lc_kw, progress=progress)
+            traced += arclength_branches(design, hp, lo, hi, step_rpm=step, lc_kw=lc_kw, progress=progress,
+                                         period_doubling=bool(period_doubling), first_index=len(traced))
         else:
             from frbenv.bifurcation.natural import natural_branches
             traced += natural_branches(design, hp, lo, hi, step_rpm=step, min_step_rpm=min_step, lc_kw=lc_kw,

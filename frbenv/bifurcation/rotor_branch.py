@@ -9,7 +9,10 @@ folds back up: one branch, with its fold). When that start fails, a cold
 :func:`~frbenv.bifurcation.limit_cycle.limit_cycle` just above the Hopf point (``origin`` "cold
 start"). When the corrector fails at its smallest step, an orbit settled from the last one at the
 next speed may start a new branch: it is marked ``origin`` "settled fallback" and never joined to the
-branch before it (a settled orbit is an attractor, not necessarily the continued orbit).
+branch before it (a settled orbit is an attractor, not necessarily the continued orbit). With
+``period_doubling``, the doubled-period branch is started at each period-doubling point where a
+stable orbit loses its stability as the speed rises (:mod:`frbenv.bifurcation.period_doubling`; at most
+``MAX_PD_BRANCHES``, ``PD_MAX_ORBITS`` orbits each), its ``parent`` the located point.
 """
 from __future__ import annotations
 
@@ -38,6 +41,11 @@ MAX_ORBITS = 800
 MAX_FALLBACKS = 2
 #: a branch's smallest step, as a share of its largest (Δs_max = step_rpm / the Hopf speed)
 MIN_STEP_SHARE = 1.0 / 1024
+#: doubled-period branches at most (period_doubling=True), orbits of each at most, and the distance of
+#: their first orbit from the period-doubling orbit (arclength metric: a share of RotorFamily.amplitude)
+MAX_PD_BRANCHES = 2
+PD_MAX_ORBITS = 40
+PD_START_STEP = 0.005
 
 
 class RotorFamily(Family):
@@ -157,17 +165,18 @@ def _finish(design, cycles, points) -> list:
             for c, q, m in zip(cycles, points, lin)]
 
 
-def _trace(fam, start, system, hopf, lo, hi, ds_max, origin, lc_kw, progress):
+def _trace(fam, start, system, hopf, lo, hi, ds_max, origin, lc_kw, progress, max_points=MAX_ORBITS,
+           parent=None):
     """One arclength branch from ``start`` as a continuation.Branch."""
     from frbenv.bifurcation.continuation import Branch
-    cycles = []
+    cycles = {}                    # by arclength (orbits added after tracing get theirs below)
     t_last = [time.perf_counter()]
 
     def on_point(q):
         now = time.perf_counter()
         c = fam.cycle(q, now - t_last[0])
         t_last[0] = now
-        cycles.append(c)
+        cycles[q.s] = c
         if progress:
             print(f"  {q.param:9.0f} rpm  {c.frequency_hz:7.2f} Hz  {'stable' if c.stable else 'unstable'}"
                   f"{'  (jump)' if q.jump else ''}", file=sys.stderr, flush=True)
@@ -176,10 +185,9 @@ def _trace(fam, start, system, hopf, lo, hi, ds_max, origin, lc_kw, progress):
         return None
 
     ab = continue_orbits(fam, start, system, lo, hi, ds=ds_max / 4, ds_min=ds_max * MIN_STEP_SHARE,
-                         ds_max=ds_max, on_point=on_point, tol=SHOOT_TOL, max_points=MAX_ORBITS,
+                         ds_max=ds_max, on_point=on_point, tol=SHOOT_TOL, max_points=max_points,
                          min_size=0.75 * HOPF_START_AMPLITUDE * fam.amplitude, predictor=PREDICTOR)
-    n = len(ab.points)
-    cycles = _finish(fam.design, cycles[:n], ab.points)
+    cycles = _finish(fam.design, [cycles[q.s] if q.s in cycles else fam.cycle(q) for q in ab.points], ab.points)
     folds = tuple({"speed_rpm": f["param"], "period_s": f["period"], "frequency_hz": 1.0 / f["period"],
                    "after": f["after"], "s": f["s"]} for f in ab.folds)
     jumps = tuple({"speed_rpm": j["param"], "from_rpm": j["from_param"], "index": j["index"],
@@ -190,17 +198,51 @@ def _trace(fam, start, system, hopf, lo, hi, ds_max, origin, lc_kw, progress):
            "lower parameter bound reached": "start speed reached"}.get(ab.end, ab.end)
     return Branch(hopf=hopf, direction=direction, cycles=tuple(cycles), end=end, method="pseudo-arclength",
                   origin=origin, arclength=tuple(q.s for q in ab.points),
-                  dp_ds=tuple(q.dp_ds for q in ab.points), jumps=jumps, located_folds=folds,
+                  dp_ds=tuple(q.dp_ds for q in ab.points), jumps=jumps, located_folds=folds, parent=parent,
                   stats={"steps": ab.steps, "rejected": ab.rejected, "residuals": ab.residuals,
                          "jacobians": ab.jacobians, "wall_s": ab.wall_s,
                          "max_correction_ratio": ab.max_correction}), ab
 
 
+def _doubled(fam, system, ab, index, hopf, lo, hi, ds_max, lc_kw, progress) -> list:
+    """The doubled-period branches at the period-doubling points of ``ab`` (the ``index``-th branch
+    of the diagram) where a stable orbit loses its stability as the speed rises: module docstring."""
+    from frbenv.bifurcation.period_doubling import doubled_start, locate_period_doubling, period_doubling_points
+    out = []
+    for i, k in period_doubling_points(ab.points):
+        if len(out) >= MAX_PD_BRANCHES:
+            break
+        a, b = ab.points[i], ab.points[k]
+        lo_q, hi_q = (a, b) if a.param <= b.param else (b, a)
+        if not (lo_q.stable and not hi_q.stable):
+            continue                      # only where a stable orbit loses its stability as the speed rises
+        pd = locate_period_doubling(system, ab.points, i, k, tol=SHOOT_TOL)
+        if pd is None:
+            continue
+        start = None
+        for step in (PD_START_STEP, PD_START_STEP / 2):
+            try:
+                start, sys2 = doubled_start(system, pd, step=step, tol=SHOOT_TOL)
+                break
+            except ConvergenceError:
+                continue
+        if start is None:
+            continue
+        parent = {"branch": index, "speed_rpm": pd.param, "period_s": pd.period, "multiplier": pd.multiplier,
+                  "residual": pd.residual, "kind": "period-doubling"}
+        br, _ = _trace(fam, start, sys2, hopf, lo, hi, ds_max, f"period doubling at {pd.param:.0f} rpm", lc_kw,
+                       progress, max_points=PD_MAX_ORBITS, parent=parent)
+        out.append(br)
+    return out
+
+
 def arclength_branches(design, hopf, lo: float, hi: float, *, step_rpm: float, lc_kw: dict,
-                       progress: bool = False) -> list:
+                       progress: bool = False, period_doubling: bool = False, first_index: int = 0) -> list:
     """The branch from the HopfPoint ``hopf`` (module docstring) traced over [``lo``, ``hi``] rpm,
     steps up to ``step_rpm`` (in the metric of :mod:`~frbenv.bifurcation.arclength`, p_ref the Hopf
-    speed), and any settled-fallback branches after it: a list of continuation.Branch."""
+    speed), and any settled-fallback branches after it: a list of continuation.Branch.
+    ``period_doubling``: also the doubled-period branches (module docstring), after their parent;
+    ``first_index``: the diagram's index of the first branch returned (their parents' ``branch``)."""
     from frbenv.bifurcation.limit_cycle import limit_cycle
     p_h = hopf.model_speed_rpm if math.isfinite(getattr(hopf, "model_speed_rpm", math.nan)) else hopf.speed_rpm
     p_h = min(max(p_h, lo), hi)
@@ -232,6 +274,8 @@ def arclength_branches(design, hopf, lo: float, hi: float, *, step_rpm: float, l
     for _ in range(MAX_FALLBACKS + 1):
         br, ab = _trace(fam, start, system, hopf, lo, hi, ds_max, origin, lc_kw, progress)
         out.append(br)
+        if period_doubling:
+            out += _doubled(fam, system, ab, first_index + len(out) - 1, hopf, lo, hi, ds_max, lc_kw, progress)
         if progress:
             print(f"branch from {hopf.speed_rpm:.0f} rpm ({hopf.family}, {origin}): {len(br.cycles)} orbits, "
                   f"{len(br.located_folds)} folds, {len(br.jumps)} jumps; {br.end}", file=sys.stderr, flush=True)

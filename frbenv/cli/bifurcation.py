@@ -48,6 +48,9 @@ def register(subparsers) -> None:
     p.add_argument("--all-hopf", action="store_true",
                    help="trace a branch from every destabilising Hopf point (default: the first, where the "
                         "equilibrium loses stability)")
+    p.add_argument("--period-doubling-branches", action="store_true",
+                   help="also trace the doubled-period orbit from each period-doubling point where a stable orbit "
+                        "period-doubles (at most 2, 40 orbits each; arclength only; costs about as much again)")
     p.add_argument("--station", default=None,
                    help="station of the amplitude plot (default compressor_nose, else the first station)")
     p.add_argument("--runup", default=None, metavar="RUN.npz", help="a run-up (frb runup's runup.npz) to overlay")
@@ -100,6 +103,10 @@ def cmd_bifurcation(args) -> int:
     kw = {"all_hopf": True} if args.all_hopf else {}
     if not args.branches:
         kw["branches"] = False
+    if args.period_doubling_branches:
+        if args.continuation != "arclength":
+            raise InputError("--period-doubling-branches needs --continuation arclength")
+        kw["period_doubling"] = True
     from frbenv.model.checks import real
     step = real(args.step_rpm, "--step-rpm", low=0.0, low_open=True)
     min_step = min(1250.0, step / 2) if args.min_step_rpm is None else real(

@@ -41,6 +41,8 @@ def diagram(b, *, station: str = "compressor_nose", envelope=None):
         eo = np.array([max(v["outer"] for v in cy.max_eccentricity.values()) for cy in br.cycles])
         ei = np.array([max(v["inner"] for v in cy.max_eccentricity.values()) for cy in br.cycles])
         label = f"orbit from Hopf {br.hopf.speed_rpm / 1e3:.1f} krpm ({br.hopf.family}, {br.direction})"
+        if getattr(br, "parent", None):
+            label = f"doubled-period orbit from the period doubling at {br.parent['speed_rpm'] / 1e3:.2f} krpm"
         for xs, ys, s in _segments(x, pp, st):
             ax.plot(xs, ys, "-" if s else "--", color=c, lw=2, label=label if label else None)
             label = ""

@@ -65,6 +65,26 @@ def test_a_subcritical_normal_form_is_traced_through_its_fold(normal_form):
     assert br.points[i].dp_ds < 0 < br.points[i + 1].dp_ds
 
 
+def test_the_extrapolated_chord_is_nearer_the_next_orbits_jacobian(normal_form):
+    """The corrector's chord (the last two orbits' exact Jacobians extrapolated along the branch) is
+    nearer the next orbit's exact Jacobian than the last orbit's alone at every step of the normal
+    form's branch away from its fold, in the median 4 times (an O(Δs²) error against O(Δs))."""
+    from frbenv.bifurcation.arc_system import _System
+    from frbenv.bifurcation.arclength import _chord
+    _, br = normal_form
+    fam = FieldFamily(_f, _jac, 2, section=1, amplitude=1.0, steps_per_arc=40)
+    sys_ = _System(fam, 4, 1.0, 1.0)
+    pts = br.points
+    ratios = []
+    for i in range(1, len(pts) - 1):
+        if pts[i - 1].dp_ds * pts[i + 1].dp_ds < 0 or pts[i + 1].step < 0.5 * pts[i].step:
+            continue                                     # a fold or a halved step within
+        plain = np.linalg.norm(pts[i].jac - pts[i + 1].jac)
+        extra = np.linalg.norm(_chord(sys_, list(pts[:i + 1]), pts[i + 1].x) - pts[i + 1].jac)
+        ratios.append(extra / plain)
+    assert len(ratios) >= 5 and max(ratios) < 0.75 and np.median(ratios) < 0.25
+
+
 def test_the_branch_continues_at_a_fixed_parameter_start_and_refuses_bad_steps():
     """A start at a given parameter (first_point, fix "param") on the outer branch, followed down
     through the fold onto the inner branch; bad step bounds are refused."""
