@@ -108,7 +108,23 @@ class ContextProblem:
 
 @dataclass(frozen=True)
 class SearchResult:
-    """Best design a search found at one context."""
+    """Best design a search found at one context.
+
+    Attributes
+    ----------
+    method : str
+    x : tuple of float
+        Best point, in the design space's units, ``names`` order.
+    names : tuple of str
+    value : float
+        The environment reward at ``x``.
+    n_evaluations : int
+        Objective evaluations charged to the search.
+    wall_s, eval_wall_s : float
+        Wall time of the whole search and of its objective evaluations, s.
+    best_so_far : tuple of float
+        Running maximum after each evaluation.
+    """
 
     method: str
     x: tuple[float, ...]           # best point, design-space units, ``names`` order

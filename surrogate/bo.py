@@ -58,7 +58,24 @@ class Evaluation:
 
 @dataclass(frozen=True)
 class OptimizationResult:
-    """Outcome of a search: the best point, its value and the whole history."""
+    """Outcome of a search: the best point, its value and the whole history.
+
+    Attributes
+    ----------
+    x : ndarray (d,)
+        Best point, in the box's units.
+    y : float
+        Its value.
+    names : tuple of str
+    n_evaluations : int
+    stop_reason : str or None
+        Why the search stopped: "budget", "target" or "stagnation".
+    history : tuple of Evaluation
+    wall_s : float
+        s.
+    extra : dict
+        The method's extras.
+    """
 
     x: np.ndarray
     y: float

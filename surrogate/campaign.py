@@ -72,7 +72,26 @@ class GridSearch(ScalarDesign):
 
 @dataclass(frozen=True)
 class CampaignResult:
-    """What a campaign found: best point (by name), its value, counts, time and method extras."""
+    """What a campaign found: best point (by name), its value, counts, time and method extras.
+
+    Attributes
+    ----------
+    method : str
+    x : ndarray (d,)
+        Best point (robust: the robust optimum).
+    y : float
+        Its value (robust: the worst case over the tolerance box, measured when the corners were
+        evaluated).
+    names : tuple of str
+    n_evaluations : int
+        Objective evaluations, corners included.
+    wall_s : float
+        s.
+    stop_reason : str or None
+    history : tuple of Evaluation
+    extra : dict
+        Method extras (robust: ``extra["robust"]``, the box's corners and values).
+    """
 
     method: str
     x: np.ndarray

@@ -42,7 +42,17 @@ DEFAULT_UNBALANCE_RANGE = (0.25, 1.0)      # the paper screens with 1/4 of the l
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Box:
-    """Named axis-aligned box; ``to_unit`` maps it onto [−1, 1] per axis (0 where low == high)."""
+    """Named axis-aligned box; ``to_unit`` maps it onto [−1, 1] per axis (0 where low == high).
+
+    Attributes
+    ----------
+    names : tuple of str
+        The parameters (or context variables).
+    low, high : tuple of float
+        Bounds, in each one's unit.
+    units : tuple of str
+        "-" for multipliers and ratios, "°C", "rpm".
+    """
 
     names: tuple[str, ...]
     low: tuple[float, ...]

@@ -46,7 +46,17 @@ def default_station(names, nodes=()) -> str | int:
 
 @dataclass(frozen=True)
 class Contact:
-    """Where a film touched: its eccentricity reached the contact limit."""
+    """Where a film touched: its eccentricity reached the contact limit.
+
+    Attributes
+    ----------
+    t_s, speed_rpm : float
+        Time (s) and speed (rpm) of the contact.
+    bearing : str
+    film : {"inner", "outer"}
+    eccentricity : float
+        ε = e / c at the contact.
+    """
 
     t_s: float
     speed_rpm: float
@@ -62,6 +72,41 @@ class RunUp:
 
     Inner-film whirl of bearing i = ``journal_xy_m[:, i] − ring_xy_m[:, i]``; outer-film whirl =
     ``ring_xy_m[:, i]``. Displacements are absolute (housing frame), m.
+
+    Attributes
+    ----------
+    t_s, speed_rpm : ndarray (n,)
+        Output times, s, and rotor speed, rpm.
+    station_names, station_nodes : tuple
+        The design's stations; ``displacement(station, "x")`` reads one.
+    station_xy_m : ndarray (n, n_stations, 2)
+    bearing_names : tuple of str
+        The floating ring bearings, in design order.
+    journal_xy_m, ring_xy_m : ndarray (n, n_frb, 2)
+    ring_speed_ratio : ndarray (n, n_frb)
+        Ω_ring / Ω.
+    eccentricity : ndarray (n, n_frb, 2)
+        Inner ``[..., 0]`` and outer ``[..., 1]`` film eccentricity ratios.
+    contact : Contact or None
+        Where a film touched.
+    settings : dict
+        Model options, solver settings used and step counts.
+    wall_s : float
+        Wall time, s.
+    stop_reason : str
+        "completed", "contact", "max_steps", "diverged", "newton_failed" or "interrupted".
+    stop_info : dict or None
+        Where an early stop happened.
+    checkpoint : dict
+        The integrator state at the stop (``simulate(..., resume=run)`` continues from it).
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> from frbenv.runup import simulate
+    >>> run = simulate(load_design(), 50_000, 50_000, 0.01)
+    >>> run.station_names[:1], run.bearing_names, run.eccentricity.shape
+    (('compressor_nose',), ('compressor_side', 'turbine_side'), (251, 2, 2))
     """
 
     t_s: np.ndarray                 # (n,) output times, s

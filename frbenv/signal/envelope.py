@@ -14,7 +14,16 @@ __all__ = ["Envelope", "quasi_static", "displacement_envelope"]
 
 @dataclass(frozen=True)
 class Envelope:
-    """Peak-to-peak displacement per speed bin (the paper's displacement-vs-speed plot)."""
+    """Peak-to-peak displacement per speed bin (the paper's displacement-vs-speed plot).
+
+    Attributes
+    ----------
+    speed_rpm : ndarray (n,)
+        Mean speed of the samples in each non-empty bin, rpm.
+    peak_to_peak_um : ndarray (n,)
+        µm.
+    label : str
+    """
 
     speed_rpm: np.ndarray        # (n,) mean speed of the samples in each non-empty bin
     peak_to_peak_um: np.ndarray  # (n,) µm
