@@ -24,9 +24,30 @@ RUNUP_REWARD_VERSION = "frbenv.envs/1"
 class RunupSettings:
     """The run-up behind the ``runup`` fidelity and its reward (frbenv.evaluation.objective docstring).
 
-    The cost of the default 0.3 s run-up over the top 10 % of the speed: benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted"
-    (and benchmarks/bench_env.py). ``runup`` passes further keyword arguments to
-    `frbenv.nonlinear.runup.simulate` (e.g. ``{"rtol": 1e-5}``, ``{"contact_limit": 0.95}``).
+    The cost of the default 0.3 s run-up over the top 10 % of the speed: benchmarks/RESULTS.md,
+    section "Costs and accuracies that docstrings quoted" (and benchmarks/bench_env.py).
+
+    Parameters
+    ----------
+    duration_s : float
+        Simulated time, s.
+    band_fraction : float
+        The run-up goes from (1 − band_fraction) × the top speed to the top speed.
+    settle_fraction : float
+        First part of the record left out of the reward.
+    station : str
+        Where the orbit size A is measured.
+    amplitude_ref_m : float, optional
+        The orbit size that scores −1, m (None: 2 (c_i + c_o) of the first FRB, nominal design).
+    subsync_weight : float
+        Weight of the sub-synchronous energy share S.
+    subsync_max_ratio, floor_ratio : float
+        S counts floor_ratio · f_rot < |f| ≤ subsync_max_ratio · f_rot (below the floor: drift).
+    contact_penalty : float
+        Raw reward of a contact or a numerical stop.
+    runup : mapping
+        Further keyword arguments of `frbenv.nonlinear.runup.simulate` (e.g. ``{"rtol": 1e-5}``,
+        ``{"contact_limit": 0.95}``).
     """
 
     duration_s: float = 0.3

@@ -34,9 +34,26 @@ __all__ = ["SteadySettings", "steady_amplitude", "steady_value"]
 
 @dataclass(frozen=True)
 class SteadySettings:
-    """What the ``steady`` fidelity computes (module docstring). ``unbalance_scale`` None: the
-    context's (the settled response with unbalance); a number: that scale (default 0: the whirl
-    limit cycle of the unbalance-free rotor)."""
+    """What the ``steady`` fidelity computes (module docstring).
+
+    Parameters
+    ----------
+    fractions : tuple of float
+        Sweep speeds, fractions of the top speed (rising, ending at 1).
+    station : str
+        Where the orbit size A is measured.
+    unbalance_scale : float or None
+        None: the context's (the settled response with unbalance); a number: that scale
+        (default 0: the whirl limit cycle of the unbalance-free rotor).
+    over : {"top", "range"}
+        A at the top speed, or the largest over the sweep.
+    criticality : bool
+        Also find whether the first Hopf point is sub- or supercritical (`frbenv.bifurcation.maps.steady_point`).
+    contact_penalty : float
+        Raw reward of an infeasible point.
+    settled : SettledSettings
+        When a measurement counts as settled (`frbenv.bifurcation.settled`).
+    """
 
     fractions: tuple = (0.25, 0.4, 0.55, 0.7, 0.85, 1.0)
     station: str = "compressor_nose"

@@ -179,7 +179,29 @@ class HeatBalance:
 
 @dataclass(frozen=True)
 class ThermalState:
-    """One floating ring bearing at one speed: film temperatures, viscosities, ring speed, power."""
+    """One floating ring bearing at one speed: film temperatures, viscosities, ring speed, power.
+
+    Attributes
+    ----------
+    bearing : str
+    speed_rpm : float
+    model : {"lumped", "off"}
+        "off": the design's fixed film rises.
+    ring_speed_ratio : float
+        Ω_ring / Ω.
+    inner_temperature_c, outer_temperature_c, ring_temperature_c : float
+        °C.
+    inner_viscosity_pa_s, outer_viscosity_pa_s : float
+        Pa s.
+    power_loss_w : float
+        Friction power of the films at the ring equilibrium, W.
+    equilibrium : RingEquilibrium
+        The ring's equilibrium at these viscosities.
+    heat : HeatBalance or None
+        Where the heat goes (None for "off").
+    iterations : int
+        Of the energy balance.
+    """
 
     bearing: str
     speed_rpm: float
