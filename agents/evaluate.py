@@ -129,7 +129,12 @@ def regret_stats(regret) -> dict:
 
 @dataclass(frozen=True)
 class EvaluationReport:
-    """Regret and reward of a policy on held-out contexts (``frb evaluate --json``)."""
+    """Regret and reward of a policy on held-out contexts (``frb evaluate --json``: `as_dict`).
+
+    ``regret`` (median, quartiles, IQR, mean, min, max: `regret_stats`) is optimum − policy reward
+    on ``regret_fidelity``; ``reward`` and ``random_reward`` (mean, std, min, max) are in the
+    environment's units (the min log dec at the linear fidelity), over the same contexts.
+    """
 
     model: str
     algo: str
@@ -320,9 +325,20 @@ def evaluate(model, n_contexts: int = 20, *, fidelity: str | None = None, contex
 
 @dataclass(frozen=True)
 class PolicyFunction:
-    """Any callable ``policy(observation) -> action`` (actions in [−1, 1] per design parameter) as
-    `evaluate` scores an SB3 run: ``env`` "design" or "tuning", ``fidelity`` the environment's,
-    ``options`` its other arguments."""
+    """Any callable ``policy(observation) -> action`` as `evaluate` scores an SB3 run.
+
+    Parameters
+    ----------
+    policy : callable
+        ``policy(observation) -> action``, actions in [−1, 1] per design parameter.
+    env : {"design", "tuning"}
+    fidelity : str
+        The environment's fidelity.
+    options : dict
+        The environment's other arguments.
+    name : str
+        Shown in reports.
+    """
 
     policy: object
     env: str = "design"

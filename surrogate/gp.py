@@ -92,6 +92,14 @@ class CrossValidationReport:
 
     ``coverage_2sigma`` is the fraction of held-out targets inside mean ± 2·std, where std is the
     predictive standard deviation (latent std and fitted noise); about 0.95 for a calibrated model.
+
+    Attributes
+    ----------
+    k, n_samples : int
+        Folds and training points.
+    rmse, mae, max_error, r2, coverage_2sigma : float
+    y_true, y_pred, y_std : ndarray (n_samples,)
+        Held-out targets, their out-of-fold predictions and predictive std.
     """
 
     k: int

@@ -23,7 +23,19 @@ __all__ = ["RunUpSpectra", "analyse"]
 
 @dataclass(frozen=True)
 class RunUpSpectra:
-    """Waterfall, regimes and displacement envelope of one station of a run-up or probe record."""
+    """Waterfall, regimes and displacement envelope of one station of a run-up or probe record.
+
+    Attributes
+    ----------
+    waterfall : Waterfall
+    regimes : RegimeSummary
+        Per-segment labels, contiguous regimes and their transitions.
+    envelope : Envelope
+    station : str
+        The station analysed ("probe" for a probe record).
+    direction : str
+        "x", "y", "xy" or "displacement".
+    """
 
     waterfall: Waterfall
     regimes: RegimeSummary

@@ -21,7 +21,18 @@ _CHANNELS = {"displacement": ("displacement_m", "displacement_um"),
 
 @dataclass(frozen=True)
 class Probe:
-    """A measured (or exported) probe record; RunUp-like: ``t_s``, ``speed_rpm``, ``displacement()``."""
+    """A measured (or exported) probe record; RunUp-like: ``t_s``, ``speed_rpm``, ``displacement()``.
+
+    Attributes
+    ----------
+    t_s, speed_rpm : ndarray (n,)
+        Uniformly sampled times, s, and shaft speed, rpm.
+    channels : dict
+        ``"displacement"`` or ``"x"`` and ``"y"``: (n,) arrays, m.
+    path : str
+        The file read.
+    ring_speed_rpm : ndarray (n,) or None
+    """
 
     t_s: np.ndarray
     speed_rpm: np.ndarray
