@@ -45,9 +45,14 @@ def test_readme_commands_exist(page):
 
 
 def test_relative_links_in_readme_and_docs_exist():
+    """Every relative link of the README and docs/ reaches a file, or a page the docs build generates
+    (docs/hooks/task_pages.py: one page per benchmark task id)."""
+    from frbenv.evaluation.tasks import TASKS
     root = Path(__file__).resolve().parents[1]
+    generated = {(root / "docs" / "envs" / "tasks" / f"{t.split('/')[-1]}.md").resolve() for t in TASKS}
     for doc in [root / "README.md", *sorted((root / "docs").rglob("*.md"))]:
         for target in re.findall(r"\]\(([^)#\s]+)", doc.read_text()):
             if "://" in target:
                 continue
-            assert (doc.parent / target).exists(), f"{doc.name}: broken link {target}"
+            path = doc.parent / target
+            assert path.exists() or path.resolve() in generated, f"{doc.name}: broken link {target}"
