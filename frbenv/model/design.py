@@ -31,7 +31,17 @@ BASELINE = "baseline"
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Material:
-    """Isotropic elastic material (``[material]``): Young's modulus, Pa; Poisson ratio; density, kg/m³."""
+    """Isotropic elastic material (``[material]``).
+
+    Parameters
+    ----------
+    youngs_modulus_pa : float
+        Pa (> 0).
+    poisson_ratio : float
+        In (−1, 0.5).
+    density_kg_m3 : float
+        kg/m³ (> 0).
+    """
 
     youngs_modulus_pa: float
     poisson_ratio: float
@@ -64,7 +74,17 @@ class ShaftElement:
 
 @dataclass(frozen=True)
 class Disk:
-    """Rigid disk lumped at shaft node ``node``: mass, kg; diametral and polar inertia, kg m²."""
+    """Rigid disk lumped at a shaft node (impellers, nuts, collars).
+
+    Parameters
+    ----------
+    node : int
+    mass_kg : float
+        kg (≥ 0).
+    diametral_inertia_kgm2, polar_inertia_kgm2 : float
+        kg m² (≥ 0).
+    name : str
+    """
 
     node: int
     mass_kg: float

@@ -79,7 +79,20 @@ def _as_temperature(temperature_c, name="temperature_c"):
 
 @dataclass(frozen=True)
 class VogelFit:
-    """Vogel fit μ = a_pa_s · exp(b_k / (T_C + c_c)) (Pa s, °C)."""
+    """Vogel fit μ = a_pa_s · exp(b_k / (T_C + c_c)) (Pa s, °C).
+
+    Parameters
+    ----------
+    a_pa_s : float
+        Pa s.
+    b_k, c_c : float
+        K and °C.
+    valid_c : (float, float), optional
+        Temperature range of the fit, °C (None: unknown, user coefficients); outside it
+        `viscosity_pa_s` warns (`OilTemperatureWarning`).
+    source : str
+        Where the coefficients come from.
+    """
 
     a_pa_s: float
     b_k: float
@@ -112,6 +125,20 @@ class WaltherFit:
 
     ρ(T) = density_kg_m3 / (1 + expansion_1_k · (T_C − reference_temperature_c)); with
     ``expansion_1_k = 0`` (user tables) the density is constant.
+
+    Parameters
+    ----------
+    a, b : float
+        Walther coefficients (ν in cSt, T in K).
+    density_kg_m3 : float
+        At ``reference_temperature_c``.
+    expansion_1_k : float
+        Thermal expansion, 1/K.
+    reference_temperature_c : float
+        °C.
+    valid_c : (float, float), optional
+        Temperature range of the fit, °C.
+    source : str
     """
 
     a: float

@@ -53,7 +53,18 @@ def cowper_shear_factor(outer_diameter_m: float, inner_diameter_m: float, poisso
 
 @dataclass(frozen=True)
 class Section:
-    """Section properties of one element, SI."""
+    """Section properties of one element, SI.
+
+    Attributes
+    ----------
+    area_m2 : float
+    second_moment_m4 : float
+        Diametral I (polar: 2 I).
+    shear_factor : float
+        Cowper κ.
+    phi : float
+        Φ = 12 E I / (κ G A L²).
+    """
 
     area_m2: float
     second_moment_m4: float    # diametral I; polar = 2 I
@@ -162,7 +173,16 @@ def disk_matrices(disk: Disk) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class Rotor:
-    """Assembled free–free rotor (shaft + disks), no bearings. SI, DOF order of docs/architecture.md (conventions)"""
+    """Assembled free–free rotor (shaft + disks), no bearings. SI, DOF order of docs/architecture.md (conventions).
+
+    Attributes
+    ----------
+    node_z_m : ndarray (n_nodes,)
+        Axial position of each node from the compressor nose, m.
+    M, K, G, C : ndarray (n_dof, n_dof)
+        Mass (kg, kg m²), shaft stiffness, gyroscopic (per rad/s of spin) and structural damping
+        (zero unless the design asks for it).
+    """
 
     node_z_m: np.ndarray     # (n_nodes,) axial position of each node from the compressor nose
     M: np.ndarray            # mass, kg / kg m²
@@ -267,7 +287,16 @@ def linear_bearing_matrices(design: Design, n_dof: int | None = None) -> tuple[n
 
 @dataclass(frozen=True)
 class StaticSolution:
-    """Static deflection of the rotor under gravity and the bearing reactions."""
+    """Static deflection of the rotor under gravity and the bearing reactions.
+
+    Attributes
+    ----------
+    displacement_m : ndarray (n_dof,)
+        Shaft DOFs, m and rad.
+    reactions_n : mapping
+        Force of each support on the shaft, ``{name: (Fx, Fy)}``, N (`load_on_bearing_n`: the
+        opposite).
+    """
 
     displacement_m: np.ndarray                        # (n_dof,) shaft DOFs
     reactions_n: Mapping[str, tuple[float, float]]    # force of each support ON the shaft (Fx, Fy), N

@@ -98,7 +98,19 @@ def thermal_state(design, bearing_index: int | str, speed_rpm: float, *, model: 
 
 @dataclass(frozen=True)
 class ThermalCurve:
-    """Thermal states over speed: per bearing name, arrays over ``speeds_rpm`` (read-only)."""
+    """Thermal states over speed: per bearing name, arrays over ``speeds_rpm`` (read-only).
+
+    Attributes
+    ----------
+    speeds_rpm : ndarray
+    bearings : dict
+        ``{name: {field: array over speeds_rpm}}`` (``curve[name]``): ring speed ratio, film and
+        ring temperatures, power loss and film viscosities, as in `ThermalState`.
+    states : dict
+        ``{name: tuple of ThermalState}``.
+    models : dict
+        ``{name: "lumped" or "off"}``.
+    """
 
     speeds_rpm: np.ndarray
     bearings: dict                    # name -> {field: array}, fields of _FIELDS
