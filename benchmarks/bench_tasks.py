@@ -14,7 +14,10 @@ killed run resumes), then, from those files only:
   against nominal cost, per task; ``benchmarks/tasks_profiles.png``: performance profiles.
 
     python benchmarks/bench_tasks.py [--tasks ID,ID] [--methods M,M] [--seeds 10] [--policy-steps N]
-        [--report-only] [--no-record]
+        [--rescore-live M,M] [--report-only] [--no-record]
+
+``--rescore-live``: the final designs of those methods' tabular runs computed live (``Task.live``),
+written beside the runs, and a table of tabular against live scores in the report.
 """
 from __future__ import annotations
 
@@ -71,10 +74,85 @@ def run_all(tasks, wanted, seeds, policy_steps=None) -> None:
                   f"({time.perf_counter() - t0:.0f} s)", flush=True)
 
 
+def live_file(task_id: str, method: str, fidelity: str) -> Path:
+    return runs_file(task_id, method, fidelity).with_suffix(".live.json")
+
+
+def rescore_live(tasks, methods) -> None:
+    """Re-score every run's final design live (``Task.live``: the steady metric computed, one call per
+    design and context) for the tabular runs of ``methods`` on ``tasks``; each result is written as it
+    arrives (``<method>-tabular.live.json``, keyed by seed and context: a killed re-scoring resumes)."""
+    from frbenv.evaluation.tasks import Task
+    for tid in tasks:
+        task = Task(tid)
+        if "tabular" not in task.fidelities:
+            continue
+        for m in methods:
+            src = runs_file(tid, m, "tabular")
+            if not src.exists():
+                continue
+            dst = live_file(tid, m, "tabular")
+            done = json.loads(dst.read_text()) if dst.exists() else {}
+            for r in json.loads(src.read_text())["runs"]:
+                for k, c in enumerate(r["per_context"]):
+                    key = f"{r['seed']}:{k}"
+                    if key in done or c["x"] is None:
+                        continue
+                    live = task.live(c["x"], c["context"])
+                    done[key] = {k2: live[k2] for k2 in ("value", "uncertainty", "feasible", "amplitude_um",
+                                                          "amplitude_uncertainty_um", "cost_s") if k2 in live}
+                    dst.write_text(json.dumps(done, default=float))
+            print(f"re-scored live: {tid} {m} ({len(done)} designs)", flush=True)
+
+
+def _live_rows(rows) -> list[str]:
+    """The table of the final designs re-scored live, beside their tabular scores."""
+    from frbenv.evaluation.tasks import Task
+    from frbenv.evaluation.tasks.stats import iqm, stratified_bootstrap_ci
+    out = []
+    for (tid, m), (row, runs) in sorted(rows.items()):
+        path = live_file(tid, m, row["fidelity"])
+        if row["fidelity"] != "tabular" or not path.exists():
+            continue
+        live = json.loads(path.read_text())
+        task = Task(tid)
+        tab_s, live_s, within, n = [], [], 0, 0
+        for r in runs:
+            t_scores, l_scores = [], []
+            for k, c in enumerate(r["per_context"]):
+                got = live.get(f"{r['seed']}:{k}")
+                if got is None:
+                    break
+                value = got["value"] if got["feasible"] else -2.0
+                t_scores.append(c["normalised_score"])
+                l_scores.append(task.normalised_score(value, c["context"]))
+                tab = task.objective(c["x"], "tabular", c["context"])
+                n += 1
+                within += bool(tab["feasible"] == got["feasible"] and (not got["feasible"] or abs(
+                    tab["amplitude_um"] - got["amplitude_um"]) <= tab["amplitude_uncertainty_um"]
+                    + got["amplitude_uncertainty_um"]))
+            else:
+                tab_s.append(float(np.mean(t_scores)))
+                live_s.append(float(np.mean(l_scores)))
+        if not live_s:
+            continue
+        point, lo, hi = stratified_bootstrap_ci({tid: live_s}, iqm)
+        out.append(f"| {tid} | {m} | {len(live_s)} | {iqm(tab_s):.3f} | {point:.3f} [{lo:.3f}, {hi:.3f}] | "
+                   f"{within} / {n} |")
+    if out:
+        out = ["", "The final designs re-scored live (`Task.live`, the steady metric computed): IQM normalised "
+               "score, tabular as reported above and live with its 95 % interval; designs whose tabular and live "
+               "values agree within the two uncertainties (and in feasibility):", "",
+               "| task | method | seeds | IQM tabular | IQM live [95 % CI] | agree |", "|---|---|---|---|---|---|"] + out
+    return out
+
+
 def load_rows():
     from agents.benchmark import aggregate
     rows = {}
     for p in sorted(RESULTS.glob("*/*.json")):
+        if p.name.endswith(".live.json") or p.name.startswith("rl-"):     # re-scorings; bench_rl_question's routes
+            continue
         d = json.loads(p.read_text())
         if d["runs"]:
             rows[(d["task"], d["method"])] = (aggregate(d["runs"]), d["runs"])
@@ -118,6 +196,7 @@ def report(no_record: bool) -> None:
     by_method: dict = {}
     for (tid, m), (row, _) in rows.items():
         by_method.setdefault(m, {})[tid] = row["scores"]
+    lines += _live_rows(rows)
     lines += ["", "Probability of improvement P(X > Y) over the tasks both ran (Mann-Whitney, 95 % stratified interval):", ""]
     for x, y in [(m, "random") for m in by_method if m != "random"] + [("bo", m) for m in by_method if m not in ("bo",)]:
         if x not in by_method or y not in by_method or x == y:
@@ -179,6 +258,8 @@ def main() -> None:
     ap.add_argument("--methods", default=None, help="comma-separated methods (default: all of each task)")
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--policy-steps", type=int, default=None, help="SAC/PPO training steps (default 20000)")
+    ap.add_argument("--rescore-live", default=None, metavar="M,M",
+                    help="re-score these methods' final designs live on the tasks (e.g. bo,sac,ppo,linear-first)")
     ap.add_argument("--report-only", action="store_true")
     ap.add_argument("--no-record", action="store_true")
     a = ap.parse_args()
@@ -187,6 +268,8 @@ def main() -> None:
     wanted = None if a.methods is None else set(a.methods.split(","))
     if not a.report_only:
         run_all(tasks, wanted, a.seeds, a.policy_steps)
+    if a.rescore_live:
+        rescore_live(tasks, a.rescore_live.split(","))
     report(a.no_record)
 
 
