@@ -34,8 +34,16 @@ def _vector_env(env_id: str, num_envs: int, **kwargs):
 
 
 class FrbVecEnv(VecEnv):
-    """SB3 VecEnv of ``num_envs`` frbenv environments ``env_id`` (keyword arguments: those of
-    ``gym.make_vec(env_id, ...)``, e.g. ``fidelity``, ``store``, ``max_episode_steps``)."""
+    """SB3 VecEnv of ``num_envs`` frbenv environments ``env_id``, evaluated in one batch a step.
+
+    Parameters
+    ----------
+    env_id : str
+        ``frbenv/ClearanceDesign-v0``, ``frbenv/ClearanceTuning-v0`` or a task's id.
+    num_envs : int
+    **kwargs
+        Those of ``gym.make_vec(env_id, ...)``, e.g. ``fidelity``, ``store``, ``max_episode_steps``.
+    """
 
     def __init__(self, env_id: str = DESIGN_ID, num_envs: int = 1, **kwargs):
         self.venv = _vector_env(env_id, num_envs, **kwargs)

@@ -184,6 +184,22 @@ class RobustResult:
     ``worst_case`` is the model's worst posterior mean over the box (maximised sense restored, i.e.
     in the units and sign of the told values); ``predicted`` maps each corner and ``centre`` to the
     model's (mean, std); ``measured`` maps them to evaluated values when a campaign evaluated them.
+
+    Attributes
+    ----------
+    x : ndarray (d,)
+        The centre.
+    tolerance : ndarray (d,)
+        Half-widths.
+    box : (ndarray, ndarray)
+        Lower and upper corners.
+    corners : dict
+        ``{label: point}`` (`tolerance_corners`).
+    names : tuple of str
+    worst_case : float
+    predicted, measured : dict
+    n_evaluations : int
+    maximize : bool
     """
 
     x: np.ndarray

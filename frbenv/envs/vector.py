@@ -191,8 +191,16 @@ class _ClearanceVectorEnv(VectorEnv):
 class ClearanceDesignVectorEnv(_ClearanceVectorEnv):
     """N `ClearanceDesignEnv` in one batch (module docstring).
 
-    Arguments: ``num_envs`` and those of the single environment (its ``## Arguments`` table;
-    ``render_mode`` excepted); ``max_episode_steps`` (default None: the episode is one step).
+    Parameters
+    ----------
+    num_envs : int
+        N.
+    max_episode_steps : int, optional
+        Default None: the episode is one step.
+    autoreset_mode : gymnasium AutoresetMode
+        ``NEXT_STEP`` (default) or ``SAME_STEP``.
+    **kwargs
+        Those of the single environment (its ``## Arguments`` table; ``render_mode`` excepted).
     """
 
     single_cls = ClearanceDesignEnv
@@ -201,8 +209,16 @@ class ClearanceDesignVectorEnv(_ClearanceVectorEnv):
 class ClearanceTuningVectorEnv(_ClearanceVectorEnv):
     """N `ClearanceTuningEnv` in one batch (module docstring).
 
-    Arguments: ``num_envs``, ``max_episode_steps`` (default 20, as the registered single env) and
-    those of the single environment (its ``## Arguments`` table; ``render_mode`` excepted).
+    Parameters
+    ----------
+    num_envs : int
+        N.
+    max_episode_steps : int, optional
+        Default 20, as the registered single environment.
+    autoreset_mode : gymnasium AutoresetMode
+        ``NEXT_STEP`` (default) or ``SAME_STEP``.
+    **kwargs
+        Those of the single environment (its ``## Arguments`` table; ``render_mode`` excepted).
     """
 
     single_cls = ClearanceTuningEnv

@@ -34,6 +34,25 @@ class Record:
     ``item_index`` and ``seq`` are set when the record was listed for a campaign:
     the item's position in the campaign's input and the order of completion (1, 2, ...).
     ``host`` and ``pid`` name the process that computed the evaluation.
+
+    Attributes
+    ----------
+    key, design_hash : str
+        The evaluation's key (`evaluation_key`) and its design's hash.
+    fidelity : str
+    design, settings : dict
+        What was evaluated.
+    code_version : str
+    metrics, artefacts
+        The result (JSON) and the paths of files the evaluation wrote.
+    timings : dict
+        Named phase durations, s.
+    cost_s : float or None
+        Wall time of the evaluation, s.
+    created_at : str
+        UTC, ISO 8601.
+    host, pid
+    item_index, seq : int or None
     """
 
     key: str
