@@ -356,7 +356,18 @@ def load_model(path, config: Mapping | None = None, *, env=None, trust_file: boo
 # --------------------------------------------------------------------------------------------
 @dataclass
 class VecNormalizeStats:
-    """VecNormalize statistics and settings as `read_vecnormalize` returns them."""
+    """VecNormalize statistics and settings as `read_vecnormalize` returns them.
+
+    Attributes
+    ----------
+    norm_obs, norm_reward : bool
+    clip_obs, clip_reward, gamma, epsilon : float
+        VecNormalize's settings.
+    obs_rms : RunningMeanStd or None
+        Of the observations (None without ``norm_obs``).
+    ret_rms : RunningMeanStd
+        Of the discounted return.
+    """
 
     norm_obs: bool
     norm_reward: bool

@@ -27,7 +27,15 @@ METHODS = ("bo", "robust", "constrained", "pareto", "multifidelity", "random", "
 
 
 class RandomSearch(ScalarDesign):
-    """Uniform random search with the ask/tell interface; point i depends only on (seed, i)."""
+    """Uniform random search with the ask/tell interface; point i depends only on (seed, i).
+
+    Parameters
+    ----------
+    bounds : array-like (d, 2)
+        ``[(low, high), ...]`` per input.
+    **kwargs
+        As `surrogate.bo.ScalarDesign`'s (``budget``, ``seed``, ``names``, ``maximize``, ``history``, ...).
+    """
 
     def __init__(self, bounds, **kwargs):
         kwargs.setdefault("n_initial", 1)
@@ -42,8 +50,25 @@ class RandomSearch(ScalarDesign):
 
 
 class GridSearch(ScalarDesign):
-    """Full-factorial grid, ``points_per_dim`` levels per input (from the budget when None),
-    visited in row-major order; `ask` past the end repeats nothing: the design is then done."""
+    """Full-factorial grid visited in row-major order; `ask` past the end repeats nothing: the
+    design is then done.
+
+    Parameters
+    ----------
+    bounds : array-like (d, 2)
+        ``[(low, high), ...]`` per input (a level of 1: the middle).
+    points_per_dim : int or sequence of int, optional
+        Levels per input (default: floor(budget^(1/d)), at least 2).
+    budget : int, optional
+        At most this many points.
+    **kwargs
+        As `surrogate.bo.ScalarDesign`'s.
+
+    Raises
+    ------
+    ValueError
+        Neither ``points_per_dim`` nor ``budget``, or levels < 1.
+    """
 
     def __init__(self, bounds, *, points_per_dim=None, budget=None, **kwargs):
         b = check_bounds(bounds)

@@ -15,7 +15,19 @@ __all__ = ["ModalBasis", "modal_basis"]
 
 @dataclass(frozen=True)
 class ModalBasis:
-    """Mass-normalised free–free modes of the rotor: q = Φ η, Φᵀ M Φ = I, Φᵀ K Φ = diag(ω²)."""
+    """Mass-normalised free–free modes of the rotor: q = Φ η, Φᵀ M Φ = I, Φᵀ K Φ = diag(ω²).
+
+    Attributes
+    ----------
+    phi : ndarray (n_dof, n_modes)
+        Φ.
+    omega2 : ndarray (n_modes,)
+        ω², 1/s² (0 for the four rigid-body modes).
+    plane : ndarray (n_modes,)
+        "x" or "y".
+    n_rigid : int
+        Rigid-body modes (four), first.
+    """
 
     phi: np.ndarray            # (n_dof, n_modes)
     omega2: np.ndarray         # (n_modes,) ω², 1/s² (0 for the four rigid-body modes)

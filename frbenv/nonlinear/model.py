@@ -90,12 +90,21 @@ FDM_JACOBIANS = {"short": lay.JAC_SHORT, "fd-stage": lay.JAC_FD_STAGE, "fd-step"
 class FdmOptions:
     """Finite-difference film options of a run-up (bearings with film_model "fdm").
 
-    ``grid`` (n_θ, n_z) and ``cavitation`` as in `frbenv.films.fdm.make_grid`; ``jacobian``
-    the Newton matrix of the implicit ring solve (`FDM_JACOBIANS`); ``sor_tol`` the SOR stop
-    of films with feed holes (the ring Newton needs forces to ~1e-10 relative); ``refresh_rate``
-    the contraction above which "fd-reuse" recomputes its Jacobian; ``newton_tol_factor``
-    multiplies the ring Newton tolerance (1e-3 atol; default 1: a larger factor saves few film
-    solves and costs accuracy, benchmarks/RESULTS.md, section "Costs and accuracies that docstrings quoted").
+    Parameters
+    ----------
+    grid : (int, int)
+        (n_θ, n_z), as in `frbenv.films.fdm.make_grid`.
+    cavitation : {"gumbel", "reynolds", "none"}
+    jacobian : str
+        The Newton matrix of the implicit ring solve (`FDM_JACOBIANS`).
+    sor_tol : float
+        SOR stop of films with feed holes (the ring Newton needs forces to ~1e-10 relative).
+    refresh_rate : float
+        The contraction above which "fd-reuse" recomputes its Jacobian.
+    newton_tol_factor : float
+        Multiplies the ring Newton tolerance (1e-3 atol; default 1: a larger factor saves few film
+        solves and costs accuracy, benchmarks/RESULTS.md, section "Costs and accuracies that
+        docstrings quoted").
     """
 
     grid: tuple = (48, 12)
