@@ -22,6 +22,29 @@ class Waterfall:
     A. Two-sided (complex x + iy) spectra run over negative and positive frequencies: forward whirl
     (+x toward +y, the sense of rotation) at f > 0, backward at f < 0; a circular forward orbit of
     radius r shows a peak r at +f.
+
+    Attributes
+    ----------
+    t_s, speed_rpm : ndarray (n_seg,)
+        Segment centre times, s, and mean rotor speed within each segment, rpm.
+    frequency_hz : ndarray (n_freq,)
+        The common frequency grid (zero-padded FFT), ascending, Hz.
+    amplitude_um, phase_rad : ndarray (n_seg, n_freq)
+        Amplitude, µm, and phase of the windowed FFT, rad.
+    segment_s, speed_change, sweep_hz, enbw_hz : ndarray (n_seg,)
+        Segment durations (s), relative speed change, change of the 1X frequency (Hz) and the
+        window's equivalent noise bandwidth (Hz) within each segment.
+    start, stop : ndarray (n_seg,)
+        Sample index range of each segment.
+    sample_rate_hz : float
+    n_samples, nfft : int
+    two_sided : bool
+        Complex x + iy input (forward and backward whirl).
+    window : str
+    max_frequency_hz : float
+    settings : dict
+        The arguments of `waterfall`.
+    label : str
     """
 
     t_s: np.ndarray             # (n_seg,) segment centre times, s
