@@ -43,7 +43,7 @@ class Waterfall:
     window : str
     max_frequency_hz : float
     settings : dict
-        The arguments of `waterfall`.
+        The segmentation and spectrum settings used (speed change, sweep, resolution, overlap, window, nfft).
     label : str
     """
 
