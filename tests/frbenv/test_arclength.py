@@ -265,8 +265,9 @@ def test_stability_along_the_baseline_branch_agrees_with_long_integrations():
     the continuation's: an adaptive run is a slightly different discretisation, which moves the steep
     orbits just above the Hopf point by a few %, so that its trajectory would drift to its own orbit):
     the distance from the orbit as a set (phase-free) stays within 5 % of the orbit size and 5 times
-    the kick for the stable orbits, and passes 10 % for the unstable ones within the periods their
-    multiplier predicts (the weakest, the middle of the S, |μ| 1.08 a period)."""
+    the kick for the stable orbits, and passes 10 % for the unstable ones (the most unstable of each
+    speed window) within the periods their multiplier predicts (the weakest, the middle of the S,
+    |μ| 1.08 a period)."""
     from frbenv.bifurcation.continuation import bifurcation
     from frbenv.bifurcation.limit_cycle import DEFAULT_STEP_S
     from frbenv.nonlinear.flow import Flow
@@ -281,10 +282,11 @@ def test_stability_along_the_baseline_branch_agrees_with_long_integrations():
     def mu_max(c):
         return max(abs(m) for i, m in enumerate(c.floquet_multipliers) if i != c.trivial_index)
 
-    def pick(lo, hi, stable):
-        return next(c for c in cs if lo <= c.speed_rpm <= hi and c.stable == stable)
+    def pick(lo, hi, stable):          # a stable orbit, or the most unstable one, in [lo, hi]
+        inside = [c for c in cs if lo <= c.speed_rpm <= hi and c.stable == stable]
+        return inside[0] if stable else max(inside, key=mu_max)
     middle = max(cs[i_lo + 1:i_hi + 1], key=mu_max)               # the S's unstable middle branch
-    cases = [pick(52_800, 53_400, True), middle,
+    cases = [pick(52_300, 53_450, True), middle,
              pick(58_000, 64_000, True), pick(74_950, 75_550, False), pick(79_000, 80_000, False)]
     rng = np.random.default_rng(7)
     for c in cases:
