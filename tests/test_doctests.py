@@ -20,6 +20,8 @@ from frbenv.linear.points import evaluate_point
 from frbenv.model.design import Design, FloatingRingBearing, load_design
 from frbenv.model.oil import film_viscosities_pa_s
 from frbenv.nonlinear.result import RunUp
+from frbenv.plots.linear import campbell as plot_campbell
+from frbenv.plots.linear import logdec_map as plot_logdec_map
 from frbenv.nonlinear.runup import simulate
 from frbenv.rotor.fe import assemble, static_deflection
 from frbenv.signal.peaks import shape_from_phase
@@ -35,7 +37,7 @@ from surrogate.robust import corner_names, tolerance_corners
 
 OBJECTS = [load_design, Design.with_clearances, FloatingRingBearing, stability, evaluate_point, film_viscosities_pa_s,
            short_bearing_force, assemble, static_deflection,
-           thermal_film_viscosities, Objective, design_space, nominal_context, screen_batch, simulate, RunUp, waterfall,
+           thermal_film_viscosities, Objective, design_space, nominal_context, screen_batch, plot_campbell, plot_logdec_map, simulate, RunUp, waterfall,
            sample_rate_hz, shape_from_phase, register_envs, make_env,
            ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate,
            probability_of_improvement, corner_names, tolerance_corners, hypervolume_2d, env_id, regret_stats,

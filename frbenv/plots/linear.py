@@ -59,6 +59,16 @@ def campbell(result: Campbell, *, ax: Axes | None = None, orders: tuple[float, .
     Returns
     -------
     matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from frbenv import load_design
+    >>> from frbenv.linear import campbell as campbell_data
+    >>> fig = campbell(campbell_data(load_design(), [50_000, 100_000, 150_000]))   # speeds, rpm
+    >>> len(fig.axes)
+    1
+    >>> plt.close(fig)
     """
     fig, ax = _fig_ax(ax)
     s = result.speed_rpm / 1000.0
@@ -171,6 +181,19 @@ def logdec_map(result: LogDecMap, *, points: np.ndarray | None = None, title: st
     Returns
     -------
     matplotlib.figure.Figure
+
+    Examples
+    --------
+    A 2 × 2 map of the clearance multipliers at the top speed, then its figure:
+
+    >>> import matplotlib.pyplot as plt
+    >>> from frbenv import load_design
+    >>> from frbenv.linear import logdec_map as screen
+    >>> m = screen(load_design(), inner=[0.9, 1.2], outer=[0.9, 1.2], speed_rpm=220_000)
+    >>> m.min_logdec.shape, m.best["inner"], m.best["outer"], round(m.best["value"], 1)
+    ((2, 2), 1.2, 1.2, -2.5)
+    >>> fig = logdec_map(m)
+    >>> plt.close(fig)
     """
     plt = _plt()
     fig = plt.figure(figsize=(12.5, 5.0), layout="constrained")
