@@ -73,8 +73,19 @@ class Section:
 
 
 def section(element: ShaftElement, material: Material) -> Section:
-    """Section properties of ``element`` in ``material``: area, second moment, the Cowper shear
-    factor κ and the Timoshenko shear parameter φ = 12 E I / (κ G A L²)."""
+    """Section properties of ``element`` in ``material``.
+
+    Parameters
+    ----------
+    element : ShaftElement
+    material : Material
+
+    Returns
+    -------
+    Section
+        Area, second moment, the Cowper shear factor κ and the Timoshenko shear parameter
+        φ = 12 E I / (κ G A L²).
+    """
     do, di, length = element.outer_diameter_m, element.inner_diameter_m, element.length_m
     area = np.pi / 4.0 * (do**2 - di**2)
     second = np.pi / 64.0 * (do**4 - di**4)

@@ -55,7 +55,31 @@ class FilmSignals:
 
 @dataclass(frozen=True)
 class Regime:
-    """A contiguous run of segments with one dominant label ("sync" = synchronous only)."""
+    """A contiguous run of segments with one dominant label ("sync" = synchronous only).
+
+    Attributes
+    ----------
+    label : str
+        "sync" or one of `LABELS` ("Sub 1", "Sub 2", "Sub 3", "Sub 1/2"; their meaning: `PHYSICS`).
+    start_rpm, stop_rpm : float
+    n_segments : int
+    frequency_hz, ratio, ring_ratio : (float, float)
+        Range of the dominant sub-synchronous frequency (Hz), of |f|/Ω and of |f|/Ω_ring (NaN for sync).
+    shape : str
+        Most frequent mode shape of the leading peak ("" unknown).
+    max_amplitude_um : float
+        Of the leading sub-synchronous peak (1X for sync), µm.
+    clc : bool
+        A critical limit cycle: inner- and outer-film whirls locked at one frequency, both films
+        highly eccentric.
+    film : str
+        "inner" or "outer" film of the leading track(s) ("" for sync).
+    n_tracks : int
+    max_sync_amplitude_um : float
+        Largest 1X amplitude in the regime, µm.
+    shape_ranges : tuple
+        ``((shape, start_rpm, stop_rpm), ...)`` of the leading peak.
+    """
 
     label: str
     start_rpm: float
@@ -81,9 +105,17 @@ class Regime:
 
 @dataclass(frozen=True)
 class Transition:
-    """A boundary between consecutive regimes: 'jump' (sub → other sub on another whirl track),
-    'shape change' (sub → other sub along one track: its mode shape changed for good), 'onset'
-    (sync → sub), 'end' (sub → sync)."""
+    """A boundary between consecutive regimes.
+
+    Attributes
+    ----------
+    speed_rpm : float
+    from_label, to_label : str
+    kind : str
+        'jump' (sub → other sub on another whirl track), 'shape change' (sub → other sub along one
+        track: its mode shape changed for good), 'onset' (sync → sub) or 'end' (sub → sync).
+    frequency_before_hz, frequency_after_hz : float
+    """
 
     speed_rpm: float
     from_label: str
