@@ -134,6 +134,24 @@ class EvaluationReport:
     ``regret`` (median, quartiles, IQR, mean, min, max: `regret_stats`) is optimum − policy reward
     on ``regret_fidelity``; ``reward`` and ``random_reward`` (mean, std, min, max) are in the
     environment's units (the min log dec at the linear fidelity), over the same contexts.
+
+    Attributes
+    ----------
+    model, algo, env_id : str
+        The policy evaluated.
+    trained_fidelity, fidelity, regret_fidelity : str
+        What it was trained on, what it acts on, what the regret is measured on.
+    n_contexts : int
+    regret, reward, random_reward : dict
+        Statistics over the contexts (the regret of a tuning policy: its final design).
+    optimum : dict
+        Mean of the per-context optima, with their evaluations and wall time (s) per context.
+    evaluations_per_context, policy_wall_s_per_context : float
+        The policy's environment steps (an evaluation each) and wall time (s) per context.
+    best_regret : dict or None
+        Tuning: regret of the best design of the episode.
+    per_context : list
+        One row per context.
     """
 
     model: str

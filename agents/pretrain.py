@@ -51,8 +51,18 @@ def policy_regret(agent_or_model, env, ctxs: Sequence[Mapping], optimum_values: 
 
 @dataclass
 class Curve:
-    """Median regret at the checkpoints of one training run: ``steps`` (training steps so far),
-    ``evaluations`` (linear evaluations charged so far), ``median``/``q1``/``q3`` regret."""
+    """Median regret at the checkpoints of one training run.
+
+    Attributes
+    ----------
+    label : str
+    steps : list of int
+        Training steps so far.
+    evaluations : list of int
+        Linear evaluations charged so far.
+    median, q1, q3 : list of float
+        Regret over the held-out contexts.
+    """
 
     label: str
     steps: list = field(default_factory=list)

@@ -74,7 +74,18 @@ class Record:
 
 @dataclasses.dataclass(frozen=True)
 class CampaignInfo:
-    """A named campaign in a store: how it was started and with what settings."""
+    """A named campaign in a store: how it was started and with what settings.
+
+    Attributes
+    ----------
+    name, method : str
+    settings : dict
+    started_at : str
+        UTC, ISO 8601.
+    code_version : str
+    host, pid
+        The process that started it.
+    """
 
     name: str
     method: str
