@@ -63,7 +63,8 @@ def register(subparsers) -> None:
     p.add_argument("task", help="task id, e.g. frbenv/Steady2D-v0 (the frbenv/ prefix may be left out)")
     p.add_argument("--method", required=True,
                    help="random, sobol, grid, bo, mfbo (tasks with a linear fidelity), tpe, gp (Optuna), "
-                        "sac, ppo (trained on the tabular fidelity; the [rl] extra)")
+                        "linear-first (the paper's method: the linear screen's 9 x 9 map, then the designs by "
+                        "decreasing log dec; steady tasks), sac, ppo (trained on the tabular fidelity; the [rl] extra)")
     p.add_argument("--seeds", type=_positive_int, default=10, help="seeds 0..N-1 (default 10)")
     p.add_argument("--fidelity", default=None,
                    help="tabular (the steady tasks' default: the shipped table), live (the task's metric "
