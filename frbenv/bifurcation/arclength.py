@@ -31,7 +31,8 @@ period and parameter). On a flat branch Δs ≈ Δp/p_ref.
 * **Step control**: Δs × ``ANGLE_TARGET_RAD``/α (α the step's turning angle: its secant against its
   predictor, and the tangents at its two ends; within [0.5, ``MAX_GROWTH``]), shrunk by
   ``NEWTON_TARGET``/iterations when the corrector needed more, no growth right after a rejected
-  step; within [Δs_min, Δs_max]. A step whose speed moved against both end tangents (a fold pair
+  step, and after a corrector failure at Δs_f below ``FAIL_SHARE`` × Δs_f (that bound relaxing by
+  ``FAIL_RELAX`` per step); within [Δs_min, Δs_max]. A step whose speed moved against both end tangents (a fold pair
   inside it) or that turned by more than ``ANGLE_MAX_RAD`` is halved.
 * **Jumps**: a step is rejected and halved when the corrected orbit lies farther than
   ``CORRECTION_RATIO`` × Δs from its predictor, when the period changes by more than
@@ -76,6 +77,9 @@ ANGLE_TARGET_RAD = 0.45
 NEWTON_TARGET = 6
 #: a step grows at most by this factor
 MAX_GROWTH = 2.0
+#: after a corrector failure at Δs the steps stay below this × Δs, that bound growing by FAIL_RELAX a step
+FAIL_SHARE = 0.8
+FAIL_RELAX = 1.25
 #: an orbit smaller than this × Family.amplitude (scaled) has collapsed onto the equilibrium
 COLLAPSE_RATIO = 1e-3
 
@@ -195,6 +199,7 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
     lo, hi = p_min / sys_.p_ref, p_max / sys_.p_ref
     since_exact = 0
     rejected_before = 0
+    ds_fail = None                 # the smallest step whose corrector failed lately
     reject_reasons: dict = {}
     stop = on_point(start) if on_point is not None else None
     if stop:
@@ -235,6 +240,8 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
                 continue
             retried = False
             if not smallest:
+                if why == "corrector":
+                    ds_fail = ds if ds_fail is None else min(ds_fail, ds)
                 ds /= 2
                 rejected += 1
                 continue
@@ -296,6 +303,11 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
             grow = min(grow, 1.0)
         rejected_before = rejected
         ds = min(ds_max, max(ds_min, ds * grow))
+        if ds_fail is not None:          # not back to a step whose corrector failed, until it relaxes
+            ds = max(ds_min, min(ds, FAIL_SHARE * ds_fail))
+            ds_fail *= FAIL_RELAX
+            if ds_fail >= ds_max:
+                ds_fail = None
     pts = _fill_stability(sys_, pts)
     if refine:
         pts, folds, jumps = refine_crossings(sys_, pts, folds, jumps, tol)
