@@ -33,7 +33,12 @@ _SUPPORTED = "ross-rotordynamics 2.3 (Python 3.11-3.12) or 3.x >= 3.2 (Python >=
 
 
 class RossMissingError(FrbError, ImportError):
-    """ROSS is not installed (or is a release frbenv does not support); the message says what to install."""
+    """ROSS is not installed (or is a release frbenv does not support); the message says what to install.
+
+    Raised by `import_ross`, so by every function of `frbenv.interop.ross` that needs ROSS, when
+    ``ross`` is missing, fails to import (ROSS 2.3 with plotly >= 7) or is neither 2.x nor 3.x.
+    Also an ``ImportError``; it carries no attributes beyond the message.
+    """
 
 
 def import_ross():

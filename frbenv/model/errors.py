@@ -14,19 +14,50 @@ __all__ = ["FrbError", "InputError", "InputTypeError", "DesignError", "Convergen
 
 
 class InputError(FrbError, ValueError):
-    """An argument has a bad value (non-finite, out of range, unknown option); the message names it."""
+    """An argument has a bad value (non-finite, out of range, unknown option); the message names it.
+
+    Raised by the argument checks of the public functions (a NaN, a number out of its range such
+    as a clearance multiplier <= 0, an unknown option or field name, ...). Also a ``ValueError``.
+    """
 
 
 class InputTypeError(FrbError, TypeError):
-    """An argument has the wrong type (a bool or a string where a number belongs, ...)."""
+    """An argument has the wrong type (a bool or a string where a number belongs, ...).
+
+    Raised by the same checks as `InputError`, before a value is read; the message names the
+    argument and the type it got. Also a ``TypeError``.
+    """
 
 
 class DesignError(FrbError, ValueError):
-    """A design file or design value is invalid; the message names file, table, index and field."""
+    """A design file or design value is invalid; the message names file, table, index and field.
+
+    Raised by `frbenv.load_design` (not TOML, a missing, unknown or implausible field),
+    `Design.with_clearances` (a clearance that is no film clearance), the rotor's assembly (a
+    rotor its bearings do not hold) and `frbenv.interop.from_ross` (a ROSS rotor frbenv cannot
+    represent). Also a ``ValueError``.
+    """
 
 
 class ConvergenceError(FrbError, RuntimeError):
-    """An iterative solve did not converge; ``last`` carries the last iterate."""
+    """An iterative solve did not converge; the message says which solve and where (speed, bearing).
+
+    Raised by the ring equilibria of both film models, the finite-difference Reynolds solver, the
+    static equilibrium of the run-up model, the lumped thermal balance and the shooting and
+    continuation solvers of `frbenv.bifurcation`. Also a ``RuntimeError``.
+
+    Parameters
+    ----------
+    message : str
+    last : optional
+        The last iterate.
+
+    Attributes
+    ----------
+    last : ndarray or None
+        The solver's last iterate (e.g. the pressures of the finite-difference Reynolds solver),
+        when it gives one; None otherwise.
+    """
 
     def __init__(self, message: str, last=None):
         super().__init__(message)
@@ -36,8 +67,21 @@ class ConvergenceError(FrbError, RuntimeError):
 class SimulationError(FrbError, ArithmeticError):
     """A time integration diverged (non-finite state, or the step size collapsed).
 
-    Attributes ``t_s``, ``speed_rpm``, ``bearing``, ``film`` (the most eccentric film at the last
-    good state) and ``eccentricity`` locate it.
+    Returned by `RunUp.failure` for a run-up that stopped for a numerical reason, and raised by
+    the SciPy integrators of the run-up model when ``solve_ivp`` fails. Also an ``ArithmeticError``.
+
+    Attributes
+    ----------
+    t_s : float
+        Simulated time of the last good state, s (NaN when unknown).
+    speed_rpm : float
+        Rotor speed there, rpm (NaN when unknown).
+    bearing : str
+        The bearing of the most eccentric film at the last good state ("" when unknown).
+    film : str
+        That film, "inner" or "outer" ("" when unknown).
+    eccentricity : float
+        Its eccentricity ratio e / c (0 or NaN when unknown).
     """
 
     def __init__(self, message: str, *, t_s: float, speed_rpm: float, bearing: str, film: str,

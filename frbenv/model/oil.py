@@ -47,7 +47,15 @@ _REYN_TO_PA_S = 6894.757293168    # 1 reyn = 1 lbf s / in²
 
 
 class OilTemperatureWarning(UserWarning):
-    """A temperature lies outside the range over which a named grade's viscosity fit is valid."""
+    """A temperature lies outside the range over which a named grade's viscosity fit is valid.
+
+    Warned (not raised) by the fits' viscosity methods (`VogelFit.viscosity_pa_s`,
+    `WaltherFit.viscosity_pa_s`), so by `viscosity_pa_s` and `film_viscosities_pa_s`, when a
+    temperature, °C, lies outside the fit's ``valid_c``; the viscosity is then extrapolated. An
+    oil's own ``vogel`` or ``walther`` coefficients have no range and never warn. The message
+    names the oil, the temperature and the range; no attributes. Silence it with
+    ``warnings.simplefilter("ignore", OilTemperatureWarning)``.
+    """
 
 
 def _check_range(valid_c, t, what):
