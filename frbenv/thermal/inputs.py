@@ -56,6 +56,25 @@ class ThermalInputs:
     and housing surfaces to the shaft and housing bulk at ``shaft_temperature_c`` and
     ``housing_temperature_c``; each acts in series with the film-side coefficient
     h_f = ``film_nusselt`` · ``oil_conductivity_w_mk`` / c. Zero coefficients cut a path.
+    `thermal_inputs` builds them from `DEFAULTS` and the bearing's ``heat_transfer`` table;
+    `replace` changes fields (the values are checked at construction).
+
+    Attributes
+    ----------
+    oil_specific_heat_j_kgk : float
+        c_p of the oil, J/(kg K), > 0.
+    oil_density_kg_m3 : float
+        kg/m³, > 0.
+    oil_conductivity_w_mk : float
+        Thermal conductivity of the oil, W/(m K), > 0.
+    film_nusselt : float
+        Nu of the film-side coefficient h_f = Nu k_oil / c, >= 0.
+    ring_conductivity_w_mk : float
+        Of the ring's material, W/(m K), >= 0 (0: no conduction through the ring).
+    shaft_htc_w_m2k, housing_htc_w_m2k : float
+        Solid-side heat-transfer coefficients at the journal and the housing bore, W/(m² K), >= 0.
+    shaft_temperature_c, housing_temperature_c : float
+        Bulk temperatures of the shaft and the housing, °C (default: the oil inlet temperature).
     """
 
     oil_specific_heat_j_kgk: float

@@ -43,7 +43,24 @@ _T_MAX_C = 600.0
 
 @dataclass(frozen=True)
 class Conductances:
-    """Thermal conductances of a bearing, W/K (``ring_inner_k_w`` etc.: resistances, K/W)."""
+    """Thermal conductances of a bearing, W/K (``ring_inner_k_w`` etc.: resistances, K/W).
+
+    Built by `conductances` (docs/thermal.md §1); a zero conductance (an infinite resistance)
+    cuts that path.
+
+    Attributes
+    ----------
+    shaft_w_k : float
+        Inner film → shaft bulk: the film-side coefficient in series with the shaft's, W/K.
+    housing_w_k : float
+        Outer film → housing bulk, W/K.
+    ring_w_k : float
+        Inner film → outer film through the ring, 1/(R_ir + R_ro), W/K.
+    ring_inner_k_w : float
+        R_ir, inner film → ring node (film side and the inner half of the ring wall), K/W.
+    ring_outer_k_w : float
+        R_ro, ring node → outer film, K/W.
+    """
 
     shaft_w_k: float          # inner film → shaft bulk
     housing_w_k: float        # outer film → housing bulk
@@ -149,7 +166,33 @@ def film_flows(eccentricity: float, omega_sum: float, mu: float, radius: float, 
 
 @dataclass(frozen=True)
 class HeatBalance:
-    """Where the heat of a lumped bearing goes, W (and the film flows, m³/s)."""
+    """Where the heat of a lumped bearing goes, W (and the film flows, m³/s).
+
+    The ``heat`` of a lumped `ThermalState`: the films' friction power leaves with the oil flows
+    (heated from the inlet temperature to the film's), into the shaft and into the housing; the
+    ring passes heat from the inner to the outer film.
+
+    Attributes
+    ----------
+    inner_power_w, outer_power_w : float
+        Friction power of the inner and outer films at the ring equilibrium, W.
+    inner_oil_w, outer_oil_w : float
+        Carried away by each film's oil, ρ c_p (Q_leak + Q_supply) (T_film − T_in), W.
+    shaft_w : float
+        Inner film → shaft, W.
+    housing_w : float
+        Outer film → housing, W.
+    ring_w : float
+        Inner film → outer film through the ring, W (negative: the other way).
+    inner_leakage_m3_s, inner_supply_m3_s, outer_leakage_m3_s, outer_supply_m3_s : float
+        Side leakage and pressure-fed supply flow of each film (`film_flows`), m³/s.
+    generated_w : float
+        ``inner_power_w + outer_power_w``, W.
+    removed_w : float
+        ``inner_oil_w + outer_oil_w + shaft_w + housing_w``, W.
+    residual_w : float
+        ``generated_w - removed_w``, W (zero to rounding at a converged state).
+    """
 
     inner_power_w: float
     outer_power_w: float
@@ -165,10 +208,12 @@ class HeatBalance:
 
     @property
     def generated_w(self) -> float:
+        """Friction power of both films, W."""
         return self.inner_power_w + self.outer_power_w
 
     @property
     def removed_w(self) -> float:
+        """Heat carried away by the oil and into the shaft and the housing, W."""
         return self.inner_oil_w + self.outer_oil_w + self.shaft_w + self.housing_w
 
     @property
