@@ -32,6 +32,58 @@ class RegimeThresholds:
     (Until issue 32 the floor was the median of the search band alone; at low speed the band is
     only a few resolution bins wide and a strong whirl's own main lobe raised that median above
     the whirl: the cv_turbo whirl of 49 µm at 18 krpm was dropped as below 5 × 17 µm.)
+
+    Parameters
+    ----------
+    sub_band : (float, float)
+        Search band of sub-synchronous peaks, fractions of the rotation frequency Ω, 0 < lo < hi < 1.
+    min_fraction_of_max : float
+        Relative to the waterfall's largest amplitude.
+    floor_factor : float
+        Relative to the segment's median amplitude (whole spectrum).
+    sub_over_sync : float
+        The segment's largest sub-synchronous peak is kept when ≥ this × its 1X amplitude ...
+    clearance_fraction : float
+        ... or ≥ this × ``clearance_m``.
+    clearance_m : float or None
+        Reference clearance, m (``frb runup``: the smallest inner clearance); None: no such rule.
+    n_sub : int
+        Sub-synchronous peaks kept per segment (largest first).
+    cylindrical_max_phase_deg, conical_min_phase_deg : float
+        |Δφ| between the journals ≤ the first: cylindrical (in phase); ≥ the second: conical
+        (anti-phase); between: mixed; degrees.
+    outer_max_ring_ratio : float
+        A track is an outer-film whirl (Sub 3) when most of its onset segments have |f| ≤ this ×
+        Ω_ring.
+    assumed_ring_speed_ratio : float
+        Ω_ring / Ω used when no ring speed is given (docs/validation.md §4).
+    track_tolerance, track_resolution_bins : float
+        A peak continues a track within this fraction of its frequency or this many resolution bins.
+    track_max_gap : int
+        Segments a track may miss and still continue.
+    onset_segments : int
+        Segments at a track's start that vote on its film.
+    shape_switch_segments : int
+        Hysteresis: a track's label changes (Sub 1 ↔ Sub 2) only after this many segments of the
+        other definite shape.
+    min_regime_segments : int
+        Shorter runs of sub-synchronous labels merge into the previous regime.
+    switch_ratio : float
+        Hysteresis, ≥ 1: another track leads a segment only at ≥ this × the leading track's
+        amplitude (or when the leading track ends).
+    harmonic_tolerance : float
+        A weaker peak at 2f, 3f, Ω − f or Ω − 2f of the largest one, within this fraction (or two
+        resolution bins), is its harmonic or combination.
+    clc_lock_tolerance : float
+        Inner- and outer-film whirl frequencies within this fraction (or one resolution bin) are
+        locked (CLC) ...
+    clc_min_eccentricity : float
+        ... when both films' peak eccentricity ratio in the segment is ≥ this, in (0, 1).
+
+    Raises
+    ------
+    ValueError
+        A threshold out of its range (named).
     """
 
     sub_band: tuple[float, float] = (0.04, 0.95)   # search band, fraction of the rotation frequency Ω
@@ -94,7 +146,38 @@ class Peaks:
     """Tracked peaks per segment: the synchronous (1X) line and up to ``n_sub`` sub-synchronous peaks.
 
     Sub-synchronous arrays are (n_seg, n_sub), largest amplitude first, NaN (frequency, amplitude,
-    ratios, phase) and "" (shape) where fewer peaks passed the thresholds.
+    ratios, phase) and "" (shape) where fewer peaks passed the thresholds. Returned by
+    `track_peaks`; n_seg is the waterfall's number of segments.
+
+    Attributes
+    ----------
+    speed_rpm : ndarray (n_seg,)
+        Mean rotor speed of each segment, rpm.
+    resolution_hz : ndarray (n_seg,)
+        Frequency resolution of each segment, Hz.
+    sync_frequency_hz : ndarray (n_seg,)
+        The 1X peak, interpolated, Hz.
+    sync_amplitude_um : ndarray (n_seg,)
+        1X amplitude from the energy of its main lobe, µm.
+    frequency_hz : ndarray (n_seg, n_sub)
+        Signed, Hz: < 0 a backward whirl (two-sided spectra of complex x + iy signals).
+    amplitude_um : ndarray (n_seg, n_sub)
+        From the energy of each peak's main lobe, µm.
+    ratio : ndarray (n_seg, n_sub)
+        |f| / Ω.
+    ring_ratio : ndarray (n_seg, n_sub)
+        |f| / Ω_ring (NaN without a ring speed).
+    phase_deg : ndarray (n_seg, n_sub)
+        Phase of the compressor- minus the turbine-side journal at the peak, degrees (NaN without
+        journal signals).
+    shape : ndarray (n_seg, n_sub) of str
+        "cylindrical", "conical", "mixed" or "" (`shape_from_phase`).
+    ring_speed_rpm : ndarray (n_seg,) or None
+        Ring speed per segment, rpm, when given.
+    global_max_um : float
+        The waterfall's largest amplitude (the reference of ``min_fraction_of_max``), µm.
+    present : ndarray (n_seg, n_sub) of bool
+        Where a peak passed.
     """
 
     speed_rpm: np.ndarray            # (n_seg,)
@@ -112,6 +195,7 @@ class Peaks:
 
     @property
     def present(self) -> np.ndarray:
+        """Where a sub-synchronous peak passed the thresholds, (n_seg, n_sub) bool."""
         return np.isfinite(self.frequency_hz)
 
 

@@ -43,7 +43,20 @@ class FilmSignals:
     """Whirl of both films of one floating ring bearing, for the CLC check (per-sample arrays).
 
     ``inner_m`` = journal − ring displacement, ``outer_m`` = ring displacement (docs/runup.md), m,
-    both real or both complex x + iy; eccentricity ratios of the inner and outer film.
+    both real or both complex x + iy; eccentricity ratios of the inner and outer film. Passed to
+    `identify_regimes` (``films``), one per floating ring bearing; every array has one value per
+    sample of the waterfall's signal.
+
+    Parameters
+    ----------
+    name : str
+        The bearing (named in ``RegimeSummary.clc_bearings``).
+    inner_m : ndarray (n_samples,)
+        Journal − ring displacement, m, real or complex x + iy.
+    outer_m : ndarray (n_samples,)
+        Ring displacement, m, of the same kind.
+    inner_eccentricity, outer_eccentricity : ndarray (n_samples,)
+        Eccentricity ratios e / c of the two films.
     """
 
     name: str
@@ -127,7 +140,49 @@ class Transition:
 
 @dataclass(frozen=True)
 class RegimeSummary:
-    """Per-segment labels, contiguous regimes, transitions, components present, CLC flags, thresholds."""
+    """Per-segment labels, contiguous regimes, transitions, components present, CLC flags, thresholds.
+
+    Returned by `identify_regimes`; n_seg is the waterfall's number of segments, n_sub the
+    sub-synchronous peaks kept per segment (``thresholds.n_sub``). `describe` gives one sentence
+    per regime, ``to_json_dict`` the JSON summary (``regimes.json``).
+
+    Attributes
+    ----------
+    speed_rpm : ndarray (n_seg,)
+        Mean rotor speed of each segment, rpm.
+    labels : ndarray (n_seg,) of str
+        Dominant label of each segment ("sync" or one of `LABELS`), short runs merged.
+    present : tuple (n_seg,) of tuple of str
+        Labels of all tracked peaks present in each segment.
+    peak_labels : ndarray (n_seg, n_sub) of str
+        Label of each tracked sub-synchronous peak ("" absent).
+    track : ndarray (n_seg, n_sub) of int
+        Track id of each peak (-1 absent or a harmonic).
+    film : ndarray (n_seg, n_sub) of str
+        "inner", "outer", "harmonic" or "".
+    leader : ndarray (n_seg,) of int
+        Column of the leading track's peak (-1: none).
+    clc : ndarray (n_seg,) of bool
+        A critical limit cycle in the segment (False throughout without ``films``).
+    clc_bearings : tuple (n_seg,) of tuple of str
+        The bearings flagged in each segment.
+    peaks : Peaks
+        The tracked peaks (`track_peaks`).
+    regimes : tuple of Regime
+    transitions : tuple of Transition
+    components : dict
+        ``{label: [(start_rpm, stop_rpm), ...]}``: where each label is present, rpm.
+    thresholds : RegimeThresholds
+        Those used.
+    ring_speed_source : str
+        "given", or "assumed" (``thresholds.assumed_ring_speed_ratio``).
+    shape_source : str
+        "journals" or "not available".
+    clc_evaluated : bool
+        Film signals were given.
+    jumps : tuple of Transition
+        The transitions of kind "jump".
+    """
 
     speed_rpm: np.ndarray          # (n_seg,)
     labels: np.ndarray             # (n_seg,) dominant label per segment (after merging short runs)
@@ -149,6 +204,7 @@ class RegimeSummary:
 
     @property
     def jumps(self) -> tuple[Transition, ...]:
+        """The transitions of kind "jump" (from one whirl track to another)."""
         return tuple(tr for tr in self.transitions if tr.kind == "jump")
 
     def describe(self) -> list[str]:
@@ -156,6 +212,8 @@ class RegimeSummary:
         return [r.text for r in self.regimes]
 
     def to_json_dict(self) -> dict:
+        """The JSON summary: regimes, transitions, components, CLC ranges, thresholds and per-segment
+        values (non-finite numbers as None)."""
         def num(v):
             v = float(v)
             return v if math.isfinite(v) else None
@@ -471,6 +529,10 @@ def identify_regimes(wf: Waterfall, *, ring_speed_rpm=None, journals=None, films
     films : sequence of FilmSignals
         Per floating ring bearing, for the CLC check.
     thresholds : RegimeThresholds, optional
+
+    Returns
+    -------
+    RegimeSummary
     """
     th = thresholds or RegimeThresholds()
     peaks = track_peaks(wf, ring_speed_rpm=ring_speed_rpm, journals=journals, thresholds=th)
