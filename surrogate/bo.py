@@ -36,7 +36,25 @@ STOP_REASONS = ("budget", "target", "stagnation")
 class Evaluation:
     """One told evaluation: inputs ``x`` (box units), objective ``y`` (as told), constraints ``g``,
     ``sd`` the standard deviation of y's observation noise when it was told (a measurement's
-    reported uncertainty; 0: a noise-free evaluation)."""
+    reported uncertainty; 0: a noise-free evaluation).
+
+    Returned by ``tell`` and kept, in told order, in an optimiser's history
+    (``OptimizationResult.history``); `as_record` gives the store's record of it.
+
+    Attributes
+    ----------
+    index : int
+        Position in the told order, 0, 1, ...
+    x : tuple of float
+        The point, in the box's units (those of ``bounds``).
+    y : float or tuple of float
+        The objective value as told (its sign unchanged by ``maximize``); a tuple of the
+        objectives for `ParetoOptimizer`.
+    g : tuple of float or None
+        Constraint values (`ConstrainedOptimizer`); None otherwise.
+    sd : float
+        Standard deviation of y's observation noise, in y's units (0: noise-free; a NaN told is 0).
+    """
 
     index: int
     x: tuple[float, ...]
