@@ -35,6 +35,7 @@ import numpy as np
 
 from frbenv.model.errors import InputError
 
+from .callbacks import _BestNormalizeSaver, _Progress
 from .files import RUN_FORMAT, RUN_FORMAT_VERSION, sb3_config
 # the hyperparameters (agents.zoo), also importable from here as before (agents.benchmark_rl does)
 from .zoo import (ALGOS, ENVS, HYPERPARAMS_DIR, META_KEYS, _check_algo, _normalize_kwargs,
@@ -244,7 +245,30 @@ def fit_default_surrogate(env_kwargs: Mapping | None = None, *, grid: int | None
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class TrainResult:
-    """What `train` wrote and spent."""
+    """What `train` wrote and spent.
+
+    Attributes
+    ----------
+    out_dir, model_path : str
+        The run directory and its final ``model.zip``.
+    best_model_path, vecnormalize_path : str or None
+        ``best_model.zip`` (the EvalCallback's best) and ``vecnormalize.npz``, when written.
+    algo, env_id, fidelity : str
+        "sac" or "ppo", the Gymnasium id and the training fidelity.
+    timesteps, seed : int
+    wall_s : float
+        Training, evaluations included, s.
+    surrogate_fit_s : float
+        Fit of the default surrogate, s (0 unless one was fitted).
+    linear_evaluations : int
+        Linear analyses computed for the training environment and the surrogate fit.
+    eval_linear_evaluations : int
+        Those of the EvalCallback's environment.
+    best_mean_reward : float
+        The EvalCallback's best mean reward.
+    config : dict
+        The run's ``config.json``.
+    """
 
     out_dir: str
     model_path: str
@@ -263,45 +287,8 @@ class TrainResult:
     config: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
+        """The fields as a dict."""
         return asdict(self)
-
-
-class _BestNormalizeSaver:
-    """callback_on_new_best: writes the VecNormalize statistics of the new best model."""
-
-    def __new__(cls, path):
-        from stable_baselines3.common.callbacks import BaseCallback
-
-        class Saver(BaseCallback):
-            def _on_step(self) -> bool:
-                from stable_baselines3.common.vec_env import VecNormalize
-
-                from .files import save_vecnormalize
-                env = self.model.get_env()
-                if isinstance(env, VecNormalize):
-                    save_vecnormalize(env, path)
-                return True
-        return Saver()
-
-
-class _Progress:
-    """tqdm progress bar over environment steps (SB3's own bar needs `rich`)."""
-
-    def __new__(cls, total: int, desc: str):
-        from stable_baselines3.common.callbacks import BaseCallback
-        from tqdm.auto import tqdm
-
-        class Bar(BaseCallback):
-            def _on_training_start(self):
-                self.bar = tqdm(total=total, desc=desc, unit="step")
-
-            def _on_step(self) -> bool:
-                self.bar.update(self.training_env.num_envs)
-                return True
-
-            def _on_training_end(self):
-                self.bar.close()
-        return Bar()
 
 
 def _set_threads():
@@ -538,7 +525,23 @@ def _jsonable(v) -> bool:
 @dataclass
 class Agent:
     """A loaded policy with what it needs to act: the model, its VecNormalize statistics (or None)
-    and the run's config.json."""
+    and the run's config.json. Made by `load_agent`.
+
+    Attributes
+    ----------
+    model : SAC or PPO
+        The stable-baselines3 model.
+    config : dict
+        The run's ``config.json``.
+    obs_rms : RunningMeanStd or None
+        Observation statistics when the run normalised them.
+    clip_obs, epsilon : float
+        VecNormalize's clip and epsilon.
+    path : str
+        The model file.
+    env_id : str
+        The training environment's Gymnasium id.
+    """
 
     model: Any
     config: dict
@@ -548,6 +551,7 @@ class Agent:
     path: str = ""
 
     def normalize_obs(self, obs) -> np.ndarray:
+        """``obs`` as the policy saw it in training (float32; normalised and clipped if it was)."""
         obs = np.asarray(obs, dtype=np.float32)
         if self.obs_rms is None:
             return obs
@@ -561,6 +565,7 @@ class Agent:
 
     @property
     def env_id(self) -> str:
+        """The training environment's Gymnasium id."""
         return self.config["env_id"]
 
     def env_kwargs(self, fidelity: str | None = None) -> dict:
