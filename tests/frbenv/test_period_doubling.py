@@ -91,3 +91,12 @@ def test_a_bad_step_is_refused(rossler):
     from frbenv.bifurcation.arc_system import _System
     with pytest.raises(InputError, match="step"):
         doubled_start(_System(FieldFamily(_f, _jac, 3, section=1), 4, 1.0, 1.0), pd, step=0.0)
+
+
+def test_the_diagram_refuses_period_doubling_branches_without_arclength():
+    """Branch switching needs the pseudo-arclength branch: with natural continuation the option is
+    refused by name before anything is computed."""
+    import frbenv
+    from frbenv.bifurcation.continuation import bifurcation
+    with pytest.raises(InputError, match="period_doubling"):
+        bifurcation(frbenv.load_design(), 50_000.0, 60_000.0, continuation="natural", period_doubling=True)
