@@ -156,6 +156,9 @@ def _linear_first(task, f: _Counter, budget: int, seed: int) -> None:
     b = task.bounds
     axes = [np.linspace(lo, hi, LINEAR_FIRST_LEVELS) for lo, hi in b]
     grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(b), -1).T
+    if budget > len(grid):
+        raise ValueError(f"linear-first evaluates at most its {len(grid)} screened designs per context, "
+                         f"got a budget of {budget}")
     speed = float(f.context["speed_rpm"])
     logdec = np.array([lin.linear_point(lin.full_values(dict(zip(task.names, map(float, x))), f.context),
                                         speed)["min_logdec"] for x in grid])

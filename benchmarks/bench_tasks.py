@@ -96,12 +96,15 @@ def rescore_live(tasks, methods) -> None:
             for r in json.loads(src.read_text())["runs"]:
                 for k, c in enumerate(r["per_context"]):
                     key = f"{r['seed']}:{k}"
-                    if key in done or c["x"] is None:
-                        continue
+                    if c["x"] is None or (key in done and done[key].get("x") == c["x"]):
+                        continue                   # no design to score, or this design already scored
                     live = task.live(c["x"], c["context"])
-                    done[key] = {k2: live[k2] for k2 in ("value", "uncertainty", "feasible", "amplitude_um",
-                                                          "amplitude_uncertainty_um", "cost_s") if k2 in live}
-                    dst.write_text(json.dumps(done, default=float))
+                    done[key] = {"x": c["x"], **{k2: live[k2] for k2 in (
+                        "value", "uncertainty", "feasible", "amplitude_um", "amplitude_uncertainty_um", "cost_s")
+                        if k2 in live}}
+                    tmp = dst.with_suffix(".part")
+                    tmp.write_text(json.dumps(done, default=float))
+                    tmp.replace(dst)               # atomic: a kill leaves the previous file whole
             print(f"re-scored live: {tid} {m} ({len(done)} designs)", flush=True)
 
 
@@ -118,22 +121,26 @@ def _live_rows(rows) -> list[str]:
         task = Task(tid)
         tab_s, live_s, within, n = [], [], 0, 0
         for r in runs:
-            t_scores, l_scores = [], []
+            t_scores, l_scores, agree = [], [], []
             for k, c in enumerate(r["per_context"]):
-                got = live.get(f"{r['seed']}:{k}")
-                if got is None:
-                    break
-                value = got["value"] if got["feasible"] else -2.0
                 t_scores.append(c["normalised_score"])
+                if c["x"] is None:                 # no feasible design found: scored as the runs score it
+                    l_scores.append(c["normalised_score"])
+                    continue
+                got = live.get(f"{r['seed']}:{k}")
+                if got is None or got.get("x") != c["x"]:
+                    break                          # not (or not this design) re-scored: the run is left out
+                value = got["value"] if got["feasible"] else -2.0
                 l_scores.append(task.normalised_score(value, c["context"]))
                 tab = task.objective(c["x"], "tabular", c["context"])
-                n += 1
-                within += bool(tab["feasible"] == got["feasible"] and (not got["feasible"] or abs(
+                agree.append(bool(tab["feasible"] == got["feasible"] and (not got["feasible"] or abs(
                     tab["amplitude_um"] - got["amplitude_um"]) <= tab["amplitude_uncertainty_um"]
-                    + got["amplitude_uncertainty_um"]))
+                    + got["amplitude_uncertainty_um"])))
             else:
                 tab_s.append(float(np.mean(t_scores)))
                 live_s.append(float(np.mean(l_scores)))
+                n += len(agree)
+                within += sum(agree)
         if not live_s:
             continue
         point, lo, hi = stratified_bootstrap_ci({tid: live_s}, iqm)
@@ -194,10 +201,15 @@ def report(no_record: bool) -> None:
                      f"{row['iqm_score']:.3f} [{lo:.3f}, {hi:.3f}] | {row['median_regret']:.4g} | "
                      f"{row['nominal_cost_s_per_context']:.4g} |")
     by_method: dict = {}
+    from frbenv.evaluation.tasks import task_spec
     for (tid, m), (row, _) in rows.items():
+        if task_spec(tid).table is not None and m != "mfbo":
+            continue           # a task on another's table and context (MultiFidelity2D: Steady2D's) counts once
         by_method.setdefault(m, {})[tid] = row["scores"]
     lines += _live_rows(rows)
-    lines += ["", "Probability of improvement P(X > Y) over the tasks both ran (Mann-Whitney, 95 % stratified interval):", ""]
+    lines += ["", "Probability of improvement P(X > Y) over the tasks both ran (Mann-Whitney, 95 % stratified interval; "
+              "MultiFidelity2D, on Steady2D's table and context, counted once; grid and linear-first are "
+              "deterministic, their seeds one run repeated):", ""]
     for x, y in [(m, "random") for m in by_method if m != "random"] + [("bo", m) for m in by_method if m not in ("bo",)]:
         if x not in by_method or y not in by_method or x == y:
             continue

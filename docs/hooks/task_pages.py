@@ -10,13 +10,26 @@ from mkdocs.structure.files import File
 #: where the generated pages go (mkdocs.yml's nav lists them under Environments)
 PAGE_DIR = "envs/tasks"
 
-_CONTEXT_RANGES = "oil inlet 90–120 °C, top speed 176–220 krpm, unbalance scale 0.25–1.0, each onto [−1, 1]"
-_REWARD = {
-    "steady": ("−A / (2 (c_i + c_o)): A the settled whirl's orbit size (peak to peak) at the compressor "
-               "nose at the top speed, a converged measurement, over the ring's nominal clearances "
-               "(120 µm); an infeasible design (film contact, numerical stop, unsettled whirl) −10"),
-    "linear": "the minimum logarithmic decrement at the top speed, capped at 10",
-}
+
+
+def _context_ranges() -> str:
+    from frbenv.evaluation.tasks.specs import CONTEXT_RANGES
+    unit = {"inlet_temperature_c": (1.0, "°C", "oil inlet"), "speed_rpm": (1e-3, "krpm", "top speed"),
+            "unbalance_scale": (1.0, "", "unbalance scale")}
+    parts = [f"{unit[n][2]} {lo * unit[n][0]:g}–{hi * unit[n][0]:g}{(' ' + unit[n][1]) if unit[n][1] else ''}"
+             for n, (lo, hi) in CONTEXT_RANGES.items()]
+    return ", ".join(parts) + ", each onto [−1, 1]"
+
+
+def _reward(task) -> str:
+    """The reward in words, with the task's own reference amplitude, penalty and cap."""
+    if task.spec.metric == "steady":
+        ref_um = task.table.amplitude_ref_m * 1e6
+        return ("−A / (2 (c_i + c_o)): A the settled whirl's orbit size (peak to peak) at the compressor nose at "
+                f"the top speed, a converged measurement, over the ring's nominal clearances ({ref_um:.0f} µm); an "
+                f"infeasible design (film contact, numerical stop, unsettled whirl) {task._penalty():g}")
+    from frbenv.evaluation.spaces import LOGDEC_CAP
+    return f"the minimum logarithmic decrement at the top speed, capped at {LOGDEC_CAP:g}"
 
 
 def task_page_uri(task_id: str) -> str:
@@ -55,7 +68,7 @@ def task_page(task_id: str) -> str:
     finally:
         env.close()
     bounds = ", ".join(f"{n} {lo:g}–{hi:g}" for n, lo, hi in spec.design_space)
-    obs = (f"the context ({_CONTEXT_RANGES})" if spec.contextual
+    obs = (f"the context ({_context_ranges()})" if spec.contextual
            else "all 0 (a one-context task)")
     lines = [
         f"# {task_id}", "",
@@ -66,7 +79,7 @@ def task_page(task_id: str) -> str:
         f"| Action Space | `{action}`: the design ({', '.join(task.names)}) on [−1, 1], mapped linearly onto the bounds |",
         f"| Observation Space | `{observation}`: {obs} |",
         "| Episode | one step, `terminated=True`, never truncated |",
-        f"| Reward | larger is better: {_REWARD[spec.metric]} |",
+        f"| Reward | larger is better: {_reward(task)} |",
         f"| Design space | {bounds} (multipliers of the design's nominal values) |",
         f"| Rotor | `{spec.rotor}` |",
         f"| Contexts | {len(task.contexts)} training / {len(task.heldout_contexts)} held out |",

@@ -61,6 +61,8 @@ def test_linear_first_measures_the_linear_screens_best_design_first():
     assert run_method("Steady2D-v0", "linear-first", 5, budget=30)["score"] < 0.9    # BO: 1.000 (bench_tasks)
     with pytest.raises(ValueError, match="needs a steady task"):
         run_method("Linear2D-v0", "linear-first", 0, budget=2)
+    with pytest.raises(ValueError, match="at most its 81 screened designs"):
+        run_method("Steady2D-v0", "linear-first", 0, budget=82)
 
 
 def test_the_benchmark_resumes_from_its_runs_file(tmp_path, monkeypatch):

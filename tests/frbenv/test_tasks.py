@@ -120,10 +120,9 @@ def test_tabular_agrees_with_live_within_the_uncertainty_at_held_out_points():
     (ax0, ax1) = ctask.table.axes
     x = [ax0[3] + 0.4 * (ax0[1] - ax0[0]), ax1[6] + 0.7 * (ax1[1] - ax1[0])]
     tab, live = ctask.objective(x, "tabular", ctx), ctask.live(x, ctx)
-    assert tab["feasible"] == live["feasible"]
-    if live["feasible"]:
-        gap = abs(tab["amplitude_um"] - live["amplitude_um"])
-        assert gap <= tab["amplitude_uncertainty_um"] + live["amplitude_uncertainty_um"], (x, tab, live)
+    assert tab["feasible"] and live["feasible"]          # a settled whirl there, so the values are compared
+    gap = abs(tab["amplitude_um"] - live["amplitude_um"])
+    assert gap <= tab["amplitude_uncertainty_um"] + live["amplitude_uncertainty_um"], (x, tab, live)
 
 
 def test_seeded_reset_and_splits():
