@@ -113,7 +113,9 @@ def main() -> None:
              f"context, {a.bo_seeds} seeds): IQM normalised score {target:.3f} (after 5, 10, 20: "
              f"{bo[4]:.3f}, {bo[9]:.3f}, {bo[19]:.3f}).", "",
              "| policy | route | seeds | IQM score at 1k / 3k / 10k / end steps | steps to match BO | "
-             "break-even contexts |", "|---|---|---|---|---|---|"]
+             "break-even contexts | steps to match BO after 10 | break-even contexts |",
+             "|---|---|---|---|---|---|---|---|"]
+    target10 = float(bo[9])
     for method in a.methods.split(","):
         for pre in ([0, a.pretrain] if a.pretrain else [0]):
             runs = policy_runs(task, method, a.seeds, a.steps, pre)
@@ -124,15 +126,20 @@ def main() -> None:
                     return "-"
                 k = int(np.searchsorted(steps, n))
                 return f"{curve[min(k, len(curve) - 1)]:.3f}"
-            hit = np.flatnonzero(curve >= target)
-            match = int(steps[hit[0]]) if hit.size else None
             route = f"linear pre-training {pre} steps" if pre else "tabular from scratch"
-            be = "-" if match is None else f"{(match + pre * 0.003 / task.nominal_cost_s('steady')) / (BO_BUDGET - 1):.0f}"
+            cells = []
+            for tgt, budget in ((target, BO_BUDGET), (target10, 10)):
+                hit = np.flatnonzero(curve >= tgt)
+                match = int(steps[hit[0]]) if hit.size else None
+                be = "-" if match is None else \
+                    f"{(match + pre * 0.003 / task.nominal_cost_s('steady')) / (budget - 1):.0f}"
+                cells += [f"{'not within ' + str(a.steps) if match is None else match}", be]
             lines.append(f"| {method} | {route} | {len(runs)} | {at(1000)} / {at(3000)} / {at(10_000)} / {curve[-1]:.3f} | "
-                         f"{'not within ' + str(a.steps) if match is None else match} | {be} |")
+                         + " | ".join(cells) + " |")
     lines += ["", "Steps to match: the first of 12 geometric checkpoints (100 … end) whose IQM over the seeds "
-              "reaches BO's; break-even: the number of new contexts at which training once (plus the "
-              "pre-training's linear evaluations at 3 ms) costs what 29 more evaluations per context cost BO."]
+              "reaches BO's (after its 30 evaluations per context, or after its first 10: "
+              f"{target10:.3f}); break-even: the number of new contexts at which training once (plus the "
+              "pre-training's linear evaluations at 3 ms) costs what 29 (or 9) more evaluations per context cost BO."]
     if a.no_record:
         print("\n".join(lines))
     else:
