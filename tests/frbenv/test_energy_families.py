@@ -96,3 +96,24 @@ def test_cv_turbo_onset_mode_is_a_rigid_body_mode_not_bending():
     s = modal(d, 150_000, max_frequency_hz=2500)
     fam = {round(float(f)): str(sh) for f, sh in zip(s.frequency_hz, s.family)}
     assert fam[166] == fam[168] == "cylindrical" and fam[210] == "conical" and fam[1450] == "ring"
+
+
+def test_spinning_rigid_rotor_keeps_its_families_under_gyroscopic_stiffening():
+    """The rigid cylinder of the first test spinning at Ω = 1000 rad/s: its conical pair splits into
+    the closed-form roots of I_t ω² ∓ I_p Ω ω − k_θ = 0 (k_θ = 2k (L/2)², I_p = m r²/2), forward
+    stiffened by the gyroscopic moment and backward softened, and both stay conical with no shaft
+    strain energy; the gyroscopic work is no shaft energy, so it cannot make a rigid mode bending."""
+    L, d, k, spin = 0.1, 0.08, 1e5, 1000.0
+    design = Design(name="rigid", max_speed_rpm=1e4, material=RIGID,
+                    shaft=tuple(ShaftElement(L / 4, d) for _ in range(4)), bearings=_springs(k, (0, 4)))
+    m = 7810.0 * math.pi * d ** 2 / 4 * L
+    i_t, i_p, k_theta = m * (L ** 2 / 12 + (d / 2) ** 2 / 4), m * (d / 2) ** 2 / 2, 2 * k * (L / 2) ** 2
+    root = math.sqrt((i_p * spin) ** 2 + 4 * i_t * k_theta)
+    w_forward, w_backward = (i_p * spin + root) / (2 * i_t), (-i_p * spin + root) / (2 * i_t)
+    s = modal(design, spin * 60 / (2 * math.pi), max_frequency_hz=200.0)
+    conical = [j for j in range(len(s.frequency_hz)) if s.family[j] == "conical"]
+    assert len(conical) == 2 and sorted(s.family) == ["conical", "conical", "cylindrical", "cylindrical"]
+    got = sorted(2 * math.pi * s.frequency_hz[j] for j in conical)
+    assert got == pytest.approx([w_backward, w_forward], rel=1e-3)
+    assert {s.whirl[j] for j in conical} == {"forward", "backward"}
+    assert all(s.shaft_strain_share[j] < 1e-3 and s.tilt_share[j] > 0.999 for j in conical)
