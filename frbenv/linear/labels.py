@@ -11,7 +11,7 @@ Families (`label_modes`), tested in this order:
 * ``cylindrical`` / ``conical``: the journals of the two outermost bearings whirl in / out of phase.
 
 These are the linear screen's labels (the point metrics, the compiled screen). The family the
-reports print is read from the modal energy distribution (:func:`energy_families`, docs/linear.md).
+reports print is read from the modal energy distribution (`energy_families`, docs/linear.md).
 
 Undamped local modes (`undamped_local`): modes that no film (and no other damping of the
 model) damps, e.g. a wheel-nose mode whose journals barely move. A mode is one where both
@@ -48,11 +48,37 @@ FLEX_KINETIC_BENDING = 0.5  # flexible kinetic share above which it is 'bending'
 
 
 class UndampedModeWarning(UserWarning):
-    """Modes that no film damps were left out of a minimum log dec, onset or Hopf report."""
+    """Modes that no film damps were left out of a minimum log dec, onset or Hopf report.
+
+    Warned (not raised) by `warn_undamped`: by the linear point metrics' minimum log dec, ``frb``'s
+    min log dec and onset reports and `frbenv.bifurcation.hopf_points`, when undamped local modes
+    (`undamped_local`) were left out. The message lists them (frequency, station, |log dec|), names
+    the remedy (``[structural_damping]`` in the design file) and the option that includes them;
+    no attributes.
+    """
 
 
 def whirl_direction(vectors: np.ndarray, n_shaft_nodes: int) -> np.ndarray:
-    """'forward' where the shaft orbits turn +x → +y, from Σ Im(x·conj(y)) over the nodes."""
+    """'forward' where the shaft orbits turn +x → +y, from Σ Im(x·conj(y)) over the nodes.
+
+    Parameters
+    ----------
+    vectors : ndarray (n_dof, n_modes)
+        Complex mode shapes, the shaft's ``DOF_PER_NODE`` DOFs per node first ([x, y, θx, θy]).
+    n_shaft_nodes : int
+
+    Returns
+    -------
+    ndarray (n_modes,) of str
+        "forward" or "backward" ("forward" where the sum is 0).
+
+    Examples
+    --------
+    One node whirling x = cos ωt, y = ±sin ωt (complex amplitudes x = 1, y = ∓i):
+
+    >>> whirl_direction(np.array([[1, 1], [-1j, 1j], [0, 0], [0, 0]]), 1)
+    array(['forward', 'backward'], dtype='<U8')
+    """
     x = vectors[0:DOF_PER_NODE * n_shaft_nodes:DOF_PER_NODE]
     y = vectors[1:DOF_PER_NODE * n_shaft_nodes:DOF_PER_NODE]
     sense = np.sum(np.imag(x * np.conj(y)), axis=0)
@@ -68,7 +94,19 @@ def _whirl_component(vectors: np.ndarray, whirl: np.ndarray, rows_x: np.ndarray)
 
 def label_geometry(design: Design, node_z_m: np.ndarray) -> tuple[np.ndarray, int, int]:
     """What the mode labels need of the rotor: Q, an orthonormal basis of span{1, z} over the nodes
-    (the rigid-line fit a + b z of the shaft amplitudes), and the outermost bearing nodes n1, n2."""
+    (the rigid-line fit a + b z of the shaft amplitudes), and the outermost bearing nodes n1, n2.
+
+    Parameters
+    ----------
+    design : Design
+    node_z_m : ndarray (n_nodes,)
+        Axial positions of the shaft nodes, m.
+
+    Returns
+    -------
+    (ndarray (n_nodes, 2), int, int)
+        Q, n1 and n2 (nodes 0 and n_nodes − 1 with fewer than two bearings).
+    """
     Z = np.column_stack([np.ones_like(node_z_m), node_z_m - node_z_m.mean()])
     Q, _ = np.linalg.qr(Z)
     bearing_nodes = sorted(b.node for b in design.bearings)
@@ -81,8 +119,23 @@ def label_modes(vectors: np.ndarray, whirl: np.ndarray, design: Design, node_z_m
     """Mode family of each mode (the module docstring's tests) and the ring's bearing name ("" if
     not a ring mode).
 
-    ``vectors`` are full-DOF shapes; ``system_vectors`` and ``M`` the same modes in the system's
-    (possibly reduced) coordinates, whose last 2 per ring rows are the ring DOFs.
+    Parameters
+    ----------
+    vectors : ndarray (n_dof, n_modes)
+        Full-DOF complex shapes.
+    whirl : ndarray (n_modes,) of str
+        `whirl_direction` of them.
+    design : Design
+    node_z_m : ndarray (n_nodes,)
+        Axial positions of the shaft nodes, m.
+    system_vectors, M : ndarray
+        The same modes and the mass matrix in the system's (possibly reduced) coordinates, whose
+        last 2 rows per ring are the ring's [x, y].
+
+    Returns
+    -------
+    (ndarray, ndarray) of str, (n_modes,)
+        The family ("cylindrical", "conical", "bending" or "ring") and the ring's bearing name.
     """
     n_shaft = DOF_PER_NODE * len(node_z_m)
     frbs = [b for b in design.bearings if isinstance(b, FloatingRingBearing)]
@@ -132,24 +185,24 @@ def energy_families(eigenvalues: np.ndarray, system_vectors: np.ndarray, E: np.n
 
     Tested in this order:
 
-    * ``ring``: the rings carry more than :data:`RING_ENERGY_SHARE` of the kinetic energy (as
-      :func:`label_modes`);
+    * ``ring``: the rings carry more than `RING_ENERGY_SHARE` of the kinetic energy (as
+      `label_modes`);
     * ``bending``: the shaft's strain energy U_s = Re(vᴴK_s v) (K_s the FE shaft's stiffness, v the
-      full shaft shape) is more than :data:`SHAFT_STRAIN_SHARE` of the mode's restoring energy
+      full shaft shape) is more than `SHAFT_STRAIN_SHARE` of the mode's restoring energy
       U_s + |U_b| + max(W_g, 0), with U_b = Re(uᴴKu) − U_s the films' and other supports' and
       W_g = −ωΩ Im(vᴴGv) the wheels' gyroscopic stiffening (> 0 for forward whirl: from
       uᴴ(λ²M + λΩG + K)u = 0 at λ ≈ iω, ω²uᴴMu ≈ U_s + U_b + W_g; a forward conical mode at speed is
       held by its wheels' gyroscopics, not by the shaft, even where the soft films store little),
       and the shape is not rigid: the flexible part of the shaft's kinetic energy (what its
       M-orthogonal projection on the rigid-body motions leaves) is at least
-      :data:`FLEX_KINETIC_RIGID`. A heavily damped mode held by the films' damping rather than their
+      `FLEX_KINETIC_RIGID`. A heavily damped mode held by the films' damping rather than their
       stiffness can show a large strain share on a rigid shape. A flexible kinetic share above
-      :data:`FLEX_KINETIC_BENDING` is ``bending`` whatever the strain share;
+      `FLEX_KINETIC_BENDING` is ``bending`` whatever the strain share;
     * ``conical`` / ``cylindrical``: otherwise a rigid-body mode, ``conical`` where the tilt about the
       shaft's centre of mass carries more than half the kinetic energy of the shaft's rigid-body part
       (the projection on translation and tilt), ``cylindrical`` where translation does.
 
-    Only labels: the point metrics (frbenv.linear.points) use :func:`label_modes`, as the compiled
+    Only labels: the point metrics (frbenv.linear.points) use `label_modes`, as the compiled
     screen does.
 
     Parameters
@@ -215,7 +268,21 @@ def energy_families(eigenvalues: np.ndarray, system_vectors: np.ndarray, E: np.n
 
 def damping_logdec(eigenvalues: np.ndarray, system_vectors: np.ndarray, M: np.ndarray, C: np.ndarray) -> np.ndarray:
     """δ_C = π Re(uᴴCu) / (ω uᴴMu) of each mode: the log decrement the damping matrix C (films,
-    structural damping; ΩG drops out) gives the mode shape u at ω = Im λ, to first order."""
+    structural damping; ΩG drops out) gives the mode shape u at ω = Im λ, to first order.
+
+    Parameters
+    ----------
+    eigenvalues : ndarray (n_modes,)
+        λ, 1/s.
+    system_vectors : ndarray (n_sys, n_modes)
+        The displacement eigenvectors u in the system's coordinates.
+    M, C : ndarray (n_sys, n_sys)
+        The system's mass and damping matrices.
+
+    Returns
+    -------
+    ndarray (n_modes,)
+    """
     u = system_vectors
     kinetic = np.maximum(np.real(np.sum(np.conj(u) * (M @ u), axis=0)), 1e-300)
     dissipation = np.real(np.sum(np.conj(u) * (C @ u), axis=0))
@@ -223,7 +290,22 @@ def damping_logdec(eigenvalues: np.ndarray, system_vectors: np.ndarray, M: np.nd
 
 
 def undamped_local(logdec: np.ndarray, damping_logdec: np.ndarray) -> np.ndarray:
-    """True for the undamped local modes: |δ| and δ_C both below `UNDAMPED_LOGDEC`."""
+    """True for the undamped local modes: |δ| and δ_C both below `UNDAMPED_LOGDEC`.
+
+    Parameters
+    ----------
+    logdec, damping_logdec : ndarray (n_modes,)
+        δ (`frbenv.linear.modes.logdec`) and δ_C (`damping_logdec`).
+
+    Returns
+    -------
+    ndarray (n_modes,) of bool
+
+    Examples
+    --------
+    >>> undamped_local(np.array([1e-4, 1e-4, -0.3]), np.array([1e-4, 0.8, 0.2]))
+    array([ True, False, False])
+    """
     return (np.abs(logdec) < UNDAMPED_LOGDEC) & (np.abs(damping_logdec) < UNDAMPED_LOGDEC)
 
 
@@ -239,7 +321,24 @@ def mode_station(design: Design, vector: np.ndarray, node_z_m: np.ndarray) -> st
 
 def warn_undamped(modes: list[dict], what: str, option: str, stacklevel: int = 3) -> None:
     """An `UndampedModeWarning` naming ``modes`` ({frequency_hz, station, logdec}), what they
-    were left out of, structural damping as the remedy and ``option`` to include them."""
+    were left out of, structural damping as the remedy and ``option`` to include them.
+
+    Parameters
+    ----------
+    modes : list of dict
+        ``frequency_hz`` (or a ``frequency_range_hz``), Hz, ``station`` and ``logdec`` of each
+        (`Stability.undamped_modes`, `Campbell.undamped_modes`); empty: no warning.
+    what : str
+        What they were left out of, e.g. "the min log dec".
+    option : str
+        The option that includes them, e.g. "--include-undamped".
+    stacklevel : int
+        As `warnings.warn`'s.
+
+    Warns
+    -----
+    UndampedModeWarning
+    """
     if not modes:
         return
     def hz(m):

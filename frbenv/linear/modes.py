@@ -35,16 +35,31 @@ __all__ = ["BENDING_RESIDUAL", "RING_ENERGY_SHARE", "SHAPES", "UNDAMPED_LOGDEC",
 
 @dataclass(frozen=True)
 class Stability:
-    """Damped modes (ω > 0) of one design at one speed, sorted by frequency.
+    """Damped modes (ω > 0) of one design at one speed, sorted by frequency (arrays: one per mode).
 
-    ``vectors[:, j]`` is the displacement part of mode j over all DOFs (shaft DOFs in the order of
-    docs/architecture.md (conventions), then each ring's [x, y]), normalised to unit largest shaft translation.
-
-    Two labellings: ``shape``, the linear screen's (the point metrics' per-family minima, the
-    compiled screen's; frbenv.linear.labels.label_modes), and ``family``, the one reports print,
-    from the modal energy distribution (frbenv.linear.labels.energy_families: the shaft's share of
-    the restoring energy ``shaft_strain_share``, the flexible share of the shaft's kinetic energy
-    ``flex_share``, the tilt's share of its rigid-body part ``tilt_share``). :attr:`families` is ``family``, or ``shape`` where it was not computed.
+    Attributes
+    ----------
+    speed_rpm : float
+    eigenvalues, frequency_hz, logdec : ndarray
+        λ = σ + iω (1/s), ω/2π (Hz) and the log decrement δ = −2πσ/ω (< 0: unstable).
+    vectors : ndarray (n_dof, n_modes) of complex
+        ``vectors[:, j]``: the displacement part of mode j over all DOFs (shaft DOFs in the order of
+        docs/architecture.md (conventions), then each ring's [x, y]), unit largest shaft translation.
+    shape, family : ndarray of str
+        Two labellings (`SHAPES`): ``shape``, the linear screen's (the point metrics' per-family
+        minima, the compiled screen's; frbenv.linear.labels.label_modes), and ``family``, the one
+        reports print, from the modal energy distribution (frbenv.linear.labels.energy_families:
+        the shaft's share of the restoring energy ``shaft_strain_share``, the flexible share of the
+        shaft's kinetic energy ``flex_share``, the tilt's share of its rigid-body part ``tilt_share``).
+        ``families`` is ``family``, or ``shape`` where it was not computed.
+    whirl, ring, station : ndarray of str
+        "forward" or "backward"; the bearing of a ring mode; where an undamped local mode moves most.
+    band_hz : (float, float) or None
+        The band of ``min_logdec``, Hz; None: (1 Hz, running speed].
+    equilibria : tuple of RingEquilibrium
+        One per floating ring bearing.
+    damping_logdec, undamped : ndarray
+        δ_C (the damping matrix's log dec of the shape); undamped local: |δ|, δ_C < ``UNDAMPED_LOGDEC``.
     """
 
     speed_rpm: float
@@ -154,7 +169,7 @@ class Stability:
 # eigen-solution
 # --------------------------------------------------------------------------------------------
 def _single_blas_thread(fn):
-    """Run ``fn`` with one BLAS/LAPACK thread (:func:`frbenv.infra.threads.blas_limit`).
+    """Run ``fn`` with one BLAS/LAPACK thread (`frbenv.infra.threads.blas_limit`).
 
     Threaded BLAS gains nothing on matrices this small (≤ a few hundred rows) and loses badly
     when the cores are busy (measured per baseline FRB point under a load of 7 on 2 cores:
@@ -209,8 +224,8 @@ def _check_speed(speed_rpm: float) -> float:
 def modal(design: Design, speed_rpm: float, *, band_hz: tuple[float, float] | None = None,
           max_frequency_hz: float = math.inf, pressure_torque: bool = True) -> Stability:
     """Damped modes of the rotor on its bearings at ``speed_rpm`` (linear bearings, and floating
-    rings on their linearised films); :func:`stability` on the full (unreduced) FE model.
-    ``pressure_torque``: as :class:`frbenv.linear.system.LinearModel`'s."""
+    rings on their linearised films); `stability` on the full (unreduced) FE model.
+    ``pressure_torque``: as `frbenv.linear.system.LinearModel`'s."""
     from frbenv.linear.system import LinearModel
     return stability(design, speed_rpm, band_hz=band_hz, max_frequency_hz=max_frequency_hz,
                      model=LinearModel(reduce=False, pressure_torque=_bool(pressure_torque, "pressure_torque")))
@@ -253,8 +268,8 @@ def stability(design: Design, speed_rpm: float, *, band_hz: tuple[float, float] 
     """Linear stability of the rotor–bearing system at ``speed_rpm``.
 
     Floating ring bearings enter as ring masses on their linearised films at the equilibrium of
-    that speed (see :mod:`frbenv.linear.system` for the model and its switches ``model``).
-    ``frozen`` (from :func:`frbenv.linear.system.prepare`) skips the speed-independent assembly.
+    that speed (see `frbenv.linear.system` for the model and its switches ``model``).
+    ``frozen`` (from `frbenv.linear.system.prepare`) skips the speed-independent assembly.
 
     Examples
     --------
@@ -276,7 +291,18 @@ def stability(design: Design, speed_rpm: float, *, band_hz: tuple[float, float] 
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Campbell:
-    """Modes over a speed sweep; arrays are (n_speeds, n_modes), padded with NaN where absent."""
+    """Modes over a speed sweep; arrays are (n_speeds, n_modes), padded with NaN where absent.
+
+    Attributes
+    ----------
+    speed_rpm : ndarray (n_speeds,)
+    frequency_hz, logdec : ndarray
+        Damped natural frequency (Hz) and log decrement of the modes by frequency rank.
+    whirl, shape : ndarray of str
+        "forward" or "backward", and the energy family ("" where absent).
+    undamped, station : ndarray or None
+        Undamped local modes (bool) and where they move most (str); None: not known.
+    """
 
     speed_rpm: np.ndarray
     frequency_hz: np.ndarray
@@ -340,7 +366,7 @@ class Campbell:
 
     def onset_speeds(self, include_undamped: bool = False) -> dict[str, float]:
         """Lowest speed at which each mode family has a negative log dec (linear interpolation);
-        the undamped local modes left out unless ``include_undamped`` (:meth:`undamped_modes`)."""
+        the undamped local modes left out unless ``include_undamped`` (`undamped_modes`)."""
         out: dict[str, float] = {}
         counted = np.ones(self.logdec.shape, bool) if include_undamped else ~self._undamped()
         for family in SHAPES:
@@ -371,7 +397,7 @@ class Campbell:
 def campbell(design: Design, speeds_rpm: ArrayLike, *, n_modes: int = 12, max_frequency_hz: float = math.inf,
              progress: bool = False, pressure_torque: bool = True) -> Campbell:
     """Modes at each speed of ``speeds_rpm`` (the lowest ``n_modes`` by damped frequency), with
-    their energy family (``Stability.family``) as ``shape``; ``pressure_torque`` as :func:`modal`'s."""
+    their energy family (``Stability.family``) as ``shape``; ``pressure_torque`` as `modal`'s."""
     integer(n_modes, "n_modes", low=1)
     speeds = np.asarray(speeds_rpm, dtype=float)
     if speeds.ndim != 1 or speeds.size < 2:
@@ -404,6 +430,17 @@ class LogDecMap:
 
     Arrays are indexed ``[i, j]`` = (``x[i]``, ``y[j]``); for the default axes x = ``inner`` and
     y = ``outer`` clearance multipliers (so ``min_logdec[len(inner), len(outer)]``).
+
+    Attributes
+    ----------
+    x_name, y_name, design_name, design_hash : str
+    x, y : ndarray
+        The axes; ``inner`` and ``outer`` by name.
+    speed_rpm, wall_s : float
+    min_logdec, limiting_family, limiting_frequency_hz, power_loss_w : ndarray (nx, ny)
+        Least log dec, its mode's family and frequency (Hz), friction power of all films (W).
+    family_min_logdec : dict
+        ``{family: (nx, ny)}``, +inf where the family has no mode in the band.
     """
 
     x_name: str
@@ -497,7 +534,7 @@ def _map_row(task) -> list[PointMetrics]:
 
 
 def _map_in_process(design, x_name, y_name, x, ys, speed_rpm, band_hz, model, threads, progress, desc):
-    """The map's rows from one :func:`frbenv.linear.batch.screen_batch` of all its points (no
+    """The map's rows from one `frbenv.linear.batch.screen_batch` of all its points (no
     barrier at the end of each row)."""
     from frbenv.linear.batch import screen_batch
     values = [{x_name: float(xv), y_name: float(yv)} for xv in x for yv in ys]
@@ -509,7 +546,7 @@ def _map_in_process(design, x_name, y_name, x, ys, speed_rpm, band_hz, model, th
 
 
 def _map_row_records(task) -> list[dict]:
-    """:func:`_map_row` as JSON-able records (for the evaluation store)."""
+    """`_map_row` as JSON-able records (for the evaluation store)."""
     import dataclasses as _dc
     return [_dc.asdict(p) for p in _map_row(task)]
 
@@ -535,7 +572,7 @@ def logdec_map(design: Design, inner: ArrayLike | None = None, outer: ArrayLike 
 
     ``workers`` > 1 runs rows in worker processes (one BLAS thread each); ``dask`` = "local" or a
     scheduler address runs them on Dask (frbenv.infra.parallel). ``store`` (a path or an
-    :class:`~frbenv.infra.store.EvaluationStore`) persists every point as its row finishes, under the
+    `frbenv.infra.store.EvaluationStore`) persists every point as its row finishes, under the
     linear point metrics' one key (frbenv.model.identity.linear_point_spec, fidelity ``"linear"``, shared
     with the environments and ``frb optimize``), and reads back points already there: an interrupted map
     resumes, and a map over points evaluated elsewhere computes nothing. ``threads``: the points of

@@ -11,11 +11,11 @@ the rotor's orbit reaches the housing. The displacement is that of the shaft's c
 station's node (rigid wheel, no wheel tilt or blade deflection, the housing concentric with the
 bearing centre line); the margin is therefore an upper bound on the real gap.
 
-Pure: numbers in, numbers out. ``frb runup`` calls :func:`tip_margins` with its run-up's record;
+Pure: numbers in, numbers out. ``frb runup`` calls `tip_margins` with its run-up's record;
 any other record of station displacements can be given the same way. Steady points
 (``frbenv.bifurcation.maps.steady_point``) keep the largest excursion of each speed's record
 (the settled record each measurement kept, after its settling) and report
-:func:`largest_excursion_margins` of them: the smallest margin over the sweep (and the run-down).
+`largest_excursion_margins` of them: the smallest margin over the sweep (and the run-down).
 """
 from __future__ import annotations
 
@@ -29,7 +29,26 @@ __all__ = ["TipMargin", "largest_excursion_margins", "max_excursion_m", "tip_mar
 
 @dataclass(frozen=True)
 class TipMargin:
-    """The smallest tip margin of one station over a record (all lengths in m)."""
+    """The smallest tip margin of one station over a record (all lengths in m).
+
+    Returned by `tip_margins` and `largest_excursion_margins`.
+
+    Attributes
+    ----------
+    station : str
+    tip_clearance_m : float
+        The design's radial tip clearance c, m.
+    max_excursion_m : float
+        max √(x² + y²) over the record, m.
+    margin_m : float
+        ``tip_clearance_m - max_excursion_m``, m (≤ 0: a rub).
+    index : int
+        The sample (or the speed's entry) of the largest excursion.
+    speed_rpm : float or None
+        The speed there, rpm, when the record's speeds were given.
+    rub : bool
+        The orbit reaches the housing (``margin_m <= 0``).
+    """
 
     station: str
     tip_clearance_m: float
@@ -68,7 +87,23 @@ def tip_margins(design, station_xy_m, station_names: Sequence[str] | None = None
     Returns
     -------
     dict
-        Station name → :class:`TipMargin`, in the order of ``design.tip_clearance_m``.
+        Station name → `TipMargin`, in the order of ``design.tip_clearance_m``.
+
+    Raises
+    ------
+    ValueError
+        An array of another shape, a column count other than the station names', or a
+        non-finite displacement.
+
+    Examples
+    --------
+    Any object with ``tip_clearance_m`` and ``stations`` stands for the design here:
+
+    >>> from types import SimpleNamespace
+    >>> design = SimpleNamespace(tip_clearance_m={"nose": 200e-6}, stations={"nose": 0})
+    >>> m = tip_margins(design, [[[30e-6, 40e-6]], [[0.0, 60e-6]]], speed_rpm=[1e5, 2e5])["nose"]
+    >>> round(m.margin_m * 1e6, 1), m.index, m.speed_rpm, m.rub     # µm; the second sample
+    (140.0, 1, 200000.0, False)
     """
     clearances: Mapping[str, float] = getattr(design, "tip_clearance_m", None) or {}
     if isinstance(station_xy_m, Mapping):
@@ -133,8 +168,13 @@ def largest_excursion_margins(design, excursion_m: Mapping[str, Sequence[float]]
     Returns
     -------
     dict
-        Station name → :class:`TipMargin` at the speed of the largest excursion (``index`` its
+        Station name → `TipMargin` at the speed of the largest excursion (``index`` its
         position in ``speed_rpm``), for the stations with a tip clearance and at least one record.
+
+    Raises
+    ------
+    ValueError
+        A station with a tip clearance whose excursions are missing or not one per speed.
     """
     clearances: Mapping[str, float] = getattr(design, "tip_clearance_m", None) or {}
     speeds = [float(v) for v in speed_rpm]
