@@ -3,18 +3,18 @@ secondary bifurcations, and up/down sweeps of the settled state (hysteresis).
 
 Method
 ------
-* **Hopf points** from :func:`~frbenv.bifurcation.hopf.hopf_points` (linear screen, the linear
+* **Hopf points** from `frbenv.bifurcation.hopf.hopf_points` (linear screen, the linear
   objective's band (1 Hz, running speed], a grid refined where the least damped log dec changes
   fast; criticality from the first Lyapunov coefficient at the run-up model's own Hopf speed).
 * **Branches** (``continuation="arclength"``, the default): from each destabilising Hopf point the
   periodic orbit is followed by pseudo-arclength continuation in speed
-  (:mod:`frbenv.bifurcation.rotor_branch` on :mod:`frbenv.bifurcation.arclength`): it starts at the
+  (`frbenv.bifurcation.rotor_branch` on `frbenv.bifurcation.arclength`): it starts at the
   Hopf point itself, passes folds (reported, the branch continuing back), flags branch jumps, and
   runs to the end of the speed range. An orbit settled by a fallback starts a separate branch
   (``origin``), never joined to the one before it. ``continuation="natural"``: the former
-  natural-parameter continuation (:mod:`frbenv.bifurcation.natural`), which stops at folds or steps
+  natural-parameter continuation (`frbenv.bifurcation.natural`), which stops at folds or steps
   across them (flagged as possible jumps).
-* **Events** (:mod:`frbenv.bifurcation.events`): folds (the speed turns), and between orbits with
+* **Events** (`frbenv.bifurcation.events`): folds (the speed turns), and between orbits with
   Floquet multipliers (the trivial one, by its eigenvector along the flow, left out) each
   multiplier crossing the unit circle, located by interpolation of log|μ| and classified:
   complex → Neimark–Sacker (the multipliers' angle frequency |arg μ|/(2πT), defined modulo 1/T),
@@ -22,8 +22,8 @@ Method
   pitchfork). Branch jumps are listed apart (``jumps``), never as bifurcations, and no crossing is
   interpolated across one.
 * **Sweeps**: the settled state followed up and then down the speed grid: at each speed a
-  constant-speed integration (:class:`~frbenv.nonlinear.flow.Flow`) from the previous speed's end
-  state, settled and measured (:mod:`frbenv.bifurcation.settled`); the orbit size at every station, the largest film
+  constant-speed integration (`frbenv.nonlinear.flow.Flow`) from the previous speed's end
+  state, settled and measured (`frbenv.bifurcation.settled`); the orbit size at every station, the largest film
   eccentricities and the dominant frequency of the first journal's x (FFT of the record). Where
   the two sweeps differ, the state depends on its history (hysteresis, jumps).
 """
@@ -46,7 +46,35 @@ __all__ = ["Branch", "Sweep", "Bifurcation", "bifurcation", "sweep"]
 
 @dataclass(frozen=True, eq=False)
 class Branch:
-    """A periodic-orbit branch: its Hopf point, the orbits by speed, and why it ended."""
+    """A periodic-orbit branch: its Hopf point, the orbits by speed, and why it ended.
+
+    Attributes
+    ----------
+    hopf : HopfPoint
+        The Hopf point it starts from.
+    direction : str
+        "up" or "down" in speed (of its first step).
+    cycles : tuple of LimitCycle
+        The orbits, in the order traced; ``speed_rpm`` their speeds (rpm).
+    end : str
+        Why the continuation stopped.
+    method : str
+        "pseudo-arclength" (`frbenv.bifurcation.rotor_branch`) or "natural".
+    origin : str
+        How it started: "hopf", "cold start", "large-orbit start (...)", "period doubling at ... rpm"
+        or "settled fallback (not joined ...)".
+    arclength, dp_ds : tuple of float
+        Pseudo-arclength: s of each orbit (the arclength module's metric) and dΩ/ds, rpm per unit
+        s (its sign change is a fold).
+    jumps : tuple of dict
+        Flagged branch jumps: ``speed_rpm``, ``from_rpm``, ``index``, ``period_change``.
+    located_folds : tuple of dict
+        Folds located on the branch: ``speed_rpm``, ``period_s``, ``frequency_hz``, ``after``.
+    stats : dict
+        The continuation's work (steps, rejected steps, residuals, Jacobians).
+    parent : dict or None
+        A doubled-period branch: the period-doubling point it starts from (branch, speed_rpm, ...).
+    """
 
     hopf: object                       # HopfPoint it starts from
     direction: str                     # "up" or "down" in speed (of its first step)
@@ -63,9 +91,11 @@ class Branch:
 
     @property
     def speed_rpm(self) -> np.ndarray:
+        """The orbits' speeds, rpm, in the order traced."""
         return np.array([c.speed_rpm for c in self.cycles])
 
     def to_json(self, stations) -> dict:
+        """The branch in ``frb bifurcation``'s JSON, orbit sizes at ``stations`` in µm."""
         cs = self.cycles
         return {"hopf_speed_rpm": self.hopf.speed_rpm, "family": self.hopf.family,
                 "direction": self.direction, "end": self.end,
@@ -85,10 +115,40 @@ class Branch:
 class Sweep:
     """The settled state followed along the speed grid in one direction ("up" or "down").
 
-    ``orbit_size_m`` is the one orbit size (:func:`frbenv.signal.orbit.orbit_size`) at every station;
+    ``orbit_size_m`` is the one orbit size (`frbenv.signal.orbit.orbit_size`) at every station;
     at the ``measured_station`` the reported speeds carry a converged measurement
-    (:mod:`frbenv.bifurcation.settled`): ``uncertainty_m``, ``settled``, ``converged``, ``record_s``,
-    ``slow_hz`` (the others: one chunk after settling, ``converged`` False)."""
+    (`frbenv.bifurcation.settled`): ``uncertainty_m``, ``settled``, ``converged``, ``record_s``,
+    ``slow_hz`` (the others: one chunk after settling, ``converged`` False).
+
+    Attributes
+    ----------
+    direction : str
+        "up" or "down".
+    speed_rpm : ndarray (n,)
+        The speeds in the order swept, rpm.
+    orbit_size_m : dict
+        ``{station: (n,)}`` orbit size, m (NaN past a stop).
+    frequency_hz : ndarray (n,)
+        Dominant frequency of the first journal's x, Hz (0: no whirl).
+    max_eccentricity : ndarray (n, n_rings, 2)
+        Largest inner and outer film eccentricity ratios of each record.
+    contact : float or None
+        The speed of a contact that ended the sweep, rpm.
+    unsettled : int
+        Reported speeds whose record still drifted at the cap.
+    ring_speed_ratio : ndarray (n, n_rings) or None
+        Mean Ω_ring / Ω of each record.
+    failed : str or None
+        A numerical stop (not a contact) that ended the sweep.
+    measured_station : str
+    uncertainty_m : ndarray (n,) or None
+        Of the measured station's orbit size, m.
+    settled, converged : ndarray (n,) of bool or None
+    record_s : ndarray (n,) or None
+        Recorded time behind each value, s.
+    slow_hz : ndarray (n,) or None
+        Modulation frequency of the orbit size, Hz (NaN: periodic or at rest).
+    """
 
     direction: str
     speed_rpm: np.ndarray
@@ -107,6 +167,7 @@ class Sweep:
     slow_hz: np.ndarray | None = None            # (n,) modulation frequency (NaN: periodic or at rest)
 
     def to_json(self) -> dict:
+        """The sweep in ``frb bifurcation``'s JSON (orbit sizes in µm)."""
         def lst(a):
             return None if a is None else np.asarray(a).tolist()
         return {"direction": self.direction, "speed_rpm": self.speed_rpm.tolist(),
@@ -125,7 +186,35 @@ class Sweep:
 @dataclass(frozen=True, eq=False)
 class Bifurcation:
     """A bifurcation diagram of one design (see the module docstring); ``to_json()`` is the JSON of
-    ``frb bifurcation``."""
+    ``frb bifurcation``.
+
+    Attributes
+    ----------
+    design : str
+        The design's name.
+    stations, bearings : tuple of str
+        Its stations and floating ring bearings.
+    start_rpm, stop_rpm : float
+    hopf : tuple of HopfPoint
+    branches : tuple of Branch
+    folds : tuple of dict
+        ``speed_rpm``, ``kind``, ``branch``.
+    secondary : tuple of dict
+        Secondary bifurcations: ``speed_rpm``, ``kind`` ("neimark-sacker", "period-doubling" or a
+        branch point), ``branch``, ``multiplier`` ([re, im]), ``stabilising``,
+        ``changes_stability`` (and ``frequency_hz`` but for a branch point).
+    sweeps : tuple of Sweep
+        Up and down, or none.
+    wall_s : float
+        s.
+    settings : dict
+    jumps : tuple of dict
+        Branch jumps (never bifurcations): ``speed_rpm``, ``from_rpm``, ``kind``,
+        ``period_change``, ``branch``.
+    tori : tuple of dict
+        Settled tori above Neimark–Sacker points (``Torus.to_json`` with ``branch``,
+        ``ns_speed_rpm``).
+    """
 
     design: str
     stations: tuple
@@ -143,10 +232,11 @@ class Bifurcation:
     tori: tuple = ()                   # settled tori above Neimark-Sacker points (Torus.to_json + branch, ns_speed_rpm)
 
     def hysteresis(self) -> list[dict]:
-        """Speed ranges where the up and down sweeps settle in different states (:func:`hysteresis`)."""
+        """Speed ranges where the up and down sweeps settle in different states (`hysteresis`)."""
         return hysteresis(*self.sweeps) if len(self.sweeps) == 2 else []
 
     def to_json(self) -> dict:
+        """The JSON of ``frb bifurcation``."""
         return {"design": self.design, "start_rpm": self.start_rpm, "stop_rpm": self.stop_rpm,
                 "hysteresis": self.hysteresis(),
                 "hopf": [{"speed_rpm": h.speed_rpm, "family": h.family, "frequency_hz": h.frequency_hz,
@@ -170,7 +260,7 @@ def hysteresis(up: Sweep, down: Sweep, floor_m: float = HYSTERESIS_FLOOR_M) -> l
     """The speed ranges where an up and a down sweep over the same speeds settle in different states
     at the measured station (coexisting attractors: the state depends on the way there), each
     ``{"from_rpm", "to_rpm", "speed_rpm", "up_um", "down_um"}`` with the speed of the largest
-    difference; states differ by :data:`HYSTERESIS_RTOL` of the larger orbit, twice their
+    difference; states differ by `HYSTERESIS_RTOL` of the larger orbit, twice their
     uncertainties and ``floor_m`` (a speed either sweep did not reach or settle at is left out)."""
     if up.measured_station != down.measured_station:
         return []
@@ -217,7 +307,7 @@ def _largest_nontrivial(mu, trivial: int = -1) -> tuple[float, complex]:
 
 
 def _events(branch: Branch, index: int) -> tuple[list, list]:
-    """(folds, secondary) of a branch (:func:`frbenv.bifurcation.events.branch_events` without its jumps)."""
+    """(folds, secondary) of a branch (`frbenv.bifurcation.events.branch_events` without its jumps)."""
     from frbenv.bifurcation.events import branch_events
     folds, secondary, _ = branch_events(branch, index)
     return folds, secondary
@@ -230,22 +320,56 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
                 period_doubling: bool = False, progress: bool = False) -> Bifurcation:
     """Bifurcation diagram of ``design`` between ``start_rpm`` and ``stop_rpm`` (module docstring).
 
-    ``continuation``: "arclength" (pseudo-arclength from each Hopf point,
-    :mod:`frbenv.bifurcation.rotor_branch`; ``step_rpm`` its largest step, in the arclength metric
-    with the Hopf speed as the speed scale) or "natural" (natural-parameter continuation,
-    :mod:`frbenv.bifurcation.natural`; ``step_rpm``/``min_step_rpm`` its steps). ``sweeps``: add the
-    up/down sweeps of the settled state on a grid of ``sweep_step_rpm``, each speed a converged
-    measurement with the :class:`~frbenv.bifurcation.settled.SettledSettings` ``settled`` (default:
-    settle 0.04 s, at most 0.16 s per speed); ``branches=False``: Hopf points and sweeps only;
-    ``all_hopf``: a branch from every destabilising Hopf point (default: from the first, where the
-    equilibrium loses stability; the later ones start from an already unstable equilibrium). The
-    Hopf scan (:func:`~frbenv.bifurcation.hopf.hopf_points`) counts the modes of the linear
-    objective's band, (1 Hz, running speed], on a grid refined where the least damped log dec
-    changes fast. ``tori``: the settled torus (:func:`~frbenv.bifurcation.torus.settled_torus`)
-    TORUS_OFFSET_RPM above each Neimark–Sacker point where a complex pair leaves the unit circle with
-    rising speed (at most MAX_TORI, TORUS_SPACING_RPM apart). ``period_doubling`` (arclength only):
-    also the doubled-period branches where a stable orbit period-doubles (``Branch.parent`` the
-    located point; :mod:`frbenv.bifurcation.period_doubling`). Raises InputError for bad inputs or a design without floating rings.
+    The Hopf scan (`frbenv.bifurcation.hopf.hopf_points`) counts the modes of the linear
+    objective's band, (1 Hz, running speed], on a grid of ``hopf_step_rpm`` refined where the least
+    damped log dec changes fast.
+
+    Parameters
+    ----------
+    design : Design
+        With floating ring bearings and no plain journal bearing.
+    start_rpm, stop_rpm : float
+        The speed range, rpm, 0 < start < stop.
+    step_rpm, min_step_rpm : float
+        "arclength": ``step_rpm`` is the largest step, in the arclength metric with the Hopf speed
+        as the speed scale; "natural": the steps, rpm.
+    sweeps : bool
+        Add the up/down sweeps of the settled state on a grid of ``sweep_step_rpm`` (rpm).
+    sweep_step_rpm : float
+    settled : SettledSettings, optional
+        Each sweep speed a converged measurement with these (default: settle 0.04 s, at most
+        0.16 s per speed).
+    contact_limit : float
+        The film eccentricity ratio counted as contact, at most 0.99.
+    hopf_step_rpm : float
+        The Hopf scan's grid, rpm.
+    branches : bool
+        False: Hopf points and sweeps only.
+    all_hopf : bool
+        A branch from every destabilising Hopf point (default: from the first, where the
+        equilibrium loses stability; the later ones start from an already unstable equilibrium).
+    continuation : {"arclength", "natural"}
+        Pseudo-arclength from each Hopf point (`frbenv.bifurcation.rotor_branch`), or
+        natural-parameter continuation (`frbenv.bifurcation.natural`).
+    tori : bool
+        The settled torus (`frbenv.bifurcation.torus.settled_torus`) TORUS_OFFSET_RPM above each
+        Neimark–Sacker point where a complex pair leaves the unit circle with rising speed (at most
+        MAX_TORI, TORUS_SPACING_RPM apart).
+    period_doubling : bool
+        Arclength only: also the doubled-period branches where a stable orbit period-doubles
+        (``Branch.parent`` the located point; `frbenv.bifurcation.period_doubling`).
+    progress : bool
+
+    Returns
+    -------
+    Bifurcation
+
+    Raises
+    ------
+    InputTypeError
+        ``design`` is not a `Design`.
+    InputError
+        Bad inputs, plain journal bearings or a design without floating rings.
     """
     from frbenv.bifurcation.events import branch_events
     from frbenv.bifurcation.hopf import hopf_points
@@ -366,13 +490,47 @@ def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: s
 
     At the ``report`` speeds ("all", "last", or indices) the orbit size at ``station`` (default: the
     compressor nose, else the first station) is a converged measurement
-    (:func:`frbenv.bifurcation.settled.measure` with ``settings``, a
-    :class:`~frbenv.bifurcation.settled.SettledSettings`); elsewhere the state is carried on for
+    (`frbenv.bifurcation.settled.measure` with ``settings``, a
+    `frbenv.bifurcation.settled.SettledSettings`); elsewhere the state is carried on for
     ``carry_s`` and one ``chunk_s`` read. ``start``: kernel state at the first speed (default: its
     equilibrium + a ``kick_m`` ring kick) at time ``t0_s``. Returns the Sweep in ``.result`` and the
     last state in ``.state`` (to sweep back), ``.t_s`` its time; for the stations with a wheel tip
     clearance (``design.tip_clearance_m``) ``.excursion_m``: the largest radial excursion √(x² + y²)
-    (m) of each speed's record (frbenv.model.tip), NaN past a stop."""
+    (m) of each speed's record (frbenv.model.tip), NaN past a stop.
+
+    Parameters
+    ----------
+    design : Design
+        With floating ring bearings.
+    speeds_rpm : array_like
+        Speeds > 0, rpm, in the order swept.
+    settings : SettledSettings, optional
+    report : "all", "last" or sequence of int
+        The speeds measured to convergence.
+    station : str, optional
+        The measured station.
+    contact_limit : float
+        The film eccentricity ratio counted as contact.
+    unbalance_scale : float
+        Multiplies the design's unbalances.
+    start : ndarray, optional
+        Kernel state at the first speed.
+    t0_s : float
+        Its time, s.
+
+    Returns
+    -------
+    object
+        With ``result`` (the `Sweep`), ``state``, ``speed_rpm`` and ``t_s`` (the last speed's
+        state, speed and time; ``state`` None after a stop) and ``excursion_m``.
+
+    Raises
+    ------
+    InputTypeError
+        ``design`` or ``settings`` of the wrong type.
+    InputError
+        No floating ring bearings, bad speeds, ``report`` or ``station``.
+    """
     from frbenv.bifurcation.settled import SettledSettings, measure
     from frbenv.model.tip import max_excursion_m
     from frbenv.nonlinear.flow import Flow

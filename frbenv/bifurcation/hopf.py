@@ -10,11 +10,11 @@ compiled screen where it covers the design); each sign change is refined by Bren
 method to ``xtol_rpm`` (default 10 rpm ≪ the 0.1 krpm asked); a change across which the labels
 jump (the family's log dec far from 0 at the root) is dropped, and so is a root whose mode is an
 undamped local mode (no film damps it, |δ| and its films' damping below 5e-3:
-:mod:`frbenv.linear.labels`), with an ``UndampedModeWarning`` naming it (``include_undamped=True``
+`frbenv.linear.labels`), with an ``UndampedModeWarning`` naming it (``include_undamped=True``
 keeps it). Criticality: the sign of the first
-Lyapunov coefficient (:mod:`frbenv.bifurcation.lyapunov`) of the nonlinear vector field at the Hopf
+Lyapunov coefficient (`frbenv.bifurcation.lyapunov`) of the nonlinear vector field at the Hopf
 speed — of floating ring designs at the run-up model's own Hopf speed (``model_speed_rpm``: the root of
-its linearisation's critical real part near the linear screen's, :func:`model_hopf_speed`) — the run-up model (``Flow``, ring spins included) for floating ring designs, nonlinear
+its linearisation's critical real part near the linear screen's, `model_hopf_speed`) — the run-up model (``Flow``, ring spins included) for floating ring designs, nonlinear
 short films on the linear screen's rotor for plain journal bearings. Cost: one Flow setup
 (≈ 0.02 s after the first, ≈ 1 s cold) and a few hundred field evaluations per point;
 ``criticality=False`` skips it ("not computed").
@@ -43,7 +43,30 @@ class HopfPoint:
     """One Hopf point: speed (rpm), mode family (the energy family of frbenv.linear.labels.energy_families;
     the scan itself follows the linear screen's labels), whirl frequency (Hz),
     "destabilising" / "restabilising" with rising speed, and "supercritical" / "subcritical"
-    (or "not computed" / "unknown")."""
+    (or "not computed" / "unknown").
+
+    Attributes
+    ----------
+    speed_rpm : float
+        Where the family's least damped log dec crosses 0 (to ``xtol_rpm``), rpm.
+    family : str
+        The energy family of that mode ("cylindrical", "conical", "bending", "ring").
+    frequency_hz : float
+        Its whirl frequency at the crossing, Hz.
+    direction : str
+        "destabilising" or "restabilising" with rising speed.
+    criticality : str
+        "supercritical" (a small stable limit cycle is born), "subcritical" (an unstable one: the
+        whirl jumps to a large amplitude), "not computed" (``criticality=False``) or "unknown" (a
+        design mixing floating ring and plain journal bearings).
+    lyapunov : float
+        The first Lyapunov coefficient, in scaled units (only its sign matters); NaN if not computed.
+    model_speed_rpm : float
+        Where the criticality was taken, rpm: the run-up model's own Hopf speed for floating ring
+        designs (`model_hopf_speed`, else ``speed_rpm``); NaN if not computed.
+    band : str
+        The modes scanned (``hopf_points``' ``band_hz``), e.g. "(1 Hz, inf Hz]".
+    """
 
     speed_rpm: float
     family: str
@@ -60,7 +83,7 @@ def _family_table(design, speeds_rpm, band, include_undamped=False) -> list[dict
     for the linear objective's band (1 Hz, running speed] at each speed: the linear point metrics of
     that band (frbenv.linear.batch.screen_batch, the compiled screen where it covers the design;
     +inf where a family has no mode), undamped local modes left out unless ``include_undamped``
-    (:func:`hopf_points` names the ones it leaves out)."""
+    (`hopf_points` names the ones it leaves out)."""
     import warnings
 
     from frbenv.linear.batch import screen_batch
@@ -85,7 +108,7 @@ _LAST = threading.local()      # the last Stability of _family_logdec in this th
 
 def _family_logdec(design, rpm, family, band):
     """(log dec, frequency Hz, the undamped-local record or None) of the family's least damped mode
-    in ``band`` (as :func:`_family_table`)."""
+    in ``band`` (as `_family_table`)."""
     from frbenv.linear import stability
     s = stability(design, rpm)
     _LAST.value = (design, rpm, s)              # for _reported_family at the same root
@@ -136,7 +159,26 @@ def _model_growth(design, rpm, frequency_hz) -> float:
 def model_hopf_speed(design, rpm, frequency_hz, *, span: float = 0.03, xtol_rpm: float = 5.0) -> float:
     """The Hopf speed (rpm) of the run-up model's own linearisation near the linear screen's ``rpm``
     (the two models' equilibria and film linearisations differ slightly): the root of the real part
-    of its eigenvalue nearest the Hopf frequency within ± ``span`` × ``rpm``; NaN if it has none there."""
+    of its eigenvalue nearest the Hopf frequency within ± ``span`` × ``rpm``; NaN if it has none there.
+
+    Parameters
+    ----------
+    design : Design
+        With floating ring bearings.
+    rpm : float
+        The linear screen's Hopf speed, rpm.
+    frequency_hz : float
+        The Hopf frequency, Hz.
+    span : float
+        Half-width of the bracket, a fraction of ``rpm``.
+    xtol_rpm : float
+        Brent's tolerance, rpm.
+
+    Returns
+    -------
+    float
+        rpm, or NaN.
+    """
     lo, hi = rpm * (1 - span), rpm * (1 + span)
     glo, ghi = _model_growth(design, lo, frequency_hz), _model_growth(design, hi, frequency_hz)
     if not (np.isfinite(glo) and np.isfinite(ghi)) or (glo > 0) == (ghi > 0):
@@ -146,7 +188,7 @@ def model_hopf_speed(design, rpm, frequency_hz, *, span: float = 0.03, xtol_rpm:
 
 def _criticality(design, rpm, frequency_hz):
     """(criticality, l1, the speed it is taken at): for floating ring designs the first Lyapunov
-    coefficient of the run-up model at that model's own Hopf speed (:func:`model_hopf_speed`, else
+    coefficient of the run-up model at that model's own Hopf speed (`model_hopf_speed`, else
     the linear screen's ``rpm``)."""
     from frbenv.bifurcation.lyapunov import first_lyapunov, plain_bearing_field
     plain = any(isinstance(b, PlainJournalBearing) for b in design.bearings)
@@ -205,11 +247,56 @@ def hopf_points(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     undamped local modes left out (with a warning) unless ``include_undamped``.
 
     The modes scanned: ``band_hz`` (lo, hi) Hz; "objective": the linear objective's band, (1 Hz,
-    running speed] at each speed (:class:`frbenv.evaluation.objective.Objective` with ``band_hz``
+    running speed] at each speed (`frbenv.evaluation.objective.Objective` with ``band_hz``
     None); None (the default): (1 Hz, ``max_frequency_hz``]. ``refine``: the ``step_rpm`` grid is
     halved where a family's least damped log dec changes by more than REFINE_LOGDEC or comes within
     it of 0, down to ``step_rpm`` / REFINE_LEVELS (so that a destabilise/restabilise pair within a
-    step is not missed). Each HopfPoint's ``band`` says which band was scanned."""
+    step is not missed). Each HopfPoint's ``band`` says which band was scanned.
+
+    Parameters
+    ----------
+    design : Design
+        With fluid-film bearings.
+    start_rpm, stop_rpm : float
+        The speed range, rpm, 0 < start < stop.
+    step_rpm : float
+        The scan's grid step, rpm.
+    xtol_rpm : float
+        Brent's tolerance on each root, rpm (at most 100).
+    criticality : bool
+        Compute the criticality (the first Lyapunov coefficient; its cost: the module docstring).
+    max_frequency_hz : float
+        The upper end of the default band, Hz.
+    include_undamped : bool
+        Keep roots whose mode is an undamped local mode.
+    band_hz : None, "objective" or (float, float)
+        The modes scanned (above), Hz.
+    refine : bool
+
+    Returns
+    -------
+    list of HopfPoint
+        By speed.
+
+    Raises
+    ------
+    InputTypeError
+        ``design`` is not a `Design`.
+    InputError
+        No fluid-film bearing, a speed range, step or tolerance out of range, or a bad ``band_hz``.
+
+    Warns
+    -----
+    UndampedModeWarning
+        Roots left out as undamped local modes.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> points = hopf_points(load_design(), 20_000, 240_000, step_rpm=10_000, criticality=False)
+    >>> [(round(p.speed_rpm / 1e3), p.family, p.direction) for p in points]       # krpm
+    [(52, 'cylindrical', 'destabilising'), (79, 'ring', 'destabilising'), (139, 'conical', 'destabilising')]
+    """
     from frbenv.linear.labels import warn_undamped
     from frbenv.linear.modes import SHAPES
     if not isinstance(design, Design):

@@ -1,14 +1,14 @@
 """Steady whirl at constant speed: the limit cycle of the run-up model, or its forced response.
 
 Method (without unbalance): **Newton multiple shooting** (4 arcs) on the autonomous model (rotor
-modes, ring translations and ring spins; :mod:`frbenv.bifurcation.shooting`), period unknown,
+modes, ring translations and ring spins; `frbenv.bifurcation.shooting`), period unknown,
 phase condition ẋ = 0 of the first ring, from a settled integration (the equilibrium + a kick, a
 large orbit) or directly from a neighbouring orbit (``start=``, ``settle_periods=0``). Chosen over
 collocation and harmonic balance because it reuses the validated IMEX stepper (stiff ring films,
 contact detection) unchanged, needs no harmonic truncation of orbits that reach outer ε ≈ 0.95,
 and yields the Floquet multipliers from Newton's own Jacobian (the monodromy of the fixed-step
 discrete flow map, from the variational equations integrated beside the state:
-:meth:`frbenv.nonlinear.flow.Flow.tangent`). Measured on the baseline, one core: a variational
+`frbenv.nonlinear.flow.Flow.tangent`). Measured on the baseline, one core: a variational
 monodromy costs 0.034 s at 220 krpm (finite differences, the former method: 46 period
 integrations, 0.26 s; benchmarks/bench_monodromy.py); the flow map is strongly nonlinear near ε ≈ 0.95 (single shooting: an exact
 Newton step of 1.4 µm missed by 2.8 µm; 16 iterations cold), hence the arcs and a backtracking
@@ -28,7 +28,7 @@ With unbalance the response is quasi-periodic: a constant-speed adaptive integra
 from the limit cycle (or the equilibrium), in windows of whole revolutions covering
 ``window_periods`` whirl periods, settled when the peak-to-peak at every station and the largest
 film eccentricity change by less than ``settle_rtol`` between two windows
-(:mod:`frbenv.bifurcation.forced`).
+(`frbenv.bifurcation.forced`).
 """
 from __future__ import annotations
 
@@ -76,6 +76,43 @@ class LimitCycle:
     ``floquet_multipliers`` of the trivial multiplier (the one whose eigenvector is the flow
     direction f(y₀); −1 if none); ``floquet_tol``: the stability tolerance used (max(FLOQUET_TOL,
     FLOQUET_TRIVIAL_FACTOR × |μ_trivial − 1|)).
+
+    Attributes
+    ----------
+    speed_rpm : float
+    exists : bool
+    kind : str
+        "periodic", "quasi-periodic", "none" or "failed" (above).
+    stable : bool or None
+        Orbital stability from the Floquet multipliers (periodic only; None otherwise).
+    period_s, frequency_hz : float
+        The orbit's period, s, and whirl frequency, Hz (quasi-periodic: the strongest
+        sub-synchronous line at the first station; NaN if none).
+    peak_to_peak : dict
+        ``{station: (p-p x, p-p y, orbit size)}``, m (zeros where no orbit exists).
+    station_nodes : dict
+        ``{station: node}``.
+    max_eccentricity : dict
+        ``{bearing: {"inner": ε, "outer": ε}}``, the largest over the orbit.
+    ring_speed_ratio : tuple of float
+        Mean Ω_ring / Ω of each floating ring.
+    floquet_multipliers : tuple of complex
+        By decreasing modulus (periodic only).
+    residual : float
+        The relative shooting residual, or the last window's relative change (quasi-periodic).
+    min_logdec : float
+        The equilibrium's, from the linear screen.
+    wall_s : float
+        s.
+    iterations : int
+        Newton iterations, or settling windows (quasi-periodic).
+    subsynchronous_share : float or None
+        Quasi-periodic: the share of the first station's x power below 0.9 × 1X.
+    message : str
+    state : ndarray or None
+        The orbit's kernel state on the section.
+    trivial_index : int
+    floquet_tol : float
     """
 
     speed_rpm: float
@@ -217,7 +254,7 @@ def limit_cycle(design: Design, speed_rpm: float, *, unbalance_scale: float = 0.
     """The steady whirl of ``design`` at ``speed_rpm`` (see the module docstring for the method).
 
     ``start``: None (the equilibrium + a 1 µm ring kick), "large" (rings on a forward circular
-    orbit of 0.3 × the outer clearance: the start for a subcritical case), a :class:`LimitCycle`
+    orbit of 0.3 × the outer clearance: the start for a subcritical case), a `LimitCycle`
     or a kernel state (a neighbouring orbit: continue a branch from a lower speed).
     ``settle_periods``: integration before shooting, in periods of the linear screen's least
     stable mode (0 to shoot from the start directly). ``fixed_step_s``: step of the shooting
@@ -226,6 +263,45 @@ def limit_cycle(design: Design, speed_rpm: float, *, unbalance_scale: float = 0.
     touches, no period, Newton fails) returns ``exists=False``, ``kind="failed"`` and the reason in
     ``message``; from a neighbouring orbit (``start`` a LimitCycle or a state, as continuation
     does) the same failures raise ConvergenceError.
+
+    Parameters
+    ----------
+    design : Design
+        With floating ring bearings and no plain journal bearing.
+    speed_rpm : float
+        > 0.
+    unbalance_scale : float
+        Multiplies the design's unbalances; > 0: the settled forced response ("quasi-periodic").
+    start : None, "large", LimitCycle or ndarray
+        Above.
+    settle_periods : float
+        Above.
+    tol : float
+        Relative residual of Newton shooting.
+    max_iter : int
+        Newton iterations.
+    fixed_step_s : float, optional
+        Above, s.
+    contact_limit : float
+        The film eccentricity ratio counted as contact.
+    window_periods, settle_rtol, max_windows
+        The forced response's windows (whirl periods each), their relative change when settled,
+        and their largest number.
+    segments : int
+        Shooting arcs.
+
+    Returns
+    -------
+    LimitCycle
+
+    Raises
+    ------
+    InputTypeError
+        ``design`` is not a `Design`.
+    InputError
+        Bad inputs, plain journal bearings or no floating ring bearing.
+    ConvergenceError
+        From a neighbouring orbit, when shooting fails; a forced response whose integration stops.
     """
     from frbenv.bifurcation.shooting import find_period, shoot, trivial_multiplier
     from frbenv.linear import stability

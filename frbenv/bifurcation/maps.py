@@ -1,9 +1,9 @@
 """Nonlinear maps over two design parameters: the settled whirl followed up the speed range at every
 grid point, beside the linear screen's map.
 
-At each point (:func:`steady_point`): the first Hopf point of the linear screen (root-finding,
-criticality optional), and the settled state swept up a speed grid (:func:`~frbenv.bifurcation.
-continuation.sweep`, unbalance-free by default): a state at the top speed reached by following the
+At each point (`steady_point`): the first Hopf point of the linear screen (root-finding,
+criticality optional), and the settled state swept up a speed grid
+(`frbenv.bifurcation.continuation.sweep`, unbalance-free by default): a state at the top speed reached by following the
 branch up from lower speed, not a cold start at the top (which touches on the baseline's large
 clearances). Metrics: p-p at the station at the top speed and at each sweep speed, the largest film
 eccentricity over the sweep (contact risk), the whirl onset of the sweep (the synchronous-only range
@@ -30,7 +30,7 @@ __all__ = ["NonlinearMap", "nonlinear_map", "steady_amplitude", "steady_point", 
            "steady_values_um", "STEADY_METRICS_VERSION",
            "STEADY_POINT_VERSION"]
 
-#: version of the steady point metric (:func:`steady_point`, its key :func:`steady_point_key`): bump it
+#: version of the steady point metric (`steady_point`, its key `steady_point_key`): bump it
 #: whenever its numbers or layout change, and the store recomputes every point under the new key.
 #: 2: the top-speed value is the converged orbit size (frbenv.bifurcation.settled), with its uncertainty;
 #: 3: a large whirl shrinking toward a smaller orbit is no longer taken for a decay to rest (size 0);
@@ -47,8 +47,24 @@ FIELDS = ("top_pp_um", "top_uncertainty_um", "max_eccentricity", "first_hopf_rpm
 def steady_point_key(design: Design, values: dict, top_rpm: float, *, station: str, fractions=SWEEP_FRACTIONS,
                      unbalance_scale: float = 0.0, criticality: bool = False, settled=None,
                      report: str = "last") -> tuple[dict, str, dict]:
-    """The store key triple of :func:`steady_point` with these arguments: every one of its numbers
-    (the settled measurement's settings included) and :data:`STEADY_POINT_VERSION`."""
+    """The store key triple of `steady_point` with these arguments: every one of its numbers
+    (the settled measurement's settings included) and `STEADY_POINT_VERSION`.
+
+    Parameters
+    ----------
+    design, values, top_rpm, station, fractions, unbalance_scale, criticality, settled, report
+        As `steady_point`'s.
+
+    Returns
+    -------
+    (dict, str, dict)
+        ``(design, fidelity, settings)`` of the store's key (frbenv.model.identity.steady_point_spec).
+
+    Raises
+    ------
+    InputError
+        A bad ``fractions`` or ``report``.
+    """
     from frbenv.bifurcation.settled import SettledSettings
     from frbenv.model.identity import steady_point_spec
     settled = SettledSettings() if settled is None else settled
@@ -71,14 +87,14 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
                  report: str = "last") -> dict:
     """Steady metrics of ``design`` with parameter ``values`` (module docstring), a plain dict:
 
-    * ``top_pp_um``: the orbit size (:func:`frbenv.signal.orbit.orbit_size`) at ``station`` at the top
-      speed, a converged measurement (:mod:`frbenv.bifurcation.settled`, ``settled`` its
+    * ``top_pp_um``: the orbit size (`frbenv.signal.orbit.orbit_size`) at ``station`` at the top
+      speed, a converged measurement (`frbenv.bifurcation.settled`, ``settled`` its
       SettledSettings); NaN when unsettled, inf after a contact; ``top_uncertainty_um`` (twice the
       standard error over windows), ``top_settled``, ``top_converged``, ``top_record_s``, ``top_slow_hz``;
     * ``pp_um`` per sweep speed, ``pp_uncertainty_um`` and ``pp_converged``: converged measurements at
       every speed with ``report="all"``; with ``"last"`` (the default) or ``"range"`` below the top
       speed the state is carried on and one chunk read (indicative, uncertainty NaN); ``speeds_rpm``;
-    * with ``report="range"`` also the run-down from the top speed (:mod:`frbenv.bifurcation.rundown`):
+    * with ``report="range"`` also the run-down from the top speed (`frbenv.bifurcation.rundown`):
       ``range_pp_um``, ``range_uncertainty_um``, ``range_measured`` (False: dominated, a screened size)
       and ``range_converged`` per sweep speed (rising; the top's is the top value); a contact on the
       run-down is the point's contact; the max eccentricity covers both ways;
@@ -88,7 +104,40 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
       frbenv.model.identity.steady_point_spec): ``tip_margins``, station → the smallest tip margin
       over the sweep's records (and the run-down's with ``report="range"``): tip clearance − the
       largest radial excursion √(x² + y²) of the station, at the speed where it is largest
-      (:meth:`frbenv.model.tip.TipMargin.to_dict`, m; ``rub`` when ≤ 0)."""
+      (`frbenv.model.tip.TipMargin.to_dict`, m; ``rub`` when ≤ 0).
+
+    A numerical stop of the sweep gives NaN values and ``failed`` (the reason).
+
+    Parameters
+    ----------
+    design : Design
+        With floating ring bearings.
+    values : dict
+        Design parameters (`frbenv.model.parameters`; clearances as multipliers of the nominal).
+    top_rpm : float
+        The top speed, rpm.
+    station : str
+        Where the orbit is measured.
+    fractions : sequence of float
+        The sweep speeds, fractions of ``top_rpm``, rising strictly and ending at 1.0.
+    unbalance_scale : float
+        Multiplies the design's unbalances (default 0: the unbalance-free whirl).
+    criticality : bool
+        The first Hopf point's criticality (`frbenv.bifurcation.hopf_points`).
+    settled : SettledSettings, optional
+    report : {"last", "all", "range"}
+        Above.
+
+    Returns
+    -------
+    dict
+        The metrics above (JSON-ready; lengths in µm, speeds in rpm, times in s).
+
+    Raises
+    ------
+    InputError
+        An unknown station or parameter, bad ``fractions`` or ``report``.
+    """
     from frbenv.bifurcation.continuation import sweep
     from frbenv.bifurcation.hopf import hopf_points
     from frbenv.bifurcation.settled import SettledSettings
@@ -139,7 +188,7 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
 
 
 def _tip_margins(d: Design, speeds: np.ndarray, run, down) -> dict:
-    """``tip_margins`` of :func:`steady_point`: over the sweep's speeds, then the run-down's (``down``)."""
+    """``tip_margins`` of `steady_point`: over the sweep's speeds, then the run-down's (``down``)."""
     from frbenv.model.tip import largest_excursion_margins
     at = [float(v) for v in speeds]
     exc = {k: list(v) for k, v in run.excursion_m.items()}
@@ -202,7 +251,26 @@ def steady_amplitude(metrics: Mapping, over: str) -> tuple[float, float] | None:
     ``report="range"`` point, over the way up of a ``report="all"`` one); None when infeasible (a contact, a
     numerical stop, an unsettled whirl). The one definition of the steady value: the steady fidelity of
     the objective and the environments (frbenv.evaluation.steady), frb optimize --fidelity steady, the
-    nonlinear maps' optimum and the web interface read it."""
+    nonlinear maps' optimum and the web interface read it.
+
+    Parameters
+    ----------
+    metrics : mapping
+        A `steady_point`'s metrics (as stored).
+    over : {"top", "range"}
+
+    Returns
+    -------
+    (float, float) or None
+        A and its uncertainty, µm (the uncertainty NaN where not measured).
+
+    Examples
+    --------
+    >>> steady_amplitude({"top_pp_um": 41.5, "top_uncertainty_um": 0.4, "contact_rpm": float("nan")}, "top")
+    (41.5, 0.4)
+    >>> steady_amplitude({"top_pp_um": float("inf"), "contact_rpm": 180_000.0}, "top") is None   # a contact
+    True
+    """
     if metrics.get("failed") or math.isfinite(float(metrics.get("contact_rpm", math.nan))):
         return None
     if over == "top":
@@ -221,8 +289,19 @@ def steady_amplitude(metrics: Mapping, over: str) -> tuple[float, float] | None:
 
 
 def steady_values_um(metrics) -> np.ndarray:
-    """The top-speed steady value (µm, :func:`steady_amplitude`) of each cell of a map's FIELDS arrays
-    ``metrics`` ({field: (nx, ny)}), NaN where infeasible."""
+    """The top-speed steady value (µm, `steady_amplitude`) of each cell of a map's FIELDS arrays
+    ``metrics`` ({field: (nx, ny)}), NaN where infeasible.
+
+    Parameters
+    ----------
+    metrics : mapping
+        ``NonlinearMap.metrics``: ``{field: (nx, ny)}``.
+
+    Returns
+    -------
+    ndarray (nx, ny)
+        µm.
+    """
     top = np.asarray(metrics["top_pp_um"], dtype=float)
     out = np.full(top.shape, np.nan)
     for idx in np.ndindex(top.shape):
@@ -233,7 +312,7 @@ def steady_values_um(metrics) -> np.ndarray:
 
 def best_cell(x_name: str, y_name: str, x, y, top_pp_um) -> dict | None:
     """``{x_name, y_name, "top_pp_um"}`` of the smallest finite ``top_pp_um`` (nx, ny; the map's
-    :func:`steady_values_um`), or None if none is."""
+    `steady_values_um`), or None if none is."""
     z = np.asarray(top_pp_um, dtype=float)
     if not np.isfinite(z).any():
         return None
@@ -244,7 +323,31 @@ def best_cell(x_name: str, y_name: str, x, y, top_pp_um) -> dict | None:
 @dataclass(frozen=True, eq=False)
 class NonlinearMap:
     """Steady metrics over a grid (x along axis 0, y along axis 1); ``linear`` the linear screen's
-    min log dec on the same grid when computed (``with_linear``)."""
+    min log dec on the same grid when computed (``with_linear``).
+
+    Attributes
+    ----------
+    x_name, y_name : str
+        The parameters of the axes.
+    x, y : ndarray
+        The axes (clearances as multipliers of the nominal).
+    speed_rpm : float
+        The top speed, rpm.
+    station : str
+        Where the orbits are measured.
+    metrics : dict
+        ``{field: (nx, ny)}`` of `steady_point`'s ``top_pp_um``, ``top_uncertainty_um`` (µm),
+        ``max_eccentricity``, ``first_hopf_rpm``, ``whirl_onset_rpm``, ``contact_rpm`` (rpm; NaN
+        where none); ``top_pp_um`` also as a property.
+    pp_um_at : dict
+        ``{sweep speed (rpm): (nx, ny)}``, the orbit size at the station there, µm.
+    linear_min_logdec : ndarray (nx, ny) or None
+        The linear screen's min log dec at ``speed_rpm`` (``with_linear``).
+    wall_s : float
+        s.
+    settings : dict
+        The metric's version and settings.
+    """
 
     x_name: str
     y_name: str
@@ -260,6 +363,7 @@ class NonlinearMap:
 
     @property
     def top_pp_um(self) -> np.ndarray:
+        """``metrics["top_pp_um"]``, µm (NaN unsettled, inf after a contact)."""
         return self.metrics["top_pp_um"]
 
     def best(self) -> dict | None:
@@ -321,7 +425,7 @@ class NonlinearMap:
 
     @classmethod
     def load(cls, path) -> "NonlinearMap":
-        """A map written by :meth:`save` (plain arrays, no pickles)."""
+        """A map written by `save` (plain arrays, no pickles)."""
         from frbenv.model.files import open_npz
         with open_npz(path) as z:
             shape = (len(z["x"]), len(z["y"]))
@@ -355,10 +459,42 @@ def nonlinear_map(design: Design, x, y, *, x_name: str = "inner", y_name: str = 
                   report: str = "last") -> NonlinearMap:
     """Nonlinear map of ``design`` over ``x`` × ``y`` of the parameters ``x_name``, ``y_name``
     (module docstring); top speed ``speed_rpm`` (default the design's), ``fractions`` of it swept;
-    ``settled`` (SettledSettings) and ``report`` as :func:`steady_point`'s.
+    ``settled`` (SettledSettings) and ``report`` as `steady_point`'s.
     ``store``: every point persists in the evaluation store as its row finishes, under the steady
     point metrics' one key (frbenv.model.identity.steady_point_spec, shared with the environments'
-    "steady" fidelity and ``frb optimize --fidelity steady``), and stored points are read back."""
+    "steady" fidelity and ``frb optimize --fidelity steady``), and stored points are read back.
+
+    Parameters
+    ----------
+    design : Design
+        With floating ring bearings.
+    x, y : array_like
+        The axes' values (clearances as multipliers of the nominal).
+    x_name, y_name : str
+        Parameters of `frbenv.model.parameters` (default: inner and outer clearance).
+    speed_rpm : float, optional
+        The top speed, rpm.
+    station : str, optional
+        Default: the compressor nose, else the first station.
+    fractions, unbalance_scale, criticality, settled, report
+        As `steady_point`'s.
+    with_linear : bool
+        Also the linear screen's map (`frbenv.linear.logdec_map`) on the same grid.
+    workers, dask, progress
+        Rows in worker processes or on Dask (frbenv.infra.parallel), a progress bar.
+    store : path or EvaluationStore, optional
+        Above.
+
+    Returns
+    -------
+    NonlinearMap
+
+    Raises
+    ------
+    InputError
+        An unknown or empty axis, no floating ring bearings, an unknown station, bad ``fractions``
+        or ``report``.
+    """
     from frbenv.infra.parallel import run_tasks
     from frbenv.model.errors import InputError
     from frbenv.model.parameters import PARAMETERS, apply_parameters

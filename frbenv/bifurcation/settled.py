@@ -1,7 +1,7 @@
 """The settled whirl at one speed as a measurement: converged, with its uncertainty.
 
-:func:`measure` takes a state of the constant-speed model (:class:`~frbenv.nonlinear.flow.Flow`),
-lets it settle and records it until the orbit size (:func:`frbenv.signal.orbit.orbit_size`, the
+`measure` takes a state of the constant-speed model (`frbenv.nonlinear.flow.Flow`),
+lets it settle and records it until the orbit size (`frbenv.signal.orbit.orbit_size`, the
 one definition) at a station is a measurement:
 
 1. **settle** ``settle_s`` from the given state (in a sweep: the previous speed's end state; at the
@@ -52,7 +52,43 @@ REST_FLOOR_FRACTION = 2e-2
 class SettledSettings:
     """Every number that changes a settled measurement (module docstring); times in s.
     ``max_record_s`` caps the whole time spent at one speed, settling included (with the defaults a
-    value's record is at most 0.32 s)."""
+    value's record is at most 0.32 s).
+
+    Parameters
+    ----------
+    settle_s : float
+        Settling from the given state at a reported speed, s.
+    carry_s : float
+        Settling at a sweep speed that is not reported, s (then one chunk is read).
+    chunk_s : float
+        Record chunk, s, > 0 and at most ``max_record_s``.
+    min_record_s : float
+        The record before the quasi-periodic tests, s; it then doubles.
+    rtol : float
+        Convergence of a quasi-periodic value and its uncertainty, relative to the value.
+    periodic_rtol : float
+        Whirl cycles' sizes agreeing to this (relative): a periodic orbit.
+    trend_rtol : float
+        A fitted change over the record above this × value (and three standard errors): a drift.
+    max_record_s : float
+        Cap on settling and records together at one speed, s.
+    windows : int
+        Windows of the uncertainty (>= 2).
+    samples_per_rev : int
+        Recorded samples per revolution (>= 8).
+    kick_m : float
+        The ring kick of a sweep's start from the equilibrium, m.
+
+    Raises
+    ------
+    InputError
+        A negative or non-finite value, or a bad ``chunk_s``, ``windows`` or ``samples_per_rev``.
+
+    Examples
+    --------
+    >>> SettledSettings(settle_s=0.04, max_record_s=0.16).as_dict()["chunk_s"]
+    0.02
+    """
 
     settle_s: float = 0.2
     carry_s: float = 0.04
@@ -81,13 +117,38 @@ class SettledSettings:
                 raise InputError(f"settled {name} must be an integer >= {low}, got {v!r}")
 
     def as_dict(self) -> dict:
+        """The settings as plain numbers (what store keys and JSON carry)."""
         return {k: (int(v) if isinstance(v, (int, np.integer)) else float(v))
                 for k, v in dataclasses.asdict(self).items()}
 
 
 @dataclass(frozen=True)
 class Settled:
-    """One settled measurement (module docstring): orbit size and uncertainty in m, times in s."""
+    """One settled measurement (module docstring): orbit size and uncertainty in m, times in s.
+
+    Attributes
+    ----------
+    size_m : float
+        The orbit size, m; NaN when unsettled (or stopped).
+    uncertainty_m : float
+        Twice the standard error over windows, m (0 for a periodic orbit).
+    settled : bool
+        No drift left in the record.
+    periodic : bool
+        The orbit repeats itself within ``periodic_rtol``.
+    converged : bool
+        Periodic, or value and uncertainty changed by less than ``rtol`` on the last doubling.
+    record_s : float
+        The recorded time the value is taken over, s.
+    settle_s : float
+        Time spent settling at this speed, the drifting records included, s.
+    whirl_hz : float
+        Dominant whirl frequency of the record, Hz, signed (> 0 forward; 0 at rest).
+    slow_hz : float
+        Dominant modulation frequency of the whirl cycles' sizes, Hz (NaN if periodic).
+    bounded : bool
+        Ended once value + uncertainty was below the caller's ``below_m``.
+    """
 
     size_m: float                # NaN when unsettled (or stopped)
     uncertainty_m: float         # twice the standard error over windows (0 for a periodic orbit's spread)
@@ -101,6 +162,7 @@ class Settled:
     bounded: bool = False        # ended once value + uncertainty was below the caller's ``below_m``
 
     def to_json(self) -> dict:
+        """The fields as a JSON-ready dict."""
         return {k: (float(v) if isinstance(v, float) else v) for k, v in dataclasses.asdict(self).items()}
 
 
@@ -209,8 +271,24 @@ def _drifts(values: np.ndarray, rtol: float, scale: float) -> bool:
 
 
 def rest_floor_m(design) -> float:
-    """The orbit size (m) below which ``design``'s rotor counts as at rest: :data:`REST_FLOOR_FRACTION`
-    of its first floating ring bearing's inner clearance (1 nm without one)."""
+    """The orbit size (m) below which ``design``'s rotor counts as at rest: `REST_FLOOR_FRACTION`
+    of its first floating ring bearing's inner clearance (1 nm without one).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    float
+        m.
+
+    Examples
+    --------
+    >>> from frbenv import load_design
+    >>> round(rest_floor_m(load_design()) * 1e6, 2)     # µm: 2 % of the 15 µm inner clearance
+    0.3
+    """
     rings = design.floating_ring_bearings
     return REST_FLOOR_FRACTION * rings[0].inner_clearance_m if rings else 1e-9
 
@@ -221,7 +299,30 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
     ``station_rows``, from state ``y0`` at time ``t0`` (s); ``floor_m`` an orbit size below which the
     rotor counts as at rest (its equilibrium). ``below_m``: the caller needs only to know whether the
     value is below this: a record that no longer drifts, spans its slow periods and whose value plus
-    uncertainty is below it ends there (settled, not converged, ``bounded``)."""
+    uncertainty is below it ends there (settled, not converged, ``bounded``).
+
+    Parameters
+    ----------
+    flow : frbenv.nonlinear.flow.Flow
+        The constant-speed model.
+    y0 : ndarray
+        Its kernel state.
+    t0 : float
+        s.
+    station_rows : ndarray (2, n_m)
+        The station's x and y rows over the modal coordinates.
+    settings : SettledSettings
+    floor_m : float
+        m (`rest_floor_m`).
+    below_m : float
+        m.
+
+    Returns
+    -------
+    Measured
+        ``settled`` (the `Settled` result), the end state ``y`` and time ``t_s``, the recorded
+        output ``rows`` and the ``stop_reason`` ("completed", "contact", ...).
+    """
     s = settings
     r = flow.integrate(y0, s.settle_s, t0=t0) if s.settle_s > 0 else None
     nan = math.nan
