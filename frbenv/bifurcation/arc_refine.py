@@ -1,4 +1,4 @@
-"""Orbits added to a traced branch (:func:`frbenv.bifurcation.arclength.continue_orbits`) where a
+"""Orbits added to a traced branch (`frbenv.bifurcation.arclength.continue_orbits`) where a
 multiplier crossing of the unit circle between two neighbouring orbits cannot be classified from
 them: the multiplier outside the circle at one end is real and its partner at the other end complex
 (or the reverse), so that the pair changed its kind within the step (two real multipliers meeting
@@ -82,7 +82,7 @@ def refine_crossings(sys_, pts: list, folds: list, jumps: list, tol: float) -> t
     pts : list of ArcPoint
         The orbits in the order traced (with their exact Jacobians).
     folds, jumps : list of dict
-        As :class:`~frbenv.bifurcation.arc_system.ArcBranch` holds them.
+        As `frbenv.bifurcation.arc_system.ArcBranch` holds them.
     tol : float
         Corrector tolerance.
 

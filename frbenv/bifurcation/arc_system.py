@@ -1,7 +1,7 @@
-"""The extended shooting system of pseudo-arclength continuation (:mod:`frbenv.bifurcation.arclength`):
+"""The extended shooting system of pseudo-arclength continuation (`frbenv.bifurcation.arclength`):
 unknowns x = (Y/D, T/T_ref, p/p_ref), the residual F of the arcs and the phase condition, its exact
 Jacobian (arc Jacobians from the family, ∂/∂T from the field, ∂/∂p by a forward difference), the
-Newton–Broyden corrector, the orbits (:class:`ArcPoint`) with their Floquet multipliers, and the
+Newton–Broyden corrector, the orbits (`ArcPoint`) with their Floquet multipliers, and the
 location of a fold between two orbits."""
 from __future__ import annotations
 
@@ -35,12 +35,39 @@ EQ_CACHE = 64
 
 @dataclass(frozen=True, eq=False)
 class ArcPoint:
-    """One periodic orbit of a branch: ``param`` (p), ``period``, ``states`` ((m, n) arc starts; the
-    first on the section), ``s`` (arclength from the branch's first orbit, the module's metric),
-    ``dp_ds`` (dp/ds along the direction of travel: its sign change is a fold), the Floquet
-    ``multipliers`` (by decreasing modulus), ``trivial_index``, ``floquet_tol``, ``stable``,
-    corrector ``iterations``, relative ``residual``, ``jump`` (reached across a flagged branch jump)
-    and ``correction`` (distance from its predictor / Δs)."""
+    """One periodic orbit of a branch (the family's units: rpm and s for the run-up model).
+
+    Attributes
+    ----------
+    param, period : float
+        p and T.
+    states : ndarray (m, n)
+        The arcs' start states, the first on the section (``y0``).
+    s : float
+        Arclength from the branch's first orbit (the module's metric).
+    dp_ds : float
+        dp/ds along the direction of travel (its sign change is a fold).
+    multipliers : tuple of complex
+        The Floquet multipliers, by decreasing modulus.
+    trivial_index : int
+    floquet_tol : float
+        The stability tolerance used.
+    stable : bool
+    iterations : int
+        Corrector iterations.
+    residual : float
+        Relative.
+    jump : bool
+        Reached across a flagged branch jump.
+    correction : float
+        Distance from its predictor / Δs.
+    step, turn : float
+        Δs of the step that reached it and the step's turning angle, rad (secant vs predictor,
+        tangent vs tangent).
+    x, tangent, jac : ndarray
+        The unknowns (module docstring), the unit tangent (direction of travel) and the exact
+        (N, N+1) Jacobian of F at x.
+    """
 
     param: float
     period: float
@@ -69,12 +96,29 @@ class ArcPoint:
 
 @dataclass(frozen=True, eq=False)
 class ArcBranch:
-    """A branch traced by :func:`continue_orbits`: its ``points`` in the order traced, the located
-    ``folds`` (dicts: ``param``, ``period``, ``s``, ``after``: index of the orbit before it), the
-    flagged ``jumps`` (dicts: ``param``, ``index`` of the orbit reached), why it ``end``-ed, and the
-    work: ``steps`` accepted, ``rejected`` steps (``rejected_by``: "corrector" failed, "jump" bound or
-    "turn" too sharp), ``residuals`` and ``jacobians`` evaluated, ``wall_s``; ``max_correction``: the
-    largest distance of an accepted orbit from its predictor / Δs."""
+    """A branch traced by `continue_orbits`.
+
+    Attributes
+    ----------
+    points : tuple of ArcPoint
+        In the order traced; ``param`` their parameters.
+    folds : tuple of dict
+        Located folds: ``param``, ``period``, ``s``, ``after`` (index of the orbit before it).
+    jumps : tuple of dict
+        Flagged jumps: ``param``, ``index`` of the orbit reached.
+    end : str
+        Why it ended.
+    steps, rejected : int
+        Steps accepted and rejected.
+    residuals, jacobians : int
+        Evaluated.
+    wall_s : float
+        s.
+    max_correction : float
+        The largest distance of an accepted orbit from its predictor / Δs.
+    rejected_by : dict
+        Rejections by cause: "corrector" failed, "jump" bound or "turn" too sharp.
+    """
 
     points: tuple
     folds: tuple
@@ -357,7 +401,7 @@ def _with_multipliers(sys_, q: ArcPoint) -> ArcPoint:
 
 def _fill_stability(sys_, pts: list) -> list:
     """Multipliers at every orbit where the stability could change: between two orbits with
-    multipliers and the same signature (:func:`_signature`) and no jump, the orbits between share
+    multipliers and the same signature (`_signature`) and no jump, the orbits between share
     their stability (multipliers left empty); elsewhere the middle orbit gets its multipliers, and so
     on down to neighbours."""
     pts = list(pts)

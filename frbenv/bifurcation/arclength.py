@@ -1,11 +1,11 @@
 """Pseudo-arclength continuation of periodic orbits in one parameter (the speed), on any family of
-autonomous flows (:mod:`frbenv.bifurcation.families`): the run-up model
-(:class:`frbenv.bifurcation.rotor_branch.RotorFamily`) or a plain Python vector field
-(:class:`FieldFamily`). The extended system, its corrector and the fold location are in
-:mod:`frbenv.bifurcation.arc_system`; the predictor, the step control and the loop here.
+autonomous flows (`frbenv.bifurcation.families`): the run-up model
+(`frbenv.bifurcation.rotor_branch.RotorFamily`) or a plain Python vector field
+(`FieldFamily`). The extended system, its corrector and the fold location are in
+`frbenv.bifurcation.arc_system`; the predictor, the step control and the loop here.
 
 Unknowns ``x = (Y/D, T/T_ref, p/p_ref)``: the start states Y of ``m`` arcs of the orbit (multiple
-shooting as :mod:`frbenv.bifurcation.shooting`; D the family's state scale), the period T and the
+shooting as `frbenv.bifurcation.shooting`; D the family's state scale), the period T and the
 parameter p. Equations: each arc φ_{T/m}(Y_i; p) ends on Y_{i+1} (cyclically), the phase condition
 Y_0[k] = 0 (k = ``Family.section``) and the **pseudo-arclength condition** ⟨t, x − x₀⟩ = Δs, t the
 unit secant through the last two orbits (at the first orbit the tangent: the null vector of the
@@ -26,7 +26,7 @@ period and parameter). On a flat branch Δs ≈ Δp/p_ref.
   accepted only if it lowers ‖F‖; a Newton step below the tolerance is taken without its residual
   (the orbit's exact Jacobian evaluates it).
 * **Refinement**: where a multiplier pair crosses the unit circle and changes between real and
-  complex within a step, orbits are added between (:mod:`frbenv.bifurcation.arc_refine`), so that
+  complex within a step, orbits are added between (`frbenv.bifurcation.arc_refine`), so that
   the crossing's kind is determined by neighbouring orbits.
 * **Step control**: Δs × ``ANGLE_TARGET_RAD``/α (α the step's turning angle: its secant against its
   predictor, and the tangents at its two ends; within [0.5, ``MAX_GROWTH``]), shrunk by
@@ -46,7 +46,7 @@ period and parameter). On a flat branch Δs ≈ Δp/p_ref.
 * **Floquet multipliers** of every orbit from its exact monodromy (the product of the arc
   Jacobians; with ``exact_every`` > 1 of every that many and wherever the stability may change
   between them), the trivial one by its eigenvector's alignment with f(y₀), the stability tolerance
-  max(FLOQUET_TOL, 3 |μ_trivial − 1|) (as :func:`frbenv.bifurcation.limit_cycle.limit_cycle`).
+  max(FLOQUET_TOL, 3 |μ_trivial − 1|) (as `frbenv.bifurcation.limit_cycle.limit_cycle`).
 """
 from __future__ import annotations
 
@@ -110,7 +110,18 @@ def first_point(family: Family, y0, period, param, *, direction: float = 1.0, se
     Newton with ``fix`` held: "param" (p = ``param``: a periodic orbit at that parameter) or an index
     of the state (y0[j] = ``value``: an orbit of that amplitude, p free). Returns (ArcPoint, system)
     with its tangent oriented so that p grows with ``direction`` > 0 (fix "param") or the fixed
-    component grows (an index); raises ConvergenceError when Newton fails."""
+    component grows (an index); raises ConvergenceError when Newton fails.
+
+    Returns
+    -------
+    (ArcPoint, system)
+        The orbit and the branch's extended system (for `continue_orbits`).
+
+    Raises
+    ------
+    ConvergenceError
+        Newton failed.
+    """
     m = int(segments)
     p_ref = abs(float(param) if p_ref is None else float(p_ref))
     T_ref = float(period) if T_ref is None else float(T_ref)
@@ -141,7 +152,18 @@ def hopf_start(family: Family, param, omega, *, amplitude: float = 0.05, segment
     the equilibrium plus ``amplitude`` × ``Family.amplitude`` along the critical eigenvector of
     ∂f/∂y, solved with that amplitude held and p free (so the orbit is found on whichever side of the
     Hopf point it exists, sub- or supercritical). The tangent points away from the equilibrium.
-    Returns (ArcPoint, system); raises ConvergenceError when Newton fails."""
+    Returns (ArcPoint, system); raises ConvergenceError when Newton fails.
+
+    Returns
+    -------
+    (ArcPoint, system)
+        The orbit and the branch's extended system (for `continue_orbits`).
+
+    Raises
+    ------
+    ConvergenceError
+        The linearisation has no oscillating mode, or Newton failed.
+    """
     y_eq = family.equilibrium(param)
     D = np.asarray(family.scale, dtype=float)
     A = family.field_jacobian(y_eq, param)
@@ -168,7 +190,7 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
                     min_size: float | None = None, exact_every: int = 1, predictor: str = "secant",
                     extrapolate: bool = True, refine: bool = True) -> ArcBranch:
     """Follow the branch of periodic orbits from ``start`` (with its ``system``, from
-    :func:`first_point` or :func:`hopf_start`) along its tangent, by pseudo-arclength continuation
+    `first_point` or `hopf_start`) along its tangent, by pseudo-arclength continuation
     (module docstring), until the parameter leaves [``p_min``, ``p_max``] (the last orbit is solved at
     the bound), the orbit collapses onto the equilibrium (its scaled size below ``min_size``, default
     ``COLLAPSE_RATIO`` × ``Family.amplitude``: the branch is back at a Hopf point), ``max_points``
@@ -176,11 +198,22 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
     (e.g. a contact). ``ds``/``ds_min``/``ds_max``: steps in the module's metric. ``exact_every``: the
     exact Jacobian (and the Floquet multipliers) at every that many orbits at least, the corrector's
     Broyden matrix in between; afterwards every orbit where the stability may change gets its
-    multipliers (:func:`_fill_stability`), so that each change is bracketed by neighbouring orbits.
+    multipliers (`_fill_stability`), so that each change is bracketed by neighbouring orbits.
     ``extrapolate``: the corrector's chord is the exact Jacobians of the last two orbits extrapolated
-    to the predictor (:func:`_chord`; False: the last orbit's). ``refine``: orbits added where a
+    to the predictor (`_chord`; False: the last orbit's). ``refine``: orbits added where a
     multiplier pair crosses the unit circle and changes between real and complex within a step
-    (:func:`frbenv.bifurcation.arc_refine.refine_crossings`; ``on_point`` is not called for them)."""
+    (`frbenv.bifurcation.arc_refine.refine_crossings`; ``on_point`` is not called for them).
+
+    Returns
+    -------
+    ArcBranch
+
+    Raises
+    ------
+    InputError
+        ``p_min`` not below ``p_max``, steps not 0 < ``ds_min`` <= ``ds`` <= ``ds_max``, or an
+        unknown ``predictor`` ("secant" or "tangent").
+    """
     t0 = time.perf_counter()
     if not p_min < p_max:
         raise InputError(f"p_min {p_min!r} must be below p_max {p_max!r}")

@@ -3,7 +3,7 @@ period doubling, Neimark–Sacker points, and branch jumps, which are flagged an
 bifurcations.
 
 * **Fold**: the speed turns along the branch (located by the pseudo-arclength continuation,
-  :mod:`frbenv.bifurcation.arclength`); the branch continues back. A real multiplier passes +1 there:
+  `frbenv.bifurcation.arclength`); the branch continues back. A real multiplier passes +1 there:
   that crossing is the fold's, not a separate event.
 * **Crossings** of the unit circle between two orbits with Floquet multipliers and no jump between
   them: the non-trivial multipliers of the two orbits are paired by least total distance (so that a
@@ -90,7 +90,23 @@ def _fold_crossing(fold_after, i, k, mu_a, mu_b, tol) -> bool:
 
 def branch_events(branch, index: int) -> tuple[list, list, list]:
     """(folds, secondary, jumps) of ``branch`` (the ``index``-th of a diagram), each a list of dicts
-    with ``speed_rpm``, ``kind`` and ``branch`` (module docstring)."""
+    with ``speed_rpm``, ``kind`` and ``branch`` (module docstring).
+
+    Parameters
+    ----------
+    branch : Branch
+        Its ``cycles`` with their Floquet multipliers, ``method``, ``located_folds`` and ``jumps``.
+    index : int
+        Its position in the diagram (each event's ``branch``).
+
+    Returns
+    -------
+    (list of dict, list of dict, list of dict)
+        Folds (with ``frequency_hz`` and ``after``), secondary bifurcations (with ``multiplier``
+        [re, im], ``stabilising``, ``changes_stability``; a Neimark–Sacker point also
+        ``frequency_hz`` and ``frequency_modulo_hz``, a period doubling ``frequency_hz``) and branch
+        jumps.
+    """
     cs = branch.cycles
     arclength = getattr(branch, "method", "natural") == "pseudo-arclength"
     folds = [{"speed_rpm": f["speed_rpm"], "kind": "fold (the speed turns; the branch continues back)",

@@ -1,6 +1,6 @@
-"""One-parameter families of autonomous flows for :mod:`frbenv.bifurcation.arclength`: the
-interface (:class:`Family`) and a plain Python vector field with exact Runge–Kutta tangents
-(:class:`FieldFamily`); the run-up model's is :class:`frbenv.bifurcation.rotor_branch.RotorFamily`."""
+"""One-parameter families of autonomous flows for `frbenv.bifurcation.arclength`: the
+interface (`Family`) and a plain Python vector field with exact Runge–Kutta tangents
+(`FieldFamily`); the run-up model's is `frbenv.bifurcation.rotor_branch.RotorFamily`."""
 from __future__ import annotations
 
 import numpy as np
@@ -15,9 +15,21 @@ class Family:
 
     Subclasses set ``n`` (state length), ``section`` (the index k of the phase condition y[k] = 0),
     ``scale`` ((n,) state unit of the Newton unknowns), ``amplitude`` (a typical orbit size in those
-    units: the metric's weight of the state) and implement :meth:`arc` and :meth:`derivative`;
-    :meth:`equilibrium` (default the origin) and :meth:`field_jacobian` (default central differences)
-    are used by :func:`hopf_start`."""
+    units: the metric's weight of the state) and implement `arc` and `derivative`;
+    `equilibrium` (default the origin) and `field_jacobian` (default central differences)
+    are used by `hopf_start`.
+
+    Attributes
+    ----------
+    n : int
+        State length.
+    section : int
+        The index k of the phase condition y[k] = 0.
+    scale : ndarray (n,)
+        State unit of the Newton unknowns.
+    amplitude : float
+        A typical orbit size in those units (the metric's weight of the state).
+    """
 
     n: int = 0
     section: int = 0
@@ -38,7 +50,7 @@ class Family:
         return np.zeros(self.n)
 
     def field_jacobian(self, y, p) -> np.ndarray:
-        """∂f/∂y at ``y`` (default: central differences of :meth:`derivative`)."""
+        """∂f/∂y at ``y`` (default: central differences of `derivative`)."""
         from frbenv.bifurcation.lyapunov import jacobian
         D = np.asarray(self.scale, dtype=float)
         return jacobian(lambda v: self.derivative(v, p), y, D) * D[:, None] / D[None, :]
@@ -46,10 +58,28 @@ class Family:
 
 class FieldFamily(Family):
     """A plain Python vector field ``f(y, p)`` (with its Jacobian ``jacobian(y, p)``, (n, n)) as a
-    :class:`Family`: each arc is ``steps_per_arc`` classical Runge–Kutta steps, its Jacobian the exact
+    `Family`: each arc is ``steps_per_arc`` classical Runge–Kutta steps, its Jacobian the exact
     derivative of that discrete map (so the Newton matrix is exact and the multipliers converge with
     it). ``section``: index of the phase condition y[k] = 0; ``scale``: state unit (default ones);
-    ``amplitude``: typical orbit size in those units; ``equilibrium(p)`` (default the origin)."""
+    ``amplitude``: typical orbit size in those units; ``equilibrium(p)`` (default the origin).
+
+    Parameters
+    ----------
+    f, jacobian : callable
+        ``f(y, p) -> (n,)`` and ``jacobian(y, p) -> (n, n)``.
+    n : int
+    section : int
+    scale : array_like (n,), optional
+    amplitude : float
+    steps_per_arc : int
+    equilibrium : callable, optional
+
+    Raises
+    ------
+    InputError
+        ``f`` or ``jacobian`` not callable, a ``section`` outside the state, a non-positive
+        ``scale`` or ``steps_per_arc`` < 1.
+    """
 
     def __init__(self, f, jacobian, n: int, *, section: int = 0, scale=None, amplitude: float = 1.0,
                  steps_per_arc: int = 100, equilibrium=None):

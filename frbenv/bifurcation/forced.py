@@ -28,7 +28,37 @@ def _window_metrics(flow, rows, design):
 
 def forced_response(design, y0, speed_rpm, unbalance_scale, base, f_whirl_hz, *, contact_limit,
                     window_periods, settle_rtol, max_windows, t_wall):
-    """Settle the forced model from ``y0`` and return a quasi-periodic LimitCycle."""
+    """Settle the forced model from ``y0`` and return a quasi-periodic LimitCycle.
+
+    Integrated at constant speed in windows of whole revolutions covering ``window_periods`` whirl
+    periods of ``f_whirl_hz``, until the windows' peak-to-peaks and largest eccentricities change by
+    less than ``settle_rtol`` (relative) or ``max_windows`` have run; the LimitCycle's
+    ``frequency_hz`` is the strongest line below 0.9 × 1X at the first station,
+    ``subsynchronous_share`` that band's share of the power, ``residual`` the last window's change.
+
+    Parameters
+    ----------
+    design : Design
+    y0 : ndarray
+        The start: a limit cycle's or the equilibrium's kernel state.
+    speed_rpm, unbalance_scale : float
+    base : dict
+        The LimitCycle's ``speed_rpm``, ``station_nodes`` and ``min_logdec``.
+    f_whirl_hz : float
+        Hz.
+    contact_limit, window_periods, settle_rtol, max_windows, t_wall
+        As `frbenv.bifurcation.limit_cycle.limit_cycle`'s; ``t_wall`` its start (``perf_counter``).
+
+    Returns
+    -------
+    LimitCycle
+        ``kind="quasi-periodic"``.
+
+    Raises
+    ------
+    ConvergenceError
+        An integration stopped (a contact, ...).
+    """
     from frbenv.bifurcation.limit_cycle import LimitCycle
     from frbenv.nonlinear.flow import Flow
     flow = Flow(design, speed_rpm, unbalance_scale=unbalance_scale, contact_limit=contact_limit)

@@ -8,7 +8,7 @@ Applied Bifurcation Theory*, 3rd ed., eq. 3.20):
 A q = iω q, Aᵀ p = −iω p, p̄·q = 1; B, C the second and third derivatives of f, taken by central
 differences along (polarised) directions. l1 < 0: supercritical, l1 > 0: subcritical. The fields:
 the run-up model at constant speed (``Flow.derivative``: modes, ring translations, ring spins) for
-floating ring designs; for plain journal bearings :func:`plain_bearing_field` (the linear screen's
+floating ring designs; for plain journal bearings `plain_bearing_field` (the linear screen's
 rotor, nonlinear short-bearing π-films, dead static loads).
 """
 from __future__ import annotations
@@ -19,7 +19,21 @@ __all__ = ["first_lyapunov", "jacobian", "plain_bearing_field"]
 
 
 def jacobian(f, x0, scale, *, e: float = 1e-3) -> np.ndarray:
-    """D⁻¹ (∂f/∂x) D at ``x0`` by central differences (D = diag(scale); same eigenvalues)."""
+    """D⁻¹ (∂f/∂x) D at ``x0`` by central differences (D = diag(scale); same eigenvalues).
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x) -> ndarray (n,)``.
+    x0, scale : array_like (n,)
+        The point and each component's unit.
+    e : float
+        The difference step, in units of ``scale``.
+
+    Returns
+    -------
+    ndarray (n, n)
+    """
     x0 = np.asarray(x0, dtype=float)
     D = np.asarray(scale, dtype=float)
     n = len(x0)
@@ -34,7 +48,31 @@ def jacobian(f, x0, scale, *, e: float = 1e-3) -> np.ndarray:
 def first_lyapunov(f, x0, scale, omega_hint: float, *, h: float = 0.05) -> tuple[float, complex]:
     """(l1, λ) of ``f`` at the equilibrium ``x0`` (``scale``: per-component unit, the coordinates
     are u = (x − x0)/scale; l1 is in these units, only its sign is meaningful). ``omega_hint``
-    (rad/s) picks the eigenvalue nearest iω; ``h``: difference step in u (q normalised to 1)."""
+    (rad/s) picks the eigenvalue nearest iω; ``h``: difference step in u (q normalised to 1).
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x) -> ndarray (n,)``, the vector field.
+    x0, scale : array_like (n,)
+    omega_hint : float
+        rad/s.
+    h : float
+
+    Returns
+    -------
+    (float, complex)
+        l1 (< 0: supercritical, > 0: subcritical) and the critical eigenvalue λ ≈ iω, 1/s.
+
+    Examples
+    --------
+    The Hopf normal form ż = iz − z|z|² in x, y (a stable limit cycle is born):
+
+    >>> f = lambda x: np.array([-x[1] - x[0] * (x[0]**2 + x[1]**2), x[0] - x[1] * (x[0]**2 + x[1]**2)])
+    >>> l1, lam = first_lyapunov(f, [0.0, 0.0], [1.0, 1.0], omega_hint=1.0)
+    >>> bool(l1 < 0), round(lam.imag, 6)
+    (True, 1.0)
+    """
     x0 = np.asarray(x0, dtype=float)
     D = np.asarray(scale, dtype=float)
     n = len(x0)
@@ -80,7 +118,19 @@ def first_lyapunov(f, x0, scale, omega_hint: float, *, h: float = 0.05) -> tuple
 def plain_bearing_field(design, speed_rpm: float):
     """(f, x0, scale) of a rotor on plain journal bearings (and linear ones) at ``speed_rpm``:
     state [q, q̇] in the linear screen's (reduced) coordinates, deviations from the static
-    equilibrium; each film the short-bearing π-film at its equilibrium position plus q."""
+    equilibrium; each film the short-bearing π-film at its equilibrium position plus q.
+
+    Parameters
+    ----------
+    design : Design
+        On plain journal bearings (and linear ones).
+    speed_rpm : float
+
+    Returns
+    -------
+    (callable, ndarray, ndarray)
+        The field f, its equilibrium x0 and the components' scale, for `first_lyapunov`.
+    """
     from frbenv.films.short import short_bearing_force
     from frbenv.linear.system import LinearModel, film_equilibria, prepare
     from frbenv.model.units import RPM_TO_RAD_S

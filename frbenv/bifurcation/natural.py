@@ -1,8 +1,8 @@
 """Natural-parameter continuation of the whirl orbit in speed (the diagram's former method, kept as
 ``bifurcation(..., continuation="natural")``): each orbit by Newton shooting
-(:func:`~frbenv.bifurcation.limit_cycle.limit_cycle`) at the next speed from the previous one, the
+(`frbenv.bifurcation.limit_cycle.limit_cycle`) at the next speed from the previous one, the
 step halved down to ``min_step_rpm`` when it fails. It cannot pass a fold: it stops there, or steps
-onto a neighbouring orbit (a frequency step, flagged by :mod:`frbenv.bifurcation.events`).
+onto a neighbouring orbit (a frequency step, flagged by `frbenv.bifurcation.events`).
 
 When the direct start fails at the smallest step, an orbit settled from the last one a full step on
 (30 whirl periods of integration, then shooting) is an attractor, not necessarily the continued orbit: it
@@ -95,7 +95,25 @@ def natural_branches(design, hopf, lo: float, hi: float, *, step_rpm: float, min
     """The branches of the HopfPoint ``hopf`` by natural continuation over [``lo``, ``hi``] rpm: up,
     and for a subcritical point also down from a large-orbit start (its ``origin`` "large-orbit
     start": the outer branch, not the one born at the Hopf point); settled fallbacks as separate
-    branches (module docstring). A list of continuation.Branch."""
+    branches (module docstring). A list of continuation.Branch.
+
+    Parameters
+    ----------
+    design : Design
+    hopf : HopfPoint
+    lo, hi : float
+        The speed range, rpm.
+    step_rpm, min_step_rpm : float
+        The first step and the smallest after halving, rpm.
+    lc_kw : dict
+        Keyword arguments of every `frbenv.bifurcation.limit_cycle.limit_cycle` call.
+    progress : bool
+        A line per branch on stderr.
+
+    Returns
+    -------
+    list of Branch
+    """
     dirs = ["up"] + (["down"] if hopf.criticality == "subcritical" else [])
     out = []
     for d in dirs:

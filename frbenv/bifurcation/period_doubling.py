@@ -1,5 +1,5 @@
 """Branch switching at a period-doubling point of a branch traced by
-:func:`frbenv.bifurcation.arclength.continue_orbits`: the doubled-period orbit (period 2T) born where a
+`frbenv.bifurcation.arclength.continue_orbits`: the doubled-period orbit (period 2T) born where a
 real Floquet multiplier passes −1.
 
 * **Location**: between two orbits whose real negative multiplier lies on either side of −1 (by
@@ -12,7 +12,7 @@ real Floquet multiplier passes −1.
   (shifted along f(y₀) onto the section) propagated through the arc Jacobians over two periods
   (v, ..., then −v, ...: a cycle of 2T, not of T). The first orbit of the new branch is solved on
   the hyperplane through x* + h w orthogonal to w, w the part of δ orthogonal to the doubled
-  tangent (metric of :mod:`~frbenv.bifurcation.arclength`), h = ``step``: the doubled primary orbit
+  tangent (metric of `frbenv.bifurcation.arclength`), h = ``step``: the doubled primary orbit
   lies O(h²) off that hyperplane near x*, so the corrector finds the new orbit. Its tangent points
   along w, away from the primary orbit; it is then continued with the same machinery.
 """
@@ -41,10 +41,27 @@ COMPLEX_SHARE = 0.05
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class PeriodDoubling:
-    """A located period-doubling point: ``param``, ``period`` (s or the family's time unit) of the
-    primary orbit, its ``multiplier`` (real, ≈ −1), ``residual`` |μ + 1|, ``solves`` spent, the
-    orbit's unknowns ``x``, its unit ``tangent`` and scaled arc Jacobians ``blocks`` (for
-    :func:`doubled_start`), and ``between`` (indices of the two orbits of the branch it lies between)."""
+    """A located period-doubling point of a primary orbit (`locate_period_doubling`).
+
+    Attributes
+    ----------
+    param : float
+        The parameter (rpm for the run-up model).
+    period : float
+        The primary orbit's, s (or the family's time unit).
+    multiplier : float
+        Real, ≈ −1.
+    residual : float
+        |μ + 1|.
+    solves : int
+        Orbit solves spent.
+    between : tuple of int
+        Indices of the two orbits of the branch it lies between.
+    x, tangent : ndarray
+        The orbit's unknowns and its unit tangent (for `doubled_start`).
+    blocks : tuple of ndarray
+        Its scaled arc Jacobians (for `doubled_start`).
+    """
 
     param: float
     period: float
@@ -109,11 +126,11 @@ def locate_period_doubling(sys_, points, i: int, k: int, tol: float = 1e-7) -> P
 
     Parameters
     ----------
-    sys_ : the branch's extended system (from :func:`~frbenv.bifurcation.arclength.first_point`)
+    sys_ : the branch's extended system (from `frbenv.bifurcation.arclength.first_point`)
     points : sequence of ArcPoint
         The branch's orbits.
     i, k : int
-        The two orbits (from :func:`period_doubling_points`).
+        The two orbits (from `period_doubling_points`).
     tol : float
         Corrector tolerance (scaled Newton step).
 
@@ -178,7 +195,7 @@ def doubled_start(sys_, pd: PeriodDoubling, *, step: float = 0.02, tol: float = 
     ----------
     sys_ : the primary branch's extended system
     pd : PeriodDoubling
-        From :func:`locate_period_doubling`.
+        From `locate_period_doubling`.
     step : float
         h, the first orbit's distance from the period-doubling orbit (arclength metric; > 0).
     tol, max_iter
@@ -188,7 +205,7 @@ def doubled_start(sys_, pd: PeriodDoubling, *, step: float = 0.02, tol: float = 
     -------
     (ArcPoint, system)
         The first orbit (period ≈ 2T, its tangent away from the primary orbit) and the doubled system
-        (2m arcs, T_ref doubled), for :func:`~frbenv.bifurcation.arclength.continue_orbits`.
+        (2m arcs, T_ref doubled), for `frbenv.bifurcation.arclength.continue_orbits`.
 
     Raises
     ------

@@ -1,17 +1,17 @@
 """Whirl branches of the run-up model by pseudo-arclength continuation in speed
-(:mod:`frbenv.bifurcation.arclength` on :class:`RotorFamily`).
+(`frbenv.bifurcation.arclength` on `RotorFamily`).
 
 A branch starts **at its Hopf point**: the run-up model's equilibrium at its own Hopf speed plus a
 small orbit along the critical eigenvector of its Jacobian (``HOPF_START_AMPLITUDE`` × the family's
 amplitude), solved with that amplitude held and the speed free, so that the orbit is found on
 whichever side it exists (above a supercritical Hopf point, below a subcritical one, whose branch then
 folds back up: one branch, with its fold). When that start fails, a cold
-:func:`~frbenv.bifurcation.limit_cycle.limit_cycle` just above the Hopf point (``origin`` "cold
+`frbenv.bifurcation.limit_cycle.limit_cycle` just above the Hopf point (``origin`` "cold
 start"). When the corrector fails at its smallest step, an orbit settled from the last one at the
 next speed may start a new branch: it is marked ``origin`` "settled fallback" and never joined to the
 branch before it (a settled orbit is an attractor, not necessarily the continued orbit). With
 ``period_doubling``, the doubled-period branch is started at each period-doubling point where a
-stable orbit loses its stability as the speed rises (:mod:`frbenv.bifurcation.period_doubling`; at most
+stable orbit loses its stability as the speed rises (`frbenv.bifurcation.period_doubling`; at most
 ``MAX_PD_BRANCHES``, ``PD_MAX_ORBITS`` orbits each), its ``parent`` the located point.
 """
 from __future__ import annotations
@@ -49,12 +49,26 @@ PD_START_STEP = 0.005
 
 
 class RotorFamily(Family):
-    """The run-up model of ``design`` at constant speed p (rpm) as a :class:`~frbenv.bifurcation.arclength.Family`:
+    """The run-up model of ``design`` at constant speed p (rpm) as a `frbenv.bifurcation.arclength.Family`:
     fixed-step flows (one step, ``fixed_step_s`` or min(20 µs, 1/12 revolution at ``max_rpm``), for the
     whole branch: a smooth family of discrete maps), the arc Jacobians from the variational equations
-    (:meth:`frbenv.nonlinear.flow.Flow.tangent`; forward differences for flows without them). The state
+    (`frbenv.nonlinear.flow.Flow.tangent`; forward differences for flows without them). The state
     scale is that of Newton shooting at ``ref_rpm``; ``amplitude`` the scaled size of the rings on a
-    circular orbit of the outer clearance (whirl orbits come to about half of it in this norm)."""
+    circular orbit of the outer clearance (whirl orbits come to about half of it in this norm).
+
+    Parameters
+    ----------
+    design : Design
+        With floating ring bearings.
+    ref_rpm, max_rpm : float
+        The reference speed of the state scale and the branch's top speed, rpm.
+    contact_limit : float
+        The film eccentricity ratio counted as contact.
+    fixed_step_s : float, optional
+        s.
+    cache : int
+        Flows kept, by speed.
+    """
 
     def __init__(self, design, ref_rpm: float, max_rpm: float, *, contact_limit: float = 0.98,
                  fixed_step_s: float | None = None, cache: int = 6):
@@ -80,7 +94,7 @@ class RotorFamily(Family):
         self.amplitude = float(np.linalg.norm(dev / self.scale))
 
     def flow(self, rpm: float):
-        """The fixed-step :class:`~frbenv.nonlinear.flow.Flow` at ``rpm`` (a few kept)."""
+        """The fixed-step `frbenv.nonlinear.flow.Flow` at ``rpm`` (a few kept)."""
         from frbenv.nonlinear.flow import Flow
         key = float(rpm)
         f = self._flows.get(key)
@@ -128,9 +142,9 @@ class RotorFamily(Family):
         return super().field_jacobian(y, p)
 
     def cycle(self, point, wall_s: float = 0.0):
-        """The :class:`~frbenv.bifurcation.limit_cycle.LimitCycle` of an ArcPoint (its orbit sampled
+        """The `frbenv.bifurcation.limit_cycle.LimitCycle` of an ArcPoint (its orbit sampled
         over one period for the amplitudes, eccentricities and ring speeds; ``min_logdec`` NaN, set by
-        :func:`arclength_branches` for the whole branch at once)."""
+        `arclength_branches` for the whole branch at once)."""
         from frbenv.bifurcation.limit_cycle import LimitCycle, _orbit_metrics
         rpm = point.param
         f = self.flow(rpm)
@@ -239,10 +253,31 @@ def _doubled(fam, system, ab, index, hopf, lo, hi, ds_max, lc_kw, progress) -> l
 def arclength_branches(design, hopf, lo: float, hi: float, *, step_rpm: float, lc_kw: dict,
                        progress: bool = False, period_doubling: bool = False, first_index: int = 0) -> list:
     """The branch from the HopfPoint ``hopf`` (module docstring) traced over [``lo``, ``hi``] rpm,
-    steps up to ``step_rpm`` (in the metric of :mod:`~frbenv.bifurcation.arclength`, p_ref the Hopf
+    steps up to ``step_rpm`` (in the metric of `frbenv.bifurcation.arclength`, p_ref the Hopf
     speed), and any settled-fallback branches after it: a list of continuation.Branch.
     ``period_doubling``: also the doubled-period branches (module docstring), after their parent;
-    ``first_index``: the diagram's index of the first branch returned (their parents' ``branch``)."""
+    ``first_index``: the diagram's index of the first branch returned (their parents' ``branch``).
+
+    Parameters
+    ----------
+    design : Design
+    hopf : HopfPoint
+        Its ``model_speed_rpm`` (else ``speed_rpm``) and ``frequency_hz`` start the branch.
+    lo, hi : float
+        The speed range, rpm.
+    step_rpm : float
+    lc_kw : dict
+        Keyword arguments of the `frbenv.bifurcation.limit_cycle.limit_cycle` calls (its
+        ``contact_limit`` also ends a branch).
+    progress : bool
+        A line per orbit and per branch on stderr.
+    period_doubling : bool
+    first_index : int
+
+    Returns
+    -------
+    list of Branch
+    """
     from frbenv.bifurcation.limit_cycle import limit_cycle
     p_h = hopf.model_speed_rpm if math.isfinite(getattr(hopf, "model_speed_rpm", math.nan)) else hopf.speed_rpm
     p_h = min(max(p_h, lo), hi)

@@ -13,7 +13,7 @@ branch it is on, a fraction of a clearance away from its attractor. Where whirl 
 off top speed lives on.
 
 Each lower speed is first **screened**: carried ``carry_s`` from the previous speed's end state, then
-one record of ``min_record_s`` (:func:`frbenv.bifurcation.settled.measure` with no drift loop).
+one record of ``min_record_s`` (`frbenv.bifurcation.settled.measure` with no drift loop).
 
 * a periodic screen (the orbit repeats itself within ``periodic_rtol``) is a converged measurement;
 * a screen at rest, or whose orbit size is below ``(1 − margin)`` × (the largest value measured so
@@ -26,13 +26,13 @@ one record of ``min_record_s`` (:func:`frbenv.bifurcation.settled.measure` with 
   it cannot be the largest either, and is reported with its uncertainty, not converged).
 
 So a speed costs 0.12 s of simulated time unless it may hold the largest whirl. ``margin`` (default
-:data:`DOMINANCE_MARGIN`) covers what a short record of a modulated whirl misses of its converged size.
+`DOMINANCE_MARGIN`) covers what a short record of a modulated whirl misses of its converged size.
 Cost on the baseline (benchmarks/RESULTS.md, bench_range): 1.9–2.4x the top-speed metric in wall
 time over runs on a shared machine, 2.17x in CPU time (2026-12-24), a value on 11 or 12 of 12 designs
 where the way up with every speed converged gives 7 (a lower speed whose quasi-periodic whirl still
 drifts at the cap makes the range unsettled). The run-down's integration alone is 0.95x the top-speed
 metric's CPU: below 2x only with shorter run-down records (new numbers) or cheaper orbit-size
-statistics in :func:`frbenv.bifurcation.settled.measure`.
+statistics in `frbenv.bifurcation.settled.measure`.
 """
 from __future__ import annotations
 
@@ -63,7 +63,26 @@ class Rundown:
     value (False: dominated, a screened size), converged, settled; the largest film eccentricity
     (n, n_r, 2); the contact speed (rpm) or a numerical stop, which end the run-down; for the stations
     with a wheel tip clearance the largest radial excursion (m) over each speed's records (the screen
-    and any measurement after it, frbenv.model.tip), NaN past a stop."""
+    and any measurement after it, frbenv.model.tip), NaN past a stop.
+
+    Attributes
+    ----------
+    speed_rpm : ndarray (n,)
+        Falling, rpm; the top speed excluded.
+    size_m, uncertainty_m : ndarray (n,)
+        The orbit size at the station and its uncertainty, m (the uncertainty NaN where dominated;
+        both NaN past a stop).
+    measured, converged, settled : ndarray (n,) of bool
+        Measured to a value (False: dominated, a screened size), converged, settled.
+    max_eccentricity : ndarray (n, n_rings, 2)
+        The largest inner and outer film eccentricity ratios.
+    contact : float or None
+        The speed of a contact that ended the run-down, rpm.
+    failed : str or None
+        A numerical stop that ended it.
+    excursion_m : dict
+        ``{tip station: (n,)}``, the largest radial excursion, m.
+    """
 
     speed_rpm: np.ndarray
     size_m: np.ndarray
@@ -89,7 +108,37 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
             margin: float = DOMINANCE_MARGIN) -> Rundown:
     """Run down through ``speeds_rpm`` (falling) from the kernel state ``start`` at time ``t_s`` at
     ``from_rpm`` (module docstring). ``largest_m`` ± ``largest_uncertainty_m``: the value measured
-    at ``from_rpm`` (the top speed's); ``floor_m``: the orbit size below which the rotor is at rest."""
+    at ``from_rpm`` (the top speed's); ``floor_m``: the orbit size below which the rotor is at rest.
+
+    Parameters
+    ----------
+    design : Design
+    speeds_rpm : array_like
+        The lower speeds, falling, rpm.
+    start : ndarray
+        Kernel state at ``from_rpm``.
+    t_s : float
+        Its time, s (the forcing phase is Ω t).
+    from_rpm : float
+        rpm.
+    largest_m, largest_uncertainty_m : float
+        m.
+    station : str
+        The measured station.
+    floor_m : float
+        m (`frbenv.bifurcation.settled.rest_floor_m`).
+    settings : SettledSettings, optional
+    unbalance_scale : float
+        Multiplies the design's unbalances.
+    contact_limit : float
+        The film eccentricity ratio counted as contact.
+    margin : float
+        The dominance margin (module docstring).
+
+    Returns
+    -------
+    Rundown
+    """
     from frbenv.nonlinear.flow import Flow
     s = SettledSettings() if settings is None else settings
     screen = dataclasses.replace(s, settle_s=s.carry_s, max_record_s=s.carry_s + s.min_record_s, trend_rtol=1e9)

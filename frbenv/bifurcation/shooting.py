@@ -1,10 +1,10 @@
-"""Newton multiple shooting for periodic orbits of an autonomous :class:`frbenv.nonlinear.flow.Flow`.
+"""Newton multiple shooting for periodic orbits of an autonomous `frbenv.nonlinear.flow.Flow`.
 
 Unknowns: the start states of ``m`` arcs of the orbit (the first on the Poincaré section
 ``y[k] = 0``, ``k`` the first ring's ẋ) and the period T (s). Equations: each arc φ_{T/m}(y_i)
 ends on y_{i+1} (cyclically) and the phase condition. Each arc's Jacobian is the derivative of the
 fixed-step discrete flow map from the variational equations integrated beside the state
-(:meth:`frbenv.nonlinear.flow.Flow.tangent`: one integration an arc; flows without them fall back
+(`frbenv.nonlinear.flow.Flow.tangent`: one integration an arc; flows without them fall back
 to forward differences, one integration per state component); ∂φ/∂T is f(φ)/m. The monodromy is
 the product of the arcs' Jacobians. Newton with backtracking on ‖F‖ (a trial is accepted only if
 it lowers ‖F‖; none does: a Broyden matrix is replaced by an exact one, an exact one ends the
@@ -36,7 +36,25 @@ _DEBUG = bool(os.environ.get("FRB_SHOOT_DEBUG"))
 
 @dataclass(frozen=True)
 class ShootingResult:
-    """A converged (or best) shooting solution: state on the section, period, monodromy."""
+    """A converged (or best) shooting solution: state on the section, period, monodromy.
+
+    Attributes
+    ----------
+    y0 : ndarray (n,)
+        The state on the section, kernel units.
+    period_s : float
+        s.
+    monodromy : ndarray (n, n)
+        ∂φ_T/∂y0 in scaled units (the same eigenvalues, the Floquet multipliers, as the raw one).
+    residual : float
+        ‖W(φ_T(y0) − y0)‖∞ / ‖W(y0 − y_eq)‖∞, W = 1/atol.
+    iterations : int
+    integrations : int
+        Arc integrations spent (finite-difference columns included).
+    converged : bool
+    reason : str
+        Why not converged ("" when converged).
+    """
 
     y0: np.ndarray           # state on the section, kernel units
     period_s: float
@@ -49,7 +67,12 @@ class ShootingResult:
 
 
 def section_index(flow) -> int:
-    """State index of the first ring's ẋ (the phase condition ẋ = 0)."""
+    """State index of the first ring's ẋ (the phase condition ẋ = 0).
+
+    Returns
+    -------
+    int
+    """
     return 2 * flow.nm + 2
 
 
@@ -59,6 +82,15 @@ def find_period(flow, y, span_s: float, samples: int = 2000) -> tuple[float, flo
     Returns (period_s, t_max_s, y_end): the mean spacing of upward crossings of x through its
     mean, the time of the largest x within the first period (a point near the section ẋ = 0,
     ẍ < 0), and the end state.
+
+    Returns
+    -------
+    (float, float, ndarray)
+
+    Raises
+    ------
+    ConvergenceError
+        The integration stopped, or fewer than three upward crossings (no whirl).
     """
     r = flow.integrate(y, span_s, n_samples=samples)
     if not r.completed:
@@ -91,7 +123,17 @@ def _phi(flow, y, T):
 
 def monodromy(flow, y0, T, yT, scale) -> np.ndarray:
     """Scaled monodromy D⁻¹ (∂φ_T/∂y0) D by forward differences (n period integrations): the
-    fallback of flows without variational equations, and the reference of the tests."""
+    fallback of flows without variational equations, and the reference of the tests.
+
+    Returns
+    -------
+    ndarray (n, n)
+
+    Raises
+    ------
+    ConvergenceError
+        A period integration stopped.
+    """
     n = len(y0)
     Mm = np.empty((n, n))
     for j in range(n):
@@ -104,7 +146,17 @@ def monodromy(flow, y0, T, yT, scale) -> np.ndarray:
 
 def monodromy_variational(flow, y0, T, scale) -> tuple[np.ndarray, np.ndarray]:
     """(φ_T(y0), scaled monodromy D⁻¹ (∂φ_T/∂y0) D) from the variational equations integrated
-    beside the state (:meth:`frbenv.nonlinear.flow.Flow.tangent`; one integration)."""
+    beside the state (`frbenv.nonlinear.flow.Flow.tangent`; one integration).
+
+    Returns
+    -------
+    (ndarray (n,), ndarray (n, n))
+
+    Raises
+    ------
+    ConvergenceError
+        The integration stopped.
+    """
     r, M = flow.tangent(y0, T)
     if not r.completed:
         raise ConvergenceError(f"shooting at {flow.speed_rpm:g} rpm: a period integration stopped "
@@ -115,7 +167,12 @@ def monodromy_variational(flow, y0, T, scale) -> tuple[np.ndarray, np.ndarray]:
 def trivial_multiplier(flow, y0, Mm, scale) -> tuple[np.ndarray, int, float]:
     """(μ by decreasing modulus, index of the trivial multiplier, its eigenvector's alignment with
     the flow direction f(y0)): the trivial one is the multiplier whose eigenvector is most nearly
-    parallel to f(y0) (scaled as the monodromy), |cos| in [0, 1]."""
+    parallel to f(y0) (scaled as the monodromy), |cos| in [0, 1].
+
+    Returns
+    -------
+    (ndarray of complex, int, float)
+    """
     mu, V = np.linalg.eig(Mm)
     order = np.argsort(-np.abs(mu))
     mu, V = mu[order], V[:, order]
@@ -145,13 +202,33 @@ def _arcs(flow, Y, T, m, scale, jacobian: bool):
 def shoot(flow, y0, T0, *, tol: float = 1e-7, max_iter: int = 10, segments: int = 4,
           final_monodromy: bool = True) -> ShootingResult:
     """Newton (multiple) shooting from the guess (``y0`` near the section, ``T0`` s) on ``flow``
-    (a fixed-step :class:`~frbenv.nonlinear.flow.Flow`), the period cut into ``segments`` arcs
+    (a fixed-step `frbenv.nonlinear.flow.Flow`), the period cut into ``segments`` arcs
     whose start states are unknowns too (the flow map of one arc is far less nonlinear than
     that of the whole period: a wider Newton basin for the same Jacobian).
     ``tol``: on the scaled Newton step and the relative residual. ``final_monodromy``: take the
     monodromy (the Floquet multipliers) afresh at the converged orbit (one integration with the
     variational equations; else from the last exact Jacobian, an earlier iterate). Never raises
-    for a failure to converge: ``converged`` False and ``reason`` say why."""
+    for a failure to converge: ``converged`` False and ``reason`` say why.
+
+    Parameters
+    ----------
+    flow : frbenv.nonlinear.flow.Flow
+        Fixed-step.
+    y0 : ndarray (n,)
+        The guess's state, kernel units.
+    T0 : float
+        The guess's period, s.
+    tol : float
+    max_iter : int
+        Newton iterations.
+    segments : int
+        Arcs.
+    final_monodromy : bool
+
+    Returns
+    -------
+    ShootingResult
+    """
     n, m = flow.n, int(segments)
     k = section_index(flow)
     scale = flow.atol * SCALE_ATOL

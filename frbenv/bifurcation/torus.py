@@ -1,9 +1,9 @@
 """The settled torus above a Neimark–Sacker point: the quasi-periodic whirl the run-up model settles
 on where the periodic orbit has lost its stability to a complex pair of Floquet multipliers.
 
-:func:`settled_torus` starts from the unstable orbit (plus a kick), lets the constant-speed model
+`settled_torus` starts from the unstable orbit (plus a kick), lets the constant-speed model
 settle and measures the orbit size at a station as the converged statistic of
-:mod:`frbenv.bifurcation.settled` (value and uncertainty; its p-p envelope); the torus' two
+`frbenv.bifurcation.settled` (value and uncertainty; its p-p envelope); the torus' two
 frequencies are the record's main whirl line f₁ and the modulation frequency f_m of its whirl
 cycles' sizes. Beside them the multipliers' angle frequency f_NS = |arg μ|/(2πT) of the
 Neimark–Sacker point, defined modulo 1/T: ``match`` gives the integer k and sign with
@@ -30,7 +30,35 @@ AGREE_RTOL = 0.02
 
 @dataclass(frozen=True)
 class Torus:
-    """A settled whirl above a Neimark–Sacker point (module docstring); SI inside, Hz and rpm in names."""
+    """A settled whirl above a Neimark–Sacker point (module docstring); SI inside, Hz and rpm in names.
+
+    Attributes
+    ----------
+    speed_rpm : float
+    station : str
+    size_m, uncertainty_m : float
+        The orbit size at the station (the converged statistic; NaN if unsettled) and its
+        uncertainty, m.
+    settled, converged : bool
+    quasi_periodic : bool
+        The record does not repeat itself (a torus, not a periodic orbit).
+    whirl_hz : float
+        f₁, the main whirl line, Hz.
+    modulation_hz : float
+        f_m, the slow modulation of the whirl cycles' sizes, Hz (NaN if periodic).
+    ns_frequency_hz, ns_modulo_hz : float
+        f_NS = |arg μ|/(2πT) of the Neimark–Sacker point (NaN if not given) and 1/T there, Hz.
+    match : (int, int)
+        (k, sign): f_m ≈ |k/T + sign × f_NS|.
+    mismatch_hz : float
+        What is left, Hz.
+    stable : bool or None
+        The perturbation test (None if the first record did not settle).
+    perturbed_size_m, perturbed_uncertainty_m : float
+        The second measurement, m.
+    record_s : float
+        The first measurement's record, s.
+    """
 
     speed_rpm: float
     station: str
@@ -71,9 +99,36 @@ def settled_torus(design, speed_rpm: float, start, *, ns: dict | None = None, se
                   station: str | None = None, kick: float = 0.02, contact_limit: float = 0.98) -> Torus:
     """The settled whirl of ``design`` at ``speed_rpm`` from the LimitCycle ``start`` (an unstable
     orbit above a Neimark–Sacker point, at that speed or near it: its ring spins are scaled) with the
-    :class:`~frbenv.bifurcation.settled.SettledSettings` ``settings`` (default: settle 0.1 s, at
-    most 0.64 s); ``ns``: the Neimark–Sacker event of :mod:`frbenv.bifurcation.events` (its
-    ``frequency_hz`` and ``frequency_modulo_hz``) to compare the modulation with. Module docstring."""
+    `frbenv.bifurcation.settled.SettledSettings` ``settings`` (default: settle 0.1 s, at
+    most 0.64 s); ``ns``: the Neimark–Sacker event of `frbenv.bifurcation.events` (its
+    ``frequency_hz`` and ``frequency_modulo_hz``) to compare the modulation with. Module docstring.
+
+    Parameters
+    ----------
+    design : Design
+        With floating ring bearings.
+    speed_rpm : float
+        > 0.
+    start : LimitCycle
+        With a state.
+    ns : dict, optional
+    settings : SettledSettings, optional
+    station : str, optional
+        Default: the compressor nose, else the first station.
+    kick : float
+        The perturbation, a fraction of the settled size, in (0, 0.5].
+    contact_limit : float
+        The film eccentricity ratio counted as contact.
+
+    Returns
+    -------
+    Torus
+
+    Raises
+    ------
+    InputError
+        A bad speed or kick, a ``start`` without a state, an unknown station.
+    """
     from frbenv.bifurcation.settled import SettledSettings, measure, rest_floor_m
     from frbenv.nonlinear.flow import Flow
     from frbenv.nonlinear.result import default_station
