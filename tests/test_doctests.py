@@ -10,15 +10,21 @@ from agents.train import env_id
 from frbenv.envs.design_env import ClearanceDesignEnv
 from frbenv.envs.registration import make_env, register_envs
 from frbenv.envs.tuning_env import ClearanceTuningEnv
+from frbenv.bifurcation.hopf import hopf_points
+from frbenv.bifurcation.lyapunov import first_lyapunov
+from frbenv.bifurcation.maps import steady_amplitude
+from frbenv.bifurcation.settled import SettledSettings, rest_floor_m
 from frbenv.evaluation.objective import Objective
 from frbenv.evaluation.spaces import design_space, nominal_context
 from frbenv.films.short import short_bearing_force
 from frbenv.interop.ross import film_tables, ring_node, ross_unbalance
 from frbenv.linear.batch import screen_batch
+from frbenv.linear.labels import undamped_local, whirl_direction
 from frbenv.linear.modes import stability
 from frbenv.linear.points import evaluate_point
 from frbenv.model.design import Design, FloatingRingBearing, load_design
 from frbenv.model.oil import film_viscosities_pa_s
+from frbenv.model.tip import tip_margins
 from frbenv.nonlinear.result import RunUp
 from frbenv.plots.linear import campbell as plot_campbell
 from frbenv.plots.linear import logdec_map as plot_logdec_map
@@ -41,7 +47,8 @@ OBJECTS = [load_design, Design.with_clearances, FloatingRingBearing, stability, 
            sample_rate_hz, shape_from_phase, register_envs, make_env,
            ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate,
            probability_of_improvement, corner_names, tolerance_corners, hypervolume_2d, env_id, regret_stats,
-           film_tables, ring_node, ross_unbalance]
+           film_tables, ring_node, ross_unbalance, whirl_direction, undamped_local, tip_margins, hopf_points,
+           steady_amplitude, SettledSettings, rest_floor_m, first_lyapunov]
 
 
 @pytest.mark.parametrize("obj", OBJECTS, ids=lambda o: o.__qualname__)
