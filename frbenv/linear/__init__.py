@@ -2,8 +2,9 @@
 
 >>> from frbenv.linear import stability, logdec_map, campbell
 """
-from frbenv.linear.modes import (BENDING_RESIDUAL, RING_ENERGY_SHARE, SHAPES, Campbell, LogDecMap, Stability,
-                                 UndampedModeWarning, campbell, damped_modes, label_modes, logdec, logdec_map, modal,
+from frbenv.linear.maps import LogDecMap, logdec_map
+from frbenv.linear.modes import (BENDING_RESIDUAL, RING_ENERGY_SHARE, SHAPES, Campbell, Stability,
+                                 UndampedModeWarning, campbell, damped_modes, label_modes, logdec, modal,
                                  stability, warm_up, whirl_direction)
 from frbenv.linear.points import PointMetrics, evaluate_point, point_metrics
 
