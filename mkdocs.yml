@@ -130,6 +130,7 @@ nav:
       - Run-ups and spectra: api/runup.md
       - Nonlinear landscape: api/bifurcation.md
       - Environments and objectives: api/envs.md
+      - Benchmark tasks: api/tasks.md
       - Figures and the store: api/plots.md
       - surrogate: api/surrogate.md
       - agents: api/agents.md

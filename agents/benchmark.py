@@ -2,7 +2,7 @@
 
 Every method gets the same budget of evaluations at each context of the split (the task's fixed
 held-out contexts by default; a one-context task's one context) and a seed; it sees only
-:meth:`~frbenv.evaluation.tasks.Task.objective` at ``fidelity`` (``tabular`` by default on the steady
+`frbenv.evaluation.tasks.Task.objective` at ``fidelity`` (``tabular`` by default on the steady
 tasks, ``live`` to compute every evaluation). After each evaluation the incumbent is the best
 feasible design seen so far; its value (the value the fidelity gave it) is scored against the
 context's reference: regret and normalised score (0 a uniform random design on average, 1 the
@@ -10,13 +10,13 @@ reference optimum). An infeasible design is told to the optimisers at ``−2`` (
 units: 4 (c_i + c_o), twice the amplitude reference, the penalty frb optimize --fidelity steady tells
 its GP), never taken as the incumbent.
 
-Methods (:data:`METHODS`):
+Methods (`METHODS`):
 
 * ``random``: uniform designs (``numpy.random.default_rng(seed)``);
 * ``sobol``: a scrambled Sobol sequence (``scipy.stats.qmc.Sobol(seed=seed)``);
 * ``grid``: a full factorial grid of ``floor(budget^(1/d))`` points per axis (deterministic: every
   seed the same);
-* ``bo``: frbenv's GP BO (:class:`surrogate.bo.BayesianOptimizer`, log-EI, Sobol start);
+* ``bo``: frbenv's GP BO (`surrogate.bo.BayesianOptimizer`, log-EI, Sobol start);
 * ``mfbo``: frbenv's multi-fidelity BO of ``frb optimize --fidelity steady --method mfbo`` (the linear
   screen on a 9 × 9 grid, then AR(1) co-kriging EI on the steady value; tasks with a ``linear`` and a
   steady fidelity only); its 81 linear evaluations are charged at their nominal cost;
@@ -56,7 +56,18 @@ LINEAR_FIRST_LEVELS = 9
 
 
 def default_budget(task, method: str) -> int:
-    """Evaluations per context (searches: 30 in 2-D, 60 in 4-D) or training steps (policies: 20 000)."""
+    """The default budget of ``method`` on ``task``.
+
+    Parameters
+    ----------
+    task : Task
+    method : str
+
+    Returns
+    -------
+    int
+        Evaluations per context (searches: 30 in 2-D, 60 in 4-D) or training steps (policies: 20 000).
+    """
     if method in ("sac", "ppo"):
         return 20_000
     return 30 if len(task.names) <= 2 else 60
@@ -198,8 +209,32 @@ def _context_result(task, f: _Counter) -> dict:
 
 def run_method(task, method: str, seed: int, *, budget: int | None = None, fidelity: str | None = None,
                contexts="heldout") -> dict:
-    """One run (one seed) of ``method`` on ``task`` (module docstring): per context its incumbent,
-    regret, normalised score, evaluations, nominal cost and traces; ``score`` the mean normalised score."""
+    """One run (one seed) of ``method`` on ``task`` (module docstring).
+
+    Parameters
+    ----------
+    task : Task or str
+    method : str
+        One of `METHODS`.
+    seed : int
+    budget : int, optional
+        Evaluations per context, or a policy's training steps; `default_budget` by default.
+    fidelity : str, optional
+        As `Task.objective`'s (``"live"`` computes every evaluation).
+    contexts : "heldout" or "train"
+
+    Returns
+    -------
+    dict
+        ``task``, ``method``, ``seed``, ``fidelity``, ``budget``, ``contexts``, ``score`` (the mean
+        normalised score), ``median_regret``, ``wall_s`` and ``per_context`` (each: the incumbent ``x``,
+        value, regret, normalised score, evaluations, nominal cost, and the traces after each evaluation).
+
+    Raises
+    ------
+    ValueError
+        An unknown method, a budget below 1, or a method the task cannot run (mfbo, linear-first).
+    """
     from frbenv.evaluation.tasks import Task
     task = task if isinstance(task, Task) else Task(task)
     if method not in METHODS:
@@ -228,9 +263,31 @@ def run_method(task, method: str, seed: int, *, budget: int | None = None, fidel
 def run_benchmark(task_id: str, method: str, *, seeds: int = 10, budget: int | None = None,
                   fidelity: str | None = None, contexts="heldout", out: str | Path | None = None,
                   progress: bool = False) -> dict:
-    """``seeds`` runs (seeds 0 … seeds − 1) of ``method`` on ``task_id``; with ``out`` (a JSON file) each
-    finished run is written at once and the runs already there are kept, so a killed benchmark resumes.
-    Returns :func:`aggregate` of the runs."""
+    """``seeds`` runs (seeds 0 … seeds − 1) of ``method`` on ``task_id``: `frb benchmark`'s one row.
+
+    Parameters
+    ----------
+    task_id : str
+    method : str
+    seeds : int
+    budget, fidelity, contexts
+        As `run_method`'s.
+    out : str or Path, optional
+        A JSON file: each finished run is written at once and the runs already there are kept, so a
+        killed benchmark resumes.
+    progress : bool
+        A line per finished seed on stdout.
+
+    Returns
+    -------
+    dict
+        `aggregate` of the runs.
+
+    Raises
+    ------
+    ValueError
+        ``out`` holds runs of another task, method, fidelity, budget or split.
+    """
     from frbenv.evaluation.tasks import Task
     task = Task(task_id)
     fid = task.resolve_fidelity(fidelity)
@@ -266,8 +323,24 @@ def _write(path: Path, task_id, method, fid, budget, contexts, runs) -> None:
 
 
 def aggregate(runs: list[dict]) -> dict:
-    """One row of the results table from a method's runs on one task: IQM of the runs' scores with its
-    bootstrap 95 % interval, median regret, evaluations and nominal cost per context, wall time."""
+    """One row of the results table from a method's runs on one task.
+
+    Parameters
+    ----------
+    runs : list of dict
+        `run_method` results of one task and method.
+
+    Returns
+    -------
+    dict
+        ``iqm_score`` and its stratified-bootstrap ``ci95``, ``median_regret``,
+        ``evaluations_per_context``, ``nominal_cost_s_per_context``, ``wall_s_per_run``, ``scores``.
+
+    Raises
+    ------
+    ValueError
+        No runs.
+    """
     from frbenv.evaluation.tasks.stats import iqm, stratified_bootstrap_ci
     if not runs:
         raise ValueError("no runs to aggregate")

@@ -37,6 +37,10 @@ from frbenv.thermal.curve import film_viscosities_pa_s as thermal_film_viscositi
 from surrogate.acquisition import probability_of_improvement
 from surrogate.bo import BayesianOptimizer
 from surrogate.campaign import optimize
+from frbenv.evaluation.tasks import Task
+from frbenv.evaluation.tasks.scoring import score_policy
+from frbenv.evaluation.tasks.stats import iqm
+from frbenv.linear.eigen import logdec
 from surrogate.constrained import hypervolume_2d
 from surrogate.gp import GPSurrogate
 from surrogate.robust import corner_names, tolerance_corners
@@ -48,7 +52,7 @@ OBJECTS = [load_design, Design.with_clearances, FloatingRingBearing, stability, 
            ClearanceDesignEnv, ClearanceTuningEnv, optimize, BayesianOptimizer, GPSurrogate,
            probability_of_improvement, corner_names, tolerance_corners, hypervolume_2d, env_id, regret_stats,
            film_tables, ring_node, ross_unbalance, whirl_direction, undamped_local, tip_margins, hopf_points,
-           steady_amplitude, SettledSettings, rest_floor_m, first_lyapunov]
+           steady_amplitude, SettledSettings, rest_floor_m, first_lyapunov, Task, score_policy, iqm, logdec]
 
 
 @pytest.mark.parametrize("obj", OBJECTS, ids=lambda o: o.__qualname__)

@@ -2,7 +2,7 @@
 ``table_grid`` points per axis, then bounded L-BFGS-B from its three best points) and the random
 anchor (the grid's mean value: a uniform random design's expected value), as JSON in
 ``frbenv/data/tasks`` with the digest of the grid's store keys (the linear point key, which carries
-:data:`frbenv.infra.keys.LINEAR_POINT_VERSION`).
+`frbenv.infra.keys.LINEAR_POINT_VERSION`).
 
 The linear metric is deterministic (no measurement uncertainty); the optimum is a local polish, not a
 certificate: ``polish_gain`` says how much it improved on the grid's best.

@@ -1,4 +1,4 @@
-"""A task's live objective: the environments' :class:`~frbenv.evaluation.objective.Objective` made
+"""A task's live objective: the environments' `frbenv.evaluation.objective.Objective` made
 with the task's rotor, design space and metric settings (one definition of each metric), its reference
 grid, and the store key of each grid point (what the reference tables are keyed by)."""
 from __future__ import annotations
@@ -15,7 +15,7 @@ __all__ = ["grid_axes", "live_objective", "point_key", "task_space"]
 
 
 def task_space(spec: TaskSpec) -> Box:
-    """The task's design space as a :class:`~frbenv.evaluation.spaces.Box`."""
+    """The task's design space as a `frbenv.evaluation.spaces.Box`."""
     return design_space({name: (lo, hi) for name, lo, hi in spec.design_space})
 
 

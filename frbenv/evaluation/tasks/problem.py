@@ -1,13 +1,19 @@
 """A benchmark task as a problem object (HPOBench's ``objective_function(config, fidelity)``,
-EngiBench's ``Problem``): :class:`Task`.
+EngiBench's ``Problem``): `Task`.
 
     >>> from frbenv.evaluation.tasks import Task
     >>> task = Task("frbenv/SteadyContextual-v0")
     >>> ctx = task.reset(seed=0)                                  # one of the nine training contexts
-    >>> task.objective([1.2, 1.0], fidelity="tabular", context=ctx)
-    {'value': -0.71..., 'uncertainty': 0.01..., 'feasible': True, 'cost_s': 2e-05, 'nominal_cost_s': 2.0, ...}
-    >>> task.live([1.2, 1.0], context=ctx)                        # the same design computed (about 2 s)
-    >>> task.reference(ctx)["value"], task.normalised_score(-0.75, ctx)
+    >>> ctx
+    {'inlet_temperature_c': 120.0, 'speed_rpm': 198000.0, 'unbalance_scale': 0.25}
+    >>> r = task.objective([1.2, 1.0], fidelity="tabular", context=ctx)
+    >>> round(r["value"], 3), round(r["amplitude_um"], 1), r["feasible"], r["nominal_cost_s"]
+    (-0.806, 96.7, True, 2.0)
+    >>> round(task.reference(ctx)["value"], 4), round(task.normalised_score(-0.75, ctx), 3)
+    (-0.6063, 0.861)
+
+``task.live([1.2, 1.0], context=ctx)`` computes the same design (about 2 s): A = 97.5 ± 0.2 µm,
+within the table's 96.7 ± 1.8 µm.
 
 ``value`` is always larger-is-better, in the task metric's units: the steady tasks' value is the
 environments' steady reward ``−A / amplitude_ref_m`` (A the settled whirl at the compressor nose,
@@ -58,9 +64,36 @@ def _same_context(a: Mapping, b: Mapping) -> bool:
 
 
 class Task:
-    """A versioned benchmark task (module docstring): ``Task("frbenv/Steady2D-v0")`` or a
-    :class:`~frbenv.evaluation.tasks.specs.TaskSpec`; ``store`` (a path or EvaluationStore) keeps the
-    live evaluations (and reads the ones maps, ``frb optimize`` and the environments stored)."""
+    """A versioned benchmark task (module docstring).
+
+    Parameters
+    ----------
+    task : str or TaskSpec
+        A task id (``"frbenv/Steady2D-v0"``; the ``frbenv/`` prefix may be left out) or its spec.
+    store : str, Path or EvaluationStore, optional
+        Keeps the live evaluations, and reads the ones maps, ``frb optimize`` and the environments stored.
+
+    Attributes
+    ----------
+    spec : TaskSpec
+        The definition: rotor, metric, fidelities, design space, contexts, pins.
+    design_space : Box
+        Names, bounds and units of the design parameters (multipliers of nominal values).
+
+    Raises
+    ------
+    InputError
+        An unknown id, or a task whose pinned metric versions or table key are not the code's.
+
+    Examples
+    --------
+    >>> task = Task("frbenv/Steady2D-v0")
+    >>> task.names, task.default_fidelity
+    (('inner', 'outer'), 'tabular')
+    >>> r = task.objective([0.78, 0.84])                 # the table's optimum cell
+    >>> r["feasible"], round(r["amplitude_um"], 1), round(task.normalised_score(r["value"], task.contexts[0]), 3)
+    (True, 75.8, 1.0)
+    """
 
     def __init__(self, task, *, store=None):
         spec = task if isinstance(task, TaskSpec) else task_spec(str(task))
@@ -127,7 +160,7 @@ class Task:
 
     @property
     def fidelities(self) -> tuple[str, ...]:
-        """The fidelities :meth:`objective` takes."""
+        """The fidelities `objective` takes."""
         return tuple(self.spec.fidelities)
 
     @property
@@ -302,7 +335,7 @@ class Task:
         return self._live[fidelity]
 
     def check_x(self, x) -> np.ndarray:
-        """``x`` (a sequence in :attr:`names` order or a mapping of them, the parameters' units) as a
+        """``x`` (a sequence in `names` order or a mapping of them, the parameters' units) as a
         (d,) array, refused outside the design space."""
         if isinstance(x, Mapping):
             missing = [n for n in self.names if n not in x]
@@ -321,10 +354,29 @@ class Task:
         return np.clip(arr, self.design_space.low, self.design_space.high)
 
     def objective(self, x, fidelity: str | None = None, context=None) -> dict:
-        """The value of design ``x`` at ``context`` and ``fidelity`` (module docstring): {value,
-        uncertainty, feasible, cost_s, nominal_cost_s, fidelity, context} (steady: also amplitude_um and
-        amplitude_uncertainty_um). ``fidelity`` one of :attr:`fidelities` or "live" (the task's metric
-        computed); default :attr:`default_fidelity`."""
+        """The value of design ``x`` at ``context`` and ``fidelity`` (module docstring).
+
+        Parameters
+        ----------
+        x : sequence of float
+            The design, in `names` order and the design space's units, inside its bounds.
+        fidelity : str, optional
+            One of `fidelities`, or ``"live"`` (the task's metric computed); default `default_fidelity`.
+        context : dict, optional
+            ``inlet_temperature_c``, ``speed_rpm``, ``unbalance_scale``; default the first training context.
+
+        Returns
+        -------
+        dict
+            ``value`` (larger is better), ``uncertainty``, ``feasible``, ``cost_s`` (this call's wall
+            time), ``nominal_cost_s``, ``fidelity``, ``context``; steady tasks also ``amplitude_um`` and
+            ``amplitude_uncertainty_um``.
+
+        Raises
+        ------
+        InputError
+            A design outside the bounds or of the wrong length, an unknown fidelity or context.
+        """
         t0 = time.perf_counter()
         fid = self.resolve_fidelity(fidelity)
         xs = self.check_x(x)
@@ -341,7 +393,7 @@ class Task:
         return out
 
     def live(self, x, context=None) -> dict:
-        """:meth:`objective` at the task's metric computed live: re-scoring a final design is one call."""
+        """`objective` at the task's metric computed live: re-scoring a final design is one call."""
         return self.objective(x, self.spec.metric, context)
 
     def tabular_batch(self, X, context) -> dict:

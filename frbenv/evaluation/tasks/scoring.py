@@ -1,7 +1,7 @@
 """Scoring any policy on a task: ``score_policy(policy_fn, task, contexts="heldout")``.
 
 A policy is any callable ``policy(observation) -> action``: the observation is the context on
-[−1, 1] exactly as the task's environment gives it (:meth:`Task.observation`), the action the design
+[−1, 1] exactly as the task's environment gives it (`Task.observation`), the action the design
 on [−1, 1] per parameter (clipped, then mapped onto the bounds). At each context of the split (the
 fixed held-out contexts by default, or ``"train"``, or a list of contexts) the policy's one design is
 scored at ``fidelity`` (the task's default, ``tabular`` on steady tasks; ``"live"`` recomputes it):
@@ -22,10 +22,36 @@ __all__ = ["score_policy"]
 
 
 def score_policy(policy, task, *, contexts="heldout", fidelity: str | None = None) -> dict:
-    """The policy's designs on ``task`` (a Task or an id) at ``contexts`` (module docstring):
-    {task, fidelity, contexts, per_context: [{context, x, value, uncertainty, feasible, regret,
-    normalised_score, cost_s, nominal_cost_s}], mean_normalised_score, median_regret, mean_regret,
-    feasible_fraction}."""
+    """The policy's designs on ``task`` at ``contexts`` (module docstring).
+
+    Parameters
+    ----------
+    policy : callable
+        ``policy(observation) -> action``: the context on [−1, 1] in, the design on [−1, 1] out.
+    task : Task or str
+    contexts : "heldout", "train" or sequence of dict
+        Where the policy answers; the task's fixed held-out contexts by default.
+    fidelity : str, optional
+        As `Task.objective`'s.
+
+    Returns
+    -------
+    dict
+        ``task``, ``fidelity``, ``contexts``, ``per_context`` (each: context, x, value, uncertainty,
+        feasible, regret, normalised_score, cost_s, nominal_cost_s), ``mean_normalised_score``,
+        ``median_regret``, ``mean_regret``, ``feasible_fraction``.
+
+    Raises
+    ------
+    InputError
+        A policy that is not callable, or an action that is not finite or of the wrong shape.
+
+    Examples
+    --------
+    >>> r = score_policy(lambda obs: [-1.0, -1.0], "frbenv/Steady2D-v0")     # the corner design
+    >>> round(r["mean_normalised_score"], 3), round(r["median_regret"], 6)
+    (1.0, 0.0)
+    """
     if not callable(policy):
         raise InputError(f"policy must be a callable observation -> action, got {type(policy).__name__}")
     task = task if isinstance(task, Task) else Task(task)

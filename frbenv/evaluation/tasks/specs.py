@@ -1,12 +1,12 @@
-"""The benchmark tasks' definitions: plain data, one :class:`TaskSpec` per versioned task id.
+"""The benchmark tasks' definitions: plain data, one `TaskSpec` per versioned task id.
 
 A task fixes everything that makes two results comparable: the rotor, the design space and its
 bounds, the operating contexts (the training ones and the held-out ones), the metric and its
-settings (the objective's own: :class:`~frbenv.evaluation.objective.Objective`,
-:data:`~frbenv.evaluation.metrics.METRICS`), the fidelities with a deterministic nominal cost each,
+settings (the objective's own: `frbenv.evaluation.objective.Objective`,
+`frbenv.evaluation.metrics.METRICS`), the fidelities with a deterministic nominal cost each,
 and the reference (a table shipped in ``frbenv/data/tasks``). ``pinned`` holds the metric versions
-the reference was built with (:data:`frbenv.bifurcation.maps.STEADY_POINT_VERSION`,
-:data:`frbenv.infra.keys.LINEAR_POINT_VERSION`) and the digest of its store keys: when a metric or a
+the reference was built with (`frbenv.bifurcation.maps.STEADY_POINT_VERSION`,
+`frbenv.infra.keys.LINEAR_POINT_VERSION`) and the digest of its store keys: when a metric or a
 reference changes, the task gets a new version (``-v1``, ...) and its table is rebuilt
 (benchmarks/build_task_tables.py); a task whose pinned versions are not the code's refuses to load.
 """
@@ -50,7 +50,7 @@ LINEAR_NOMINAL_COST_S = 0.003
 
 
 def l9_contexts() -> tuple[dict, ...]:
-    """The nine L9 contexts (:data:`L9`, :data:`CONTEXT_LEVELS`), in the array's row order."""
+    """The nine L9 contexts (`L9`, `CONTEXT_LEVELS`), in the array's row order."""
     names = tuple(CONTEXT_LEVELS)
     return tuple({n: CONTEXT_LEVELS[n][row[k]] for k, n in enumerate(names)} for row in L9)
 
@@ -72,7 +72,7 @@ ROTORS = ("baseline", "heavy_wheels", "sae30")
 
 
 def rotor(name: str) -> Design:
-    """The task rotor ``name`` (:data:`ROTORS`) as a Design."""
+    """The task rotor ``name`` (`ROTORS`) as a Design."""
     if name not in ROTORS:
         raise ValueError(f"rotor must be one of {ROTORS}, got {name!r}")
     base = load_design()
@@ -87,7 +87,7 @@ class TaskSpec:
     (``"tabular"``: the shipped reference table interpolated; ``"steady"``/``"linear"``: computed
     live); ``design_space`` ((name, low, high), ...); ``contexts`` the training contexts and
     ``heldout`` the held-out ones (a one-context task holds out its one context); ``steady`` the
-    :class:`~frbenv.evaluation.steady.SteadySettings` fields; ``table_grid`` the reference grid's points
+    `frbenv.evaluation.steady.SteadySettings` fields; ``table_grid`` the reference grid's points
     per axis; ``nominal_cost_s`` per live fidelity; ``pinned`` what the reference was built with;
     ``table`` the file stem of another task's table this one shares (same metric, rotor and contexts)."""
 

@@ -3,7 +3,7 @@ with ``allow_pickle=False``), and their bilinear interpolation, the ``tabular`` 
 
 A table holds, at every point of the task's reference grid and every context (training, then
 held-out), the steady metric's outcome as the store has it (frbenv.bifurcation.maps.steady_point,
-read through :func:`~frbenv.bifurcation.maps.steady_amplitude`, the one definition of the value):
+read through `frbenv.bifurcation.maps.steady_amplitude`, the one definition of the value):
 
 =================== ============== ===================================================================
 array               shape          meaning
@@ -20,10 +20,10 @@ array               shape          meaning
                                    settings, amplitude reference, provenance (stores, campaign, code)
 =================== ============== ===================================================================
 
-Interpolation (:meth:`ReferenceTable.lookup`): a point is feasible when its nearest grid node is; its A
+Interpolation (`ReferenceTable.lookup`): a point is feasible when its nearest grid node is; its A
 is the bilinear interpolation of the feasible corners of its cell (weights renormalised), and its
 uncertainty the corners' measurement uncertainty (the same weights) plus an estimate of the
-interpolation error, :data:`INTERPOLATION_FACTOR` × ``(fx (1 − fx) |Δ²x| + fy (1 − fy) |Δ²y|) / 2``
+interpolation error, `INTERPOLATION_FACTOR` × ``(fx (1 − fx) |Δ²x| + fy (1 − fy) |Δ²y|) / 2``
 with Δ² the largest second difference along each axis at the cell's corners (``/ 2``: the bilinear
 error of a quadratic; zero at the nodes, where the table is the measurement).
 """
@@ -61,7 +61,7 @@ STATUS = ("feasible", "contact", "numerical stop", "not settled")
 
 
 def status_of(metrics, over: str = "top") -> int:
-    """The table status code of one steady point's metrics (:data:`STATUS`)."""
+    """The table status code of one steady point's metrics (`STATUS`)."""
     if steady_amplitude(metrics, over) is not None:
         return 0
     if math.isfinite(float(metrics.get("contact_rpm", math.nan))):
@@ -164,7 +164,7 @@ class ReferenceTable:
 
     @classmethod
     def shared(cls, path) -> "ReferenceTable":
-        """:meth:`load`, once per process and file version (the environments of a vector env share it;
+        """`load`, once per process and file version (the environments of a vector env share it;
         treat it as read-only)."""
         p = Path(path)
         st = p.stat()
@@ -179,7 +179,7 @@ class ReferenceTable:
         return str(self.meta["table_key"])
 
     def context_index(self, context) -> int:
-        """The index of ``context`` (a mapping equal to one of :attr:`contexts`, or an index)."""
+        """The index of ``context`` (a mapping equal to one of `contexts`, or an index)."""
         if isinstance(context, Mapping):
             sig = tuple(context.get(n) for n in CONTEXT_NAMES)
             hit = self._index_of.get(sig)
@@ -264,7 +264,7 @@ class ReferenceTable:
         return amp, unc, feasible
 
     def lookup_one(self, context, x0: float, x1: float) -> tuple[float, float, bool]:
-        """:meth:`lookup` of one point (A µm, uncertainty µm, feasible), in plain Python: a few
+        """`lookup` of one point (A µm, uncertainty µm, feasible), in plain Python: a few
         microseconds."""
         k = self.context_index(context)
         t0, t1 = (x0 - self._lo0) / self._h0, (x1 - self._lo1) / self._h1
