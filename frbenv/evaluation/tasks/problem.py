@@ -48,7 +48,17 @@ SPLITS = ("train", "heldout")
 
 def check_pinned(spec: TaskSpec) -> None:
     """Refuse a task whose pinned metric versions are not the code's: its reference was built with
-    another metric, so the task needs a new version and a rebuilt table (frbenv.evaluation.tasks.specs)."""
+    another metric, so the task needs a new version and a rebuilt table (frbenv.evaluation.tasks.specs).
+
+    Parameters
+    ----------
+    spec : TaskSpec
+
+    Raises
+    ------
+    InputError
+        A pinned version that is not the code's (the message names it and the task).
+    """
     from frbenv.bifurcation.maps import STEADY_POINT_VERSION
     from frbenv.infra.keys import LINEAR_POINT_VERSION
     now = {"steady_point_version": STEADY_POINT_VERSION, "linear_point_version": LINEAR_POINT_VERSION}
@@ -437,7 +447,13 @@ class TabularSurrogate:
     (``predict(X, return_std=True)``; frbenv.evaluation.objective's ``surrogate`` fidelity), so the
     environments run on the table: X rows of ``input_names_`` (the design parameters, then the three
     context variables, each row's context one of the table's); the mean is the task's value (the
-    contact penalty where infeasible), the std its uncertainty (0 where infeasible)."""
+    contact penalty where infeasible), the std its uncertainty (0 where infeasible).
+
+    Parameters
+    ----------
+    task : Task
+        A steady task with a table.
+    """
 
     def __init__(self, task: Task):
         if "tabular" not in task.fidelities:

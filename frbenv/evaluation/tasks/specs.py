@@ -83,13 +83,32 @@ def rotor(name: str) -> Design:
 class TaskSpec:
     """One versioned task (module docstring), as plain data.
 
-    ``metric`` the target ("linear" or "steady"), ``fidelities`` the ones the task's objective takes
-    (``"tabular"``: the shipped reference table interpolated; ``"steady"``/``"linear"``: computed
-    live); ``design_space`` ((name, low, high), ...); ``contexts`` the training contexts and
-    ``heldout`` the held-out ones (a one-context task holds out its one context); ``steady`` the
-    `frbenv.evaluation.steady.SteadySettings` fields; ``table_grid`` the reference grid's points
-    per axis; ``nominal_cost_s`` per live fidelity; ``pinned`` what the reference was built with;
-    ``table`` the file stem of another task's table this one shares (same metric, rotor and contexts)."""
+    Attributes
+    ----------
+    name, version, summary : str, int, str
+        The id is ``frbenv/<name>-v<version>``.
+    rotor : str
+        The rotor's key (`rotor`).
+    metric : str
+        The target: ``"linear"`` or ``"steady"``.
+    fidelities : tuple of str
+        The ones the task's objective takes (``"tabular"``: the shipped reference table interpolated;
+        ``"steady"``/``"linear"``: computed live).
+    design_space : tuple of (str, float, float)
+        (name, low, high) per design parameter.
+    contexts, heldout : tuple of dict
+        The training and the held-out contexts (a one-context task holds out its one context).
+    table_grid : int
+        The reference grid's points per axis.
+    steady : mapping
+        `frbenv.evaluation.steady.SteadySettings` fields.
+    nominal_cost_s : mapping
+        Seconds per evaluation of each live fidelity.
+    pinned : mapping
+        What the reference was built with (metric versions, table key).
+    table : str or None
+        The file stem of another task's table this one shares (same metric, rotor and contexts).
+    """
 
     name: str
     version: int
@@ -195,7 +214,22 @@ TASKS: dict[str, TaskSpec] = {k: _pin(s) for k, s in _specs().items()}
 
 
 def task_spec(task_id: str) -> TaskSpec:
-    """The spec of ``task_id`` (``frbenv/<Name>-v<N>``; the ``frbenv/`` prefix may be left out)."""
+    """The spec of ``task_id``.
+
+    Parameters
+    ----------
+    task_id : str
+        ``frbenv/<Name>-v<N>``; the ``frbenv/`` prefix may be left out.
+
+    Returns
+    -------
+    TaskSpec
+
+    Raises
+    ------
+    ValueError
+        An unknown id (the message lists the tasks).
+    """
     key = task_id if task_id.startswith("frbenv/") else f"frbenv/{task_id}"
     if key not in TASKS:
         raise ValueError(f"unknown task {task_id!r}; the tasks are {', '.join(TASKS)}")

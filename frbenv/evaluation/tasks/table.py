@@ -130,7 +130,35 @@ def write_steady_table(spec: TaskSpec, filled: dict, out_dir: Path, *, code_vers
 
 
 class ReferenceTable:
-    """A steady task's reference table (module docstring), loaded without pickles."""
+    """A steady task's reference table (module docstring), loaded without pickles.
+
+    Parameters
+    ----------
+    arrays : dict
+        The NPZ file's arrays (read with ``allow_pickle=False``).
+    path : str
+        Where they came from, for messages.
+
+    Attributes
+    ----------
+    axes : tuple of ndarray
+        The grid's two design axes (the design space's units).
+    amplitude_um, uncertainty_um : ndarray (contexts, n, n)
+        The settled whirl A (µm, peak to peak) at each node and its uncertainty.
+    status : ndarray (contexts, n, n)
+        0 where feasible.
+    amplitude_ref_m : float
+        The value's reference amplitude 2 (c_i + c_o) (m).
+    keys : ndarray
+        Every node's store key; ``table_key`` their sha256.
+    meta : dict
+        Settings, metric versions and provenance.
+
+    Raises
+    ------
+    InputError
+        Another table format, or arrays that do not fit together.
+    """
 
     def __init__(self, arrays: dict, path: str = ""):
         self.path = str(path)
