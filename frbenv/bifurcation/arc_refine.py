@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from frbenv.bifurcation.arc_system import _point
+from frbenv.bifurcation.arc_system import _chord, _point
 
 __all__ = ["refine_crossings", "REFINE_DEPTH"]
 
@@ -47,12 +47,10 @@ def _undetermined(a, b) -> bool:
 
 def _middle(sys_, a, b, tol):
     """The orbit half way along the chord of a and b, or None when the corrector fails."""
-    dx = b.x - a.x
-    L = sys_.norm(dx)
-    if not L > 0:
+    chord = _chord(sys_, a, b)
+    if chord is None:
         return None
-    c = dx / L
-    row = c * sys_.w
+    dx, L, c, row = chord
     J = 0.5 * (a.jac + b.jac)
     x, J, it, reason = sys_.correct(a.x + 0.5 * dx, row, row @ a.x + 0.5 * L, J, tol)
     if reason:

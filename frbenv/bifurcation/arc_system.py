@@ -356,6 +356,18 @@ def _floquet(sys_, x, blocks):
     return tuple(complex(v) for v in mu), j, float(ftol), stable
 
 
+def _chord(sys_, a, b):
+    """The chord from orbit ``a`` to orbit ``b`` of one branch: (dx, length in the system's norm, unit
+    direction c, the hyperplane row c·w that holds a solve at an arclength along it), or None when the
+    two orbits coincide."""
+    dx = b.x - a.x
+    L = sys_.norm(dx)
+    if not L > 0:
+        return None
+    c = dx / L
+    return dx, L, c, c * sys_.w
+
+
 def _point(sys_, x, J, s, orient, iterations, *, exact=True, jump=False, correction=0.0, step=0.0) -> ArcPoint:
     """An ArcPoint at the converged x; ``exact``: with the exact Jacobian there (the Floquet
     multipliers; the corrector's last exact one when taken within JAC_REUSE_TOL), else the

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from frbenv.bifurcation.arc_system import _floquet, _point, _System
+from frbenv.bifurcation.arc_system import _chord, _floquet, _point, _System
 from frbenv.model.errors import ConvergenceError, InputError
 
 __all__ = ["PeriodDoubling", "locate_period_doubling", "doubled_start", "period_doubling_points",
@@ -140,12 +140,10 @@ def locate_period_doubling(sys_, points, i: int, k: int, tol: float = 1e-7) -> P
         None when a corrector solve fails or an orbit has no real negative multiplier.
     """
     a, b = points[i], points[k]
-    dx = b.x - a.x
-    L = sys_.norm(dx)
-    if not L > 0:
+    chord = _chord(sys_, a, b)
+    if chord is None:
         return None
-    c = dx / L
-    row = c * sys_.w
+    dx, L, c, row = chord
     ga = _pd_multiplier(a.multipliers, a.trivial_index) + 1.0
     gb = _pd_multiplier(b.multipliers, b.trivial_index) + 1.0
     lo, hi = (0.0, ga, a.x, None), (L, gb, b.x, None)
