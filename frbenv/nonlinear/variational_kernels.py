@@ -64,13 +64,15 @@ class TangentWork(NamedTuple):
     dI: np.ndarray       # (n, nc) scratch: J_I dZ
     vj: np.ndarray       # (n_r, NVJ) film Jacobians at the current stage value
     tmp: np.ndarray      # (NT, nc) scratch rows T_*
+    tj: np.ndarray       # (n_r, 4, nc) each ring's journal rows T_XJ..T_VYJ of the stage's directions
 
 
 def new_tangent_work(n_stages: int, n: int, nr: int, nc: int) -> TangentWork:
     """Zeroed work arrays for ``nc`` directions of a state of length n (n_r rings)."""
     return TangentWork(y0=np.zeros(n), zs=np.zeros((n_stages, n)), dKE=np.zeros((n_stages, n, nc)),
                        dKI=np.zeros((n_stages, n, nc)), dA=np.zeros((n, nc)), dZ=np.zeros((n, nc)),
-                       dI=np.zeros((n, nc)), vj=np.zeros((max(nr, 1), NVJ)), tmp=np.zeros((NT, nc)))
+                       dI=np.zeros((n, nc)), vj=np.zeros((max(nr, 1), NVJ)), tmp=np.zeros((NT, nc)),
+                       tj=np.zeros((max(nr, 1), 4, nc)))
 
 
 @njit(cache=True, inline="always")
@@ -82,7 +84,7 @@ def _clamp(X, Y):
     return X, Y, rho, 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def torque_partials(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp, out, o):
     """Partials of `frbenv.nonlinear.film_kernels.ring_torque` (N m per m, per rad/s, per N)
     into out[o + TQ_*]."""
@@ -114,7 +116,7 @@ def torque_partials(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp, out, o):
     out[o + TQ_FOY] = -pt * 0.5 * co * Xo
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def film_jacobians(z, om, m, vj):
     """vj[k] (VJ_*) of every ring at state z and shaft speed om (rad/s)."""
     nm = m.ipar[P_NM]
@@ -140,7 +142,7 @@ def film_jacobians(z, om, m, vj):
 
 @njit(cache=True, inline="always")
 def _journal(V, px, py, nm, tmp):
-    """tmp[T_XJ..T_VYJ] = Φ_x, Φ_y rows applied to the directions' η and η̇."""
+    """tmp[T_XJ..T_VYJ] (rows 0-3) = Φ_x, Φ_y rows applied to the directions' η and η̇."""
     nc = V.shape[1]
     for r in range(4):
         for c in range(nc):
@@ -157,10 +159,12 @@ def _journal(V, px, py, nm, tmp):
             tmp[T_VYJ, c] += b * v
 
 
-@njit(cache=True)
-def jvp(V, dE, dI, om, dom, m, vj, tmp):
+@njit(cache=True, _nrt=False)
+def jvp(V, dE, dI, om, dom, m, vj, tmp, tj, in_stage):
     """dE = J_E V and dI = J_I V ((n, nc) each) at the state whose film Jacobians are vj
-    (`film_jacobians`); om, dom: Ω (rad/s), Ω̇ (rad/s²)."""
+    (`film_jacobians`); om, dom: Ω (rad/s), Ω̇ (rad/s²). ``in_stage`` (an implicit stage of
+    `_tangent_step`): each ring's journal rows of V are in tj[k] already (`implicit_solve`'s) and
+    dI is not wanted (left as it is); else the journal rows go through tmp."""
     nm = m.ipar[P_NM]
     nr = m.ipar[P_NR]
     fixed = m.ipar[P_FIXED_RATIO]
@@ -174,7 +178,11 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp):
         bp = m.bpar[k]
         px = m.phib[k, 0]
         py = m.phib[k, 1]
-        _journal(V, px, py, nm, tmp)
+        if in_stage:
+            jt = tj[k]
+        else:
+            _journal(V, px, py, nm, tmp)
+            jt = tmp
         j = 2 * nm + 4 * k
         q = vj[k]
         ii = VJ_INNER
@@ -187,13 +195,13 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp):
             dyr = V[j + 1, c]
             dvxr = V[j + 2, c]
             dvyr = V[j + 3, c]
-            dxj = tmp[T_XJ, c]
-            dyj = tmp[T_YJ, c]
+            dxj = jt[T_XJ, c]
+            dyj = jt[T_YJ, c]
             dw = 0.0 if fixed else V[o_s + k, c]
             rx = dxj - dxr
             ry = dyj - dyr
-            rvx = tmp[T_VXJ, c] - dvxr
-            rvy = tmp[T_VYJ, c] - dvyr
+            rvx = jt[T_VXJ, c] - dvxr
+            rvy = jt[T_VYJ, c] - dvyr
             dfix = (q[ii + _XX] * rx + q[ii + _XY] * ry + q[ii + _VXX] * rvx + q[ii + _VXY] * rvy
                     + q[ii + _WX] * dw)
             dfiy = (q[ii + _YX] * rx + q[ii + _YY] * ry + q[ii + _VYX] * rvx + q[ii + _VYY] * rvy
@@ -208,11 +216,12 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp):
             dE[j + 1, c] = 0.0
             dE[j + 2, c] = 0.0
             dE[j + 3, c] = 0.0
-            dI[j, c] = dvxr
-            dI[j + 1, c] = dvyr
-            dI[j + 2, c] = (dfox - dfix) * imr
-            dI[j + 3, c] = (dfoy - dfiy) * imr
-            dI[o_s + k, c] = 0.0
+            if not in_stage:
+                dI[j, c] = dvxr
+                dI[j + 1, c] = dvyr
+                dI[j + 2, c] = (dfox - dfix) * imr
+                dI[j + 3, c] = (dfoy - dfiy) * imr
+                dI[o_s + k, c] = 0.0
             if fixed:
                 dE[o_s + k, c] = 0.0
             else:
@@ -251,8 +260,12 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp):
             if g != 0.0:
                 og = om * g
                 dg = dom * g
-                for c in range(nc):
-                    dE[nm + i, c] -= og * V[nm + mm, c] + dg * V[mm, c]
+                if dg == 0.0:                  # constant speed: the term vanishes exactly
+                    for c in range(nc):
+                        dE[nm + i, c] -= og * V[nm + mm, c]
+                else:
+                    for c in range(nc):
+                        dE[nm + i, c] -= og * V[nm + mm, c] + dg * V[mm, c]
         if damped:
             for mm in range(nm):
                 co = m.coff[i, mm]
@@ -261,23 +274,28 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp):
                         dE[nm + i, c] -= co * V[nm + mm, c]
         lam = m.lam[i]
         cd = m.cdiag[i]
-        for c in range(nc):
-            diag = -lam * V[i, c] - cd * V[nm + i, c]
-            if imp:
+        if imp:
+            for c in range(nc):
                 dE[i, c] = 0.0
-                dI[i, c] = V[nm + i, c]
-                dI[nm + i, c] = diag
-            else:
+            if not in_stage:
+                for c in range(nc):
+                    dI[i, c] = V[nm + i, c]
+                    dI[nm + i, c] = -lam * V[i, c] - cd * V[nm + i, c]
+        else:
+            for c in range(nc):
                 dE[i, c] = V[nm + i, c]
-                dI[i, c] = 0.0
-                dE[nm + i, c] += diag
-                dI[nm + i, c] = 0.0
+                dE[nm + i, c] += -lam * V[i, c] - cd * V[nm + i, c]
+            if not in_stage:
+                for c in range(nc):
+                    dI[i, c] = 0.0
+                    dI[nm + i, c] = 0.0
 
 
-@njit(cache=True)
-def implicit_solve(dA, dZ, g, m, vj, tmp):
+@njit(cache=True, _nrt=False)
+def implicit_solve(dA, dZ, g, m, vj, tj):
     """dZ solving dZ = dA + g J_I dZ ((n, nc); g = hγ, s) at the stage whose film Jacobians are
-    vj: the modes in closed form, then each ring's position from its 2 × 2 Newton matrix."""
+    vj: the modes in closed form, then each ring's position from its 2 × 2 Newton matrix; each
+    ring's journal rows of dZ into tj[k] (for `jvp`)."""
     nm = m.ipar[P_NM]
     nr = m.ipar[P_NR]
     fixed = m.ipar[P_FIXED_RATIO]
@@ -300,6 +318,7 @@ def implicit_solve(dA, dZ, g, m, vj, tmp):
     ig = 1.0 / g
     for k in range(nr):
         mr = m.bpar[k, B_MASS]
+        tmp = tj[k]
         _journal(dZ, m.phib[k, 0], m.phib[k, 1], nm, tmp)
         j = 2 * nm + 4 * k
         q = vj[k]
@@ -347,14 +366,25 @@ def implicit_solve(dA, dZ, g, m, vj, tmp):
             dZ[j + 3, c] = (dpy - ap_y) * ig
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w):
-    """V ← (∂y1/∂y0) V ((n, nc)) for the step (t, h) from y0 whose stage derivatives are w.KE, w.KI."""
+    """V ← (∂y1/∂y0) V ((n, nc)) for the step (t, h) from y0 whose stage derivatives are w.KE, w.KI.
+
+    Sums run only over the rows where a stage derivative can be nonzero (`jvp`: implicit modes
+    give J_E rows of the modal velocities and ring spins, J_I the others but the spins; explicit
+    modes J_E the modes and spins, J_I the rings) and the tableau's nonzero entries, each element's
+    terms in the tableau's order: the arithmetic of the full sums, without their exact zeros."""
     n = y0.shape[0]
     nc = V.shape[1]
     s = tab.b.shape[0]
+    nm = m.ipar[P_NM]
+    o_s = 2 * nm + 4 * m.ipar[P_NR]
+    imp = m.ipar[P_IMPLICIT]
+    e0 = nm if imp else 0          # J_E rows [e0, 2 n_m) and [o_s, n)
+    i0 = 0 if imp else 2 * nm      # J_I rows [i0, o_s)
     ae = tab.ae
     ai = tab.ai
+    b = tab.b
     zs = tw.zs
     dKE = tw.dKE
     dKI = tw.dKI
@@ -362,6 +392,7 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w):
     dZ = tw.dZ
     vj = tw.vj
     tmp = tw.tmp
+    tj = tw.tj
     g = h * gamma
     ig = 1.0 / g
     for si in range(s):
@@ -374,36 +405,54 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w):
         om, dom, _ = speed_at(t + tab.c[si] * h, prof.tp, prof.wp, prof.php)
         film_jacobians(zs[si], om, m, vj)
         if si == 0:
-            jvp(V, dKE[0], dKI[0], om, dom, m, vj, tmp)
+            jvp(V, dKE[0], dKI[0], om, dom, m, vj, tmp, tj, False)
             continue
         for i in range(n):
+            in_e = (e0 <= i < 2 * nm) or i >= o_s
+            in_i = i0 <= i < o_s
             for c in range(nc):
                 dA[i, c] = V[i, c]
-        for sj in range(si):
-            he = h * ae[si, sj]
-            hi = h * ai[si, sj]
-            ke = dKE[sj]
-            ki = dKI[sj]
-            for i in range(n):
-                for c in range(nc):
-                    dA[i, c] += he * ke[i, c] + hi * ki[i, c]
-        implicit_solve(dA, dZ, g, m, vj, tmp)
-        jvp(dZ, dKE[si], tw.dI, om, dom, m, vj, tmp)
+            for sj in range(si):
+                he = h * ae[si, sj] if in_e else 0.0
+                hi = h * ai[si, sj] if in_i else 0.0
+                ke = dKE[sj]
+                ki = dKI[sj]
+                if he != 0.0 and hi != 0.0:
+                    for c in range(nc):
+                        dA[i, c] += he * ke[i, c] + hi * ki[i, c]
+                elif he != 0.0:
+                    for c in range(nc):
+                        dA[i, c] += he * ke[i, c]
+                elif hi != 0.0:
+                    for c in range(nc):
+                        dA[i, c] += hi * ki[i, c]
+        implicit_solve(dA, dZ, g, m, vj, tj)
+        jvp(dZ, dKE[si], tw.dI, om, dom, m, vj, tmp, tj, True)
         ki = dKI[si]
-        for i in range(n):
+        for i in range(i0, o_s):
             for c in range(nc):
                 ki[i, c] = (dZ[i, c] - dA[i, c]) * ig
-    b = tab.b
-    for sj in range(s):
-        hb = h * b[sj]
-        ke = dKE[sj]
-        ki = dKI[sj]
-        for i in range(n):
-            for c in range(nc):
-                V[i, c] += hb * (ke[i, c] + ki[i, c])
+    for i in range(n):
+        in_e = (e0 <= i < 2 * nm) or i >= o_s
+        in_i = i0 <= i < o_s
+        for sj in range(s):
+            hb = h * b[sj]
+            if hb == 0.0:
+                continue
+            ke = dKE[sj]
+            ki = dKI[sj]
+            if in_e and in_i:
+                for c in range(nc):
+                    V[i, c] += hb * (ke[i, c] + ki[i, c])
+            elif in_e:
+                for c in range(nc):
+                    V[i, c] += hb * ke[i, c]
+            elif in_i:
+                for c in range(nc):
+                    V[i, c] += hb * ki[i, c]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def advance_tangent(t_end, h_fixed, st, y, f0, tab, ctl, m, prof, fdm, rec, w, V, tw):
     """Integrate from st[ST_T] to t_end in fixed steps of h_fixed (s), one
     `advance` call per step, carrying the directions V
@@ -431,4 +480,4 @@ def jacobians(z, t, m, prof, JE, JI, vj, tmp):
     om, dom, _ = speed_at(t, prof.tp, prof.wp, prof.php)
     film_jacobians(z, om, m, vj)
     V = np.eye(n)
-    jvp(V, JE, JI, om, dom, m, vj, tmp)
+    jvp(V, JE, JI, om, dom, m, vj, tmp, np.zeros((1, 4, n)), False)
