@@ -232,11 +232,11 @@ def _drift(values: np.ndarray) -> tuple[float, float]:
     return float(slope * span), se * span
 
 
-def _statistic(z: np.ndarray, windows: int) -> tuple[float, float, np.ndarray]:
-    """Orbit size of the record, twice its standard error over ``windows`` equal consecutive windows,
-    and the windows' sizes."""
+def _window_spread(z: np.ndarray, windows: int) -> tuple[float, np.ndarray]:
+    """Twice the standard error of the record's orbit size over ``windows`` equal consecutive
+    windows, and the windows' sizes."""
     v = np.array([orbit_size(part) for part in np.array_split(z, windows)])
-    return orbit_size(z), 2.0 * float(np.std(v, ddof=1)) / math.sqrt(len(v)), v
+    return 2.0 * float(np.std(v, ddof=1)) / math.sqrt(len(v)), v
 
 
 def _decays_to_rest(sizes: np.ndarray, floor_m: float) -> bool:
@@ -294,12 +294,14 @@ def rest_floor_m(design) -> float:
 
 
 def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings: SettledSettings,
-            floor_m: float, below_m: float = -math.inf) -> Measured:
+            floor_m: float, below_m: float = -math.inf, *, prefix: Measured | None = None) -> Measured:
     """The settled orbit size (module docstring) at the station whose (2, n_m) modal rows are
     ``station_rows``, from state ``y0`` at time ``t0`` (s); ``floor_m`` an orbit size below which the
     rotor counts as at rest (its equilibrium). ``below_m``: the caller needs only to know whether the
     value is below this: a record that no longer drifts, spans its slow periods and whose value plus
-    uncertainty is below it ends there (settled, not converged, ``bounded``).
+    uncertainty is below it ends there (settled, not converged, ``bounded``). ``prefix``: a completed
+    measurement at this speed that ended at ``y0``, ``t0`` (a screen's): its record is the start of
+    this one, its settling counts toward ``max_record_s`` and ``settle_s`` is not spent again.
 
     Parameters
     ----------
@@ -316,6 +318,8 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
         m (`rest_floor_m`).
     below_m : float
         m.
+    prefix : Measured, optional
+        A record to continue (its ``rows`` end at ``y0``, ``t0``).
 
     Returns
     -------
@@ -324,32 +328,37 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
         output ``rows`` and the ``stop_reason`` ("completed", "contact", ...).
     """
     s = settings
-    r = flow.integrate(y0, s.settle_s, t0=t0) if s.settle_s > 0 else None
+    settle_s = s.settle_s if prefix is None else 0.0
+    r = flow.integrate(y0, settle_s, t0=t0) if settle_s > 0 else None
     nan = math.nan
     if r is not None and not r.completed:
-        return Measured(Settled(nan, nan, False, False, False, 0.0, s.settle_s, nan, nan), r.y, r.t_stop_s,
+        return Measured(Settled(nan, nan, False, False, False, 0.0, settle_s, nan, nan), r.y, r.t_stop_s,
                         np.zeros((0, flow.nm + 3 * flow.nr)), r.stop_reason)
-    y, t = (r.y, t0 + s.settle_s) if r is not None else (np.asarray(y0, dtype=float), t0)
-    settling = s.settle_s
+    y, t = (r.y, t0 + settle_s) if r is not None else (np.asarray(y0, dtype=float), t0)
+    settling = settle_s
     per_s = flow.omega / (2 * math.pi) * s.samples_per_rev        # samples per second
     parts: list[np.ndarray] = []
     recorded = 0.0
     length = s.chunk_s
     previous = None
+    if prefix is not None:                  # continue its record: test it before recording more
+        parts, recorded, settling = [prefix.rows], prefix.settled.record_s, prefix.settled.settle_s
     while True:
-        n = max(16, int(round(length * per_s)) + 1)
-        rec = flow.integrate(y, length, t0=t, n_samples=n)
-        if not rec.completed:
-            rows = np.concatenate(parts + [rec.rows]) if parts else rec.rows
-            return Measured(Settled(nan, nan, False, False, False, recorded, settling, nan, nan), rec.y,
-                            rec.t_stop_s, rows, rec.stop_reason)
-        parts.append(rec.rows if not parts else rec.rows[1:])
-        y, t = rec.y, t + length
-        recorded += length
-        rows = np.concatenate(parts)
+        if prefix is None:
+            n = max(16, int(round(length * per_s)) + 1)
+            rec = flow.integrate(y, length, t0=t, n_samples=n)
+            if not rec.completed:
+                rows = np.concatenate(parts + [rec.rows]) if parts else rec.rows
+                return Measured(Settled(nan, nan, False, False, False, recorded, settling, nan, nan), rec.y,
+                                rec.t_stop_s, rows, rec.stop_reason)
+            parts.append(rec.rows if not parts else rec.rows[1:])
+            y, t = rec.y, t + length
+            recorded += length
+        prefix = None
         if len(parts) > 1 and recorded < s.min_record_s - 1e-12:    # only the first chunk's periodic test
             length = min(s.chunk_s, s.min_record_s - recorded)
             continue
+        rows = np.concatenate(parts)
         xy = rows[:, :flow.nm] @ station_rows.T
         z = xy[:, 0] + 1j * xy[:, 1]
         dt = recorded / (len(z) - 1)
@@ -367,7 +376,7 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
         if recorded < s.min_record_s - 1e-12:
             length = min(s.chunk_s, s.min_record_s - recorded)
             continue
-        value, unc, v = _statistic(z, s.windows)
+        unc, v = _window_spread(z, s.windows)            # value: the whole record's orbit size, above
         slow = _slow_hz(cycles, whirl)
         total = settling + recorded
         if _drifts(_trend_values(cycles, whirl, slow, s.windows) if len(cycles) >= 8 else v, s.trend_rtol, value):

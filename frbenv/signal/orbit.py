@@ -48,7 +48,8 @@ def orbit_size(z) -> float:
         return 0.0
     if not np.all(np.isfinite(z)):
         return math.nan
-    p = projections(z.reshape(-1)) if np.iscomplexobj(z) else z.reshape(-1, 1).astype(float)
+    # (36, n): each direction's samples contiguous for the partition (the values of projections(z).T)
+    p = (_UNIT[:, None] * z.reshape(1, -1)).real if np.iscomplexobj(z) else z.reshape(1, -1).astype(float)
     lo, hi = int(_TAILS[0] * (n - 1)), int(math.ceil(_TAILS[1] * (n - 1)))
-    part = np.partition(p, (lo, hi), axis=0)
-    return float(np.max(part[hi] - part[lo]))
+    part = np.partition(p, (lo, hi), axis=1)
+    return float(np.max(part[:, hi] - part[:, lo]))
