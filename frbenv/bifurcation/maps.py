@@ -67,11 +67,14 @@ def steady_point_key(design: Design, values: dict, top_rpm: float, *, station: s
     """
     from frbenv.bifurcation.settled import SettledSettings
     from frbenv.model.identity import steady_point_spec
+    from frbenv.bifurcation.rundown import rundown_key
     settled = SettledSettings() if settled is None else settled
+    measurement = {"settled": settled.as_dict(), "report": _report(report)}
+    if report == "range":                     # the run-down's own version: the top-speed keys stay
+        measurement["rundown"] = rundown_key()
     return steady_point_spec(design, values, top_rpm, station=station, fractions=_fractions(fractions),
                              unbalance_scale=float(unbalance_scale), criticality=bool(criticality),
-                             measurement={"settled": settled.as_dict(), "report": _report(report)},
-                             version=STEADY_POINT_VERSION)
+                             measurement=measurement, version=STEADY_POINT_VERSION)
 
 
 def _report(report: str) -> str:

@@ -12,27 +12,25 @@ branch it is on, a fraction of a clearance away from its attractor. Where whirl 
 (hysteresis), the run-down keeps the branch the rotor decelerates on, the one a turbocharger coming
 off top speed lives on.
 
-Each lower speed is first **screened**: carried ``carry_s`` from the previous speed's end state, then
-one record of ``min_record_s`` (`frbenv.bifurcation.settled.measure` with no drift loop).
+Each lower speed is first **screened**: carried `SCREEN_SETTLE_S` from the previous speed's end
+state, then one record of ``min_record_s`` (`frbenv.bifurcation.settled.measure` with no drift loop).
 
 * a periodic screen (the orbit repeats itself within ``periodic_rtol``) is a converged measurement;
 * a screen at rest, or whose orbit size is below ``(1 − margin)`` × (the largest value measured so
   far minus its uncertainty) and not growing over its record (its second half's size within
   ``trend_rtol`` of its first's), is **dominated**: it cannot be the largest, and its screened size
   is reported beside the measured ones, flagged, with no uncertainty;
-* any other speed is measured from where the screen ended (the screen was its settling; a record
+* any other speed is measured by continuing the screen's record (``measure(prefix=...)``: a record
   that still drifts drops its first half and grows, as every measurement's does), until it converges
-  or its value plus uncertainty is below the largest so far minus its uncertainty (``below_m``: then
-  it cannot be the largest either, and is reported with its uncertainty, not converged).
+  or its value plus uncertainty is below the largest so far plus its uncertainty (``below_m``: then
+  it cannot widen the largest value's interval, and is reported with its uncertainty, not converged);
+* a speed whose record still drifts at ``max_record_s`` is dominated if its record's orbit size is
+  below the dominance bound and not growing, else unsettled (the range has no value).
 
-So a speed costs 0.12 s of simulated time unless it may hold the largest whirl. ``margin`` (default
+So a speed costs 0.10 s of simulated time unless it may hold the largest whirl. ``margin`` (default
 `DOMINANCE_MARGIN`) covers what a short record of a modulated whirl misses of its converged size.
-Cost on the baseline (benchmarks/RESULTS.md, bench_range): 1.9–2.4x the top-speed metric in wall
-time over runs on a shared machine, 2.17x in CPU time (2026-12-24), a value on 11 or 12 of 12 designs
-where the way up with every speed converged gives 7 (a lower speed whose quasi-periodic whirl still
-drifts at the cap makes the range unsettled). The run-down's integration alone is 0.95x the top-speed
-metric's CPU: below 2x only with shorter run-down records (new numbers) or cheaper orbit-size
-statistics in `frbenv.bifurcation.settled.measure`.
+Cost on the baseline: benchmarks/RESULTS.md, bench_range (the run-down's version 2 against version 1:
+the record of the screen was thrown away and a fresh one measured after it).
 """
 from __future__ import annotations
 
@@ -47,7 +45,18 @@ from frbenv.model.design import Design
 from frbenv.model.tip import max_excursion_m
 from frbenv.signal.orbit import orbit_size
 
-__all__ = ["DOMINANCE_MARGIN", "Rundown", "rundown"]
+__all__ = ["DOMINANCE_MARGIN", "RUNDOWN_VERSION", "SCREEN_SETTLE_S", "Rundown", "rundown", "rundown_key"]
+
+#: version of the run-down's procedure (in the store key of a ``report="range"`` steady point only, so
+#: the top-speed metric's keys and the task tables stay): 2 screens after `SCREEN_SETTLE_S`, measures
+#: by continuing the screen's record, bounds against the largest value plus its uncertainty and counts
+#: a speed still drifting at the cap far below the largest as dominated (1: 0.04 s, a fresh record)
+RUNDOWN_VERSION = 2
+#: settling at each lower speed before its screen's record, s (the first half of a drifting
+#: measurement is dropped as settling anyway). Measured on bench_range's 12 designs, 60 lower speeds
+#: measured to the end: the screen's size over the measured one has median 1.008, 5th percentile 0.90,
+#: minimum 0.877, above 1 − `DOMINANCE_MARGIN`
+SCREEN_SETTLE_S = 0.02
 
 #: a screened speed counts as dominated below (1 − this) × (largest measured value − its uncertainty).
 #: Measured on bench_range's 12 baseline designs, 51 lower sweep speeds with a whirl: the screen's size
@@ -102,6 +111,15 @@ def _growing(z: np.ndarray, rtol: float) -> bool:
     return orbit_size(second) > (1.0 + rtol) * orbit_size(first)
 
 
+def _dominated(m, rows_at: np.ndarray, nm: int, below_m: float, floor_m: float, rtol: float) -> tuple[float, bool]:
+    """The orbit size (m) of a measurement's whole record, and whether it is dominated: at rest, or
+    below ``below_m`` and not growing over the record (`_growing`)."""
+    xy = m.rows[:, :nm] @ rows_at.T
+    z = xy[:, 0] + 1j * xy[:, 1]
+    size = m.settled.size_m if m.settled.settled else orbit_size(z)
+    return size, bool(size <= floor_m or (size < below_m and not _growing(z, rtol)))
+
+
 def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm: float, *, largest_m: float,
             largest_uncertainty_m: float, station: str, floor_m: float, settings: SettledSettings | None = None,
             unbalance_scale: float = 0.0, contact_limit: float = 0.98,
@@ -141,8 +159,8 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
     """
     from frbenv.nonlinear.flow import Flow
     s = SettledSettings() if settings is None else settings
-    screen = dataclasses.replace(s, settle_s=s.carry_s, max_record_s=s.carry_s + s.min_record_s, trend_rtol=1e9)
-    rest = dataclasses.replace(s, settle_s=0.0)        # the screen settled it; a drifting record grows
+    screen = dataclasses.replace(s, settle_s=SCREEN_SETTLE_S, max_record_s=SCREEN_SETTLE_S + s.min_record_s,
+                                 trend_rtol=1e9)
     speeds = np.asarray(speeds_rpm, dtype=float)
     n, n_r = speeds.size, len(design.floating_ring_bearings)
     size, unc = np.full(n, np.nan), np.full(n, np.nan)
@@ -166,16 +184,20 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
         m = measure(flow, y, t, rows_at, screen, floor_m)
         if m.stop_reason == "completed":
             st = m.settled
-            xy = m.rows[:, :flow.nm] @ rows_at.T
-            dominated = st.size_m <= floor_m or (
-                st.size_m < (1.0 - margin) * (best - best_unc) and not _growing(xy[:, 0] + 1j * xy[:, 1], s.trend_rtol))
+            size_i, dominated = _dominated(m, rows_at, flow.nm, (1.0 - margin) * (best - best_unc), floor_m,
+                                           s.trend_rtol)
             ecc_i = flow.eccentricities(m.rows).max(axis=0)
             exc_i = excursions(m.rows)
             if not st.periodic and not dominated:        # it may hold the largest whirl: measure it
-                m = measure(flow, m.y, m.t_s, rows_at, rest, floor_m, below_m=best - best_unc)
+                m = measure(flow, m.y, m.t_s, rows_at, s, floor_m, below_m=best + best_unc, prefix=m)
                 if m.stop_reason == "completed":
                     ecc_i = np.maximum(ecc_i, flow.eccentricities(m.rows).max(axis=0))
                     exc_i = np.maximum(exc_i, excursions(m.rows))
+                    size_i = m.settled.size_m
+                    if not m.settled.settled:     # drifting at the cap: dominated if far below and not growing
+                        size_i, dominated = _dominated(m, rows_at, flow.nm, (1.0 - margin) * (best - best_unc),
+                                                       floor_m, s.trend_rtol)
+                        size_i = size_i if dominated else math.nan
         if m.stop_reason != "completed":
             if m.stop_reason == "contact":
                 contact = float(rpm)
@@ -186,12 +208,18 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
         ecc[i] = ecc_i
         for name, e in zip(tips, exc_i):
             excursion[name][i] = e
-        size[i] = st.size_m
+        size[i] = size_i
         measured[i] = st.periodic or not dominated
         unc[i] = st.uncertainty_m if measured[i] else math.nan
-        converged[i], settled[i] = st.converged and measured[i], st.settled
+        converged[i], settled[i] = st.converged and measured[i], st.settled or dominated
         if measured[i] and math.isfinite(st.size_m) and st.size_m > best:
             best, best_unc = st.size_m, st.uncertainty_m
         y, t, prev = m.y.copy(), m.t_s, float(rpm)
     return Rundown(speed_rpm=speeds, size_m=size, uncertainty_m=unc, measured=measured, converged=converged,
                    settled=settled, max_eccentricity=ecc, contact=contact, failed=failed, excursion_m=excursion)
+
+
+def rundown_key() -> dict:
+    """The run-down's numbers for a ``report="range"`` store key: `RUNDOWN_VERSION`,
+    `SCREEN_SETTLE_S` (s) and `DOMINANCE_MARGIN`."""
+    return {"version": RUNDOWN_VERSION, "screen_settle_s": SCREEN_SETTLE_S, "dominance_margin": DOMINANCE_MARGIN}

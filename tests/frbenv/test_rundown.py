@@ -1,7 +1,9 @@
 """The operating-range metric (frbenv.bifurcation.rundown, ``steady_point(report="range")``): the top
 speed's value unchanged, the largest over the run-down, dominated speeds below the largest by the
 stated margin, a measured speed against an independent long record, and a measurement that stops
-once it is below what its caller asks about (``measure(below_m=)``)."""
+once it is below what its caller asks about (``measure(below_m=)``), a screen continued into a
+measurement (``measure(prefix=)``) and the dominance of a speed still drifting at the cap."""
+import dataclasses
 import math
 
 import numpy as np
@@ -10,8 +12,8 @@ import pytest
 import frbenv
 from frbenv.bifurcation.continuation import sweep
 from frbenv.bifurcation.maps import steady_amplitude, steady_point, steady_point_key
-from frbenv.bifurcation.rundown import DOMINANCE_MARGIN
-from frbenv.bifurcation.settled import SettledSettings, measure, rest_floor_m
+from frbenv.bifurcation.rundown import DOMINANCE_MARGIN, RUNDOWN_VERSION, SCREEN_SETTLE_S, _dominated
+from frbenv.bifurcation.settled import Measured, Settled, SettledSettings, measure, rest_floor_m
 from frbenv.model.errors import InputError
 from frbenv.model.parameters import apply_parameters
 from frbenv.nonlinear.flow import Flow
@@ -74,6 +76,10 @@ def test_range_points_have_their_own_store_key():
     keys = [steady_point_key(BASE, {"inner": 1.0, "outer": 1.0}, TOP, station=STATION, report=r)[2]
             for r in ("last", "range", "all")]
     assert [k["measurement"]["report"] for k in keys] == ["last", "range", "all"]
+    # the run-down's own version and numbers in the range key only: the top-speed keys (task tables) stay
+    assert keys[1]["measurement"]["rundown"] == {"version": RUNDOWN_VERSION, "screen_settle_s": SCREEN_SETTLE_S,
+                                                 "dominance_margin": DOMINANCE_MARGIN}
+    assert "rundown" not in keys[0]["measurement"] and "rundown" not in keys[2]["measurement"]
     with pytest.raises(InputError, match="report must be"):
         steady_point(BASE, {"inner": 1.0, "outer": 1.0}, TOP, station=STATION, report="down")
 
@@ -98,3 +104,42 @@ def test_a_measurement_below_what_its_caller_asks_about_stops_there():
 
 def test_rest_floor_is_a_fraction_of_the_inner_clearance():
     assert rest_floor_m(BASE) == pytest.approx(2e-2 * BASE.floating_ring_bearings[0].inner_clearance_m, rel=1e-15)
+
+
+def test_a_screen_continued_is_one_measurement():
+    """The run-down's screen (settle, one record, no drift loop) continued by ``measure(prefix=)`` is
+    the measurement that settles as long and records on, bit for bit: no record is thrown away."""
+    d = apply_parameters(BASE, {"inner": 0.78, "outer": 0.84})
+    run = sweep(d, [0.85 * TOP, TOP], settings=SettledSettings(), report="last", station=STATION)
+    flow = Flow(d, TOP)
+    rows, floor = flow.station_rows(d.stations[STATION]), rest_floor_m(d)
+    s = SettledSettings()
+    one = measure(flow, run.state, run.t_s, rows, dataclasses.replace(s, settle_s=SCREEN_SETTLE_S), floor)
+    screen_settings = dataclasses.replace(s, settle_s=SCREEN_SETTLE_S, max_record_s=SCREEN_SETTLE_S + s.min_record_s,
+                                          trend_rtol=1e9)
+    screen = measure(flow, run.state, run.t_s, rows, screen_settings, floor)
+    assert screen.settled.record_s == pytest.approx(s.min_record_s) and not screen.settled.periodic
+    continued = measure(flow, screen.y, screen.t_s, rows, s, floor, prefix=screen)
+    assert continued.settled == one.settled and continued.settled.record_s > s.min_record_s
+    assert np.array_equal(continued.rows, one.rows) and np.array_equal(continued.y, one.y)
+
+
+def _drifting(amplitude_m: np.ndarray) -> Measured:
+    """A record drifting at the cap (unsettled) of a circular whirl with this amplitude per sample."""
+    phase = np.linspace(0.0, 2 * np.pi * 40, amplitude_m.size)
+    rows = np.column_stack([amplitude_m * np.cos(phase), amplitude_m * np.sin(phase)])
+    nan = math.nan
+    return Measured(Settled(nan, nan, False, False, False, 0.62, 0.02, 200.0, nan), rows[-1], 0.64, rows, "completed")
+
+
+def test_a_speed_still_drifting_at_the_cap_is_dominated_only_far_below_and_not_growing():
+    """A decaying whirl at 30 µm p-p and less, against a bound of 50 µm: dominated, its record's orbit
+    size reported; the same whirl growing, or one above the bound, is not (the range is unsettled)."""
+    n = 4000
+    rows_at = np.eye(2)
+    decaying = _drifting(np.linspace(15e-6, 10e-6, n))
+    size, dominated = _dominated(decaying, rows_at, 2, 50e-6, 1e-9, 0.01)
+    assert dominated and size == pytest.approx(orbit_size(decaying.rows[:, 0] + 1j * decaying.rows[:, 1]))
+    assert 25e-6 < size <= 30e-6
+    assert not _dominated(_drifting(np.linspace(10e-6, 15e-6, n)), rows_at, 2, 50e-6, 1e-9, 0.01)[1]
+    assert not _dominated(decaying, rows_at, 2, 25e-6, 1e-9, 0.01)[1]
