@@ -1,6 +1,7 @@
 """The extended shooting system of pseudo-arclength continuation (`frbenv.bifurcation.arclength`):
 unknowns x = (Y/D, T/T_ref, p/p_ref), the residual F of the arcs and the phase condition, its exact
-Jacobian (arc Jacobians from the family, ∂/∂T from the field, ∂/∂p by a forward difference), the
+Jacobian (arc Jacobians from the family, ∂/∂T from the field, ∂/∂p from the family's variational
+equations where it gives them, else by a forward difference), the
 Newton–Broyden corrector, the orbits (`ArcPoint`) with their Floquet multipliers, and the
 location of a fold between two orbits."""
 from __future__ import annotations
@@ -29,6 +30,9 @@ JAC_REUSE_TOL = 1e-4
 #: the corrector's convergence test scales by the orbit size about the equilibrium at a speed within this
 #: share of the iterate's (the equilibrium is a Newton solve of its own; at the accepted orbit: exact)
 EQ_REUSE_REL = 1e-3
+#: ... beyond it, within this share, the line through the two nearest kept equilibria (within twice
+#: this share) stands for it there (the equilibrium is smooth in the speed: an error of O(Δp²))
+EQ_EXTRAP_REL = 0.05
 #: equilibria kept
 EQ_CACHE = 64
 
@@ -172,12 +176,18 @@ class _System:
 
     def equilibrium(self, p: float, exact: bool = True) -> np.ndarray:
         """The family's equilibrium at ``p`` (kept); ``exact`` False: one at a speed within
-        EQ_REUSE_REL of ``p`` will do."""
+        EQ_REUSE_REL of ``p`` will do, else within EQ_EXTRAP_REL the line through the two nearest
+        (not kept)."""
         y = self._eq.get(p)
         if y is None and not exact and self._eq:
-            q = min(self._eq, key=lambda v: abs(v - p))
+            near = sorted(self._eq, key=lambda v: abs(v - p))[:2]
+            q = near[0]
             if abs(q - p) <= EQ_REUSE_REL * abs(p):
                 y = self._eq[q]
+            elif (len(near) == 2 and abs(q - p) <= EQ_EXTRAP_REL * abs(p)
+                  and abs(near[1] - p) <= 2 * EQ_EXTRAP_REL * abs(p) and near[1] != q):
+                r = (p - q) / (near[1] - q)
+                return self._eq[q] + r * (self._eq[near[1]] - self._eq[q])
         if y is None:
             if len(self._eq) >= EQ_CACHE:
                 self._eq.pop(next(iter(self._eq)))
@@ -186,16 +196,23 @@ class _System:
 
     def size(self, x, exact: bool = True) -> float:
         """Largest scaled deviation of the section state from the equilibrium (``exact`` False: the
-        equilibrium of a speed within EQ_REUSE_REL, for tolerances)."""
+        equilibrium as `equilibrium` with ``exact`` False gives it, for tolerances)."""
         Y, _, p = self.unpack(x)
         return float(np.max(np.abs(Y[0] - self.equilibrium(p, exact)) / self.D))
 
-    def _ends(self, Y, T, p, jacobian):
-        ends, blocks = np.empty_like(Y), []
+    def _ends(self, Y, T, p, jacobian, param=False):
+        """(arc ends, arc Jacobians, ∂end/∂p of each arc or None); ``param``: with ∂/∂p where the family
+        gives it (``arc_with_param``, e.g. the rotor's variational equations)."""
+        ends, blocks, dps = np.empty_like(Y), [], []
+        with_p = getattr(self.fam, "arc_with_param", None) if param else None
         for i in range(self.m):
-            ends[i], M = self.fam.arc(Y[i], T / self.m, p, jacobian)
+            if with_p is not None:
+                ends[i], M, dy = with_p(Y[i], T / self.m, p)
+                dps.append(dy)
+            else:
+                ends[i], M = self.fam.arc(Y[i], T / self.m, p, jacobian)
             blocks.append(M)
-        return ends, blocks
+        return ends, blocks, (dps if dps and all(v is not None for v in dps) else None)
 
     def _F(self, Y, ends):
         m, n = self.m, self.n
@@ -211,17 +228,19 @@ class _System:
         if not T > 0:
             raise ConvergenceError("the period became negative")
         self.residuals += 1
-        ends, _ = self._ends(Y, T, p, False)
+        ends, _, _ = self._ends(Y, T, p, False)
         return self._F(Y, ends)
 
     def jacobian(self, x):
-        """(F, J (N, N+1), scaled arc Jacobians) at x, exact (∂/∂p by a forward difference)."""
+        """(F, J (N, N+1), scaled arc Jacobians) at x, exact (∂/∂p from the family's variational
+        equations where it gives them, else by a forward difference)."""
         Y, T, p = self.unpack(x)
         m, n, D = self.m, self.n, self.D
         self.jacobians += 1
-        ends, blocks = self._ends(Y, T, p, True)
-        dp = PARAM_FD_REL * max(abs(p), abs(self.p_ref))
-        ends_p, _ = self._ends(Y, T, p + dp, False)
+        ends, blocks, dps = self._ends(Y, T, p, True, param=True)
+        if dps is None:
+            dp = PARAM_FD_REL * max(abs(p), abs(self.p_ref))
+            ends_p, _, _ = self._ends(Y, T, p + dp, False)
         J = np.zeros((self.N, self.N + 1))
         scaled = []
         for i in range(m):
@@ -232,7 +251,7 @@ class _System:
             c = ((i + 1) % m) * n
             J[r, c:c + n] -= np.eye(n)
             J[r, -2] = self.fam.derivative(ends[i], p) / D / m * self.T_ref
-            J[r, -1] = (ends_p[i] - ends[i]) / dp / D * self.p_ref
+            J[r, -1] = (dps[i] if dps is not None else (ends_p[i] - ends[i]) / dp) / D * self.p_ref
         J[m * n, self.k] = 1.0
         return self._F(Y, ends), J, scaled
 

@@ -21,7 +21,8 @@ period and parameter). On a flat branch Δs ≈ Δp/p_ref.
   than ``ANGLE_TARGET_RAD``, after a flagged jump, and when the secant's corrector fails.
 * **Corrector**: Newton on the extended system from the exact Jacobians of the last two orbits
   extrapolated linearly along the branch to the predictor (a chord; arc Jacobians from the family's
-  variational equations, ∂/∂p by a forward difference), Broyden updates while each step halves ‖F‖,
+  variational equations, ∂/∂p from them too where the family gives it, else by a forward
+  difference), Broyden updates while each step halves ‖F‖,
   one fresh exact Jacobian when a step does not (then the step is halved instead); a trial is
   accepted only if it lowers ‖F‖; a Newton step below the tolerance is taken without its residual
   (the orbit's exact Jacobian evaluates it).

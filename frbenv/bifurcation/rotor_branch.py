@@ -41,6 +41,9 @@ MAX_ORBITS = 800
 MAX_FALLBACKS = 2
 #: a branch's smallest step, as a share of its largest (Δs_max = step_rpm / the Hopf speed)
 MIN_STEP_SHARE = 1.0 / 1024
+#: a Newton iterate above this × the family's top speed (and the design's) has diverged (an arc there
+#: is a ConvergenceError, not a new model at that speed)
+SPEED_CAP = 2.0
 #: doubled-period branches at most (period_doubling=True), orbits of each at most, and the distance of
 #: their first orbit from the period-doubling orbit (arclength metric: a share of RotorFamily.amplitude)
 MAX_PD_BRANCHES = 2
@@ -52,7 +55,8 @@ class RotorFamily(Family):
     """The run-up model of ``design`` at constant speed p (rpm) as a `frbenv.bifurcation.arclength.Family`:
     fixed-step flows (one step, ``fixed_step_s`` or min(20 µs, 1/12 revolution at ``max_rpm``), for the
     whole branch: a smooth family of discrete maps), the arc Jacobians from the variational equations
-    (`frbenv.nonlinear.flow.Flow.tangent`; forward differences for flows without them). The state
+    (`frbenv.nonlinear.flow.Flow.tangent`, with the speed derivative as one more direction; forward
+    differences for flows without them; an iterate above ``SPEED_CAP`` × the top speed has diverged). The state
     scale is that of Newton shooting at ``ref_rpm``; ``amplitude`` the scaled size of the rings on a
     circular orbit of the outer clearance (whirl orbits come to about half of it in this norm).
 
@@ -77,6 +81,7 @@ class RotorFamily(Family):
         from frbenv.nonlinear.settings import SolverSettings
         self.design = design
         self.contact_limit = float(contact_limit)
+        self._p_cap = SPEED_CAP * max(float(ref_rpm), float(max_rpm), float(design.max_speed_rpm))
         rev = 60.0 / float(max(ref_rpm, max_rpm))
         self._solver = SolverSettings(fixed_step_s=fixed_step_s or min(DEFAULT_STEP_S, rev / 12.0))
         self._newton_tol = SHOOT_NEWTON_TOL
@@ -110,7 +115,7 @@ class RotorFamily(Family):
     def arc(self, y, duration, p, jacobian: bool = False):
         """The flow map over ``duration`` (s) at ``p`` rpm and its Jacobian; ConvergenceError on a stop."""
         from frbenv.bifurcation.shooting import monodromy
-        if not p > 0:
+        if not 0 < p <= self._p_cap:
             raise ConvergenceError(f"a Newton iterate reached a speed of {p:.0f} rpm")
         f = self.flow(p)
         if jacobian and f.tangent_supported:
@@ -124,6 +129,19 @@ class RotorFamily(Family):
             D = self.scale
             M = monodromy(f, np.asarray(y, dtype=float), duration, r.y, D) * D[:, None] / D[None, :]
         return r.y, M
+
+    def arc_with_param(self, y, duration, p):
+        """(end, its Jacobian, ∂end/∂p per rpm) of the flow map over ``duration`` (s) at ``p`` rpm,
+        the speed derivative from the variational equations (one more direction); ∂end/∂p None for
+        flows without them. ConvergenceError on a stop."""
+        f = self.flow(p) if 0 < p <= self._p_cap else None
+        if f is None or not f.tangent_supported:
+            return (*self.arc(y, duration, p, True), None)
+        r, M, dy = f.tangent(y, duration, speed_derivative=True)
+        if not r.completed:
+            raise ConvergenceError(f"an arc at {p:.0f} rpm stopped ({r.stop_reason}, peak eccentricity "
+                                   f"{r.peak_eccentricity.max():.3f})")
+        return r.y, M, dy
 
     def derivative(self, y, p) -> np.ndarray:
         """dy/dt of the model at ``p`` rpm."""

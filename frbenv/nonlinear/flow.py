@@ -224,13 +224,15 @@ class Flow:
         return JE, JI
 
     def tangent(self, y0: np.ndarray, duration_s: float, *, t0: float = 0.0,
-                directions: np.ndarray | None = None) -> tuple[FlowResult, np.ndarray]:
+                directions: np.ndarray | None = None, speed_derivative: bool = False):
         """Integrate from ``y0`` at ``t0`` for ``duration_s`` (s) with the variational equations of
         the discrete flow map beside the state (fixed steps only, `tangent_supported`).
 
         Returns (result, M): the integration (no output rows; ``result.y`` as `integrate`'s
         to rounding) and M = ∂y(t0 + T)/∂y0 @ ``directions`` ((n, k), default the identity:
         the full Jacobian). After a stop (contact) M is that at the start of the failed step.
+        ``speed_derivative``: (result, M, dy) with dy = ∂y(t0 + T)/∂(speed) (per rpm) of the
+        model at constant speed (one more direction; the autonomous model only: no unbalance).
         """
         from frbenv.nonlinear import variational_kernels as vk
         if not self.tangent_supported:
@@ -245,6 +247,12 @@ class Flow:
         V = np.eye(n) if directions is None else np.array(directions, dtype=float, order="C")
         if V.ndim != 2 or V.shape[0] != n:
             raise InputError(f"directions must be (n, k) with n = {n}")
+        pc = -1
+        if speed_derivative:
+            if self._kw["unbalance_scale"]:
+                raise InputError("Flow.tangent(speed_derivative=True) needs the model without unbalance")
+            pc = V.shape[1]
+            V = np.ascontiguousarray(np.concatenate([V, np.zeros((n, 1))], axis=1))
         f0 = np.zeros((2, n))
         w = self._work
         w.have[:] = 0
@@ -265,11 +273,14 @@ class Flow:
         if tw is None:
             tw = self._tangent_work[key] = vk.new_tangent_work(len(self._butcher.b), n, nr, key)
         h = min(float(self.solver.fixed_step_s), ctl.h_max)
-        status = vk.advance_tangent(t_end, h, st, y, f0, self._butcher, ctl, *self._args, rec, w, V, tw)
+        status = vk.advance_tangent(t_end, h, st, y, f0, self._butcher, ctl, *self._args, rec, w, V, tw, pc)
         t_stop = float(info[lay.I_T]) if status == lay.CONTACT else float(st[lay.ST_T])
         res = FlowResult(y=y, t_s=np.zeros(0), rows=np.zeros((0, self.nm + 3 * nr)), status=status,
                          t_stop_s=t_stop, steps=int(st[lay.ST_ACCEPTED]), rejected=int(st[lay.ST_REJECTED]),
                          peak_eccentricity=emax[:nr].copy())
+        if speed_derivative:
+            from frbenv.model.units import RPM_TO_RAD_S
+            return res, V[:, :pc].copy(), V[:, pc] * RPM_TO_RAD_S
         return res, V
 
     # ---------------------------------------------------------------------------------------------

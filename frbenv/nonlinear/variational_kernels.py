@@ -18,6 +18,10 @@ follows the stepper's structure: diagonal modal rows in closed form, then each r
 position system (the ring Newton matrix). Short-bearing films and explicit journal loads only
 (``P_IMPLICIT_JOURNALS`` = 0); the callers check (`frbenv.nonlinear.flow.Flow.tangent`).
 
+One column may carry the derivative in the shaft speed (``pc``, `speed_forcing`): the same
+recursion with ∂f/∂Ω added to each stage derivative (the gyroscopic term and the films through
+the journal speed), for continuation in speed without a difference quotient.
+
 Work arrays (`TangentWork`) are passed in; the kernels allocate nothing.
 """
 from __future__ import annotations
@@ -40,8 +44,9 @@ from frbenv.nonlinear.stepper_kernels import advance
 # short_bearing_force_jacobian, relative coordinates journal − ring, on the journal), outer film
 # (12, on the ring), ring torque partials (TQ_*); Ω_r (not a state when fixed) in VJ_FIXED
 VJ_INNER, VJ_OUTER, VJ_TORQUE = 0, 12, 24
-# torque partials: ∂T/∂(x_j, y_j), ∂T/∂(x_r, y_r), ∂T/∂Ω_r, ∂T/∂(F_in,x, F_in,y, F_out,x, F_out,y)
-(TQ_XJ, TQ_YJ, TQ_XR, TQ_YR, TQ_W, TQ_FIX, TQ_FIY, TQ_FOX, TQ_FOY, NTQ) = range(10)
+# torque partials: ∂T/∂(x_j, y_j), ∂T/∂(x_r, y_r), ∂T/∂Ω_r, ∂T/∂(F_in,x, F_in,y, F_out,x, F_out,y),
+# ∂T/∂Ω (the shaft speed, forces held)
+(TQ_XJ, TQ_YJ, TQ_XR, TQ_YR, TQ_W, TQ_FIX, TQ_FIY, TQ_FOX, TQ_FOY, TQ_OM, NTQ) = range(11)
 NVJ = VJ_TORQUE + NTQ
 # positions of short_bearing_force_jacobian's tuple
 _FX, _FY, _XX, _XY, _YX, _YY, _VXX, _VXY, _VYX, _VYY, _WX, _WY = range(12)
@@ -110,6 +115,7 @@ def torque_partials(xj, yj, xr, yr, om, omr, fix, fiy, fox, foy, bp, out, o):
     out[o + TQ_XR] = -gx / ci + hx / co
     out[o + TQ_YR] = -gy / ci + hy / co
     out[o + TQ_W] = -ki * si - ko * so
+    out[o + TQ_OM] = ki * si
     out[o + TQ_FIX] = pt * 0.5 * ci * Yi
     out[o + TQ_FIY] = -pt * 0.5 * ci * Xi
     out[o + TQ_FOX] = pt * 0.5 * co * Yo
@@ -292,10 +298,50 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp, tj, in_stage):
 
 
 @njit(cache=True, _nrt=False)
-def implicit_solve(dA, dZ, g, m, vj, tj):
+def speed_forcing(z, m, vj, dE, dI, pc, with_i):
+    """Add ∂f_E/∂Ω (and with_i ∂f_I/∂Ω; per rad/s) at state z (film Jacobians vj) to column pc of
+    dE (dI): the gyroscopic term and the films' dependence on the shaft speed (through Ω_r = ratio
+    Ω when fixed). The model without unbalance (the callers check)."""
+    nm = m.ipar[P_NM]
+    nr = m.ipar[P_NR]
+    fixed = m.ipar[P_FIXED_RATIO]
+    o_s = 2 * nm + 4 * nr
+    stride = 2 if m.ipar[P_CROSS_ONLY] else 1
+    for i in range(nm):
+        m0 = (1 - i % 2) if stride == 2 else 0
+        acc = 0.0
+        for mm in range(m0, nm, stride):
+            acc += m.gm[i, mm] * z[nm + mm]
+        dE[nm + i, pc] -= acc
+    for k in range(nr):
+        bp = m.bpar[k]
+        q = vj[k]
+        wi = 1.0 + bp[B_RATIO] if fixed else 1.0          # ∂(Ω + Ω_r)/∂Ω
+        wo = bp[B_RATIO] if fixed else 0.0                # ∂Ω_r/∂Ω
+        fix = q[VJ_INNER + _WX] * wi
+        fiy = q[VJ_INNER + _WY] * wi
+        fox = q[VJ_OUTER + _WX] * wo
+        foy = q[VJ_OUTER + _WY] * wo
+        px = m.phib[k, 0]
+        py = m.phib[k, 1]
+        for i in range(nm):
+            dE[nm + i, pc] += px[i] * fix + py[i] * fiy
+        j = 2 * nm + 4 * k
+        if with_i:
+            dI[j + 2, pc] += (fox - fix) / bp[B_MASS]
+            dI[j + 3, pc] += (foy - fiy) / bp[B_MASS]
+        if not fixed:
+            t = VJ_TORQUE
+            dE[o_s + k, pc] += (q[t + TQ_OM] + q[t + TQ_FIX] * fix + q[t + TQ_FIY] * fiy + q[t + TQ_FOX] * fox
+                                + q[t + TQ_FOY] * foy) / bp[B_INERTIA]
+
+
+@njit(cache=True, _nrt=False)
+def implicit_solve(dA, dZ, g, m, vj, tj, pc):
     """dZ solving dZ = dA + g J_I dZ ((n, nc); g = hγ, s) at the stage whose film Jacobians are
     vj: the modes in closed form, then each ring's position from its 2 × 2 Newton matrix; each
-    ring's journal rows of dZ into tj[k] (for `jvp`)."""
+    ring's journal rows of dZ into tj[k] (for `jvp`). Column pc ≥ 0 (the speed's): dZ = dA +
+    g (J_I dZ + ∂f_I/∂Ω) (`speed_forcing`; its rows of the modes are zero)."""
     nm = m.ipar[P_NM]
     nr = m.ipar[P_NR]
     fixed = m.ipar[P_FIXED_RATIO]
@@ -364,11 +410,24 @@ def implicit_solve(dA, dZ, g, m, vj, tj):
             dZ[j + 1, c] = dpy
             dZ[j + 2, c] = (dpx - ap_x) * ig
             dZ[j + 3, c] = (dpy - ap_y) * ig
+        if pc >= 0:
+            # the speed's forcing of the ring acceleration (× m_r), by superposition
+            wi = 1.0 + m.bpar[k, B_RATIO] if fixed else 1.0
+            wo = m.bpar[k, B_RATIO] if fixed else 0.0
+            fx = q[bo + _WX] * wo - q[bi + _WX] * wi
+            fy = q[bo + _WY] * wo - q[bi + _WY] * wi
+            dpx = (ayy * fx - axy * fy) * idet * g2
+            dpy = (axx * fy - ayx * fx) * idet * g2
+            dZ[j, pc] += dpx
+            dZ[j + 1, pc] += dpy
+            dZ[j + 2, pc] += dpx * ig
+            dZ[j + 3, pc] += dpy * ig
 
 
 @njit(cache=True, _nrt=False)
-def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w):
-    """V ← (∂y1/∂y0) V ((n, nc)) for the step (t, h) from y0 whose stage derivatives are w.KE, w.KI.
+def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w, pc):
+    """V ← (∂y1/∂y0) V ((n, nc)) for the step (t, h) from y0 whose stage derivatives are w.KE, w.KI;
+    column pc ≥ 0: V[:, pc] ← (∂y1/∂y0) V[:, pc] + ∂y1/∂Ω (rad/s).
 
     Sums run only over the rows where a stage derivative can be nonzero (`jvp`: implicit modes
     give J_E rows of the modal velocities and ring spins, J_I the others but the spins; explicit
@@ -406,6 +465,8 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w):
         film_jacobians(zs[si], om, m, vj)
         if si == 0:
             jvp(V, dKE[0], dKI[0], om, dom, m, vj, tmp, tj, False)
+            if pc >= 0:
+                speed_forcing(zs[0], m, vj, dKE[0], dKI[0], pc, True)
             continue
         for i in range(n):
             in_e = (e0 <= i < 2 * nm) or i >= o_s
@@ -426,8 +487,10 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w):
                 elif hi != 0.0:
                     for c in range(nc):
                         dA[i, c] += hi * ki[i, c]
-        implicit_solve(dA, dZ, g, m, vj, tj)
+        implicit_solve(dA, dZ, g, m, vj, tj, pc)
         jvp(dZ, dKE[si], tw.dI, om, dom, m, vj, tmp, tj, True)
+        if pc >= 0:
+            speed_forcing(zs[si], m, vj, dKE[si], tw.dI, pc, False)
         ki = dKI[si]
         for i in range(i0, o_s):
             for c in range(nc):
@@ -453,11 +516,12 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w):
 
 
 @njit(cache=True, _nrt=False)
-def advance_tangent(t_end, h_fixed, st, y, f0, tab, ctl, m, prof, fdm, rec, w, V, tw):
+def advance_tangent(t_end, h_fixed, st, y, f0, tab, ctl, m, prof, fdm, rec, w, V, tw, pc):
     """Integrate from st[ST_T] to t_end in fixed steps of h_fixed (s), one
     `advance` call per step, carrying the directions V
-    (n, nc; one a column) along: on return V = (∂y(t_end)/∂y(t0)) V. Returns advance's status
-    (V then holds the directions at the start of the failed step)."""
+    (n, nc; one a column) along: on return V = (∂y(t_end)/∂y(t0)) V; column pc ≥ 0 (zero at the
+    start) then holds ∂y(t_end)/∂Ω (per rad/s of the constant shaft speed; no unbalance). Returns
+    advance's status (V then holds the directions at the start of the failed step)."""
     n = y.shape[0]
     while st[ST_T] < t_end:
         t = st[ST_T]
@@ -469,7 +533,7 @@ def advance_tangent(t_end, h_fixed, st, y, f0, tab, ctl, m, prof, fdm, rec, w, V
         status = advance(t_step, st, y, f0, tab, ctl, m, prof, fdm, rec, w)
         if status != OK:
             return status
-        _tangent_step(t, t_step - t, tw.y0, V, tab, ctl.gamma, m, prof, tw, w)
+        _tangent_step(t, t_step - t, tw.y0, V, tab, ctl.gamma, m, prof, tw, w, pc)
     return OK
 
 

@@ -83,3 +83,22 @@ def test_cold_start_that_cannot_converge_is_a_result():
     lc = limit_cycle(DESIGN, 215_000)
     assert not lc.exists and lc.kind == "failed" and lc.state is None
     assert "did not converge" in lc.message and lc.to_json()["message"] == lc.message
+
+
+@pytest.mark.parametrize("kick", [0.0, 0.3])
+def test_speed_derivative_matches_central_differences(orbit60, kick):
+    """Flow.tangent(speed_derivative=True): ∂y(T/4)/∂(speed) from the variational equations against
+    central differences of the flow map in the speed (flows at ±1e-5 relative by Flow.at_speed), at
+    the 60 krpm orbit and one pushed 0.3 c_outer out: within 1e-5 of its largest (atol-scaled) entry;
+    the state Jacobian the same as without it."""
+    lc, fh = orbit60
+    y = lc.state.copy()
+    y[2 * fh.nm] += kick * DESIGN.floating_ring_bearings[0].outer_clearance_m
+    T = lc.period_s / 4
+    r, M, dy = fh.tangent(y, T, speed_derivative=True)
+    r0, M0 = fh.tangent(y, T)
+    assert np.array_equal(M, M0) and np.array_equal(r.y, r0.y)
+    p, dp = fh.speed_rpm, 1e-5 * fh.speed_rpm
+    fd = (fh.at_speed(p + dp).integrate(y, T).y - fh.at_speed(p - dp).integrate(y, T).y) / (2 * dp)
+    S = fh.atol
+    assert np.max(np.abs((dy - fd) / S)) <= 1e-5 * np.max(np.abs(fd / S))
