@@ -141,11 +141,31 @@ def _check_n(n_points) -> int:
     return int(n_points)
 
 
+def _rotation(Z, rho0):
+    """The rotation number near ``rho0`` at which the points Z (K, n), put in the order of kρ mod 1,
+    lie along the shortest closed polyline: the conjugating order of points on an invariant circle
+    (grids of 1/K², then 1/(20 K²))."""
+    K = len(Z)
+
+    def length(r):
+        W = Z[np.argsort((np.arange(K) * r) % 1.0)]
+        return float(np.linalg.norm(np.diff(W, axis=0, append=W[:1]), axis=1).sum())
+    rho = rho0
+    for half, step in ((0.05, 1.0 / K ** 2), (2.0 / K ** 2, 0.05 / K ** 2)):
+        grid = np.arange(rho - half, rho + half, step)
+        lengths = np.array([length(r) for r in grid])
+        rho = float(grid[lengths <= lengths.min() * (1 + 1e-12)].mean())
+    return rho % 1.0
+
+
 def circle_from_crossings(points, times_s, n_points: int, scale=None) -> tuple[np.ndarray, np.ndarray, float]:
     """A guess of the invariant circle from K consecutive section crossings of one trajectory on
-    (or near) the torus: the points' angle in the plane of their two principal directions (whitened),
-    the rotation number from the circular mean of its increments, and least-squares Fourier fits of
-    the points and of the return times against that angle, sampled at θ_j = 2πj/N.
+    (or near) the torus. On an invariant circle the k-th crossing lies at the conjugating angle
+    θ_k = θ₀ + 2πkρ: ρ is first estimated from the points' angle in the plane of their two principal
+    directions (whitened; the circular mean of its increments), then refined as the ρ at which the
+    points put in the order of kρ mod 1 make the shortest closed polyline (a curve, not a scribble);
+    the points and the return times are then fitted by least-squares Fourier series in θ_k and sampled
+    at θ_j = 2πj/N.
 
     Parameters
     ----------
@@ -179,9 +199,10 @@ def circle_from_crossings(points, times_s, n_points: int, scale=None) -> tuple[n
     Z = (P - P.mean(axis=0)) / D
     _, s, Vt = np.linalg.svd(Z, full_matrices=False)
     c1, c2 = Z @ Vt[0] / max(s[0], 1e-300), Z @ Vt[1] / max(s[1], 1e-300)
-    alpha = np.arctan2(c2, c1)
-    rho = float(np.angle(np.mean(np.exp(1j * np.diff(alpha)))) / (2 * np.pi)) % 1.0
+    rho0 = float(np.angle(np.mean(np.exp(1j * np.diff(np.arctan2(c2, c1))))) / (2 * np.pi)) % 1.0
+    rho = _rotation(Z, rho0)
     m = max(1, min((N - 1) // 2, (len(P) - 2) // 4))
+    theta = 2 * np.pi * ((np.arange(len(P)) * rho) % 1.0)
 
     def basis(a):
         cols = [np.ones_like(a)]
@@ -189,10 +210,9 @@ def circle_from_crossings(points, times_s, n_points: int, scale=None) -> tuple[n
             cols += [np.cos(k * a), np.sin(k * a)]
         return np.stack(cols, axis=1)
 
-    B = basis(alpha[:-1])
     th = 2 * np.pi * np.arange(N) / N
-    U = basis(th) @ np.linalg.lstsq(basis(alpha), P, rcond=None)[0]
-    T = basis(th) @ np.linalg.lstsq(B, np.diff(t), rcond=None)[0]
+    U = basis(th) @ np.linalg.lstsq(basis(theta), P, rcond=None)[0]
+    T = basis(th) @ np.linalg.lstsq(basis(theta[:-1]), np.diff(t), rcond=None)[0]
     return U, T, rho
 
 
@@ -361,22 +381,15 @@ class InvariantTorus:
     speed_rpm : float
     station : str
     circle : InvariantCircle
-        The solve (its points are kernel states on the section of the first ring's ẋ = 0, the
-        maximum of its x).
+        The solve (points: kernel states on the shooting section, the first ring's ẋ = 0 downwards).
     converged : bool
     reason : str
-    whirl_hz : float
-        f₁ = 1/T̄.
-    rotation : float
-        ρ in [0, 1).
-    second_hz : float
-        ρ f₁, the branch k = 0 of f₂ (defined modulo f₁).
-    modulation_hz : float
-        min(ρ, 1 − ρ) f₁: the branch that `settled_torus`'s modulation_hz shows.
-    size_m : float
-        The orbit size at the station over the torus, m (NaN if not converged).
-    guess_size_m : float
-        The same over the long integration that gave the guess, m.
+    whirl_hz, rotation, second_hz, modulation_hz : float
+        f₁ = 1/T̄; ρ in [0, 1); ρ f₁ (the branch k = 0 of f₂, defined modulo f₁); min(ρ, 1 − ρ) f₁,
+        the branch `settled_torus`'s modulation_hz shows. Hz (ρ a share of a turn).
+    size_m, guess_size_m : float
+        The orbit size at the station over the torus (NaN if not converged) and over the long
+        integration that gave the guess, m.
     residual, defect : float
         As `InvariantCircle`.
     n_points, iterations : int
