@@ -406,7 +406,7 @@ def _point(sys_, x, J, s, orient, iterations, *, exact=True, jump=False, correct
     # the tangent: the exact Jacobian's null vector; without it the secant (a Broyden matrix's null
     # vector can be far off the curve's direction)
     t = sys_.tangent(J, orient) if exact else orient / sys_.norm(orient)
-    amp = max(sys_.size(x), 1e-300)
+    amp = max(sys_.size(x, exact=False), 1e-300)     # for the relative residual
     res = float(np.max(np.abs(F[:-1]))) / amp if F is not None else math.nan
     return ArcPoint(param=p, period=T, states=Y.copy(), s=float(s), dp_ds=float(t[-1] * sys_.p_ref),
                     multipliers=mu, trivial_index=j, floquet_tol=ftol, stable=stable,
