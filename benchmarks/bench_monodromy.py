@@ -1,8 +1,9 @@
 """Periodic orbits with the variational monodromy vs today's finite-difference one, side by side.
 
-    python benchmarks/bench_monodromy.py [--rounds 2] [--old-src DIR]
+    python benchmarks/bench_monodromy.py [--rounds 2] [--old-src DIR] [--old-label TEXT]
 
-Baseline design, one BLAS thread, fresh processes alternately (new, old, new, old, ...): each
+Baseline design, one BLAS thread, fresh processes alternately (new, old, new, old, ...; wall and
+CPU time of each call): each
 compiles on a 60 krpm orbit, then times 220 krpm cold (the equilibrium + a 1 µm kick, 40 settling
 periods), 215 krpm warm from it and 220 krpm warm from 215 (``settle_periods=0``, as continuation
 does). The old code is ``git archive HEAD frbenv`` unpacked in ``--old-src`` (default a temporary
@@ -36,12 +37,13 @@ from frbenv.bifurcation import limit_cycle
 d = frbenv.load_design()
 limit_cycle(d, 60_000)
 out = {"src": frbenv.__file__}
-t = time.perf_counter(); c = limit_cycle(d, 220_000); out["cold_220_s"] = time.perf_counter() - t
+t, u = time.perf_counter(), time.process_time(); c = limit_cycle(d, 220_000)
+out["cold_220_s"], out["cold_220_cpu"] = time.perf_counter() - t, time.process_time() - u
 out["cold_220_iterations"] = c.iterations
-t = time.perf_counter(); w = limit_cycle(d, 215_000, start=c, settle_periods=0)
-out["warm_215_s"] = time.perf_counter() - t
-t = time.perf_counter(); w2 = limit_cycle(d, 220_000, start=w, settle_periods=0)
-out["warm_220_s"] = time.perf_counter() - t
+t, u = time.perf_counter(), time.process_time(); w = limit_cycle(d, 215_000, start=c, settle_periods=0)
+out["warm_215_s"], out["warm_215_cpu"] = time.perf_counter() - t, time.process_time() - u
+t, u = time.perf_counter(), time.process_time(); w2 = limit_cycle(d, 220_000, start=w, settle_periods=0)
+out["warm_220_s"], out["warm_220_cpu"] = time.perf_counter() - t, time.process_time() - u
 out["warm_220_iterations"] = w2.iterations
 out["mu"] = [[m.real, m.imag] for m in w2.floquet_multipliers]
 out["stable"] = w2.stable
@@ -75,6 +77,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--old-src", default=None)
+    ap.add_argument("--old-label", default="today (FD monodromy)", help="the old code's column heading")
     a = ap.parse_args()
     old = Path(a.old_src) if a.old_src else Path(tempfile.mkdtemp(prefix="frb_old_"))
     if not (old / "frbenv").exists():
@@ -84,17 +87,21 @@ def main() -> None:
         for which in ("new", "old"):
             runs[which].append(_run(which, ROOT if which == "new" else old))
             print(which, runs[which][-1], flush=True)
-    med = {w: {k: statistics.median(r[k] for r in rs) for k in ("cold_220_s", "warm_215_s", "warm_220_s")}
-           for w, rs in runs.items()}
+    keys = ("cold_220_s", "warm_215_s", "warm_220_s")
+    med = {w: {k: statistics.median(r[k] for r in rs) for k in keys + tuple(x.replace("_s", "_cpu") for x in keys)
+               if all(k in r for r in rs)} for w, rs in runs.items()}
     n0, o0 = runs["new"][0], runs["old"][0]
     mu_n = [complex(*m) for m in n0["mu"]]
     mu_o = [complex(*m) for m in o0["mu"]]
-    lines = ["| orbit | today (FD monodromy) s | variational s | ratio | targets |", "|---|---|---|---|---|"]
+    lines = [f"| orbit | {a.old_label} s | new s | ratio | new CPU s | old CPU s | targets |",
+             "|---|---|---|---|---|---|---|"]
     for key, what, target in (("warm_220_s", "220 krpm warm from 215", "≤ 0.3 s"),
                               ("cold_220_s", "220 krpm cold", "≤ 1 s"),
                               ("warm_215_s", "215 krpm warm from 220 cold", "")):
+        cpu = key.replace("_s", "_cpu")
         lines.append(f"| {what} | {med['old'][key]:.2f} | {med['new'][key]:.2f} | "
-                     f"{med['old'][key] / med['new'][key]:.1f}× | {target} |")
+                     f"{med['old'][key] / med['new'][key]:.1f}× | {med['new'].get(cpu, float('nan')):.2f} | "
+                     f"{med['old'].get(cpu, float('nan')):.2f} | {target} |")
     lines += ["", f"- medians of {a.rounds} fresh processes each, alternately; Newton iterations "
               f"(new / old): cold {n0['cold_220_iterations']} / {o0['cold_220_iterations']}, warm "
               f"{n0['warm_220_iterations']} / {o0['warm_220_iterations']}",

@@ -1,7 +1,7 @@
 """The invariant torus computed directly (frbenv.bifurcation.invariant_torus) against the settled
 torus (frbenv.bifurcation.torus.settled_torus): frequencies, envelopes and costs side by side.
 
-1. The synthetic 4-D system of tests/test_invariant_torus.py (closed-form torus r2 = √μ, f₁, ρ):
+1. The synthetic 4-D system of tests/frbenv/test_invariant_torus.py (closed-form torus r2 = √μ, f₁, ρ):
    error against N, cost.
 2. The baseline at 80 and 105.2 krpm (above the Neimark–Sacker crossings of the branch, where the
    settled whirl is quasi-periodic): settled_torus; invariant_torus (N = 21, the guess from 0.1 s of
@@ -41,7 +41,7 @@ def _synthetic(lines):
                     events=ev, rtol=1e-10, atol=1e-12, method="DOP853")
     te, ye = sol.t_events[0], sol.y_events[0]
     keep = (te > 60) & ((t.QI @ ye.T)[0] > 0)
-    lines += ["### Synthetic torus (4-D normal form, tests/test_invariant_torus.py; RK4, 160 steps a return)", "",
+    lines += ["### Synthetic torus (4-D normal form, tests/frbenv/test_invariant_torus.py; RK4, 160 steps a return)", "",
               "| N | converged | iterations | max abs(r2 − √μ) | f₁ rel. error | ρ error | defect | cost s |",
               "|---|---|---|---|---|---|---|---|"]
     for N in (11, 15, 21, 31):
