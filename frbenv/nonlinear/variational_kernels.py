@@ -348,10 +348,12 @@ def implicit_solve(dA, dZ, g, m, vj, tj, pc):
     o_s = 2 * nm + 4 * nr
     n = o_s + nr
     nc = dA.shape[1]
-    for i in range(n):
-        for c in range(nc):
-            dZ[i, c] = dA[i, c]
-    if m.ipar[P_IMPLICIT]:
+    imp = m.ipar[P_IMPLICIT]
+    for i in range(0 if not imp else o_s, n):     # rows not solved below (ring rows are, all four)
+        if i < 2 * nm or i >= o_s:
+            for c in range(nc):
+                dZ[i, c] = dA[i, c]
+    if imp:
         for i in range(nm):
             w2 = m.lam[i]
             cd = m.cdiag[i]
@@ -471,22 +473,39 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w, pc):
         for i in range(n):
             in_e = (e0 <= i < 2 * nm) or i >= o_s
             in_i = i0 <= i < o_s
-            for c in range(nc):
-                dA[i, c] = V[i, c]
+            first = True                  # dA = V + the first term, then += the others (V + ... as a copy and +=)
             for sj in range(si):
                 he = h * ae[si, sj] if in_e else 0.0
                 hi = h * ai[si, sj] if in_i else 0.0
                 ke = dKE[sj]
                 ki = dKI[sj]
                 if he != 0.0 and hi != 0.0:
-                    for c in range(nc):
-                        dA[i, c] += he * ke[i, c] + hi * ki[i, c]
+                    if first:
+                        for c in range(nc):
+                            dA[i, c] = V[i, c] + (he * ke[i, c] + hi * ki[i, c])
+                    else:
+                        for c in range(nc):
+                            dA[i, c] += he * ke[i, c] + hi * ki[i, c]
                 elif he != 0.0:
-                    for c in range(nc):
-                        dA[i, c] += he * ke[i, c]
+                    if first:
+                        for c in range(nc):
+                            dA[i, c] = V[i, c] + he * ke[i, c]
+                    else:
+                        for c in range(nc):
+                            dA[i, c] += he * ke[i, c]
                 elif hi != 0.0:
-                    for c in range(nc):
-                        dA[i, c] += hi * ki[i, c]
+                    if first:
+                        for c in range(nc):
+                            dA[i, c] = V[i, c] + hi * ki[i, c]
+                    else:
+                        for c in range(nc):
+                            dA[i, c] += hi * ki[i, c]
+                else:
+                    continue
+                first = False
+            if first:
+                for c in range(nc):
+                    dA[i, c] = V[i, c]
         implicit_solve(dA, dZ, g, m, vj, tj, pc)
         jvp(dZ, dKE[si], tw.dI, om, dom, m, vj, tmp, tj, True)
         if pc >= 0:
