@@ -32,6 +32,8 @@ ORBIT_COVERAGE = 0.99
 ORBIT_DIRECTIONS = 36
 _UNIT = np.exp(-1j * np.linspace(0.0, np.pi, ORBIT_DIRECTIONS, endpoint=False))
 _TAILS = ((1.0 - ORBIT_COVERAGE) / 2, 1.0 - (1.0 - ORBIT_COVERAGE) / 2)
+#: records of at least this many samples prune the directions before partitioning (same value)
+_PRUNE_FROM = 512
 
 
 def projections(z: np.ndarray) -> np.ndarray:
@@ -51,5 +53,16 @@ def orbit_size(z) -> float:
     # (36, n): each direction's samples contiguous for the partition (the values of projections(z).T)
     p = (_UNIT[:, None] * z.reshape(1, -1)).real if np.iscomplexobj(z) else z.reshape(1, -1).astype(float)
     lo, hi = int(_TAILS[0] * (n - 1)), int(math.ceil(_TAILS[1] * (n - 1)))
-    part = np.partition(p, (lo, hi), axis=1)
-    return float(np.max(part[:, hi] - part[:, lo]))
+    if n < _PRUNE_FROM:
+        part = np.partition(p, (lo, hi), axis=1)
+        return float(np.max(part[:, hi] - part[:, lo]))
+    # a direction's 99 % range is at most its full range: from the widest direction down, the
+    # directions whose full range cannot beat the largest 99 % range found are not partitioned
+    full = p.max(axis=1) - p.min(axis=1)
+    best = -math.inf
+    for k in np.argsort(-full, kind="stable"):
+        if full[k] <= best:
+            break
+        part = np.partition(p[k], (lo, hi))
+        best = max(best, float(part[hi] - part[lo]))
+    return best
