@@ -67,14 +67,19 @@ def steady_point_key(design: Design, values: dict, top_rpm: float, *, station: s
     """
     from frbenv.bifurcation.settled import SettledSettings
     from frbenv.model.identity import steady_point_spec
-    from frbenv.bifurcation.rundown import rundown_key
     settled = SettledSettings() if settled is None else settled
     measurement = {"settled": settled.as_dict(), "report": _report(report)}
     if report == "range":                     # the run-down's own version: the top-speed keys stay
-        measurement["rundown"] = rundown_key()
+        measurement["rundown"] = _rundown_key()
     return steady_point_spec(design, values, top_rpm, station=station, fractions=_fractions(fractions),
                              unbalance_scale=float(unbalance_scale), criticality=bool(criticality),
                              measurement=measurement, version=STEADY_POINT_VERSION)
+
+
+def _rundown_key() -> dict:
+    """The run-down's numbers in a ``report="range"`` key (frbenv.bifurcation.rundown.rundown_key)."""
+    from frbenv.bifurcation.rundown import rundown_key
+    return rundown_key()
 
 
 def _report(report: str) -> str:
@@ -98,7 +103,7 @@ def steady_point(design: Design, values: dict, top_rpm: float, *, station: str, 
       every speed with ``report="all"``; with ``"last"`` (the default) or ``"range"`` below the top
       speed the state is carried on and one chunk read (indicative, uncertainty NaN); ``speeds_rpm``;
     * with ``report="range"`` also the run-down from the top speed (`frbenv.bifurcation.rundown`):
-      ``range_pp_um``, ``range_uncertainty_um``, ``range_measured`` (False: dominated, a screened size)
+      ``range_pp_um``, ``range_uncertainty_um``, ``range_measured`` (False: dominated, a screened or drifting size)
       and ``range_converged`` per sweep speed (rising; the top's is the top value); a contact on the
       run-down is the point's contact; the max eccentricity covers both ways;
     * max_eccentricity, first_hopf_rpm (nan if none), criticality, whirl_onset_rpm (nan if none),
@@ -534,6 +539,8 @@ def nonlinear_map(design: Design, x, y, *, x_name: str = "inner", y_name: str = 
         settings = {"source": STEADY_METRICS_VERSION, "speed_rpm": top, "station": station,
                     "fractions": list(fractions), "unbalance_scale": float(unbalance_scale),
                     "criticality": bool(criticality), "settled": settled.as_dict(), "report": report}
+        if report == "range":                 # the run-down's version names the campaign too
+            settings["rundown"] = _rundown_key()
 
         def keys(task):    # one key per point: the steady point metrics' own (envs, frb optimize)
             return [steady_point_key(design, {x_name: task[3], y_name: yv}, top, station=station,
@@ -555,4 +562,5 @@ def nonlinear_map(design: Design, x, y, *, x_name: str = "inner", y_name: str = 
                         metrics=metrics, pp_um_at=pp_at, linear_min_logdec=lin, wall_s=time.perf_counter() - t0,
                         settings={"version": STEADY_METRICS_VERSION, "fractions": list(fractions),
                                   "unbalance_scale": float(unbalance_scale), "criticality": bool(criticality),
-                                  "settled": settled.as_dict(), "report": report})
+                                  "settled": settled.as_dict(), "report": report,
+                                  **({"rundown": _rundown_key()} if report == "range" else {})})

@@ -3,7 +3,8 @@
 The operating-range metric (``steady_point(report="range")``, the ``over="range"`` objective): after
 the sweep up to the top speed and the converged measurement there (the top-speed metric, unchanged),
 the rotor runs down through the lower sweep speeds from the top speed's settled state, and the value
-is the largest settled orbit size over all of them, a converged measurement with its uncertainty.
+is the largest settled orbit size over all of them with its uncertainty: the largest of the measured
+speeds, each converged or shown to stay below it (the interval of the largest holds the largest of all).
 
 Why down, not up: on the way up a whirl near its Hopf point grows from rest over seconds (at 55 krpm
 the baseline's takes 0.6–0.9 s from a 1 µm kick), so a converged value there costs more than the
@@ -22,10 +23,11 @@ state, then one record of ``min_record_s`` (`frbenv.bifurcation.settled.measure`
   is reported beside the measured ones, flagged, with no uncertainty;
 * any other speed is measured by continuing the screen's record (``measure(prefix=...)``: a record
   that still drifts drops its first half and grows, as every measurement's does), until it converges
-  or its value plus uncertainty is below the largest so far plus its uncertainty (``below_m``: then
-  it cannot widen the largest value's interval, and is reported with its uncertainty, not converged);
+  or its value plus uncertainty is below the largest so far (``below_m``: then it cannot be the
+  largest nor widen the largest value's interval, and is reported with its uncertainty, not converged);
 * a speed whose record still drifts at ``max_record_s`` is dominated if its record's orbit size is
-  below the dominance bound and not growing, else unsettled (the range has no value).
+  below the dominance bound and not growing (reported with that size, flagged, not settled), else
+  unsettled (the range has no value).
 
 So a speed costs 0.10 s of simulated time unless it may hold the largest whirl. ``margin`` (default
 `DOMINANCE_MARGIN`) covers what a short record of a modulated whirl misses of its converged size.
@@ -49,8 +51,9 @@ __all__ = ["DOMINANCE_MARGIN", "RUNDOWN_VERSION", "SCREEN_SETTLE_S", "Rundown", 
 
 #: version of the run-down's procedure (in the store key of a ``report="range"`` steady point only, so
 #: the top-speed metric's keys and the task tables stay): 2 screens after `SCREEN_SETTLE_S`, measures
-#: by continuing the screen's record, bounds against the largest value plus its uncertainty and counts
-#: a speed still drifting at the cap far below the largest as dominated (1: 0.04 s, a fresh record)
+#: by continuing the screen's record, bounds against the largest value (1: below it minus its
+#: uncertainty) and counts a speed still drifting at the cap far below the largest as dominated
+#: (1: 0.04 s of settling, then a fresh record)
 RUNDOWN_VERSION = 2
 #: settling at each lower speed before its screen's record, s (the first half of a drifting
 #: measurement is dropped as settling anyway). Measured on bench_range's 12 designs, 60 lower speeds
@@ -59,9 +62,10 @@ RUNDOWN_VERSION = 2
 SCREEN_SETTLE_S = 0.02
 
 #: a screened speed counts as dominated below (1 − this) × (largest measured value − its uncertainty).
-#: Measured on bench_range's 12 baseline designs, 51 lower sweep speeds with a whirl: the screen's size
-#: over the converged one has median 1.01 and 5th percentile 0.88; the exceptions (down to 0.17) are
-#: whirls collapsing and regrowing at the lowest speed, all far below the largest
+#: Measured on bench_range's 12 baseline designs with version 1's screen (0.04 s of settling), 51 lower
+#: sweep speeds with a whirl: the screen's size over the converged one has median 1.01 and 5th
+#: percentile 0.88, the exceptions (down to 0.17) whirls collapsing and regrowing at the lowest speed,
+#: all far below the largest; with version 2's screen: `SCREEN_SETTLE_S`
 DOMINANCE_MARGIN = 0.15
 
 
@@ -69,7 +73,7 @@ DOMINANCE_MARGIN = 0.15
 class Rundown:
     """The run-down's speeds (rpm, falling, the top speed excluded) and what was found at each: orbit
     size at the station (m), its uncertainty (m, NaN where dominated), whether it was measured to a
-    value (False: dominated, a screened size), converged, settled; the largest film eccentricity
+    value (False: dominated, a screened size or a drifting record's), converged, settled; the largest film eccentricity
     (n, n_r, 2); the contact speed (rpm) or a numerical stop, which end the run-down; for the stations
     with a wheel tip clearance the largest radial excursion (m) over each speed's records (the screen
     and any measurement after it, frbenv.model.tip), NaN past a stop.
@@ -82,7 +86,8 @@ class Rundown:
         The orbit size at the station and its uncertainty, m (the uncertainty NaN where dominated;
         both NaN past a stop).
     measured, converged, settled : ndarray (n,) of bool
-        Measured to a value (False: dominated, a screened size), converged, settled.
+        Measured to a value (False: dominated: a screened size, or the size of a record still
+        drifting at the cap far below the largest), converged, settled.
     max_eccentricity : ndarray (n, n_rings, 2)
         The largest inner and outer film eccentricity ratios.
     contact : float or None
@@ -189,7 +194,7 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
             ecc_i = flow.eccentricities(m.rows).max(axis=0)
             exc_i = excursions(m.rows)
             if not st.periodic and not dominated:        # it may hold the largest whirl: measure it
-                m = measure(flow, m.y, m.t_s, rows_at, s, floor_m, below_m=best + best_unc, prefix=m)
+                m = measure(flow, m.y, m.t_s, rows_at, s, floor_m, below_m=best, prefix=m)
                 if m.stop_reason == "completed":
                     ecc_i = np.maximum(ecc_i, flow.eccentricities(m.rows).max(axis=0))
                     exc_i = np.maximum(exc_i, excursions(m.rows))
@@ -211,7 +216,7 @@ def rundown(design: Design, speeds_rpm, start: np.ndarray, t_s: float, from_rpm:
         size[i] = size_i
         measured[i] = st.periodic or not dominated
         unc[i] = st.uncertainty_m if measured[i] else math.nan
-        converged[i], settled[i] = st.converged and measured[i], st.settled or dominated
+        converged[i], settled[i] = st.converged and measured[i], st.settled
         if measured[i] and math.isfinite(st.size_m) and st.size_m > best:
             best, best_unc = st.size_m, st.uncertainty_m
         y, t, prev = m.y.copy(), m.t_s, float(rpm)

@@ -11,8 +11,9 @@ or an environment is told)::
     value = −A / amplitude_ref_m
 
 with A the orbit size (frbenv.signal.orbit) at the station at the top speed (``over="top"``) or the
-largest over the sweep speeds (``over="range"``, every speed then a converged measurement), each a
-converged measurement with its uncertainty (frbenv.bifurcation.settled, ``settled`` its settings);
+largest over the sweep speeds (``over="range"``: the largest of the run-down's measured speeds, each
+converged or shown to stay below it, frbenv.bifurcation.rundown), a measurement with its uncertainty
+(frbenv.bifurcation.settled, ``settled`` its settings);
 amplitude_ref_m as the nonlinear fidelity's (default 2 (c_i + c_o) of the first FRB at nominal
 clearances). A film contact anywhere on the sweep, a numerical stop of the sweep, or a whirl that has
 not settled is infeasible: ``value`` None, the reward ``contact_penalty`` and ``terminated``.
