@@ -30,6 +30,29 @@ def test_orbit_size_of_an_ellipse_is_its_major_axis():
     assert orbit_size(np.real(z)) == pytest.approx(np.ptp(np.real(z)), rel=2e-4)   # one probe direction
 
 
+def test_orbit_size_prunes_directions_without_changing_a_bit():
+    """The directions orbit_size skips (their full range below the largest 99 % range found) change
+    nothing: equal, bit for bit, to every direction's order statistics, on whirls of any shape and
+    length, noise, a constant and a real probe record."""
+    rng = np.random.default_rng(7)
+    unit = np.exp(-1j * np.linspace(0.0, np.pi, 36, endpoint=False))
+
+    def every_direction(z):
+        n = z.size
+        p = (z[:, None] * unit).real if np.iscomplexobj(z) else z[:, None].astype(float)
+        lo, hi = int(0.005 * (n - 1)), int(math.ceil(0.995 * (n - 1)))
+        q = np.sort(p, axis=0)
+        return float(np.max(q[hi] - q[lo]))
+    for n in (511, 512, 2000, 9001):
+        t = np.linspace(0.0, 40 * np.pi, n)
+        for b in (1.0, 0.6, 0.05):
+            z = (1 + 0.1 * np.sin(0.13 * t)) * (np.cos(t) + 1j * b * np.sin(t)) * np.exp(1j * rng.uniform(0, np.pi))
+            z = 4e-5 * (z + 0.02 * (rng.normal(size=n) + 1j * rng.normal(size=n)))
+            assert orbit_size(z) == every_direction(z)
+            assert orbit_size(z.real) == every_direction(z.real)
+        assert orbit_size(np.full(n, 1e-5 + 2e-5j)) == 0.0
+
+
 def test_orbit_size_converges_with_the_record_where_the_largest_p_p_grows():
     """A whirl with a random-phase (irregular) component: the largest p-p over a record grows with
     its length, the 99 % range does not (to 1 %)."""
