@@ -24,8 +24,10 @@ MAX_REFRESH = 1
 CONTRACTION = 0.5
 #: relative forward-difference step of ∂φ/∂p
 PARAM_FD_REL = 1e-5
-#: the corrector's last exact Jacobian stands for the converged orbit's when taken within this
-#: (scaled max norm, × the orbit size for the states) of it (the multipliers then err by ~1e-6)
+#: the corrector's last exact Jacobian gives the converged orbit's tangent when taken within this
+#: (scaled max norm, × the orbit size for the states) of it; its multipliers come from the orbit's own
+#: arc Jacobians (measured on the baseline's branch: a matrix taken within 1e-4 moves them by up to
+#: 6e-3, median 9e-5, about 100 × the distance)
 JAC_REUSE_TOL = 1e-4
 #: the corrector's convergence test scales by the orbit size about the equilibrium at a speed within this
 #: share of the iterate's (the equilibrium is a Newton solve of its own; at the accepted orbit: exact)
@@ -255,6 +257,14 @@ class _System:
         J[m * n, self.k] = 1.0
         return self._F(Y, ends), J, scaled
 
+    def arc_jacobians(self, x) -> list:
+        """The scaled arc Jacobians at x alone (no ∂/∂p): an orbit's multipliers where its tangent
+        comes from a matrix taken near it."""
+        Y, T, p = self.unpack(x)
+        self.jacobians += 1
+        _, blocks, _ = self._ends(Y, T, p, True)
+        return [B / self.D[:, None] * self.D[None, :] for B in blocks]
+
     def tangent(self, J, orient) -> np.ndarray:
         """Unit null vector of J (metric), oriented along ``orient``."""
         A = np.vstack([J, orient * self.w])
@@ -389,15 +399,16 @@ def _chord(sys_, a, b):
 
 def _point(sys_, x, J, s, orient, iterations, *, exact=True, jump=False, correction=0.0, step=0.0) -> ArcPoint:
     """An ArcPoint at the converged x; ``exact``: with the exact Jacobian there (the Floquet
-    multipliers; the corrector's last exact one when taken within JAC_REUSE_TOL), else the
+    multipliers; for the tangent the corrector's last exact one when taken within JAC_REUSE_TOL), else the
     corrector's (Broyden) matrix gives the tangent and the multipliers are left for later."""
     F = sys_.last_F
     mu, j, ftol, stable = (), -1, math.nan, None
     if exact:
-        if sys_.near_exact(x, 0.0):
-            _, J, blocks = sys_.exact
+        if sys_.near_exact(x, 0.0):     # its matrix gives the tangent; the multipliers are the orbit's own
+            _, J, _ = sys_.exact
             if F is None:
                 F = sys_.residual(x)
+            blocks = sys_.arc_jacobians(x)
         else:
             F, J, blocks = sys_.jacobian(x)
             sys_.exact = (x.copy(), J, blocks)
