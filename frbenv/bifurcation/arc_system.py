@@ -257,13 +257,13 @@ class _System:
         J[m * n, self.k] = 1.0
         return self._F(Y, ends), J, scaled
 
-    def arc_jacobians(self, x) -> list:
-        """The scaled arc Jacobians at x alone (no ∂/∂p): an orbit's multipliers where its tangent
+    def arc_jacobians(self, x) -> tuple[np.ndarray, list]:
+        """(F, the scaled arc Jacobians) at x (no ∂/∂p): an orbit's multipliers where its tangent
         comes from a matrix taken near it."""
         Y, T, p = self.unpack(x)
         self.jacobians += 1
-        _, blocks, _ = self._ends(Y, T, p, True)
-        return [B / self.D[:, None] * self.D[None, :] for B in blocks]
+        ends, blocks, _ = self._ends(Y, T, p, True)
+        return self._F(Y, ends), [B / self.D[:, None] * self.D[None, :] for B in blocks]
 
     def tangent(self, J, orient) -> np.ndarray:
         """Unit null vector of J (metric), oriented along ``orient``."""
@@ -406,9 +406,8 @@ def _point(sys_, x, J, s, orient, iterations, *, exact=True, jump=False, correct
     if exact:
         if sys_.near_exact(x, 0.0):     # its matrix gives the tangent; the multipliers are the orbit's own
             _, J, _ = sys_.exact
-            if F is None:
-                F = sys_.residual(x)
-            blocks = sys_.arc_jacobians(x)
+            F_own, blocks = sys_.arc_jacobians(x)
+            F = F_own if F is None else F
         else:
             F, J, blocks = sys_.jacobian(x)
             sys_.exact = (x.copy(), J, blocks)
@@ -417,7 +416,7 @@ def _point(sys_, x, J, s, orient, iterations, *, exact=True, jump=False, correct
     # the tangent: the exact Jacobian's null vector; without it the secant (a Broyden matrix's null
     # vector can be far off the curve's direction)
     t = sys_.tangent(J, orient) if exact else orient / sys_.norm(orient)
-    amp = max(sys_.size(x, exact=False), 1e-300)     # for the relative residual
+    amp = max(sys_.size(x), 1e-300)       # for the relative residual (a reported number: the solved equilibrium)
     res = float(np.max(np.abs(F[:-1]))) / amp if F is not None else math.nan
     return ArcPoint(param=p, period=T, states=Y.copy(), s=float(s), dp_ds=float(t[-1] * sys_.p_ref),
                     multipliers=mu, trivial_index=j, floquet_tol=ftol, stable=stable,

@@ -327,7 +327,7 @@ def continue_orbits(family: Family, start: ArcPoint, system, p_min: float, p_max
         if bound is not None:
             end = "upper parameter bound reached" if bound == hi else "lower parameter bound reached"
             break
-        if sys_.size(x, exact=False) < (COLLAPSE_RATIO * family.amplitude if min_size is None else min_size):
+        if sys_.size(x) < (COLLAPSE_RATIO * family.amplitude if min_size is None else min_size):
             end = "the orbit collapsed onto the equilibrium (back at a Hopf point)"
             break
         f_it = min(1.0, max(0.5, NEWTON_TARGET / max(it, 1)))       # many iterations: shrink

@@ -135,7 +135,7 @@ class RotorFamily(Family):
         the speed derivative from the variational equations (one more direction); ∂end/∂p None for
         flows without them. ConvergenceError on a stop."""
         f = self.flow(p) if 0 < p <= self._p_cap else None
-        if f is None or not f.tangent_supported:
+        if f is None or not f.speed_derivative_supported:      # thermal rings: a difference in speed
             return (*self.arc(y, duration, p, True), None)
         r, M, dy = f.tangent(y, duration, speed_derivative=True)
         if not r.completed:

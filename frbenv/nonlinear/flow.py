@@ -212,6 +212,12 @@ class Flow:
         return (bool(self.solver.fixed_step_s) and not self.model.ipar[lay.P_IMPLICIT_JOURNALS]
                 and not np.any(fdm.frpar[:, lay.F_IS_FDM] != 0.0))
 
+    @property
+    def speed_derivative_supported(self) -> bool:
+        """True when `tangent`'s ``speed_derivative`` applies: as `tangent_supported`, and no thermal
+        bearings (their film viscosities change with the speed, which the speed direction holds fixed)."""
+        return self.tangent_supported and self._S.thermal is None
+
     def jacobians(self, y: np.ndarray, t0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """(∂f_E/∂y, ∂f_I/∂y), (n, n) each, at state ``y`` and time ``t0`` (s): the analytic
         Jacobians of the variational kernels (short-bearing films, explicit journal loads)."""
@@ -232,7 +238,8 @@ class Flow:
         to rounding) and M = ∂y(t0 + T)/∂y0 @ ``directions`` ((n, k), default the identity:
         the full Jacobian). After a stop (contact) M is that at the start of the failed step.
         ``speed_derivative``: (result, M, dy) with dy = ∂y(t0 + T)/∂(speed) (per rpm) of the
-        model at constant speed (one more direction; the autonomous model only: no unbalance).
+        model at constant speed with the film viscosities held (one more direction; the autonomous
+        model only: no unbalance, no thermal bearings, `speed_derivative_supported`).
         """
         from frbenv.nonlinear import variational_kernels as vk
         if not self.tangent_supported:
@@ -251,6 +258,9 @@ class Flow:
         if speed_derivative:
             if self._kw["unbalance_scale"]:
                 raise InputError("Flow.tangent(speed_derivative=True) needs the model without unbalance")
+            if self._S.thermal is not None:
+                raise InputError("Flow.tangent(speed_derivative=True) does not cover thermal bearings (their "
+                                 "viscosities change with the speed): use a difference in speed")
             pc = V.shape[1]
             V = np.ascontiguousarray(np.concatenate([V, np.zeros((n, 1))], axis=1))
         f0 = np.zeros((2, n))

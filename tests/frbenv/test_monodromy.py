@@ -102,3 +102,32 @@ def test_speed_derivative_matches_central_differences(orbit60, kick):
     fd = (fh.at_speed(p + dp).integrate(y, T).y - fh.at_speed(p - dp).integrate(y, T).y) / (2 * dp)
     S = fh.atol
     assert np.max(np.abs((dy - fd) / S)) <= 1e-5 * np.max(np.abs(fd / S))
+
+
+def test_thermal_rings_take_the_speed_derivative_by_a_difference():
+    """Thermal rings' film viscosities change with the speed, which the variational speed direction
+    holds fixed: Flow.tangent refuses it by name, and the branch family's ∂end/∂speed falls back to a
+    difference (RotorFamily.arc_with_param gives None; the arc system then takes PARAM_FD_REL forward),
+    which agrees with central differences of the family's flows at ±1e-4 relative to 2 % of the
+    largest (atol-scaled) entry."""
+    from frbenv.bifurcation.arc_system import PARAM_FD_REL
+    from frbenv.bifurcation.rotor_branch import RotorFamily
+    from frbenv.model.errors import InputError
+    from frbenv.model.variants import with_bearing_options
+    d = with_bearing_options(DESIGN, thermal="lumped")
+    p = 80_000.0
+    fam = RotorFamily(d, p, d.max_speed_rpm)
+    f = fam.flow(p)
+    assert f.tangent_supported and not f.speed_derivative_supported
+    y = f.y_eq.copy()
+    y[2 * f.nm] += 0.02 * d.floating_ring_bearings[0].outer_clearance_m
+    T = 0.5 * 60.0 / p
+    with pytest.raises(InputError, match="thermal"):
+        f.tangent(y, T, speed_derivative=True)
+    end, M, dy = fam.arc_with_param(y, T, p)
+    assert dy is None and M is not None
+    h, dp = 1e-4 * p, PARAM_FD_REL * p
+    central = (fam.arc(y, T, p + h, False)[0] - fam.arc(y, T, p - h, False)[0]) / (2 * h)
+    forward = (fam.arc(y, T, p + dp, False)[0] - end) / dp
+    S = f.atol
+    assert np.max(np.abs((forward - central) / S)) <= 0.02 * np.max(np.abs(central / S))
