@@ -20,7 +20,9 @@ position system (the ring Newton matrix). Short-bearing films and explicit journ
 
 One column may carry the derivative in the shaft speed (``pc``, `speed_forcing`): the same
 recursion with ∂f/∂Ω added to each stage derivative (the gyroscopic term and the films through
-the journal speed), for continuation in speed without a difference quotient.
+the journal speed; the film viscosities held, so not for thermal rings:
+`frbenv.nonlinear.flow.Flow.speed_derivative_supported`), for continuation in speed without a
+difference quotient.
 
 Work arrays (`TangentWork`) are passed in; the kernels allocate nothing.
 """
