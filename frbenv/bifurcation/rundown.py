@@ -23,8 +23,9 @@ state, then one record of ``min_record_s`` (`frbenv.bifurcation.settled.measure`
   is reported beside the measured ones, flagged, with no uncertainty;
 * any other speed is measured by continuing the screen's record (``measure(prefix=...)``: a record
   that still drifts drops its first half and grows, as every measurement's does), until it converges
-  or its value plus uncertainty is below the largest so far (``below_m``: then it cannot be the
-  largest nor widen the largest value's interval, and is reported with its uncertainty, not converged);
+  or its value plus uncertainty is below the largest so far (``below_m``, tested after each chunk
+  of the record once it spans its slow periods: then it cannot be the largest nor widen the largest
+  value's interval, and is reported with its uncertainty, not converged);
 * a speed whose record still drifts at ``max_record_s`` is dominated if its record's orbit size is
   below the dominance bound and not growing (reported with that size, flagged, not settled), else
   unsettled (the range has no value).
@@ -51,9 +52,9 @@ __all__ = ["DOMINANCE_MARGIN", "RUNDOWN_VERSION", "SCREEN_SETTLE_S", "Rundown", 
 
 #: version of the run-down's procedure (in the store key of a ``report="range"`` steady point only, so
 #: the top-speed metric's keys and the task tables stay): 2 screens after `SCREEN_SETTLE_S`, measures
-#: by continuing the screen's record, bounds against the largest value (1: below it minus its
-#: uncertainty) and counts a speed still drifting at the cap far below the largest as dominated
-#: (1: 0.04 s of settling, then a fresh record)
+#: by continuing the screen's record, bounds against the largest value after each chunk (1: below it
+#: minus its uncertainty, at each doubling) and counts a speed still drifting at the cap far below the
+#: largest as dominated (1: 0.04 s of settling, then a fresh record)
 RUNDOWN_VERSION = 2
 #: settling at each lower speed before its screen's record, s (the first half of a drifting
 #: measurement is dropped as settling anyway). Measured on bench_range's 12 designs, 60 lower speeds

@@ -239,6 +239,25 @@ def _window_spread(z: np.ndarray, windows: int) -> tuple[float, np.ndarray]:
     return 2.0 * float(np.std(v, ddof=1)) / math.sqrt(len(v)), v
 
 
+def _bounded(xy: np.ndarray, recorded: float, settling: float, s: SettledSettings, below_m: float):
+    """A bounded result (`measure`'s ``below_m``) of the record of (x, y) rows at the station inside
+    a doubling, or None: not drifting, each window spanning a slow period and value + uncertainty
+    below ``below_m`` (the same tests as at a doubling's end)."""
+    z = xy[:, 0] + 1j * xy[:, 1]
+    dt = recorded / (len(z) - 1)
+    value = orbit_size(z)
+    whirl = _whirl_hz(z, dt)
+    cycles = _cycle_sizes(z, dt, whirl)
+    unc, v = _window_spread(z, s.windows)
+    slow = _slow_hz(cycles, whirl)
+    spans = not math.isfinite(slow) or recorded >= s.windows / slow
+    if not (spans and value + unc < below_m):
+        return None
+    if _drifts(_trend_values(cycles, whirl, slow, s.windows) if len(cycles) >= 8 else v, s.trend_rtol, value):
+        return None
+    return Settled(value, unc, True, False, False, recorded, settling, whirl, slow, bounded=True)
+
+
 def _decays_to_rest(sizes: np.ndarray, floor_m: float) -> bool:
     """Whether the cycles' sizes decay exponentially (log sizes on a falling line to 5 %) and are
     down to ten times the rest floor: the whirl of a stable equilibrium dying out, whose settled size
@@ -299,7 +318,8 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
     ``station_rows``, from state ``y0`` at time ``t0`` (s); ``floor_m`` an orbit size below which the
     rotor counts as at rest (its equilibrium). ``below_m``: the caller needs only to know whether the
     value is below this: a record that no longer drifts, spans its slow periods and whose value plus
-    uncertainty is below it ends there (settled, not converged, ``bounded``). ``prefix``: a completed
+    uncertainty is below it ends there (settled, not converged, ``bounded``); with a finite
+    ``below_m`` a doubling record is recorded a chunk at a time and this bound tested after each. ``prefix``: a completed
     measurement at this speed that ended at ``y0``, ``t0`` (a screen's): its record is the start of
     this one, its settling counts toward ``max_record_s`` and ``settle_s`` is not spent again.
 
@@ -343,6 +363,8 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
     previous = None
     if prefix is not None:                  # continue its record: test it before recording more
         parts, recorded, settling = [prefix.rows], prefix.settled.record_s, prefix.settled.settle_s
+    looks = math.isfinite(below_m)          # a bound is asked for: looked for after each chunk of a doubling
+    target = None                           # the record length that ends the doubling under way
     while True:
         if prefix is None:
             n = max(16, int(round(length * per_s)) + 1)
@@ -355,6 +377,14 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
             y, t = rec.y, t + length
             recorded += length
         prefix = None
+        if target is not None and recorded < target - 1e-12:       # inside a doubling: only the bound
+            rows = np.concatenate(parts)
+            out = _bounded(rows[:, :flow.nm] @ station_rows.T, recorded, settling, s, below_m)
+            if out is not None:
+                return Measured(out, y, t, rows, "completed")
+            length = min(s.chunk_s, target - recorded)
+            continue
+        target = None
         if len(parts) > 1 and recorded < s.min_record_s - 1e-12:    # only the first chunk's periodic test
             length = min(s.chunk_s, s.min_record_s - recorded)
             continue
@@ -397,6 +427,8 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
                 return Measured(out, y, t, rows, "completed")
             settling += dropped
             parts, recorded, length, previous = [rows[drop:]], recorded - dropped, grow, None
+            if looks:
+                target, length = recorded + grow, min(s.chunk_s, grow)
             continue
         first, second = np.array_split(z, 2)
         spans = not math.isfinite(slow) or recorded >= s.windows / slow     # each window spans a slow period
@@ -413,3 +445,5 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
             out = Settled(value, unc, True, False, False, recorded, settling, whirl, slow)
             return Measured(out, y, t, rows, "completed")
         length = recorded                                    # double the record
+        if looks:
+            target, length = 2.0 * recorded, min(s.chunk_s, recorded)
