@@ -206,7 +206,10 @@ def _criticality(design, rpm, frequency_hz):
 
 
 #: the scan's grid is refined (halved) where a family's least damped log dec changes by more than this
-#: between neighbouring speeds, or comes within it of 0 (a destabilise/restabilise pair may lie between)
+#: between neighbouring speeds, or where it comes within this × (the interval / the grid step) of 0 at
+#: either end (from either side: a destabilise/restabilise pair may lie between). The nearness halves
+#: with the interval: a family that stays near 0 over a wide range, changing slowly (the baseline's
+#: conical family, within 0.05 of 0 from 100 to 220 krpm), is not halved down to the last level everywhere
 REFINE_LOGDEC = 0.05
 #: ... down to the grid step over this
 REFINE_LEVELS = 16
@@ -214,7 +217,8 @@ REFINE_LEVELS = 16
 
 def _refined(design, speeds, table, band, include_undamped, step_rpm):
     """(speeds, table) with midpoints added where some family's log dec changes fast or nears 0
-    (REFINE_LOGDEC), level by level down to ``step_rpm`` / REFINE_LEVELS."""
+    (REFINE_LOGDEC, the nearness scaled with the interval), level by level down to ``step_rpm`` /
+    REFINE_LEVELS."""
     from frbenv.linear.modes import SHAPES
     speeds, table = list(speeds), list(table)
     h = step_rpm
@@ -223,11 +227,12 @@ def _refined(design, speeds, table, band, include_undamped, step_rpm):
         for i in range(len(speeds) - 1):
             if speeds[i + 1] - speeds[i] < 0.75 * h:
                 continue
+            near = REFINE_LOGDEC * h / step_rpm
             for fam in SHAPES:
                 a, b = table[i][fam], table[i + 1][fam]
                 if not (math.isfinite(a) and math.isfinite(b)):
                     continue
-                if abs(b - a) > REFINE_LOGDEC or min(a, b) < REFINE_LOGDEC:
+                if abs(b - a) > REFINE_LOGDEC or min(abs(a), abs(b)) < near:
                     mids.append(0.5 * (speeds[i] + speeds[i + 1]))
                     break
         if not mids:
@@ -250,8 +255,8 @@ def hopf_points(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     running speed] at each speed (`frbenv.evaluation.objective.Objective` with ``band_hz``
     None); None (the default): (1 Hz, ``max_frequency_hz``]. ``refine``: the ``step_rpm`` grid is
     halved where a family's least damped log dec changes by more than REFINE_LOGDEC or comes within
-    it of 0, down to ``step_rpm`` / REFINE_LEVELS (so that a destabilise/restabilise pair within a
-    step is not missed). Each HopfPoint's ``band`` says which band was scanned.
+    it (× the interval / ``step_rpm``) of 0, down to ``step_rpm`` / REFINE_LEVELS (so that a
+    destabilise/restabilise pair within a step is not missed). Each HopfPoint's ``band`` says which band was scanned.
 
     Parameters
     ----------
