@@ -28,6 +28,11 @@ __all__ = ["Flow", "FlowResult"]
 
 #: tolerance of the ring Newton solves, as a fraction of the ring position atol (as simulate)
 _NEWTON_TOL = 1e-3
+#: `Flow.tangent` carries its directions in a multiple of this many columns (zeros added; each column's
+#: arithmetic is its own, so the others are bit for bit the same): the kernels' inner loops over the
+#: columns then have no scalar remainder (measured on the baseline, 46 directions and the speed's:
+#: 48 columns cost 0.92 of 47)
+TANGENT_COLUMNS = 8
 
 
 class FlowResult:
@@ -262,7 +267,10 @@ class Flow:
                 raise InputError("Flow.tangent(speed_derivative=True) does not cover thermal bearings (their "
                                  "viscosities change with the speed): use a difference in speed")
             pc = V.shape[1]
-            V = np.ascontiguousarray(np.concatenate([V, np.zeros((n, 1))], axis=1))
+        k = V.shape[1]
+        nc = -(-(k + (pc >= 0)) // TANGENT_COLUMNS) * TANGENT_COLUMNS
+        if nc != k:              # zero columns up to a multiple of TANGENT_COLUMNS (the speed's first)
+            V = np.ascontiguousarray(np.concatenate([V, np.zeros((n, nc - k))], axis=1))
         f0 = np.zeros((2, n))
         w = self._work
         w.have[:] = 0
@@ -291,7 +299,7 @@ class Flow:
         if speed_derivative:
             from frbenv.model.units import RPM_TO_RAD_S
             return res, V[:, :pc].copy(), V[:, pc] * RPM_TO_RAD_S
-        return res, V
+        return res, (V if nc == k else V[:, :k].copy())
 
     # ---------------------------------------------------------------------------------------------
     # reading states and rows
