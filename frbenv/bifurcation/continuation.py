@@ -410,9 +410,10 @@ def bifurcation(design: Design, start_rpm: float, stop_rpm: float, *, step_rpm: 
     if sweeps:
         grid = np.linspace(lo, hi, max(2, math.ceil((hi - lo) / real(sweep_step_rpm, "sweep_step_rpm", low=0.0,
                                                                             low_open=True)) + 1))
-        up = sweep(design, grid, settings=settled, contact_limit=contact_limit)
+        flows: dict = {}
+        up = sweep(design, grid, settings=settled, contact_limit=contact_limit, flows=flows)
         down = sweep(design, grid[::-1], settings=settled, contact_limit=contact_limit, t0_s=up.t_s,
-                     start=up.state)
+                     start=up.state, flows=flows)
         done = (up.result, down.result)
     method = ("pseudo-arclength in speed from each Hopf point, Newton multiple shooting (frbenv.bifurcation."
               "rotor_branch)" if continuation == "arclength" else "natural-parameter, Newton shooting")
@@ -483,7 +484,8 @@ class _SweepRun:
 
 
 def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: str | None = None,
-          contact_limit: float = 0.98, unbalance_scale: float = 0.0, start=None, t0_s: float = 0.0) -> _SweepRun:
+          contact_limit: float = 0.98, unbalance_scale: float = 0.0, start=None, t0_s: float = 0.0,
+          flows: dict | None = None) -> _SweepRun:
     """The settled state along ``speeds_rpm`` (in the given order), each speed integrated at constant
     speed from the previous one's end state, the ring spins scaled with the speed and the forcing
     phase Ω t carried on (phase-continuous unbalance: the time restarts at t = φ/Ω of the new speed).
@@ -496,7 +498,9 @@ def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: s
     equilibrium + a ``kick_m`` ring kick) at time ``t0_s``. Returns the Sweep in ``.result`` and the
     last state in ``.state`` (to sweep back), ``.t_s`` its time; for the stations with a wheel tip
     clearance (``design.tip_clearance_m``) ``.excursion_m``: the largest radial excursion √(x² + y²)
-    (m) of each speed's record (frbenv.model.tip), NaN past a stop.
+    (m) of each speed's record (frbenv.model.tip), NaN past a stop. ``flows``: a dict that keeps the
+    `frbenv.nonlinear.flow.Flow` of each speed (with its keywords) for another sweep of the same
+    design (the way back down visits the up sweep's speeds: the same Flows, the same numbers).
 
     Parameters
     ----------
@@ -517,6 +521,8 @@ def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: s
         Kernel state at the first speed.
     t0_s : float
         Its time, s.
+    flows : dict, optional
+        Flows by (speed, unbalance scale, contact limit), filled and reused; for one design only.
 
     Returns
     -------
@@ -581,7 +587,12 @@ def sweep(design: Design, speeds_rpm, *, settings=None, report="all", station: s
     tips = [name for name in design.tip_clearance_m if name in stations]
     excursion = {name: nan.copy() for name in tips}
     for i, rpm in enumerate(speeds):
-        flow = Flow(design, float(rpm), unbalance_scale=unbalance_scale, contact_limit=contact_limit)
+        key = (float(rpm), float(unbalance_scale), float(contact_limit))
+        flow = None if flows is None else flows.get(key)
+        if flow is None:
+            flow = Flow(design, float(rpm), unbalance_scale=unbalance_scale, contact_limit=contact_limit)
+            if flows is not None:
+                flows[key] = flow
         if y is None:
             y = flow.y_eq.copy()
             y[2 * flow.nm] += settings.kick_m
