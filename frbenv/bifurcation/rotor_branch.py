@@ -44,6 +44,9 @@ MIN_STEP_SHARE = 1.0 / 1024
 #: a Newton iterate above this × the family's top speed (and the design's) has diverged (an arc there
 #: is a ConvergenceError, not a new model at that speed)
 SPEED_CAP = 2.0
+#: rows sampled over each arc of an orbit's Jacobian (both ends): `RotorFamily.cycle` reads the orbit
+#: from them (m × (ARC_SAMPLES − 1) + 1 rows) instead of integrating it once more
+ARC_SAMPLES = 101
 #: doubled-period branches at most (period_doubling=True), orbits of each at most, and the distance of
 #: their first orbit from the period-doubling orbit (arclength metric: a share of RotorFamily.amplitude)
 MAX_PD_BRANCHES = 2
@@ -86,6 +89,7 @@ class RotorFamily(Family):
         self._solver = SolverSettings(fixed_step_s=fixed_step_s or min(DEFAULT_STEP_S, rev / 12.0))
         self._newton_tol = SHOOT_NEWTON_TOL
         self._flows: dict = {}
+        self._arc_rows: dict = {}          # (start state bytes, duration, p) -> rows of the last arcs
         self._base = None
         self._cache = int(cache)
         ref = self.flow(ref_rpm)
@@ -119,7 +123,8 @@ class RotorFamily(Family):
             raise ConvergenceError(f"a Newton iterate reached a speed of {p:.0f} rpm")
         f = self.flow(p)
         if jacobian and f.tangent_supported:
-            r, M = f.tangent(y, duration)
+            r, M = f.tangent(y, duration, n_samples=ARC_SAMPLES)
+            self._keep_rows(y, duration, p, r)
         else:
             r, M = f.integrate(y, duration), None
         if not r.completed:
@@ -137,11 +142,20 @@ class RotorFamily(Family):
         f = self.flow(p) if 0 < p <= self._p_cap else None
         if f is None or not f.speed_derivative_supported:      # thermal rings: a difference in speed
             return (*self.arc(y, duration, p, True), None)
-        r, M, dy = f.tangent(y, duration, speed_derivative=True)
+        r, M, dy = f.tangent(y, duration, speed_derivative=True, n_samples=ARC_SAMPLES)
         if not r.completed:
             raise ConvergenceError(f"an arc at {p:.0f} rpm stopped ({r.stop_reason}, peak eccentricity "
                                    f"{r.peak_eccentricity.max():.3f})")
+        self._keep_rows(y, duration, p, r)
         return r.y, M, dy
+
+    def _keep_rows(self, y, duration, p, r) -> None:
+        """Keep the output rows of a completed arc (the last 4 × 8), for `cycle`."""
+        if not r.completed:
+            return
+        if len(self._arc_rows) >= 32:
+            self._arc_rows.pop(next(iter(self._arc_rows)))
+        self._arc_rows[(np.asarray(y, dtype=float).tobytes(), float(duration), float(p))] = r.rows
 
     def derivative(self, y, p) -> np.ndarray:
         """dy/dt of the model at ``p`` rpm."""
@@ -161,13 +175,21 @@ class RotorFamily(Family):
 
     def cycle(self, point, wall_s: float = 0.0):
         """The `frbenv.bifurcation.limit_cycle.LimitCycle` of an ArcPoint (its orbit sampled
-        over one period for the amplitudes, eccentricities and ring speeds; ``min_logdec`` NaN, set by
-        `arclength_branches` for the whole branch at once)."""
+        over one period for the amplitudes, eccentricities and ring speeds: the rows of its own arcs
+        where its Jacobian was just taken, ARC_SAMPLES per arc, else one integration with the same
+        m × (ARC_SAMPLES − 1) + 1 rows, which agree with them to ~1e-11 relative;
+        ``min_logdec`` NaN, set by `arclength_branches` for the whole branch at once)."""
         from frbenv.bifurcation.limit_cycle import LimitCycle, _orbit_metrics
         rpm = point.param
         f = self.flow(rpm)
-        orbit = f.integrate(point.y0, point.period, n_samples=400)
-        pp, emax, ratio = _orbit_metrics(f, orbit.rows, self.design)
+        m = len(point.states)
+        arcs = [self._arc_rows.get((np.asarray(Y, dtype=float).tobytes(), float(point.period / m), float(rpm)))
+                for Y in point.states]
+        if all(a is not None for a in arcs):
+            rows = np.concatenate([arcs[0]] + [a[1:] for a in arcs[1:]])
+        else:
+            rows = f.integrate(point.y0, point.period, n_samples=m * (ARC_SAMPLES - 1) + 1).rows
+        pp, emax, ratio = _orbit_metrics(f, rows, self.design)
         return LimitCycle(speed_rpm=rpm, exists=True, kind="periodic", stable=point.stable,
                           period_s=point.period, frequency_hz=1.0 / point.period, peak_to_peak=pp,
                           station_nodes=dict(self.design.stations), max_eccentricity=emax,

@@ -172,24 +172,13 @@ class Flow:
         y = np.array(y0, dtype=float)
         if y.shape != (self.n,) or not np.all(np.isfinite(y)):
             raise InputError(f"y0 must be a finite state of length {self.n}, got shape {y.shape}")
-        n, nm, nr = self.n, self.nm, self.nr
+        n, nr = self.n, self.nr
         f0 = np.zeros((2, n))
         w = self._work
         w.have[:] = 0
         derivs(float(t0), y, f0[0], f0[1], *self._args, w.fm, w.have, w.fcache)
         t_end = float(t0) + float(duration_s)
-        if n_samples >= 2:
-            t_out = np.linspace(float(t0), t_end, int(n_samples))
-        else:
-            t_out = np.array([t_end + 1.0])            # never reached
-        rows = np.zeros((len(t_out), nm + 3 * nr))
-        pos = np.array([0], dtype=np.int64)
-        if n_samples >= 2:
-            rows[0, :nm] = y[:nm]
-            for k in range(nr):
-                rows[0, nm + 2 * k:nm + 2 * k + 2] = y[2 * nm + 4 * k:2 * nm + 4 * k + 2]
-                rows[0, nm + 2 * nr + k] = y[2 * nm + 4 * nr + k]
-            pos[0] = 1
+        t_out, rows, pos = self._outputs(y, float(t0), t_end, n_samples)
         emax = np.zeros((max(nr, 1), 2))
         info = np.zeros(lay.NINFO)
         st = np.zeros(lay.NST)
@@ -207,6 +196,21 @@ class Flow:
                           rows=rows[:m].copy() if n_samples >= 2 else np.zeros((0, rows.shape[1])),
                           status=status, t_stop_s=t_stop, steps=int(st[lay.ST_ACCEPTED]),
                           rejected=int(st[lay.ST_REJECTED]), peak_eccentricity=emax[:nr].copy())
+
+    def _outputs(self, y, t0: float, t_end: float, n_samples: int):
+        """(t_out, rows, pos) of a Record: ``n_samples`` ≥ 2 rows at equally spaced times over
+        [t0, t_end] (the first from y), else none."""
+        nm, nr = self.nm, self.nr
+        t_out = np.linspace(t0, t_end, int(n_samples)) if n_samples >= 2 else np.array([t_end + 1.0])
+        rows = np.zeros((len(t_out), nm + 3 * nr))
+        pos = np.array([0], dtype=np.int64)
+        if n_samples >= 2:
+            rows[0, :nm] = y[:nm]
+            for k in range(nr):
+                rows[0, nm + 2 * k:nm + 2 * k + 2] = y[2 * nm + 4 * k:2 * nm + 4 * k + 2]
+                rows[0, nm + 2 * nr + k] = y[2 * nm + 4 * nr + k]
+            pos[0] = 1
+        return t_out, rows, pos
 
     # ---------------------------------------------------------------------------------------------
     # variational equations (frbenv.nonlinear.variational_kernels)
@@ -235,12 +239,12 @@ class Flow:
         return JE, JI
 
     def tangent(self, y0: np.ndarray, duration_s: float, *, t0: float = 0.0,
-                directions: np.ndarray | None = None, speed_derivative: bool = False):
+                directions: np.ndarray | None = None, speed_derivative: bool = False, n_samples: int = 0):
         """Integrate from ``y0`` at ``t0`` for ``duration_s`` (s) with the variational equations of
         the discrete flow map beside the state (fixed steps only, `tangent_supported`).
 
-        Returns (result, M): the integration (no output rows; ``result.y`` as `integrate`'s
-        to rounding) and M = ∂y(t0 + T)/∂y0 @ ``directions`` ((n, k), default the identity:
+        Returns (result, M): the integration (``result.y`` as `integrate`'s to rounding; output rows
+        as `integrate`'s with ``n_samples``, which leave the integration as it is) and M = ∂y(t0 + T)/∂y0 @ ``directions`` ((n, k), default the identity:
         the full Jacobian). After a stop (contact) M is that at the start of the failed step.
         ``speed_derivative``: (result, M, dy) with dy = ∂y(t0 + T)/∂(speed) (per rpm) of the
         model at constant speed with the film viscosities held (one more direction; the autonomous
@@ -284,8 +288,8 @@ class Flow:
         st[lay.ST_ERR_PREV] = 1e-4
         ctl = Controls(h_max=float(self.solver.max_step_s or self.period_rev_s / 8),
                        max_steps=self.solver.max_steps, **self._ctl0)
-        rec = Record(np.array([t_end + 1.0]), np.zeros((1, self.nm + 3 * nr)),
-                     np.array([0], dtype=np.int64), emax, info)
+        t_out, rows, pos = self._outputs(y, float(t0), t_end, n_samples)
+        rec = Record(t_out, rows, pos, emax, info)
         key = V.shape[1]
         tw = self._tangent_work.get(key)
         if tw is None:
@@ -293,7 +297,8 @@ class Flow:
         h = min(float(self.solver.fixed_step_s), ctl.h_max)
         status = vk.advance_tangent(t_end, h, st, y, f0, self._butcher, ctl, *self._args, rec, w, V, tw, pc)
         t_stop = float(info[lay.I_T]) if status == lay.CONTACT else float(st[lay.ST_T])
-        res = FlowResult(y=y, t_s=np.zeros(0), rows=np.zeros((0, self.nm + 3 * nr)), status=status,
+        m = int(pos[0]) if n_samples >= 2 else 0
+        res = FlowResult(y=y, t_s=t_out[:m].copy(), rows=rows[:m].copy(), status=status,
                          t_stop_s=t_stop, steps=int(st[lay.ST_ACCEPTED]), rejected=int(st[lay.ST_REJECTED]),
                          peak_eccentricity=emax[:nr].copy())
         if speed_derivative:

@@ -131,3 +131,32 @@ def test_thermal_rings_take_the_speed_derivative_by_a_difference():
     forward = (fam.arc(y, T, p + dp, False)[0] - end) / dp
     S = f.atol
     assert np.max(np.abs((forward - central) / S)) <= 0.02 * np.max(np.abs(central / S))
+
+
+def test_tangent_samples_rows_and_the_branch_reads_its_orbits_from_them(orbit60):
+    """Flow.tangent(n_samples=...) writes `integrate`'s rows (to 1e-9 of their largest) and leaves
+    the integration and M bit for bit as they are (also with its directions padded to 8 columns:
+    5 given); RotorFamily.cycle reads an orbit from the rows its Jacobian's arcs just wrote, equal to
+    one integration on the same grid (m × 100 + 1 rows) to 1e-9 relative."""
+    from frbenv.bifurcation.arclength import first_point
+    from frbenv.bifurcation.rotor_branch import ARC_SAMPLES, RotorFamily
+    lc, fh = orbit60
+    y, T = lc.state, lc.period_s / 4
+    r0, M0, d0 = fh.tangent(y, T, speed_derivative=True)
+    r1, M1, d1 = fh.tangent(y, T, speed_derivative=True, n_samples=51)
+    assert np.array_equal(M0, M1) and np.array_equal(d0, d1) and np.array_equal(r0.y, r1.y)
+    ri = fh.integrate(y, T, n_samples=51)
+    assert r1.rows.shape == ri.rows.shape == (51, fh.nm + 3 * fh.nr)
+    assert np.max(np.abs(r1.rows - ri.rows)) <= 1e-9 * np.max(np.abs(ri.rows))
+    V = np.random.default_rng(0).normal(size=(fh.n, 5))
+    _, M5 = fh.tangent(y, T, directions=V)
+    assert M5.shape == (fh.n, 5)
+    assert np.allclose(M5, M0 @ V, rtol=1e-9, atol=1e-9 * np.max(np.abs(M0 @ V)))
+    fam = RotorFamily(DESIGN, 60_000, DESIGN.max_speed_rpm)
+    q, _ = first_point(fam, lc.state, lc.period_s, 60_000.0)
+    cached = fam.cycle(q)
+    fam._arc_rows.clear()
+    fresh = fam.cycle(q)
+    for st, v in cached.peak_to_peak.items():
+        assert np.allclose(v, fresh.peak_to_peak[st], rtol=1e-9)
+    assert len(q.states) * (ARC_SAMPLES - 1) + 1 == 401
