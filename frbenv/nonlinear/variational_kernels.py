@@ -24,7 +24,9 @@ the journal speed; the film viscosities held, so not for thermal rings:
 `frbenv.nonlinear.flow.Flow.speed_derivative_supported`), for continuation in speed without a
 difference quotient.
 
-Work arrays (`TangentWork`) are passed in; the kernels allocate nothing.
+Work arrays (`TangentWork`) are passed in; the kernels allocate nothing. Their layout in memory
+(`new_tangent_work`) is part of the speed: at 48 directions, arrays whose addresses agree in their
+low 12 bits make loads wait on unrelated stores (4K aliasing), some 10-15 % of the time.
 """
 from __future__ import annotations
 
@@ -60,26 +62,51 @@ _FX, _FY, _XX, _XY, _YX, _YY, _VXX, _VXY, _VYX, _VYY, _WX, _WY = range(12)
 
 class TangentWork(NamedTuple):
     """Work arrays of `advance_tangent` for ``nc`` directions (V is (n, nc), one a column;
-    every inner loop runs over the directions, contiguous)."""
+    every inner loop runs over the directions, contiguous; dKE, dKI have rows beyond n, unused)."""
 
     y0: np.ndarray       # (n,) state at the start of the step
     zs: np.ndarray       # (s, n) stage values
-    dKE: np.ndarray      # (s, n, nc) explicit stage derivatives of the directions
-    dKI: np.ndarray      # (s, n, nc) implicit ones
+    dKE: np.ndarray      # (s, n' ≥ n, nc) explicit stage derivatives of the directions
+    dKI: np.ndarray      # (s, n', nc) implicit ones
     dA: np.ndarray       # (n, nc) explicit part of a stage's directions
     dZ: np.ndarray       # (n, nc) the stage's directions
     dI: np.ndarray       # (n, nc) scratch: J_I dZ
     vj: np.ndarray       # (n_r, NVJ) film Jacobians at the current stage value
     tmp: np.ndarray      # (NT, nc) scratch rows T_*
     tj: np.ndarray       # (n_r, 4, nc) each ring's journal rows T_XJ..T_VYJ of the stage's directions
+    V: np.ndarray        # (n, nc) the directions while integrating (copied in and out)
 
 
 def new_tangent_work(n_stages: int, n: int, nr: int, nc: int) -> TangentWork:
-    """Zeroed work arrays for ``nc`` directions of a state of length n (n_r rings)."""
-    return TangentWork(y0=np.zeros(n), zs=np.zeros((n_stages, n)), dKE=np.zeros((n_stages, n, nc)),
-                       dKI=np.zeros((n_stages, n, nc)), dA=np.zeros((n, nc)), dZ=np.zeros((n, nc)),
-                       dI=np.zeros((n, nc)), vj=np.zeros((max(nr, 1), NVJ)), tmp=np.zeros((NT, nc)),
-                       tj=np.zeros((max(nr, 1), 4, nc)))
+    """Zeroed work arrays for ``nc`` directions of a state of length n (n_r rings), carved from
+    one buffer: 64-byte aligned, each stage's slab of dKE, dKI on a 4 KiB boundary, the arrays
+    at the offsets mod 4 KiB of _OFFSETS (a load then never waits on a store to an address equal
+    in its low 12 bits: 4K aliasing)."""
+    q = 512 // math.gcd(nc, 512)
+    npad = -(-n // q) * q                            # rows of a stage slab: a multiple of 4 KiB
+    buf = np.zeros(2 * n_stages * npad * nc + 4 * n * nc + 4 * nc * max(nr, 1) + NT * nc + 10 * 512)
+    a0 = (-buf.ctypes.data // 8) % 512              # float64 to the first 4 KiB boundary
+    pos = [a0]
+
+    def take(shape, off):
+        p = -(-(pos[0] - a0 - off) // 512) * 512 + a0 + off   # next ≡ off (mod 512) from a 4 KiB boundary
+        pos[0] = p + int(np.prod(shape))
+        return buf[p:pos[0]].reshape(shape)
+
+    V = take((n, nc), _OFFSETS[0])
+    dKE = take((n_stages, npad, nc), _OFFSETS[1])
+    dKI = take((n_stages, npad, nc), _OFFSETS[1])
+    dA = take((n, nc), _OFFSETS[2])
+    dZ = take((n, nc), _OFFSETS[3])
+    dI = take((n, nc), _OFFSETS[4])
+    tmp = take((NT, nc), _OFFSETS[5])
+    tj = take((max(nr, 1), 4, nc), _OFFSETS[6])
+    return TangentWork(y0=np.zeros(n), zs=np.zeros((n_stages, n)), dKE=dKE, dKI=dKI, dA=dA, dZ=dZ, dI=dI,
+                       vj=np.zeros((max(nr, 1), NVJ)), tmp=tmp, tj=tj, V=V)
+
+
+#: offsets (float64, mod 512 = 4 KiB) of V, dKE/dKI, dA, dZ, dI, tmp, tj in new_tangent_work's buffer
+_OFFSETS = (0, 256, 32, 384, 448, 160, 224)
 
 
 @njit(cache=True, inline="always")
@@ -167,6 +194,38 @@ def _journal(V, px, py, nm, tmp):
             tmp[T_VYJ, c] += b * v
 
 
+@njit(cache=True, inline="always")
+def _nz(gi, mm, nm, stride):
+    """The first mm' ≥ mm (in steps of stride) with gi[mm'] ≠ 0, else nm or more."""
+    while mm < nm and gi[mm] == 0.0:
+        mm += stride
+    return mm
+
+
+@njit(cache=True, inline="always")
+def _gyro_row(V, dE, gi, r, m0, nm, stride, om):
+    """dE[r] −= Ω g_mm V[n_m + mm] for the nonzero g_mm = gi[mm] (mm = m0, m0 + stride, ...) in
+    order, four terms per pass over the columns (each element's subtractions unchanged)."""
+    d = dE[r]
+    j0 = _nz(gi, m0, nm, stride)
+    while j0 < nm:
+        j1 = _nz(gi, j0 + stride, nm, stride)
+        j2 = _nz(gi, j1 + stride, nm, stride) if j1 < nm else nm
+        j3 = _nz(gi, j2 + stride, nm, stride) if j2 < nm else nm
+        v0 = V[nm + j0]
+        a0 = om * gi[j0]
+        if j3 < nm:
+            v1, v2, v3 = V[nm + j1], V[nm + j2], V[nm + j3]
+            a1, a2, a3 = om * gi[j1], om * gi[j2], om * gi[j3]
+            for c in range(d.shape[0]):
+                d[c] = (((d[c] - a0 * v0[c]) - a1 * v1[c]) - a2 * v2[c]) - a3 * v3[c]
+            j0 = _nz(gi, j3 + stride, nm, stride)
+        else:
+            for c in range(d.shape[0]):
+                d[c] -= a0 * v0[c]
+            j0 = j1
+
+
 @njit(cache=True, _nrt=False)
 def jvp(V, dE, dI, om, dom, m, vj, tmp, tj, in_stage):
     """dE = J_E V and dI = J_I V ((n, nc) each) at the state whose film Jacobians are vj
@@ -198,6 +257,13 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp, tj, in_stage):
         t = VJ_TORQUE
         imr = 1.0 / bp[B_MASS]
         iin = 1.0 / bp[B_INERTIA]
+        # the coefficients as scalars (loaded once, not per column)
+        ixx, ixy, ivxx, ivxy, iwx = q[ii + _XX], q[ii + _XY], q[ii + _VXX], q[ii + _VXY], q[ii + _WX]
+        iyx, iyy, ivyx, ivyy, iwy = q[ii + _YX], q[ii + _YY], q[ii + _VYX], q[ii + _VYY], q[ii + _WY]
+        oxx, oxy, ovxx, ovxy, owx = q[oo + _XX], q[oo + _XY], q[oo + _VXX], q[oo + _VXY], q[oo + _WX]
+        oyx, oyy, ovyx, ovyy, owy = q[oo + _YX], q[oo + _YY], q[oo + _VYX], q[oo + _VYY], q[oo + _WY]
+        txj, tyj, txr, tyr, tw_ = q[t + TQ_XJ], q[t + TQ_YJ], q[t + TQ_XR], q[t + TQ_YR], q[t + TQ_W]
+        tfix, tfiy, tfox, tfoy = q[t + TQ_FIX], q[t + TQ_FIY], q[t + TQ_FOX], q[t + TQ_FOY]
         for c in range(nc):
             dxr = V[j, c]
             dyr = V[j + 1, c]
@@ -210,14 +276,10 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp, tj, in_stage):
             ry = dyj - dyr
             rvx = jt[T_VXJ, c] - dvxr
             rvy = jt[T_VYJ, c] - dvyr
-            dfix = (q[ii + _XX] * rx + q[ii + _XY] * ry + q[ii + _VXX] * rvx + q[ii + _VXY] * rvy
-                    + q[ii + _WX] * dw)
-            dfiy = (q[ii + _YX] * rx + q[ii + _YY] * ry + q[ii + _VYX] * rvx + q[ii + _VYY] * rvy
-                    + q[ii + _WY] * dw)
-            dfox = (q[oo + _XX] * dxr + q[oo + _XY] * dyr + q[oo + _VXX] * dvxr
-                    + q[oo + _VXY] * dvyr + q[oo + _WX] * dw)
-            dfoy = (q[oo + _YX] * dxr + q[oo + _YY] * dyr + q[oo + _VYX] * dvxr
-                    + q[oo + _VYY] * dvyr + q[oo + _WY] * dw)
+            dfix = ixx * rx + ixy * ry + ivxx * rvx + ivxy * rvy + iwx * dw
+            dfiy = iyx * rx + iyy * ry + ivyx * rvx + ivyy * rvy + iwy * dw
+            dfox = oxx * dxr + oxy * dyr + ovxx * dvxr + ovxy * dvyr + owx * dw
+            dfoy = oyx * dxr + oyy * dyr + ovyx * dvxr + ovyy * dvyr + owy * dw
             tmp[T_FIX, c] = dfix
             tmp[T_FIY, c] = dfiy
             dE[j, c] = 0.0
@@ -233,10 +295,8 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp, tj, in_stage):
             if fixed:
                 dE[o_s + k, c] = 0.0
             else:
-                dE[o_s + k, c] = (q[t + TQ_XJ] * dxj + q[t + TQ_YJ] * dyj + q[t + TQ_XR] * dxr
-                                  + q[t + TQ_YR] * dyr + q[t + TQ_W] * dw + q[t + TQ_FIX] * dfix
-                                  + q[t + TQ_FIY] * dfiy + q[t + TQ_FOX] * dfox
-                                  + q[t + TQ_FOY] * dfoy) * iin
+                dE[o_s + k, c] = (txj * dxj + tyj * dyj + txr * dxr + tyr * dyr + tw_ * dw + tfix * dfix
+                                  + tfiy * dfiy + tfox * dfox + tfoy * dfoy) * iin
         for i in range(nm):
             a = px[i]
             b = py[i]
@@ -263,7 +323,9 @@ def jvp(V, dE, dI, om, dom, m, vj, tmp, tj, in_stage):
     damped = m.ipar[P_DAMPED]
     for i in range(nm):
         m0 = (1 - i % 2) if stride == 2 else 0
-        for mm in range(m0, nm, stride):
+        if dom == 0.0:                         # constant speed: the gyroscopic terms four at a time
+            _gyro_row(V, dE, m.gm[i], nm + i, m0, nm, stride, om)
+        for mm in range(m0 if dom != 0.0 else nm, nm, stride):
             g = m.gm[i, mm]
             if g != 0.0:
                 og = om * g
@@ -393,6 +455,8 @@ def implicit_solve(dA, dZ, g, m, vj, tj, pc):
         idet = 1.0 / (axx * ayy - axy * ayx)
         wx = q[bo + _WX] - q[bi + _WX]
         wy = q[bo + _WY] - q[bi + _WY]
+        ixx, ixy, ivxx, ivxy = q[bi + _XX], q[bi + _XY], q[bi + _VXX], q[bi + _VXY]
+        iyx, iyy, ivyx, ivyy = q[bi + _YX], q[bi + _YY], q[bi + _VYX], q[bi + _VYY]
         for c in range(nc):
             dxj = tmp[T_XJ, c]
             dyj = tmp[T_YJ, c]
@@ -400,10 +464,8 @@ def implicit_solve(dA, dZ, g, m, vj, tj, pc):
             dvyj = tmp[T_VYJ, c]
             dw = 0.0 if fixed else dZ[o_s + k, c]
             # known part of the ring acceleration (× m_r): journal motion and ring speed
-            cx = -(q[bi + _XX] * dxj + q[bi + _XY] * dyj + q[bi + _VXX] * dvxj
-                   + q[bi + _VXY] * dvyj) + wx * dw
-            cy = -(q[bi + _YX] * dxj + q[bi + _YY] * dyj + q[bi + _VYX] * dvxj
-                   + q[bi + _VYY] * dvyj) + wy * dw
+            cx = -(ixx * dxj + ixy * dyj + ivxx * dvxj + ivxy * dvyj) + wx * dw
+            cy = -(iyx * dxj + iyy * dyj + ivyx * dvxj + ivyy * dvyj) + wy * dw
             ap_x = dA[j, c]
             ap_y = dA[j + 1, c]
             rx = ap_x + g * dA[j + 2, c] - g1 * (vxx * ap_x + vxy * ap_y) + g2 * cx
@@ -428,6 +490,41 @@ def implicit_solve(dA, dZ, g, m, vj, tj, pc):
             dZ[j + 3, pc] += dpy * ig
 
 
+@njit(cache=True, inline="always")
+def _run_end(r0, n, e0, i0, nm, o_s):
+    """End of the run of rows from r0 of constant membership in the J_E rows [e0, 2 n_m) ∪ [o_s, n)
+    and the J_I rows [i0, o_s): the next of those bounds (`_tangent_step`)."""
+    r1 = n
+    for bd in (e0, i0, 2 * nm, o_s):
+        if r0 < bd < r1:
+            r1 = bd
+    return r1
+
+
+@njit(cache=True, inline="always")
+def _stage_sum(dA, V, dKE, dKI, lo, hi_, h, ae, ai, si, in_e, in_i):
+    """dA[lo:hi_] = V + h Σ_{j<si} (ae_j dKE_j + ai_j dKI_j) over flat elements of one run of rows
+    (in_e, in_i: its membership): dA = V, then += each nonzero term in the tableau's order."""
+    d = dA[lo:hi_]
+    v = V[lo:hi_]
+    for k in range(d.shape[0]):
+        d[k] = v[k]
+    for sj in range(si):
+        he = h * ae[sj] if in_e else 0.0
+        hi = h * ai[sj] if in_i else 0.0
+        ke = dKE[sj, lo:hi_]
+        ki = dKI[sj, lo:hi_]
+        if he != 0.0 and hi != 0.0:
+            for k in range(d.shape[0]):
+                d[k] += he * ke[k] + hi * ki[k]
+        elif he != 0.0:
+            for k in range(d.shape[0]):
+                d[k] += he * ke[k]
+        elif hi != 0.0:
+            for k in range(d.shape[0]):
+                d[k] += hi * ki[k]
+
+
 @njit(cache=True, _nrt=False)
 def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w, pc):
     """V ← (∂y1/∂y0) V ((n, nc)) for the step (t, h) from y0 whose stage derivatives are w.KE, w.KI;
@@ -436,7 +533,9 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w, pc):
     Sums run only over the rows where a stage derivative can be nonzero (`jvp`: implicit modes
     give J_E rows of the modal velocities and ring spins, J_I the others but the spins; explicit
     modes J_E the modes and spins, J_I the rings) and the tableau's nonzero entries, each element's
-    terms in the tableau's order: the arithmetic of the full sums, without their exact zeros."""
+    terms in the tableau's order: the arithmetic of the full sums, without their exact zeros. The
+    sums over the stages (dA, the update of V) take each run of rows of the same membership
+    (`_run_end`) as one flat loop over its elements, a term at a time."""
     n = y0.shape[0]
     nc = V.shape[1]
     s = tab.b.shape[0]
@@ -445,17 +544,13 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w, pc):
     imp = m.ipar[P_IMPLICIT]
     e0 = nm if imp else 0          # J_E rows [e0, 2 n_m) and [o_s, n)
     i0 = 0 if imp else 2 * nm      # J_I rows [i0, o_s)
-    ae = tab.ae
-    ai = tab.ai
-    b = tab.b
-    zs = tw.zs
-    dKE = tw.dKE
-    dKI = tw.dKI
-    dA = tw.dA
-    dZ = tw.dZ
-    vj = tw.vj
-    tmp = tw.tmp
-    tj = tw.tj
+    ae, ai, b = tab.ae, tab.ai, tab.b
+    zs, dKE, dKI, dA, dZ, vj, tmp, tj = tw.zs, tw.dKE, tw.dKI, tw.dA, tw.dZ, tw.vj, tw.tmp, tw.tj
+    Vf = V.reshape(n * nc)           # flat views: a run of rows is a contiguous run of elements
+    dAf = dA.reshape(n * nc)
+    dZf = dZ.reshape(n * nc)
+    dKEf = dKE.reshape(s, dKE.shape[1] * nc)
+    dKIf = dKI.reshape(s, dKE.shape[1] * nc)
     g = h * gamma
     ig = 1.0 / g
     for si in range(s):
@@ -472,78 +567,58 @@ def _tangent_step(t, h, y0, V, tab, gamma, m, prof, tw, w, pc):
             if pc >= 0:
                 speed_forcing(zs[0], m, vj, dKE[0], dKI[0], pc, True)
             continue
-        for i in range(n):
-            in_e = (e0 <= i < 2 * nm) or i >= o_s
-            in_i = i0 <= i < o_s
-            first = True                  # dA = V + the first term, then += the others (V + ... as a copy and +=)
-            for sj in range(si):
-                he = h * ae[si, sj] if in_e else 0.0
-                hi = h * ai[si, sj] if in_i else 0.0
-                ke = dKE[sj]
-                ki = dKI[sj]
-                if he != 0.0 and hi != 0.0:
-                    if first:
-                        for c in range(nc):
-                            dA[i, c] = V[i, c] + (he * ke[i, c] + hi * ki[i, c])
-                    else:
-                        for c in range(nc):
-                            dA[i, c] += he * ke[i, c] + hi * ki[i, c]
-                elif he != 0.0:
-                    if first:
-                        for c in range(nc):
-                            dA[i, c] = V[i, c] + he * ke[i, c]
-                    else:
-                        for c in range(nc):
-                            dA[i, c] += he * ke[i, c]
-                elif hi != 0.0:
-                    if first:
-                        for c in range(nc):
-                            dA[i, c] = V[i, c] + hi * ki[i, c]
-                    else:
-                        for c in range(nc):
-                            dA[i, c] += hi * ki[i, c]
-                else:
-                    continue
-                first = False
-            if first:
-                for c in range(nc):
-                    dA[i, c] = V[i, c]
+        r0 = 0
+        while r0 < n:
+            r1 = _run_end(r0, n, e0, i0, nm, o_s)
+            _stage_sum(dAf, Vf, dKEf, dKIf, r0 * nc, r1 * nc, h, ae[si], ai[si], si,
+                       (e0 <= r0 < 2 * nm) or r0 >= o_s, i0 <= r0 < o_s)
+            r0 = r1
         implicit_solve(dA, dZ, g, m, vj, tj, pc)
         jvp(dZ, dKE[si], tw.dI, om, dom, m, vj, tmp, tj, True)
         if pc >= 0:
             speed_forcing(zs[si], m, vj, dKE[si], tw.dI, pc, False)
-        ki = dKI[si]
-        for i in range(i0, o_s):
-            for c in range(nc):
-                ki[i, c] = (dZ[i, c] - dA[i, c]) * ig
-    for i in range(n):
-        in_e = (e0 <= i < 2 * nm) or i >= o_s
-        in_i = i0 <= i < o_s
+        ki = dKIf[si, i0 * nc:o_s * nc]
+        za = dZf[i0 * nc:o_s * nc]
+        aa = dAf[i0 * nc:o_s * nc]
+        for k in range(ki.shape[0]):
+            ki[k] = (za[k] - aa[k]) * ig
+    r0 = 0
+    while r0 < n:
+        r1 = _run_end(r0, n, e0, i0, nm, o_s)
+        in_e = (e0 <= r0 < 2 * nm) or r0 >= o_s
+        in_i = i0 <= r0 < o_s
         for sj in range(s):
             hb = h * b[sj]
             if hb == 0.0:
                 continue
-            ke = dKE[sj]
-            ki = dKI[sj]
+            ke = dKEf[sj, r0 * nc:r1 * nc]
+            ki = dKIf[sj, r0 * nc:r1 * nc]
+            v = Vf[r0 * nc:r1 * nc]
             if in_e and in_i:
-                for c in range(nc):
-                    V[i, c] += hb * (ke[i, c] + ki[i, c])
+                for k in range(v.shape[0]):
+                    v[k] += hb * (ke[k] + ki[k])
             elif in_e:
-                for c in range(nc):
-                    V[i, c] += hb * ke[i, c]
+                for k in range(v.shape[0]):
+                    v[k] += hb * ke[k]
             elif in_i:
-                for c in range(nc):
-                    V[i, c] += hb * ki[i, c]
+                for k in range(v.shape[0]):
+                    v[k] += hb * ki[k]
+        r0 = r1
 
 
 @njit(cache=True, _nrt=False)
 def advance_tangent(t_end, h_fixed, st, y, f0, tab, ctl, m, prof, fdm, rec, w, V, tw, pc):
-    """Integrate from st[ST_T] to t_end in fixed steps of h_fixed (s), one
-    `advance` call per step, carrying the directions V
-    (n, nc; one a column) along: on return V = (∂y(t_end)/∂y(t0)) V; column pc ≥ 0 (zero at the
-    start) then holds ∂y(t_end)/∂Ω (per rad/s of the constant shaft speed; no unbalance). Returns
-    advance's status (V then holds the directions at the start of the failed step)."""
+    """Integrate from st[ST_T] to t_end in fixed steps of h_fixed (s), one `advance` call per step,
+    carrying the directions V (n, nc; one a column; in tw.V meanwhile) along: on return
+    V = (∂y(t_end)/∂y(t0)) V; column pc ≥ 0 (zero at the start) then holds ∂y(t_end)/∂Ω (per rad/s
+    of the constant shaft speed; no unbalance). Returns advance's status (V then holds the
+    directions at the start of the failed step)."""
     n = y.shape[0]
+    W = tw.V
+    for i in range(n):
+        for c in range(V.shape[1]):
+            W[i, c] = V[i, c]
+    status = OK
     while st[ST_T] < t_end:
         t = st[ST_T]
         t_step = t + h_fixed
@@ -553,9 +628,12 @@ def advance_tangent(t_end, h_fixed, st, y, f0, tab, ctl, m, prof, fdm, rec, w, V
             tw.y0[i] = y[i]
         status = advance(t_step, st, y, f0, tab, ctl, m, prof, fdm, rec, w)
         if status != OK:
-            return status
-        _tangent_step(t, t_step - t, tw.y0, V, tab, ctl.gamma, m, prof, tw, w, pc)
-    return OK
+            break
+        _tangent_step(t, t_step - t, tw.y0, W, tab, ctl.gamma, m, prof, tw, w, pc)
+    for i in range(n):
+        for c in range(V.shape[1]):
+            V[i, c] = W[i, c]
+    return status
 
 
 @njit(cache=True)
