@@ -25,8 +25,8 @@ the journal speed; the film viscosities held, so not for thermal rings:
 difference quotient.
 
 Work arrays (`TangentWork`) are passed in; the kernels allocate nothing. Their layout in memory
-(`new_tangent_work`) is part of the speed: at 48 directions, arrays whose addresses agree in their
-low 12 bits make loads wait on unrelated stores (4K aliasing), some 10-15 % of the time.
+(`new_tangent_work`: one buffer, 64-byte aligned, the directions kept in tw.V) measured faster
+than separately allocated arrays, whose placement varied the time by up to ~15 %.
 """
 from __future__ import annotations
 
@@ -79,9 +79,9 @@ class TangentWork(NamedTuple):
 
 def new_tangent_work(n_stages: int, n: int, nr: int, nc: int) -> TangentWork:
     """Zeroed work arrays for ``nc`` directions of a state of length n (n_r rings), carved from
-    one buffer: 64-byte aligned, each stage's slab of dKE, dKI on a 4 KiB boundary, the arrays
-    at the offsets mod 4 KiB of _OFFSETS (a load then never waits on a store to an address equal
-    in its low 12 bits: 4K aliasing)."""
+    one buffer: 64-byte aligned, each stage's slab of dKE, dKI a multiple of 4 KiB, the arrays at
+    distinct offsets mod 4 KiB (_OFFSETS; against 4K aliasing of loads and stores, a precaution:
+    other offsets measured the same)."""
     q = 512 // math.gcd(nc, 512)
     npad = -(-n // q) * q                            # rows of a stage slab: a multiple of 4 KiB
     buf = np.zeros(2 * n_stages * npad * nc + 4 * n * nc + 4 * nc * max(nr, 1) + NT * nc + 10 * 512)
