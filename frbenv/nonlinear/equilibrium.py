@@ -36,7 +36,7 @@ from frbenv.model.errors import ConvergenceError
 from frbenv.model.units import RPM_TO_RAD_S
 from frbenv.nonlinear import layout as lay
 from frbenv.nonlinear.model import FdmOptions, _Model
-from frbenv.nonlinear.rhs_kernels import rhs
+from frbenv.nonlinear.rhs_kernels import rhs, rhs_fd_jacobian
 from frbenv.rotor import DOF_PER_NODE, static_deflection
 
 
@@ -49,23 +49,26 @@ MIN_STEP_FACTOR = 1.01
 
 def static_equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: tuple | None,
                        film_models: tuple | None = None, fdm_opts: FdmOptions | None = None,
-                       pressure_torque: bool = True) -> np.ndarray:
+                       pressure_torque: bool = True, static=None) -> np.ndarray:
     """State y in static equilibrium at ``speed_rpm``: one Newton for up to two floating ring
-    bearings, the load continuation for three or more (module docstring)."""
+    bearings, the load continuation for three or more (module docstring). ``static``:
+    ``static_deflection(design, model.rotor)``, the guess's start (it does not depend on the speed:
+    a caller solving at many speeds passes it once; the result is the same)."""
     if model.nr <= 2:
-        return _equilibrium(model, design, speed_rpm, ring_ratio, film_models, fdm_opts, pressure_torque)[0]
+        return _equilibrium(model, design, speed_rpm, ring_ratio, film_models, fdm_opts, pressure_torque,
+                            static)[0]
     return _equilibrium_continued(model, design, speed_rpm, ring_ratio, film_models, fdm_opts, pressure_torque)
 
 
 def _equilibrium(model: _Model, design: Design, speed_rpm: float, ring_ratio: tuple | None,
                  film_models: tuple | None = None, fdm_opts: FdmOptions | None = None,
-                 pressure_torque: bool = True):
+                 pressure_torque: bool = True, static=None):
     """(y, ring equilibria of the guess): one Newton at the full weight from `_guess`.
 
     Initial guess of every ring from the ring equilibrium of its film model (fdm: the same grid
     and cavitation); the Newton on the whole model then uses the run-up's own films."""
     omega = speed_rpm * RPM_TO_RAD_S
-    y0, eqs = _guess(model, design, speed_rpm, ring_ratio, film_models, fdm_opts, pressure_torque)
+    y0, eqs = _guess(model, design, speed_rpm, ring_ratio, film_models, fdm_opts, pressure_torque, static=static)
     iu, ir, scale = _unknowns(model, ring_ratio, omega)
     y = _newton(model, y0, iu, ir, scale, speed_rpm)
     return _fixed_ratio(model, y, ring_ratio, omega), eqs
@@ -126,16 +129,18 @@ def _loaded(model: _Model, s: float) -> _Model:
 
 def _guess(model: _Model, design: Design, speed_rpm: float, ring_ratio: tuple | None,
            film_models: tuple | None, fdm_opts: FdmOptions | None, pressure_torque: bool,
-           g_static: float | None = None):
+           g_static: float | None = None, static=None):
     """(y0, ring equilibria): FRB equilibria under the pinned static reactions + static deflection
     (pinned at the bearings; at gravity ``g_static``, default the standard one) + the rigid-body
-    motion putting the journals at their equilibrium positions (least squares)."""
+    motion putting the journals at their equilibrium positions (least squares). ``static``: that
+    deflection at the standard gravity when the caller has it (``g_static`` None)."""
     from frbenv.films.ring import ring_equilibrium
     nm, nr = model.nm, model.nr
     n = model.n_state
     rotor = model.rotor
-    static = (static_deflection(design, rotor) if g_static is None else
-              static_deflection(design, rotor, g_m_s2=g_static))
+    if static is None or g_static is not None:
+        static = (static_deflection(design, rotor) if g_static is None else
+                  static_deflection(design, rotor, g_m_s2=g_static))
     q = static.displacement_m.copy()
     y0 = np.zeros(n)
     eqs = []
@@ -194,8 +199,8 @@ def _unknowns(model: _Model, ring_ratio: tuple | None, omega: float):
 def _newton(model: _Model, y0: np.ndarray, iu: np.ndarray, ir: np.ndarray, scale: np.ndarray,
             speed_rpm: float, max_iter: int = 60) -> np.ndarray:
     """y0 with its unknowns y[iu] solved for rhs(y)[ir] = 0 (central-difference Jacobian,
-    backtracking on the row-scaled residual); ConvergenceError after ``max_iter`` iterations or
-    on a singular Jacobian."""
+    `frbenv.nonlinear.rhs_kernels.rhs_fd_jacobian`; backtracking on the row-scaled residual);
+    ConvergenceError after ``max_iter`` iterations or on a singular Jacobian."""
     n = model.n_state
     nm = model.nm
     omega = speed_rpm * RPM_TO_RAD_S
@@ -216,13 +221,7 @@ def _newton(model: _Model, y0: np.ndarray, iu: np.ndarray, ir: np.ndarray, scale
     r = resid(u)
     for it in range(max_iter):
         J = np.empty((len(u), len(u)))
-        for i in range(len(u)):
-            du = 1e-7 * max(1.0, abs(u[i]))
-            up = u.copy()
-            up[i] += du
-            um = u.copy()
-            um[i] -= du
-            J[:, i] = (resid(up) - resid(um)) / (2 * du)
+        rhs_fd_jacobian(u, y0, iu, ir, scale, *args, work, J)
         rowscale = np.maximum(np.abs(J).max(axis=1), 1e-300)
         try:
             step = np.linalg.solve(J, -r)

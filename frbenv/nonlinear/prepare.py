@@ -25,7 +25,7 @@ from frbenv.nonlinear.rhs_kernels import speed_at
 from frbenv.nonlinear.settings import JOURNAL_STIFF_1_S, SolverSettings
 from frbenv.nonlinear.stepper_kernels import project
 from frbenv.nonlinear.tableaux import METHODS, Tableau
-from frbenv.rotor import assemble
+from frbenv.rotor import assemble, static_deflection
 
 
 @dataclass
@@ -150,8 +150,13 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
     if thermal is not None:                 # the start viscosities; runup.simulate updates them per segment
         thermal.apply(model.bpar, w_start * RAD_S_TO_RPM)
 
+    static = []                             # the guess's static deflection, the same at every speed
+
     def equilibrium(rpm):
-        return static_equilibrium(model, design, rpm, ring_ratio, film_models, fdm_opts, pressure_torque)
+        if not static and model.nr <= 2:
+            static.append(static_deflection(design, model.rotor))
+        return static_equilibrium(model, design, rpm, ring_ratio, film_models, fdm_opts, pressure_torque,
+                                  static[0] if static else None)
 
     y = _start_state(equilibrium, model, design, w_start * RAD_S_TO_RPM, w_top * RAD_S_TO_RPM,
                      contact_limit)

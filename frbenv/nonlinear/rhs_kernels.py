@@ -233,3 +233,34 @@ def rhs(t, y, dy, m, prof, fdm, work):
     derivs(t, y, fE, fI, m, prof, fdm, fm, have, fcache)
     for i in range(n):
         dy[i] = fE[i] + fI[i]
+
+
+@njit(cache=True)
+def rhs_fd_jacobian(u, y0, iu, ir, scale, m, prof, fdm, work, J):
+    """J[:, i] = (g(u + δ_i e_i) − g(u − δ_i e_i)) / (2 δ_i), δ_i = 1e-7 max(1, |u_i|), for
+    g(u) = rhs(0, y)[ir] with y = y0 but y[iu] = u · scale: the central-difference Jacobian of the
+    static equilibrium's Newton (`frbenv.nonlinear.equilibrium`), the same arithmetic as one
+    residual at a time; ``work`` as `rhs`'s."""
+    n = y0.shape[0]
+    k = u.shape[0]
+    nr_ = ir.shape[0]
+    y = np.empty(n)
+    dy = np.empty(n)
+    gp = np.empty(nr_)
+    for i in range(k):
+        du = 1e-7 * max(1.0, abs(u[i]))
+        for side in range(2):
+            for j in range(n):
+                y[j] = y0[j]
+            for j in range(k):
+                uj = u[j]
+                if j == i:
+                    uj = uj + du if side == 0 else uj - du
+                y[iu[j]] = uj * scale[j]
+            rhs(0.0, y, dy, m, prof, fdm, work)
+            if side == 0:
+                for r in range(nr_):
+                    gp[r] = dy[ir[r]]
+            else:
+                for r in range(nr_):
+                    J[r, i] = (gp[r] - dy[ir[r]]) / (2 * du)
