@@ -239,21 +239,36 @@ def _window_spread(z: np.ndarray, windows: int) -> tuple[float, np.ndarray]:
     return 2.0 * float(np.std(v, ddof=1)) / math.sqrt(len(v)), v
 
 
-def _bounded(xy: np.ndarray, recorded: float, settling: float, s: SettledSettings, below_m: float):
-    """A bounded result (`measure`'s ``below_m``) of the record of (x, y) rows at the station inside
-    a doubling, or None: not drifting, each window spanning a slow period and value + uncertainty
-    below ``below_m`` (the same tests as at a doubling's end)."""
+def _record(xy: np.ndarray, recorded: float):
+    """(z, dt, orbit size) of a record of (x, y) station rows spanning ``recorded`` s."""
     z = xy[:, 0] + 1j * xy[:, 1]
-    dt = recorded / (len(z) - 1)
-    value = orbit_size(z)
+    return z, recorded / (len(z) - 1), orbit_size(z)
+
+
+def _whirl(z: np.ndarray, dt: float):
+    """(whirl Hz, the whirl cycles' sizes) of a record that is not at rest."""
     whirl = _whirl_hz(z, dt)
-    cycles = _cycle_sizes(z, dt, whirl)
+    return whirl, _cycle_sizes(z, dt, whirl)
+
+
+def _spread(z: np.ndarray, value: float, whirl: float, cycles: np.ndarray, recorded: float, s: SettledSettings):
+    """The tests at a doubling's end: (uncertainty, the windows' sizes, the slow modulation's Hz,
+    whether each window spans a slow period, whether the record drifts)."""
     unc, v = _window_spread(z, s.windows)
     slow = _slow_hz(cycles, whirl)
     spans = not math.isfinite(slow) or recorded >= s.windows / slow
-    if not (spans and value + unc < below_m):
-        return None
-    if _drifts(_trend_values(cycles, whirl, slow, s.windows) if len(cycles) >= 8 else v, s.trend_rtol, value):
+    drifting = _drifts(_trend_values(cycles, whirl, slow, s.windows) if len(cycles) >= 8 else v, s.trend_rtol, value)
+    return unc, v, slow, spans, drifting
+
+
+def _bounded(xy: np.ndarray, recorded: float, settling: float, s: SettledSettings, below_m: float):
+    """A bounded result (`measure`'s ``below_m``) of the record of (x, y) rows at the station inside
+    a doubling, or None: not drifting, each window spanning a slow period and value + uncertainty
+    below ``below_m`` (the tests of a doubling's end, `_spread`)."""
+    z, dt, value = _record(xy, recorded)
+    whirl, cycles = _whirl(z, dt)
+    unc, _, slow, spans, drifting = _spread(z, value, whirl, cycles, recorded, s)
+    if not (spans and value + unc < below_m) or drifting:
         return None
     return Settled(value, unc, True, False, False, recorded, settling, whirl, slow, bounded=True)
 
@@ -389,15 +404,11 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
             length = min(s.chunk_s, s.min_record_s - recorded)
             continue
         rows = np.concatenate(parts)
-        xy = rows[:, :flow.nm] @ station_rows.T
-        z = xy[:, 0] + 1j * xy[:, 1]
-        dt = recorded / (len(z) - 1)
-        value = orbit_size(z)
+        z, dt, value = _record(rows[:, :flow.nm] @ station_rows.T, recorded)
         if value <= floor_m:                      # at rest (the equilibrium): nothing to converge
             out = Settled(value, 0.0, True, True, True, recorded, settling, 0.0, nan)
             return Measured(out, y, t, rows, "completed")
-        whirl = _whirl_hz(z, dt)
-        cycles = _cycle_sizes(z, dt, whirl)
+        whirl, cycles = _whirl(z, dt)
         if len(cycles) >= 4:
             spread = float(np.ptp(cycles)) / float(cycles.mean())
             if spread <= s.periodic_rtol and abs(_drift(cycles)[0]) <= s.periodic_rtol * cycles.mean():
@@ -406,10 +417,10 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
         if recorded < s.min_record_s - 1e-12:
             length = min(s.chunk_s, s.min_record_s - recorded)
             continue
-        unc, v = _window_spread(z, s.windows)            # value: the whole record's orbit size, above
-        slow = _slow_hz(cycles, whirl)
+        # value: the whole record's orbit size (above); spans: each window spans a slow period
+        unc, _, slow, spans, drifting = _spread(z, value, whirl, cycles, recorded, s)
         total = settling + recorded
-        if _drifts(_trend_values(cycles, whirl, slow, s.windows) if len(cycles) >= 8 else v, s.trend_rtol, value):
+        if drifting:
             # still settling, or modulated slower than the record spans: the first half counts as settling
             # and the record grows to twice its length (capped), so a slow modulation is seen whole
             drop = (len(rows) - 1) // 2
@@ -431,7 +442,6 @@ def measure(flow, y0: np.ndarray, t0: float, station_rows: np.ndarray, settings:
                 target, length = recorded + grow, min(s.chunk_s, grow)
             continue
         first, second = np.array_split(z, 2)
-        spans = not math.isfinite(slow) or recorded >= s.windows / slow     # each window spans a slow period
         if spans and value + unc < below_m:                  # below what the caller asks about: enough
             out = Settled(value, unc, True, False, False, recorded, settling, whirl, slow, bounded=True)
             return Measured(out, y, t, rows, "completed")
