@@ -27,8 +27,9 @@ def register(subparsers) -> None:
             "pseudo-arclength continuation in speed (Newton multiple shooting, Floquet multipliers: stable or not; "
             "folds passed and reported, Neimark-Sacker, period-doubling and branch points; branch jumps flagged), "
             "and the settled state swept up and down the speed range (hysteresis). Writes bifurcation.png, "
-            "frequencies.png and bifurcation.json into --out. Costs about 0.1-0.15 s per orbit (the baseline "
-            "from 40 to 220 krpm: 248 orbits, about 40 s in all); the sweeps about 0.1 s per speed."))
+            "frequencies.png and bifurcation.json into --out. Costs about 0.1 s per orbit and 0.07 s per sweep "
+            "speed (the baseline from 40 to 220 krpm: 248 orbits and 2 x 37 sweep speeds, 32-40 s of CPU on one "
+            "core, benchmarks/RESULTS.md)."))
     add_design_argument(p)
     p.add_argument("--inner", type=float, default=1.0, help="inner clearance multiplier (both bearings)")
     p.add_argument("--outer", type=float, default=1.0, help="outer clearance multiplier (both bearings)")
