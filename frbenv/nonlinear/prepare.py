@@ -153,10 +153,10 @@ def _setup(design, start_rpm, stop_rpm, duration_s, *, solver, profile, unbalanc
     static = []                             # the guess's static deflection, the same at every speed
 
     def equilibrium(rpm):
-        if not static and model.nr <= 2:
+        if not static:
             static.append(static_deflection(design, model.rotor))
         return static_equilibrium(model, design, rpm, ring_ratio, film_models, fdm_opts, pressure_torque,
-                                  static[0] if static else None)
+                                  static[0])
 
     y = _start_state(equilibrium, model, design, w_start * RAD_S_TO_RPM, w_top * RAD_S_TO_RPM,
                      contact_limit)
