@@ -150,7 +150,7 @@ class RotorFamily(Family):
         return r.y, M, dy
 
     def _keep_rows(self, y, duration, p, r) -> None:
-        """Keep the output rows of a completed arc (the last 4 × 8), for `cycle`."""
+        """Keep the output rows of a completed arc (the last 32 arcs: 8 orbits of 4), for `cycle`."""
         if not r.completed:
             return
         if len(self._arc_rows) >= 32:

@@ -243,9 +243,9 @@ class Flow:
         """Integrate from ``y0`` at ``t0`` for ``duration_s`` (s) with the variational equations of
         the discrete flow map beside the state (fixed steps only, `tangent_supported`).
 
-        Returns (result, M): the integration (``result.y`` as `integrate`'s to rounding; output rows
-        as `integrate`'s with ``n_samples``, which leave the integration as it is) and M = ∂y(t0 + T)/∂y0 @ ``directions`` ((n, k), default the identity:
-        the full Jacobian). After a stop (contact) M is that at the start of the failed step.
+        Returns (result, M): the integration (``result.y`` as `integrate`'s to rounding; with
+        ``n_samples`` the output rows `integrate` writes, which leave the integration as it is) and
+        M = ∂y(t0 + T)/∂y0 @ ``directions`` ((n, k), default the identity: the full Jacobian). After a stop (contact) M is that at the start of the failed step.
         ``speed_derivative``: (result, M, dy) with dy = ∂y(t0 + T)/∂(speed) (per rpm) of the
         model at constant speed with the film viscosities held (one more direction; the autonomous
         model only: no unbalance, no thermal bearings, `speed_derivative_supported`).
